@@ -1,0 +1,161 @@
+"""A 2D frame per hole: where the advancing front runs.
+
+The front needs the rim as a simple counter-clockwise polygon. Three projections are tried in
+turn, the first that gives one wins: the plane normal to the rim's vector area, the plane normal
+to the rim faces' mean normal, and the rim's least-squares plane. A rim that none of them shows
+as a simple polygon (a hole around a strongly curved or folded part) is *developed* instead: its
+edges are laid out in the plane with their 3D lengths and with the turning angles measured in each
+rim vertex's own tangent plane, which keeps the polygon simple for caps, saddles and sleeves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Rim polygon in 2D and how it was obtained.
+
+    ``kind`` is ``"vector_area"``, ``"face_normals"``, ``"best_fit"`` or ``"developed"``.
+    For the three planar kinds ``origin``, ``axes`` (rows u, v) and ``normal`` map the plane back
+    to 3D; a developed frame has no such map (the patch is lifted by fairing alone).
+    """
+
+    kind: str
+    uv: np.ndarray
+    origin: np.ndarray
+    axes: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def planar(self) -> bool:
+        return self.kind != "developed"
+
+
+def signed_area(poly: np.ndarray) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def is_simple_polygon(poly: np.ndarray, chunk: int = 512) -> bool:
+    """True if no two non-adjacent edges of the closed polygon touch or cross."""
+    n = len(poly)
+    if n < 3:
+        return False
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    scale = float(np.ptp(poly, axis=0).max()) or 1.0
+    eps = 1e-12 * scale * scale
+    idx = np.arange(n)
+    for start in range(0, n, chunk):
+        i = idx[start:start + chunk, None]
+        j = idx[None, :]
+        adjacent = (i == j) | ((i + 1) % n == j) | ((j + 1) % n == i)
+        pa, pb = a[start:start + chunk, None, :], b[start:start + chunk, None, :]
+        qa, qb = a[None, :, :], b[None, :, :]
+        # bounding boxes first: most pairs are far apart
+        overlap = (
+            (np.minimum(pa[..., 0], pb[..., 0]) <= np.maximum(qa[..., 0], qb[..., 0]))
+            & (np.minimum(qa[..., 0], qb[..., 0]) <= np.maximum(pa[..., 0], pb[..., 0]))
+            & (np.minimum(pa[..., 1], pb[..., 1]) <= np.maximum(qa[..., 1], qb[..., 1]))
+            & (np.minimum(qa[..., 1], qb[..., 1]) <= np.maximum(pa[..., 1], pb[..., 1]))
+            & ~adjacent
+        )
+        if not overlap.any():
+            continue
+        ii, jj = np.nonzero(overlap)
+        p1, p2 = a[start + ii], b[start + ii]
+        q1, q2 = a[jj], b[jj]
+
+        def orient(o: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
+            return (s[:, 0] - o[:, 0]) * (t[:, 1] - o[:, 1]) - (s[:, 1] - o[:, 1]) * (t[:, 0] - o[:, 0])
+
+        d1, d2 = orient(p1, p2, q1), orient(p1, p2, q2)
+        d3, d4 = orient(q1, q2, p1), orient(q1, q2, p2)
+        crossing = (d1 * d2 <= eps * eps) & (d3 * d4 <= eps * eps)
+        if crossing.any():
+            return False
+    return True
+
+
+def _plane_basis(normal: np.ndarray) -> np.ndarray:
+    n = normal / np.linalg.norm(normal)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(n, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    return np.stack([u, v])
+
+
+def loop_vector_area(points: np.ndarray) -> np.ndarray:
+    c = points.mean(axis=0)
+    return 0.5 * np.cross(points - c, np.roll(points, -1, axis=0) - c).sum(axis=0)
+
+
+def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarray:
+    """Lay the closed 3D polyline ``points`` out in the plane.
+
+    Edge lengths are kept; the turning angle at each vertex is measured in the plane normal to
+    ``vertex_normals[i]``, then all turning angles are scaled to sum to 2π and the small closing
+    gap is spread along the polygon.
+    """
+    n = len(points)
+    e_in = points - np.roll(points, 1, axis=0)
+    e_out = np.roll(points, -1, axis=0) - points
+    nrm = vertex_normals / np.maximum(np.linalg.norm(vertex_normals, axis=1, keepdims=True), 1e-300)
+    a = e_in - (e_in * nrm).sum(axis=1, keepdims=True) * nrm
+    b = e_out - (e_out * nrm).sum(axis=1, keepdims=True) * nrm
+    turn = np.arctan2((np.cross(a, b) * nrm).sum(axis=1), (a * b).sum(axis=1))
+    total = turn.sum()
+    if abs(total) < 1e-9:
+        turn = turn + (2.0 * np.pi - total) / n
+    else:
+        turn = turn * (2.0 * np.pi / total)
+    heading = np.concatenate([[0.0], np.cumsum(turn[1:])])
+    length = np.linalg.norm(e_out, axis=1)
+    steps = np.stack([np.cos(heading), np.sin(heading)], axis=1) * length[:, None]
+    gap = steps.sum(axis=0)
+    weights = length / length.sum()
+    steps -= weights[:, None] * gap[None, :]
+    return np.concatenate([[np.zeros(2)], np.cumsum(steps, axis=0)[:-1]])
+
+
+def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray) -> Frame | None:
+    """The frame for a hole whose front (the rim taken against its half-edges) is ``points``.
+
+    ``face_normal`` is the area-weighted mean normal of the rim faces (zero if unknown),
+    ``vertex_normals`` the rim vertices' normals, used only to develop a rim. Returns ``None``
+    when no frame shows the rim as a simple polygon.
+    """
+    origin = points.mean(axis=0)
+    candidates: list[tuple[str, np.ndarray]] = []
+    va = loop_vector_area(points)
+    if np.linalg.norm(va) > 0.0:
+        candidates.append(("vector_area", va))
+    if np.linalg.norm(face_normal) > 0.0:
+        candidates.append(("face_normals", face_normal))
+    centred = points - origin
+    try:
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        normal = vt[2]
+        ref = va if np.linalg.norm(va) > 0 else face_normal
+        if np.dot(normal, ref) < 0:
+            normal = -normal
+        candidates.append(("best_fit", normal))
+    except np.linalg.LinAlgError:  # pragma: no cover - SVD of finite data converges
+        pass
+    for kind, normal in candidates:
+        normal = normal / np.linalg.norm(normal)
+        axes = _plane_basis(normal)
+        uv = centred @ axes.T
+        if signed_area(uv) > 0.0 and is_simple_polygon(uv):
+            return Frame(kind, uv, origin, axes, normal)
+    if len(points) >= 3 and np.all(np.isfinite(vertex_normals)):
+        uv = develop_polygon(points, vertex_normals)
+        uv -= uv.mean(axis=0)
+        if signed_area(uv) > 0.0 and is_simple_polygon(uv):
+            return Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3))
+    return None

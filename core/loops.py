@@ -1,0 +1,123 @@
+"""Boundary loops of a triangle mesh: tracing them, and telling holes from outer borders."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
+    """Half-edges ``(a, b)`` of ``triangles`` whose opposite ``(b, a)`` no face uses.
+
+    Returns a ``(h, 2) int64`` array. An edge used twice in the same direction (inconsistent
+    winding) or by three or more faces is not a boundary here; see :func:`nonmanifold_edges`.
+    """
+    tri = np.asarray(triangles, dtype=np.int64)
+    if tri.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    n = int(tri.max()) + 1
+    key = he[:, 0] * n + he[:, 1]
+    rev = he[:, 1] * n + he[:, 0]
+    has_twin = np.isin(key, rev)
+    return he[~has_twin]
+
+
+def nonmanifold_edges(triangles: np.ndarray) -> np.ndarray:
+    """Undirected edges ``(a, b)``, ``a < b``, used by more than two faces or twice in one direction."""
+    tri = np.asarray(triangles, dtype=np.int64)
+    if tri.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    n = int(tri.max()) + 1
+    und = np.sort(he, axis=1)
+    ukey, counts = np.unique(und[:, 0] * n + und[:, 1], return_counts=True)
+    _, dcounts = np.unique(he[:, 0] * n + he[:, 1], return_counts=True)
+    bad = ukey[counts > 2]
+    if np.any(dcounts > 1):
+        dkey, dc = np.unique(he[:, 0] * n + he[:, 1], return_counts=True)
+        twice = dkey[dc > 1]
+        a, b = twice // n, twice % n
+        bad = np.union1d(bad, np.minimum(a, b) * n + np.maximum(a, b))
+    return np.stack([bad // n, bad % n], axis=1) if bad.size else np.zeros((0, 2), dtype=np.int64)
+
+
+def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
+    """Ordered boundary loops, each in the direction of its boundary half-edges.
+
+    At a vertex where the boundary passes more than once (a pinched or bow-tie vertex) the loop
+    follows the fan of faces around the vertex, so every loop returned is simple: it visits each
+    vertex once. Loops are ordered by their smallest vertex index, each starting at that vertex.
+    """
+    tri = np.asarray(triangles, dtype=np.int64)
+    bhe = boundary_halfedges(tri)
+    if len(bhe) == 0:
+        return []
+    # Next half-edge inside each face, to walk the fan around a vertex.
+    face_next: dict[tuple[int, int], int] = {}
+    for a, b, c in tri.tolist():
+        face_next[(a, b)] = c
+        face_next[(b, c)] = a
+        face_next[(c, a)] = b
+    outgoing: dict[int, list[int]] = {}
+    for a, b in bhe.tolist():
+        outgoing.setdefault(a, []).append(b)
+
+    def next_boundary(a: int, b: int) -> int:
+        """The boundary half-edge leaving b that follows (a, b) around b's fan of faces."""
+        if len(outgoing[b]) == 1:
+            return outgoing[b][0]
+        # Rotate around b: in the face of (a, b), the edge leaving b is (b, c); cross to the
+        # face on the other side of (b, c) until an edge leaving b has no twin.
+        c = face_next[(a, b)]
+        for _ in range(len(face_next)):
+            if (c, b) not in face_next:
+                return c
+            c = face_next[(c, b)]
+        raise RuntimeError("fan walk did not end")  # pragma: no cover - needs corrupt input
+
+    unused = {(a, b) for a, b in bhe.tolist()}
+    loops: list[np.ndarray] = []
+    for a, b in sorted(unused):
+        if (a, b) not in unused:
+            continue
+        loop = [a]
+        cur = (a, b)
+        while cur in unused:
+            unused.discard(cur)
+            x, y = cur
+            if y == a:
+                break
+            loop.append(y)
+            cur = (y, next_boundary(x, y))
+        arr = np.asarray(loop, dtype=np.int64)
+        arr = np.roll(arr, -int(np.argmin(arr)))
+        loops.append(arr)
+    loops.sort(key=lambda lp: int(lp[0]))
+    return loops
+
+
+def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarray) -> bool:
+    """Whether ``loop`` is the outer border of an open sheet rather than a hole.
+
+    Around a hole the rim's faces face the same way as the patch that would close it: the loop
+    taken against its half-edges winds counter-clockwise seen from the faces' front. Around the
+    outer border of a sheet (a terrain, a range scan) it winds the other way. The test compares the
+    vector area of the reversed loop with the area-weighted normals of the faces on the rim; only a
+    clear disagreement counts as a border, so tubes and other unclear cases are treated as holes.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    tri = np.asarray(triangles, dtype=np.int64)
+    rev = loop[::-1]
+    p = v[rev]
+    vector_area = 0.5 * np.cross(p - p.mean(axis=0), np.roll(p, -1, axis=0) - p.mean(axis=0)).sum(axis=0)
+    norm = np.linalg.norm(vector_area)
+    if norm == 0.0:
+        return False
+    on_rim = np.isin(tri, loop).any(axis=1)
+    t = tri[on_rim]
+    face_area_vectors = 0.5 * np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+    total = np.linalg.norm(face_area_vectors, axis=1).sum()
+    if total == 0.0:
+        return False
+    agreement = float(face_area_vectors.sum(axis=0) @ (vector_area / norm)) / total
+    return agreement < -0.25

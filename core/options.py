@@ -1,0 +1,129 @@
+"""Every choice the EAFM method leaves open, as one frozen dataclass with documented defaults.
+
+Lengths are in the mesh's own units. "L" below is the local target edge length: by default the
+mean length of the hole's rim edges, so the patch is as dense as the mesh around it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+FAIRING_MODES = ("none", "harmonic", "biharmonic")
+FAIRING_WEIGHTS = ("cotangent", "uniform")
+
+
+@dataclass(frozen=True)
+class ThresholdCircle:
+    """Correction 1: no active point inside the threshold circle of a new point.
+
+    When no active point lies within ``radius_factor * L`` of a proposed new point, the circle is
+    intersected with the nearby front segments; a segment it cuts means the new point would crowd
+    that part of the front, so the segment's nearest valid endpoint is used instead.
+    """
+
+    enabled: bool = True
+    radius_factor: float = 0.6
+
+
+@dataclass(frozen=True)
+class OverlapCheck:
+    """Correction 2: a new triangle would overlap others.
+
+    The smallest circle around the starting points (the selected front vertex and its two
+    neighbours) and the proposed new point is searched for other active points; if there are any,
+    the one nearest to the proposed point is connected instead. With this correction on, every
+    candidate triangle is also tested against the front (no crossing edge, no active point inside).
+    """
+
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class BoundaryGuard:
+    """Correction 3: a new point close to the hole's boundary (the current front).
+
+    A proposed point nearer than ``distance_factor * L`` to a front edge that is not its own
+    makes a skinny triangle. The guard first looks for an active point within the threshold
+    radius enlarged by ``enlarge_factor``; if there is none it moves the point to the bisection
+    point (half the step), at most ``max_bisections`` times.
+    """
+
+    enabled: bool = True
+    distance_factor: float = 0.35
+    enlarge_factor: float = 1.6
+    max_bisections: int = 3
+
+
+@dataclass(frozen=True)
+class FillOptions:
+    """Options of :func:`core.fill_holes`.
+
+    Attributes:
+        target_edge_length: absolute edge length of the patch; 0 takes it from each hole's rim.
+        edge_length_scale: factor on the target edge length (below 1 gives a denser patch).
+        fairing: ``"none"`` (the lifted patch as is), ``"harmonic"`` (membrane, flattens) or
+            ``"biharmonic"`` (thin plate, tangent-continuous with the surrounding surface).
+        fairing_weights: ``"cotangent"`` (clamped at zero; keeps the shape of flat regions) or
+            ``"uniform"`` (graph Laplacian; also evens out the triangles).
+        max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
+        fill_outer_border: also fill loops that are the outer border of an open sheet.
+        threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
+            three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
+        reject_invalid_patches: a patch that fails the final overlap certificate is reported as
+            failed and not returned. Only the benchmark turns this off, to measure the baseline.
+        max_steps_factor: the front may take at most this many steps per expected triangle.
+    """
+
+    target_edge_length: float = 0.0
+    edge_length_scale: float = 1.0
+    fairing: str = "biharmonic"
+    fairing_weights: str = "cotangent"
+    max_hole_edges: int = 0
+    fill_outer_border: bool = False
+    threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
+    overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
+    boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)
+    reject_invalid_patches: bool = True
+    max_steps_factor: float = 20.0
+
+    def __post_init__(self) -> None:
+        if self.fairing not in FAIRING_MODES:
+            raise ValueError(f"fairing must be one of {FAIRING_MODES}, got {self.fairing!r}")
+        if self.fairing_weights not in FAIRING_WEIGHTS:
+            raise ValueError(
+                f"fairing_weights must be one of {FAIRING_WEIGHTS}, got {self.fairing_weights!r}"
+            )
+        if not self.target_edge_length >= 0.0:
+            raise ValueError("target_edge_length must be >= 0 (0 = from the rim)")
+        if not self.edge_length_scale > 0.0:
+            raise ValueError("edge_length_scale must be > 0")
+        if self.max_hole_edges < 0:
+            raise ValueError("max_hole_edges must be >= 0 (0 = no limit)")
+        if not self.threshold_circle.radius_factor > 0.0:
+            raise ValueError("threshold_circle.radius_factor must be > 0")
+        guard = self.boundary_guard
+        if not (guard.distance_factor > 0.0 and guard.enlarge_factor >= 1.0):
+            raise ValueError("boundary_guard needs distance_factor > 0 and enlarge_factor >= 1")
+        if guard.max_bisections < 0:
+            raise ValueError("boundary_guard.max_bisections must be >= 0")
+
+    @classmethod
+    def plain_afm(cls, **overrides: Any) -> FillOptions:
+        """The thesis's baseline: all three corrections off."""
+        base = cls(
+            threshold_circle=ThresholdCircle(enabled=False),
+            overlap_check=OverlapCheck(enabled=False),
+            boundary_guard=BoundaryGuard(enabled=False),
+        )
+        return replace(base, **overrides)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain nested dict (for JSON reports)."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if hasattr(value, "__dataclass_fields__"):
+                value = {g.name: getattr(value, g.name) for g in fields(value)}
+            out[f.name] = value
+        return out

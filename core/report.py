@@ -1,0 +1,125 @@
+"""What happened to each hole: the per-hole report and the result of a fill."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+FILLED = "filled"
+SKIPPED = "skipped"
+FAILED = "failed"
+
+#: Counter names of the three corrections (see core.options).
+CORRECTION_COUNTERS = (
+    "threshold_circle",
+    "overlap_check",
+    "boundary_guard_enlarged",
+    "boundary_guard_bisection",
+)
+#: Counter names of the baseline rules and the fallbacks that keep the front terminating.
+FALLBACK_COUNTERS = (
+    "merged",
+    "deferred",
+    "ear_clip_closure",
+    "rejected_candidates",
+)
+
+
+@dataclass
+class HoleReport:
+    """One boundary loop and what the engine did with it.
+
+    Quality figures are over the patch's triangles in 3D: ``min_angle_deg`` the smallest angle,
+    skewness the equiangle skewness (0 equilateral, 1 degenerate), ``skewed_share`` the share of
+    triangles with skewness above 0.5. They are ``None`` when nothing was filled.
+    """
+
+    index: int
+    status: str
+    reason: str
+    boundary_edges: int
+    loop: list[int] = field(repr=False)
+    new_vertices: int = 0
+    triangles: int = 0
+    frame: str = ""
+    corrections: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CORRECTION_COUNTERS, 0))
+    fallbacks: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FALLBACK_COUNTERS, 0))
+    min_angle_deg: float | None = None
+    mean_skewness: float | None = None
+    max_skewness: float | None = None
+    skewed_share: float | None = None
+    seconds: float = 0.0
+
+    def as_dict(self, with_loop: bool = False) -> dict[str, Any]:
+        data = asdict(self)
+        if not with_loop:
+            data.pop("loop")
+        return data
+
+
+@dataclass
+class FillResult:
+    """Output of :func:`core.fill_holes`.
+
+    Attributes:
+        vertices: ``(k, 3) float64`` positions of the new vertices; their indices follow the
+            input's, so new vertex ``i`` has index ``n + i``.
+        triangles: ``(t, 3) int64`` new triangles, indices into the old vertices followed by the
+            new ones, wound so that every rim edge is used opposite to its boundary half-edge.
+        triangle_hole: ``(t,)`` index of the hole (into ``holes``) that each new triangle fills.
+        vertex_hole: ``(k,)`` index of the hole that each new vertex belongs to.
+        holes: one report per boundary loop that was considered.
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    triangle_hole: np.ndarray
+    vertex_hole: np.ndarray
+    holes: list[HoleReport]
+    seconds: float = 0.0
+
+    def count(self, status: str) -> int:
+        return sum(1 for h in self.holes if h.status == status)
+
+    @property
+    def filled(self) -> int:
+        return self.count(FILLED)
+
+    @property
+    def skipped(self) -> int:
+        return self.count(SKIPPED)
+
+    @property
+    def failed(self) -> int:
+        return self.count(FAILED)
+
+    def totals(self) -> dict[str, Any]:
+        """Totals over all holes (the same field names as the per-hole entries where they apply)."""
+        filled = [h for h in self.holes if h.status == FILLED]
+        tri_counts = [h.triangles for h in filled]
+        weighted = sum(h.triangles * (h.mean_skewness or 0.0) for h in filled)
+        skewed = sum(h.triangles * (h.skewed_share or 0.0) for h in filled)
+        n_tri = sum(tri_counts)
+        return {
+            "holes": len(self.holes),
+            "filled": len(filled),
+            "skipped": self.skipped,
+            "failed": self.failed,
+            "new_vertices": sum(h.new_vertices for h in filled),
+            "triangles": n_tri,
+            "min_angle_deg": min((h.min_angle_deg for h in filled if h.min_angle_deg is not None), default=None),
+            "mean_skewness": weighted / n_tri if n_tri else None,
+            "max_skewness": max((h.max_skewness for h in filled if h.max_skewness is not None), default=None),
+            "skewed_share": skewed / n_tri if n_tri else None,
+            "seconds": self.seconds,
+        }
+
+    def summary(self) -> str:
+        """One line for a status bar or a log."""
+        t = self.totals()
+        text = f"{t['filled']} filled, {t['skipped']} skipped, {t['failed']} failed; +{t['triangles']} triangles"
+        if t["triangles"]:
+            text += f", min angle {t['min_angle_deg']:.1f}°, mean skewness {t['mean_skewness']:.3f}"
+        return text + f", {t['seconds']:.2f} s"
