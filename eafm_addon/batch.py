@@ -1,0 +1,778 @@
+"""Headless batch filling: mesh files in, filled mesh files and a JSON report out.
+
+Two ways to start it, with identical results::
+
+    blender -b --factory-startup --python-exit-code 1 -P eafm_addon/batch.py -- IN OUT [options]
+    python eafm_addon/batch.py IN OUT [options]          # where the bpy module is installed
+
+IN is an OBJ, PLY, STL or .blend file, or a folder of them (OUT is then a folder too). Every hole
+of every mesh object is filled through :func:`eafm_addon.bridge.fill_object`, the same plain
+function the operator calls. Run with ``--help`` for the options and the exit statuses.
+
+Nothing here touches ``sys.path``: started as a script, the repository is loaded as the package
+it is when installed (see the end of this file), so the relative imports below work both ways.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .. import core
+
+#: Exit statuses (also in ``--help``).
+EXIT_OK = 0  # every requested hole filled (outer borders left open by policy count as fine)
+EXIT_ERROR = 1  # unexpected error (also what Blender's --python-exit-code 1 returns on a crash)
+EXIT_BAD_INPUT = 2  # bad usage, unreadable/unsupported input, no mesh, refused or unwritable OUT
+EXIT_INCOMPLETE = 3  # some holes were skipped (size limit) or failed
+
+FORMATS = (".obj", ".ply", ".stl", ".blend")
+REPORT_FORMAT = "eafm-hole-fill-batch-report"
+REPORT_VERSION = 1
+#: The name the repository is loaded under when this file is started as a script.
+SCRIPT_PACKAGE = "eafm_hole_fill"
+
+# File status in the report.
+FILE_FILLED = "filled"
+FILE_INCOMPLETE = "incomplete"
+FILE_ERROR = "error"
+
+
+class BatchError(Exception):
+    """A problem with one file that the user can fix; ``status`` is the exit status it maps to."""
+
+    def __init__(self, message: str, status: int = EXIT_BAD_INPUT) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+
+
+def script_argv(argv: Sequence[str]) -> list[str]:
+    """The script's own arguments: those after ``--`` (Blender's convention), else all but argv[0]."""
+    argv = list(argv)
+    if "--" in argv:
+        return argv[argv.index("--") + 1 :]
+    return argv[1:]
+
+
+EPILOG = """\
+exit status:
+  0  every requested hole was filled (a loop left open because it is the outer border of an
+     open sheet, by the --no-fill-outer-border policy, is not a failure)
+  1  unexpected error (a bug; Blender's --python-exit-code 1 gives the same on a crash)
+  2  bad usage or bad input: missing, unreadable, corrupt or unsupported file, no mesh,
+     OUT exists or equals IN without --overwrite, OUT not writable
+  3  some holes were skipped (larger than --max-hole-edges) or failed
+  In a folder run the most serious status wins, in the order 2, 1, 3, 0.
+
+Output files are written to a temporary file beside OUT and renamed, so a failed run never
+leaves a partial file. Progress goes to stderr, the one-line summary to stdout.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import core
+
+    d = core.FillOptions()
+    p = argparse.ArgumentParser(
+        prog="batch.py",
+        description="Fill the holes of triangle meshes with the EAFM method, without a window. "
+        "Run as `python eafm_addon/batch.py IN OUT [options]` or as "
+        "`blender -b --factory-startup --python-exit-code 1 -P eafm_addon/batch.py -- IN OUT [options]`.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("input", metavar="IN", help="OBJ, PLY, STL or .blend file, or a folder of such files")
+    p.add_argument(
+        "output",
+        metavar="OUT",
+        help="output file (.obj, .ply, .stl or .blend; the format follows the extension) or, "
+        "for a folder IN, a folder (created if missing; each file keeps its name and format)",
+    )
+    io = p.add_argument_group("files")
+    io.add_argument(
+        "--object",
+        metavar="NAME",
+        action="append",
+        default=[],
+        help="fill only this mesh object (repeatable); default: every mesh object in the file",
+    )
+    io.add_argument("--report", metavar="PATH", help="write a JSON report (per file, per hole, totals)")
+    io.add_argument("--overwrite", action="store_true", help="replace an existing OUT, even if it is IN")
+    io.add_argument(
+        "--jobs",
+        metavar="N",
+        type=_positive_int,
+        default=1,
+        help="folder IN: process N files at a time, each in its own process (default 1)",
+    )
+    io.add_argument("--quiet", action="store_true", help="no per-hole progress lines on stderr")
+
+    g = p.add_argument_group("patch")
+    g.add_argument(
+        "--target-edge-length",
+        metavar="L",
+        type=float,
+        default=d.target_edge_length,
+        help="edge length of the patch in mesh units; 0 = the mean rim edge length of each hole "
+        "(default %(default)s)",
+    )
+    g.add_argument(
+        "--edge-length-scale",
+        metavar="F",
+        type=float,
+        default=d.edge_length_scale,
+        help="factor on the target edge length, below 1 gives a denser patch (default %(default)s)",
+    )
+    g.add_argument(
+        "--fairing",
+        choices=("biharmonic", "harmonic", "none"),
+        default=d.fairing,
+        help="shape of the patch: biharmonic (tangent-continuous), harmonic (flattens) or none "
+        "(default %(default)s)",
+    )
+    g.add_argument(
+        "--fairing-weights",
+        choices=("cotangent", "uniform"),
+        default=d.fairing_weights,
+        help="Laplacian weights of the fairing (default %(default)s)",
+    )
+    g.add_argument(
+        "--max-hole-edges",
+        metavar="N",
+        type=int,
+        default=d.max_hole_edges,
+        help="skip holes with more rim edges than N; 0 = no limit (default %(default)s)",
+    )
+    g.add_argument(
+        "--fill-outer-border",
+        action=argparse.BooleanOptionalAction,
+        default=d.fill_outer_border,
+        help="also fill loops that are the outer border of an open sheet (default: leave them open)",
+    )
+
+    c = p.add_argument_group("corrections (the three EAFM corrections; all on by default)")
+    c.add_argument(
+        "--threshold-circle",
+        action=argparse.BooleanOptionalAction,
+        default=d.threshold_circle.enabled,
+        help="correction 1: snap a new point to the front when its threshold circle cuts it",
+    )
+    c.add_argument(
+        "--threshold-radius-factor",
+        metavar="F",
+        type=float,
+        default=d.threshold_circle.radius_factor,
+        help="radius of the threshold circle in units of the edge length (default %(default)s)",
+    )
+    c.add_argument(
+        "--overlap-check",
+        action=argparse.BooleanOptionalAction,
+        default=d.overlap_check.enabled,
+        help="correction 2: connect to an active point inside the new triangle's circle instead of "
+        "overlapping",
+    )
+    c.add_argument(
+        "--boundary-guard",
+        action=argparse.BooleanOptionalAction,
+        default=d.boundary_guard.enabled,
+        help="correction 3: keep new points away from the front (no skinny triangles)",
+    )
+    c.add_argument(
+        "--boundary-distance-factor",
+        metavar="F",
+        type=float,
+        default=d.boundary_guard.distance_factor,
+        help="a new point nearer than F edge lengths to the front is too close (default %(default)s)",
+    )
+    c.add_argument(
+        "--boundary-enlarge-factor",
+        metavar="F",
+        type=float,
+        default=d.boundary_guard.enlarge_factor,
+        help="search for an active point within the threshold radius times F (default %(default)s)",
+    )
+    c.add_argument(
+        "--boundary-max-bisections",
+        metavar="N",
+        type=int,
+        default=d.boundary_guard.max_bisections,
+        help="at most N halvings of the step towards the front (default %(default)s)",
+    )
+    return p
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def fill_options(args: argparse.Namespace) -> core.FillOptions:
+    """The engine options the parsed arguments ask for (ValueError if the engine rejects them)."""
+    from .. import core
+
+    return core.FillOptions(
+        target_edge_length=args.target_edge_length,
+        edge_length_scale=args.edge_length_scale,
+        fairing=args.fairing,
+        fairing_weights=args.fairing_weights,
+        max_hole_edges=args.max_hole_edges,
+        fill_outer_border=args.fill_outer_border,
+        threshold_circle=core.ThresholdCircle(
+            enabled=args.threshold_circle, radius_factor=args.threshold_radius_factor
+        ),
+        overlap_check=core.OverlapCheck(enabled=args.overlap_check),
+        boundary_guard=core.BoundaryGuard(
+            enabled=args.boundary_guard,
+            distance_factor=args.boundary_distance_factor,
+            enlarge_factor=args.boundary_enlarge_factor,
+            max_bisections=args.boundary_max_bisections,
+        ),
+    )
+
+
+def option_argv(args: argparse.Namespace) -> list[str]:
+    """The fill and file options of ``args`` as command-line flags (for worker processes)."""
+    flags = [
+        "--target-edge-length", repr(args.target_edge_length),
+        "--edge-length-scale", repr(args.edge_length_scale),
+        "--fairing", args.fairing,
+        "--fairing-weights", args.fairing_weights,
+        "--max-hole-edges", str(args.max_hole_edges),
+        "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",
+        "--threshold-circle" if args.threshold_circle else "--no-threshold-circle",
+        "--threshold-radius-factor", repr(args.threshold_radius_factor),
+        "--overlap-check" if args.overlap_check else "--no-overlap-check",
+        "--boundary-guard" if args.boundary_guard else "--no-boundary-guard",
+        "--boundary-distance-factor", repr(args.boundary_distance_factor),
+        "--boundary-enlarge-factor", repr(args.boundary_enlarge_factor),
+        "--boundary-max-bisections", str(args.boundary_max_bisections),
+    ]  # fmt: skip
+    for name in args.object:
+        flags += ["--object", name]
+    if args.overwrite:
+        flags.append("--overwrite")
+    if args.quiet:
+        flags.append("--quiet")
+    return flags
+
+
+# --------------------------------------------------------------------------------------------
+# Planning: which file goes where
+
+
+@dataclass(frozen=True)
+class Job:
+    input: Path
+    output: Path
+
+
+def _extension(path: Path) -> str:
+    return path.suffix.lower()
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if a.exists() and b.exists():
+        return os.path.samefile(a, b)
+    return a.resolve() == b.resolve()
+
+
+def plan(input_arg: str, output_arg: str) -> tuple[list[Job], bool]:
+    """The jobs of one run and whether IN is a folder. Raises BatchError for unusable IN/OUT."""
+    src, dst = Path(input_arg), Path(output_arg)
+    if not src.exists():
+        raise BatchError(f"{src}: no such file or folder")
+    if src.is_dir():
+        if dst.exists() and not dst.is_dir():
+            raise BatchError(f"{dst}: IN is a folder, so OUT must be a folder, but it is a file")
+        files = sorted(p for p in src.iterdir() if p.is_file() and _extension(p) in FORMATS)
+        if not files:
+            raise BatchError(f"{src}: no {', '.join(FORMATS)} files in this folder")
+        return [Job(p, dst / p.name) for p in files], True
+    if dst.is_dir():
+        dst = dst / src.name
+    return [Job(src, dst)], False
+
+
+def check_job(job: Job, overwrite: bool) -> None:
+    """Refuse a job before any work: unsupported formats, OUT == IN, existing or unwritable OUT."""
+    src, dst = job.input, job.output
+    if not src.is_file():
+        raise BatchError(f"{src}: not a file")
+    if _extension(src) not in FORMATS:
+        raise BatchError(
+            f"{src}: unsupported input format {src.suffix or '(none)'!r}; use {', '.join(FORMATS)}"
+        )
+    if _extension(dst) not in FORMATS:
+        raise BatchError(
+            f"{dst}: unsupported output format {dst.suffix or '(none)'!r}; use {', '.join(FORMATS)}"
+        )
+    if not os.access(src, os.R_OK):
+        raise BatchError(f"{src}: not readable (permission denied)")
+    if _same_file(src, dst) and not overwrite:
+        raise BatchError(f"{dst}: OUT is the input file; pass --overwrite to replace it")
+    if dst.is_dir():
+        raise BatchError(f"{dst}: OUT is a folder")
+    if dst.exists() and not overwrite:
+        raise BatchError(f"{dst}: already exists; pass --overwrite to replace it")
+    _check_writable(dst)
+
+
+def _check_writable(dst: Path) -> None:
+    """Create ``dst``'s folder if needed and prove a file can be created there (BatchError if not)."""
+    try:
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".probe", dir=dst.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise BatchError(f"{dst}: cannot write here: {exc.strerror or exc}") from exc
+
+
+# --------------------------------------------------------------------------------------------
+# Reading and writing meshes with Blender's own importers and exporters
+
+
+def _reset_scene() -> None:
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+def load(path: Path) -> None:
+    """Make ``path`` the current scene's content. BatchError when Blender cannot read it."""
+    import bpy
+
+    ext = _extension(path)
+    # Absolute, so that texture paths are absolute too and the exporters can make them relative to OUT.
+    filepath = str(path.resolve())
+    try:
+        if ext == ".blend":
+            bpy.ops.wm.open_mainfile(filepath=filepath, load_ui=False)
+        else:
+            _reset_scene()
+            if ext == ".obj":
+                bpy.ops.wm.obj_import(filepath=filepath)
+            elif ext == ".ply":
+                bpy.ops.wm.ply_import(filepath=filepath)
+            else:
+                bpy.ops.wm.stl_import(filepath=filepath)
+    except RuntimeError as exc:
+        # Blender's message starts with "Error: " and may span lines.
+        message = " ".join(str(exc).replace("Error: ", "", 1).split())
+        raise BatchError(f"{path}: cannot read: {message}") from exc
+
+
+def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
+    """The mesh objects of the loaded file to fill (all, or the ones named)."""
+    import bpy
+
+    scene: Any = bpy.context.scene
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    if names:
+        by_name = {o.name: o for o in meshes}
+        missing = [n for n in names if n not in by_name]
+        if missing:
+            have = ", ".join(sorted(by_name)) or "none"
+            raise BatchError(f"{path}: no mesh object named {', '.join(missing)} (mesh objects: {have})")
+        meshes = [by_name[n] for n in names]
+    meshes = [o for o in meshes if len(getattr(o.data, "polygons", ())) > 0]
+    if not meshes:
+        raise BatchError(f"{path}: no mesh with faces in this file")
+    return meshes
+
+
+def save(objects: Sequence[Any], dst: Path) -> None:
+    """Write ``objects`` (or, for .blend, the whole file) to ``dst`` via a temporary file and rename."""
+    import bpy
+
+    ext = _extension(dst)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{dst.stem}.", suffix=f".tmp{ext}", dir=dst.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    tmp_mtl = tmp.with_suffix(".mtl")
+    try:
+        if ext != ".blend":
+            bpy.ops.object.select_all(action="DESELECT")
+            for obj in objects:
+                obj.select_set(True)
+        if ext == ".obj":
+            # RELATIVE: texture paths relative to OUT's folder (the temporary file lives there too).
+            bpy.ops.wm.obj_export(
+                filepath=str(tmp),
+                export_selected_objects=True,
+                export_uv=True,
+                export_normals=True,
+                export_materials=True,
+                path_mode="RELATIVE",
+            )
+        elif ext == ".ply":
+            bpy.ops.wm.ply_export(
+                filepath=str(tmp), export_selected_objects=True, export_uv=True, export_normals=True
+            )
+        elif ext == ".stl":
+            bpy.ops.wm.stl_export(filepath=str(tmp), export_selected_objects=True)
+        else:
+            bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
+        if tmp.stat().st_size == 0:
+            raise BatchError(f"{dst}: Blender wrote nothing", EXIT_ERROR)
+        if ext == ".obj" and tmp_mtl.exists():
+            final_mtl = dst.with_suffix(".mtl")
+            _rename_mtllib(tmp, tmp_mtl.name, final_mtl.name)
+            _publish(tmp_mtl, final_mtl)
+        _publish(tmp, dst)
+    except RuntimeError as exc:
+        message = " ".join(str(exc).replace("Error: ", "", 1).split())
+        raise BatchError(f"{dst}: cannot write: {message}") from exc
+    except OSError as exc:
+        raise BatchError(f"{dst}: cannot write: {exc.strerror or exc}") from exc
+    finally:
+        for leftover in (tmp, tmp_mtl, tmp.with_name(tmp.name + "1")):  # .blend1 backups too
+            with contextlib.suppress(FileNotFoundError):
+                leftover.unlink()
+
+
+def _publish(tmp: Path, dst: Path) -> None:
+    """Rename a finished temporary file to its final name, with the usual permissions (not mkstemp's 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    os.replace(tmp, dst)
+
+
+def _rename_mtllib(obj_path: Path, old: str, new: str) -> None:
+    """Point the OBJ's ``mtllib`` line at the material file's final name."""
+    data = obj_path.read_bytes()
+    old_line, new_line = f"mtllib {old}".encode(), f"mtllib {new}".encode()
+    head, sep, tail = data.partition(old_line)
+    if sep:
+        obj_path.write_bytes(head + new_line + tail)
+
+
+# --------------------------------------------------------------------------------------------
+# Reports
+
+
+def skipped_by_policy(hole: dict[str, Any]) -> bool:
+    """A loop left open because it is an outer border and --fill-outer-border is off."""
+    return hole["status"] == "skipped" and "outer border" in hole["reason"].lower()
+
+
+def hole_is_fine(hole: dict[str, Any]) -> bool:
+    return hole["status"] == "filled" or skipped_by_policy(hole)
+
+
+def totals(holes: Sequence[dict[str, Any]], seconds: float) -> dict[str, Any]:
+    """Totals over hole entries, with the field names of ``core.FillResult.totals()``."""
+    filled = [h for h in holes if h["status"] == "filled"]
+    n_tri = sum(h["triangles"] for h in filled)
+    angles = [h["min_angle_deg"] for h in filled if h["min_angle_deg"] is not None]
+    maxima = [h["max_skewness"] for h in filled if h["max_skewness"] is not None]
+    return {
+        "holes": len(holes),
+        "filled": len(filled),
+        "skipped": sum(1 for h in holes if h["status"] == "skipped"),
+        "skipped_outer_border": sum(1 for h in holes if skipped_by_policy(h)),
+        "failed": sum(1 for h in holes if h["status"] == "failed"),
+        "new_vertices": sum(h["new_vertices"] for h in filled),
+        "triangles": n_tri,
+        "min_angle_deg": min(angles, default=None),
+        "mean_skewness": sum(h["triangles"] * (h["mean_skewness"] or 0.0) for h in filled) / n_tri
+        if n_tri
+        else None,
+        "max_skewness": max(maxima, default=None),
+        "skewed_share": sum(h["triangles"] * (h["skewed_share"] or 0.0) for h in filled) / n_tri
+        if n_tri
+        else None,
+        "seconds": seconds,
+    }
+
+
+def file_entry(job: Job) -> dict[str, Any]:
+    return {
+        "input": str(job.input),
+        "output": None,
+        "status": FILE_ERROR,
+        "error": None,
+        "exit_status": EXIT_ERROR,
+        "objects": [],
+        "totals": totals([], 0.0),
+        "seconds": 0.0,
+    }
+
+
+def run_report(options: core.FillOptions, files: list[dict[str, Any]], seconds: float) -> dict[str, Any]:
+    import bpy
+
+    holes = [h for f in files for o in f["objects"] for h in o["holes"]]
+    grand = totals(holes, sum(f["totals"]["seconds"] for f in files))
+    grand.update(
+        files=len(files),
+        files_filled=sum(1 for f in files if f["status"] == FILE_FILLED),
+        files_incomplete=sum(1 for f in files if f["status"] == FILE_INCOMPLETE),
+        files_error=sum(1 for f in files if f["status"] == FILE_ERROR),
+        wall_seconds=seconds,
+    )
+    return {
+        "format": REPORT_FORMAT,
+        "version": REPORT_VERSION,
+        "blender": bpy.app.version_string,
+        "options": options.as_dict(),
+        "exit_status": exit_status(files),
+        "files": files,
+        "totals": grand,
+    }
+
+
+def exit_status(files: Sequence[dict[str, Any]]) -> int:
+    statuses = {f["exit_status"] for f in files}
+    for status in (EXIT_BAD_INPUT, EXIT_ERROR, EXIT_INCOMPLETE):
+        if status in statuses:
+            return status
+    return EXIT_OK
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(data, fh, indent=1)
+            fh.write("\n")
+        _publish(Path(tmp), path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+
+
+def summary_line(report: dict[str, Any]) -> str:
+    t = report["totals"]
+    files = f"{t['files']} file" + ("s" if t["files"] != 1 else "")
+    text = (
+        f"EAFM batch: {files}, {t['holes']} holes: {t['filled']} filled, {t['skipped']} skipped"
+        f" ({t['skipped_outer_border']} outer border), {t['failed']} failed; +{t['triangles']} triangles"
+    )
+    if t["triangles"]:
+        text += f", min angle {t['min_angle_deg']:.1f} deg, mean skewness {t['mean_skewness']:.3f}"
+    if t["files_error"]:
+        text += f"; {t['files_error']} file error" + ("s" if t["files_error"] != 1 else "")
+    return text + f"; {t['wall_seconds']:.1f} s; exit {report['exit_status']}"
+
+
+def progress(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------------------------
+# Processing
+
+
+def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) -> dict[str, Any]:
+    """Fill one file. Never raises for a bad file: the entry says what went wrong."""
+    import bpy  # noqa: F401  (before the bridge: bmesh can only be imported once bpy is)
+
+    from . import bridge
+
+    entry = file_entry(job)
+    start = time.perf_counter()
+    try:
+        check_job(job, args.overwrite)
+        load(job.input)
+        objects = mesh_objects(job.input, args.object)
+        for obj in objects:
+            entry["objects"].append(fill_one(job, obj, bridge.fill_object, options, args.quiet))
+        holes = [h for o in entry["objects"] for h in o["holes"]]
+        save(objects, job.output)
+        entry["output"] = str(job.output)
+        complete = all(hole_is_fine(h) for h in holes)
+        entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE
+        entry["exit_status"] = EXIT_OK if complete else EXIT_INCOMPLETE
+    except BatchError as exc:
+        entry["error"] = str(exc)
+        entry["exit_status"] = exc.status
+    except bridge.FillError as exc:  # an object the bridge cannot fill (the user can fix it)
+        entry["error"] = f"{job.input}: {exc}"
+        entry["exit_status"] = EXIT_BAD_INPUT
+    except Exception as exc:  # a bug; keep going with the other files, but say so
+        entry["error"] = f"{job.input}: unexpected error: {type(exc).__name__}: {exc}"
+        entry["exit_status"] = EXIT_ERROR
+    entry["seconds"] = time.perf_counter() - start
+    entry["totals"] = totals(
+        [h for o in entry["objects"] for h in o["holes"]],
+        sum(o["totals"]["seconds"] for o in entry["objects"]),
+    )
+    return entry
+
+
+def fill_one(
+    job: Job, obj: Any, fill_object: Callable[..., Any], options: core.FillOptions, quiet: bool
+) -> dict[str, Any]:
+    """Fill one object through the bridge; per-hole progress on stderr as the engine goes."""
+    label = f"{job.input.name} [{obj.name}]"
+    start = time.perf_counter()
+
+    def on_progress(done: int, total: int) -> None:
+        progress(f"  {label}: hole {done}/{total} done ({time.perf_counter() - start:.1f} s)")
+
+    result = fill_object(obj, options, progress=None if quiet else on_progress)
+    seconds = time.perf_counter() - start
+    holes = [h.as_dict() for h in result.holes]
+    for h in holes:
+        if not quiet and h["status"] != "filled":
+            progress(
+                f"  {label}: hole {h['index'] + 1} ({h['boundary_edges']} edges) {h['status']}: {h['reason']}"
+            )
+    if not quiet:
+        progress(f"  {label}: {result.summary()}")
+    return {"name": obj.name, "holes": holes, "totals": totals(holes, seconds)}
+
+
+def describe(entry: dict[str, Any]) -> str:
+    if entry["status"] == FILE_ERROR:
+        return f"error: {entry['error']}"
+    t = entry["totals"]
+    return (
+        f"{entry['status']}: {t['filled']}/{t['holes']} holes filled, {t['skipped']} skipped, "
+        f"{t['failed']} failed -> {entry['output']} ({entry['seconds']:.1f} s)"
+    )
+
+
+@contextlib.contextmanager
+def stdout_to_stderr() -> Iterator[None]:
+    """Send Blender's importer/exporter chatter (C-level stdout) to stderr, keeping stdout for the summary."""
+    sys.stdout.flush()
+    _flush_c_stdio()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        _flush_c_stdio()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _flush_c_stdio() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError, TypeError):  # no C library handle (Windows): nothing to flush
+        pass
+
+
+def self_command() -> list[str]:
+    """How to start this script again in a worker process, the same way it was started."""
+    import bpy
+
+    script = str(Path(__file__).resolve())
+    if bpy.app.binary_path:  # inside the Blender binary
+        return [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "-P", script, "--"]
+    return [sys.executable, script]
+
+
+def run_worker(job: Job, args: argparse.Namespace, tmpdir: str, number: int) -> dict[str, Any]:
+    report = Path(tmpdir) / f"{number}.json"
+    cmd = [*self_command(), str(job.input), str(job.output), *option_argv(args), "--report", str(report)]
+    proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, check=False)
+    try:
+        data = json.loads(report.read_text(encoding="utf-8"))
+        entry: dict[str, Any] = data["files"][0]
+        return entry
+    except (OSError, ValueError, KeyError, IndexError):
+        entry = file_entry(job)
+        entry["error"] = f"{job.input}: worker process ended with status {proc.returncode} and no report"
+        return entry
+
+
+def main(argv: Sequence[str]) -> int:
+    parser = build_parser()
+    args = parser.parse_args(list(argv))
+    try:
+        options = fill_options(args)
+    except ValueError as exc:
+        parser.error(str(exc))
+    try:
+        jobs, is_folder = plan(args.input, args.output)
+    except BatchError as exc:
+        print(f"batch.py: error: {exc}", file=sys.stderr)
+        return exc.status
+    if not is_folder and args.jobs > 1:
+        args.jobs = 1
+    if args.report:
+        try:
+            _check_writable(Path(args.report))
+        except BatchError as exc:
+            print(f"batch.py: error: --report {exc}", file=sys.stderr)
+            return exc.status
+
+    start = time.perf_counter()
+    files: list[dict[str, Any]] = []
+    with stdout_to_stderr():
+        if args.jobs > 1:
+            with tempfile.TemporaryDirectory(prefix="eafm-batch-") as tmpdir:
+                with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+                    futures = [pool.submit(run_worker, job, args, tmpdir, i) for i, job in enumerate(jobs)]
+                    for i, future in enumerate(futures):
+                        files.append(future.result())
+                        progress(f"[{i + 1}/{len(jobs)}] {jobs[i].input.name}: {describe(files[-1])}")
+        else:
+            for i, job in enumerate(jobs):
+                progress(f"[{i + 1}/{len(jobs)}] {job.input} -> {job.output}")
+                files.append(process_file(job, args, options))
+                progress(f"[{i + 1}/{len(jobs)}] {job.input.name}: {describe(files[-1])}")
+        report = run_report(options, files, time.perf_counter() - start)
+        for f in files:
+            if f["error"]:
+                print(f"batch.py: error: {f['error']}", file=sys.stderr, flush=True)
+        if args.report:
+            try:
+                write_json(Path(args.report), report)
+            except OSError as exc:
+                print(f"batch.py: error: {args.report}: cannot write the report: {exc}", file=sys.stderr)
+                report["exit_status"] = EXIT_BAD_INPUT
+    print(summary_line(report), flush=True)
+    status: int = report["exit_status"]
+    return status
+
+
+def _run_as_script() -> int:
+    """Run main() from inside the repository loaded as the package ``eafm_hole_fill``.
+
+    The package is the repository folder as a namespace, without running its ``__init__`` (which
+    only re-exports the add-on's register functions), so ``eafm_addon`` and ``core`` resolve their
+    relative imports exactly as in the installed extension. ``sys.path`` is left alone.
+    """
+    import importlib
+    import types
+
+    if SCRIPT_PACKAGE not in sys.modules:
+        package = types.ModuleType(SCRIPT_PACKAGE, "The EAFM Hole Fill repository, loaded by batch.py")
+        package.__path__ = [str(Path(__file__).resolve().parent.parent)]
+        package.__package__ = SCRIPT_PACKAGE
+        sys.modules[SCRIPT_PACKAGE] = package
+    batch = importlib.import_module(f"{SCRIPT_PACKAGE}.eafm_addon.batch")
+    status: int = batch.main(script_argv(sys.argv))
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(_run_as_script())
