@@ -66,6 +66,10 @@ class FillOptions:
             ``"biharmonic"`` (thin plate, tangent-continuous with the surrounding surface).
         fairing_weights: ``"cotangent"`` (clamped at zero; keeps the shape of flat regions) or
             ``"uniform"`` (graph Laplacian; also evens out the triangles).
+        relax_iterations: rounds of tangential relaxation after fairing: each new vertex moves
+            half-way towards its neighbours' centroid within its tangent plane. It evens out the
+            triangles (the 2D layout is distorted where the surface is steep in the hole's
+            frame) without leaving the surface. 0 turns it off.
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
         fill_outer_border: also fill loops that are the outer border of an open sheet.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
@@ -79,6 +83,7 @@ class FillOptions:
     edge_length_scale: float = 1.0
     fairing: str = "biharmonic"
     fairing_weights: str = "cotangent"
+    relax_iterations: int = 10
     max_hole_edges: int = 0
     fill_outer_border: bool = False
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
@@ -96,6 +101,8 @@ class FillOptions:
             )
         if not self.target_edge_length >= 0.0:
             raise ValueError("target_edge_length must be >= 0 (0 = from the rim)")
+        if self.relax_iterations < 0:
+            raise ValueError("relax_iterations must be >= 0")
         if not self.edge_length_scale > 0.0:
             raise ValueError("edge_length_scale must be > 0")
         if self.max_hole_edges < 0:

@@ -1,0 +1,316 @@
+"""The engine's entry point: fill the holes of a triangle mesh, one report per hole."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from .fairing import fair, relax_tangentially, solve_spd, system
+from .frame import Frame, hole_frame
+from .front import advance_front, check_patch
+from .loops import is_outer_border, nonmanifold_edges, trace_loops
+from .options import FillOptions
+from .quality import quality_summary
+from .report import FAILED, FILLED, SKIPPED, FillResult, HoleReport
+
+Progress = Callable[[int, int], object]
+
+
+def _as_vertices(vertices: np.ndarray) -> np.ndarray:
+    v = np.asarray(vertices)
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise ValueError(f"vertices must have shape (n, 3), got {v.shape}")
+    if not np.issubdtype(v.dtype, np.floating) and not np.issubdtype(v.dtype, np.integer):
+        raise ValueError(f"vertices must be a float array, got dtype {v.dtype}")
+    return v.astype(np.float64, copy=False)
+
+
+def _as_triangles(triangles: np.ndarray, n: int) -> np.ndarray:
+    t = np.asarray(triangles)
+    if t.size == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    if t.ndim != 2 or t.shape[1] != 3:
+        raise ValueError(f"triangles must have shape (m, 3), got {t.shape}")
+    if not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(f"triangles must be an integer array, got dtype {t.dtype}")
+    if t.min() < 0 or t.max() >= n:
+        raise ValueError(f"triangle indices must lie in [0, {n}), got [{t.min()}, {t.max()}]")
+    return t.astype(np.int64, copy=False)
+
+
+def _as_loops(loops: Sequence[Sequence[int]], n: int) -> list[np.ndarray]:
+    out = []
+    for k, loop in enumerate(loops):
+        arr = np.asarray(loop)
+        if arr.ndim != 1 or (arr.size and not np.issubdtype(arr.dtype, np.integer)):
+            raise ValueError(f"loop {k} must be a 1-D sequence of vertex indices, got shape {arr.shape}, dtype {arr.dtype}")
+        if arr.size and (arr.min() < 0 or arr.max() >= n):
+            raise ValueError(f"loop {k} has vertex indices outside [0, {n})")
+        out.append(arr.astype(np.int64))
+    return out
+
+
+class _Mesh:
+    """The input mesh with the adjacency the per-hole steps need."""
+
+    def __init__(self, vertices: np.ndarray, triangles: np.ndarray) -> None:
+        self.v = vertices
+        self.t = triangles
+        n = len(vertices)
+        if len(triangles):
+            flat = triangles.ravel()
+            order = np.argsort(flat, kind="stable")
+            self.vf_faces = order // 3
+            self.vf_ptr = np.searchsorted(flat[order], np.arange(n + 1))
+            with np.errstate(invalid="ignore", over="ignore"):
+                p = vertices[triangles]
+                self.face_area_vec = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        else:
+            self.vf_faces = np.zeros(0, dtype=np.int64)
+            self.vf_ptr = np.zeros(n + 1, dtype=np.int64)
+            self.face_area_vec = np.zeros((0, 3))
+        bad = nonmanifold_edges(triangles)
+        self.nonmanifold_vertices = set(bad.ravel().tolist())
+
+    def faces_of(self, vertex_ids: np.ndarray) -> np.ndarray:
+        parts = [self.vf_faces[self.vf_ptr[i]:self.vf_ptr[i + 1]] for i in vertex_ids.tolist()]
+        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.int64)
+
+
+def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:
+    """Why a loop cannot be filled as given, or "" if it can."""
+    if len(loop) < 3:
+        return f"too few points: a hole needs at least 3 rim vertices, this loop has {len(loop)}"
+    uniq, counts = np.unique(loop, return_counts=True)
+    if np.any(counts > 1):
+        return f"the rim visits vertex {int(uniq[counts > 1][0])} more than once"
+    p = mesh.v[loop]
+    if not np.all(np.isfinite(p)):
+        return "the rim has non-finite (NaN or infinite) coordinates"
+    edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    scale = float(edge.mean())
+    if scale == 0.0 or np.any(edge <= 1e-9 * scale):
+        k = int(np.argmin(edge))
+        return f"zero-length rim edge between vertices {int(loop[k])} and {int(loop[(k + 1) % len(loop)])}"
+    rounded = np.round(p / (1e-7 * scale))
+    _, first, counts = np.unique(rounded, axis=0, return_index=True, return_counts=True)
+    if np.any(counts > 1):
+        k = int(first[counts > 1][0])
+        return f"coincident rim points (vertex {int(loop[k])} lies on another rim vertex)"
+    touching = [int(x) for x in loop.tolist() if x in mesh.nonmanifold_vertices]
+    if touching:
+        return f"non-manifold edge at the rim (vertex {touching[0]})"
+    return ""
+
+
+def _lift(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray, uv_new: np.ndarray) -> np.ndarray | None:
+    """3D starting positions of new points from a planar frame: a least-squares quadric height
+    over the frame fitted to the rim and the ring around it. ``None`` for developed frames."""
+    if not frame.planar:
+        return None
+    pts = np.vstack([rim3d, ring3d]) - frame.origin
+    u, v = pts @ frame.axes[0], pts @ frame.axes[1]
+    h = pts @ frame.normal
+    scale = max(float(np.abs(np.concatenate([u, v])).max()), 1e-300)
+    us, vs = u / scale, v / scale
+    basis = np.stack([np.ones_like(us), us, vs, us * us, us * vs, vs * vs], axis=1)
+    if len(pts) < 12:
+        basis = basis[:, :3]
+    coef, *_ = np.linalg.lstsq(basis, h, rcond=1e-10)
+    nu, nv = uv_new[:, 0] / scale, uv_new[:, 1] / scale
+    nb = np.stack([np.ones_like(nu), nu, nv, nu * nu, nu * nv, nv * nv], axis=1)[:, : len(coef)]
+    height = nb @ coef
+    return frame.origin + uv_new @ frame.axes + height[:, None] * frame.normal[None, :]
+
+
+def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int):
+    """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None."""
+    front_ids = loop[::-1]  # the patch runs against the rim's half-edges
+    rim3d = mesh.v[front_ids]
+    faces = mesh.faces_of(loop)
+    face_normal = mesh.face_area_vec[faces].sum(axis=0) if len(faces) else np.zeros(3)
+    vnormals = np.zeros((len(loop), 3))
+    for k, vid in enumerate(front_ids.tolist()):
+        f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
+        vnormals[k] = mesh.face_area_vec[f].sum(axis=0) if len(f) else face_normal
+    if not np.all(np.isfinite(face_normal)):
+        face_normal = np.zeros(3)
+    frame = hole_frame(rim3d, face_normal, vnormals)
+    if frame is None:
+        report.status, report.reason = FAILED, "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
+        return None
+    report.frame = frame.kind
+    uv = frame.uv
+    edges2d = np.linalg.norm(np.roll(uv, -1, axis=0) - uv, axis=1)
+    perimeter = float(edges2d.sum())
+    area = 0.5 * float(np.sum(uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]))
+    if area <= 1e-6 * perimeter * perimeter:
+        report.status, report.reason = FAILED, "the rim is degenerate (its points are collinear)"
+        return None
+    target = float(edges2d.mean())
+    if opts.target_edge_length > 0.0:
+        edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
+        target = opts.target_edge_length * target / float(edges3d.mean())
+    target *= opts.edge_length_scale
+    outcome = advance_front(uv, target, opts)
+    report.corrections = {k: outcome.counters[k] for k in report.corrections}
+    report.fallbacks = {k: outcome.counters[k] for k in report.fallbacks}
+    if outcome.error:
+        report.status, report.reason = FAILED, outcome.error
+        return None
+    problem = check_patch(outcome.points, outcome.triangles, len(loop))
+    if problem and opts.reject_invalid_patches:
+        report.status, report.reason = FAILED, f"the patch failed its overlap check: {problem}"
+        return None
+    n_rim = len(loop)
+    uv_new = outcome.points[n_rim:]
+    global_ids = np.concatenate([front_ids, first_new + np.arange(len(uv_new))])
+    tris = global_ids[outcome.triangles]
+    # local system: the patch plus the old faces around the rim
+    ring_faces = mesh.t[faces]
+    local_ids, inverse = np.unique(np.concatenate([tris.ravel(), ring_faces.ravel()]), return_inverse=True)
+    local_tris = inverse.reshape(-1, 3)
+    n_old_local = int(np.searchsorted(local_ids, first_new))
+    positions = np.zeros((len(local_ids), 3))
+    positions[:n_old_local] = mesh.v[local_ids[:n_old_local]]
+    free = np.zeros(len(local_ids), dtype=bool)
+    free[n_old_local:] = True
+    ring_ids = np.setdiff1d(np.unique(ring_faces), loop)
+    lifted = _lift(frame, rim3d, mesh.v[ring_ids], uv_new)
+    if lifted is None:
+        positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
+    else:
+        positions[free] = lifted
+    if len(uv_new) and not np.all(np.isfinite(positions)):
+        report.status, report.reason = FAILED, "non-finite coordinates near the rim"
+        return None
+    if len(uv_new):
+        if opts.fairing != "none":
+            positions = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights)
+        if opts.relax_iterations:
+            positions = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
+    new_positions = positions[n_old_local:]
+    if not np.all(np.isfinite(new_positions)):
+        report.status, report.reason = FAILED, "fairing produced non-finite positions"
+        return None
+    all_pos = np.vstack([mesh.v[front_ids], new_positions])
+    quality = quality_summary(all_pos, outcome.triangles)
+    report.min_angle_deg = quality["min_angle_deg"]
+    report.mean_skewness = quality["mean_skewness"]
+    report.max_skewness = quality["max_skewness"]
+    report.skewed_share = quality["skewed_share"]
+    report.new_vertices = len(new_positions)
+    report.triangles = len(tris)
+    report.status = FILLED
+    report.reason = problem and f"kept despite a failed overlap check: {problem}"
+    return new_positions, tris
+
+
+def fill_holes(
+    vertices: np.ndarray,
+    triangles: np.ndarray,
+    loops: Sequence[Sequence[int]] | None = None,
+    options: FillOptions | None = None,
+    progress: Progress | None = None,
+) -> FillResult:
+    """Fill holes of a triangle mesh with the EAFM advancing front.
+
+    Args:
+        vertices: ``(n, 3)`` positions (any real dtype; used as float64).
+        triangles: ``(m, 3)`` integer vertex indices, consistently wound. Only the faces around
+            the holes matter; passing the whole mesh is fine.
+        loops: the holes to fill, each an ordered sequence of vertex indices in the direction of
+            the mesh's boundary half-edges. ``None`` traces every boundary loop and leaves the outer
+            borders of open sheets alone unless ``options.fill_outer_border`` is set.
+        options: see :class:`core.options.FillOptions`.
+        progress: called as ``progress(holes_done, holes_total)`` after each hole.
+
+    Returns:
+        A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
+        non-finite rims, holes too large, ...) never raise: the hole's report says why it was
+        skipped or failed. Arrays of the wrong shape or dtype raise ``ValueError``.
+    """
+    start = time.perf_counter()
+    opts = options or FillOptions()
+    v = _as_vertices(vertices)
+    t = _as_triangles(triangles, len(v))
+    mesh = _Mesh(v, t)
+    hole_loops = trace_loops(t) if loops is None else _as_loops(loops, len(v))
+    new_vertices: list[np.ndarray] = []
+    new_triangles: list[np.ndarray] = []
+    tri_hole: list[np.ndarray] = []
+    vert_hole: list[np.ndarray] = []
+    reports: list[HoleReport] = []
+    next_index = len(v)
+    for k, loop in enumerate(hole_loops):
+        t0 = time.perf_counter()
+        report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
+        reports.append(report)
+        problem = _rim_problem(mesh, loop)
+        if problem:
+            report.status = SKIPPED if len(loop) < 3 else FAILED
+            report.reason = problem
+        elif opts.max_hole_edges and len(loop) > opts.max_hole_edges:
+            report.status = SKIPPED
+            report.reason = f"the hole has {len(loop)} rim edges, more than the limit of {opts.max_hole_edges}"
+        elif not opts.fill_outer_border and is_outer_border(v, t, loop):
+            report.status = SKIPPED
+            report.reason = "outer border of an open sheet (filling outer borders is off)"
+        else:
+            try:
+                filled = _fill_one(mesh, loop, opts, report, next_index)
+            except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+                filled = None
+                report.status, report.reason = FAILED, f"numerical failure: {exc}"
+            if filled is not None:
+                pos, tris = filled
+                new_vertices.append(pos)
+                new_triangles.append(tris)
+                tri_hole.append(np.full(len(tris), k, dtype=np.int64))
+                vert_hole.append(np.full(len(pos), k, dtype=np.int64))
+                next_index += len(pos)
+        report.seconds = time.perf_counter() - t0
+        if progress is not None:
+            progress(k + 1, len(hole_loops))
+    return FillResult(
+        vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
+        triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),
+        triangle_hole=np.concatenate(tri_hole) if tri_hole else np.zeros(0, dtype=np.int64),
+        vertex_hole=np.concatenate(vert_hole) if vert_hole else np.zeros(0, dtype=np.int64),
+        holes=reports,
+        seconds=time.perf_counter() - start,
+    )
+
+
+def interpolate_new_values(
+    vertices: np.ndarray, triangles: np.ndarray, result: FillResult, values: np.ndarray
+) -> np.ndarray:
+    """Values for the new vertices, interpolated harmonically from the rim.
+
+    ``triangles`` are the mesh's faces as passed to :func:`fill_holes` (the patch alone is read
+    from ``result``). ``values`` is ``(n, d)`` per old vertex (only rim vertices are read; others may be NaN), e.g.
+    UV coordinates or colours. Cotangent weights of the filled 3D patch make the interpolation
+    reproduce values that vary linearly over the surface. Returns ``(k, d)``.
+    """
+    v = _as_vertices(vertices)
+    vals = np.asarray(values, dtype=np.float64)
+    if vals.ndim != 2 or len(vals) != len(v):
+        raise ValueError(f"values must have shape ({len(v)}, d), got {vals.shape}")
+    n = len(v)
+    out = np.zeros((len(result.vertices), vals.shape[1]))
+    all_pos = np.vstack([v, result.vertices])
+    for hole in range(len(result.holes)):
+        tris = result.triangles[result.triangle_hole == hole]
+        new = np.flatnonzero(result.vertex_hole == hole)
+        if len(new) == 0:
+            continue
+        ids, inverse = np.unique(tris.ravel(), return_inverse=True)
+        local_tris = inverse.reshape(-1, 3)
+        free = ids >= n
+        known = np.zeros((len(ids), vals.shape[1]))
+        known[~free] = vals[ids[~free]]
+        rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 1, "cotangent", values=known)
+        out[ids[free] - n] = solve_spd(rows, cols, a, rhs)
+    return out

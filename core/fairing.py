@@ -1,0 +1,271 @@
+"""Fairing: move the patch's new vertices so the patch follows the surrounding surface.
+
+The free vertices minimise a Laplacian energy with every old vertex fixed:
+
+- harmonic (k = 1): ``K_FF x_F = -K_FB x_B`` — a membrane, which flattens;
+- bi-harmonic (k = 2): the rows of ``K M⁻¹ K`` at the free vertices. They reach the rim and the
+  ring of old vertices outside it, so those two rings act as boundary conditions and the patch
+  meets the surface with matching tangents.
+
+``K`` is the symmetric Laplacian (cotangent weights clamped at zero, or uniform weights) and
+``M`` the lumped mass (a third of the incident triangle areas, or the vertex degree). The systems
+are symmetric positive definite. numpy has no sparse solver (and Blender ships no scipy), so they
+are solved directly: the unknowns are ordered by breadth-first levels over the system's own
+graph, which makes the matrix block tridiagonal, and the blocks are eliminated in turn. The cost
+is about the number of levels times the cube of a level's size — a fraction of a second for
+patches of tens of thousands of vertices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Off-diagonal entries (rows, cols, values) of ``-K`` (positive weights) and the mass per vertex.
+
+    Returns ``(i, j, w, mass)``: undirected edges listed in both directions with weight ``w > 0``;
+    the diagonal of K is the row sum of w.
+    """
+    t = triangles
+    n = len(points)
+    if weights == "cotangent":
+        p0, p1, p2 = points[t[:, 0]], points[t[:, 1]], points[t[:, 2]]
+        cross = np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+        cross = np.maximum(cross, 1e-300)
+        cots = []
+        for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
+            # cotangent of the angle at a, which lies opposite edge (b, c)
+            cots.append(np.einsum("ij,ij->i", b - a, c - a) / cross)
+        w_edges = np.concatenate([0.5 * cots[0], 0.5 * cots[1], 0.5 * cots[2]])
+        ei = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
+        ej = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
+        w_edges = np.maximum(w_edges, 0.0)
+        area = 0.5 * cross
+        mass = np.bincount(t.ravel(), weights=np.repeat(area / 3.0, 3), minlength=n)
+    else:
+        ei = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
+        ej = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
+        w_edges = np.ones(len(ei))
+        mass = np.zeros(n, dtype=np.float64)
+    lo, hi = np.minimum(ei, ej), np.maximum(ei, ej)
+    key = lo * n + hi
+    uniq, inv = np.unique(key, return_inverse=True)
+    w = np.bincount(inv, weights=w_edges)
+    if weights != "cotangent":
+        w = np.ones_like(w)
+    # a small floor keeps the graph connected where clamping zeroed a weight
+    positive = w[w > 0]
+    floor = 1e-3 * (positive.mean() if positive.size else 1.0)
+    w = np.maximum(w, floor)
+    i, j = uniq // n, uniq % n
+    if weights != "cotangent":
+        mass = np.bincount(np.concatenate([i, j]), minlength=n).astype(np.float64)
+    mass = np.maximum(mass, 1e-300)
+    return np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]), mass
+
+
+def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    order = np.lexsort((cols, rows))
+    rows, cols, vals = rows[order], cols[order], vals[order]
+    key = rows * n + cols
+    uniq, start = np.unique(key, return_index=True)
+    summed = np.add.reduceat(vals, start) if len(vals) else vals
+    r, c = uniq // n, uniq % n
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(indptr, r + 1, 1)
+    return np.cumsum(indptr), c, summed
+
+
+def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: int, weights: str,
+           values: np.ndarray | None = None):
+    """Sparse SPD system ``(rows, cols, vals)`` over the free vertices and its right-hand side.
+
+    The weights come from ``points`` (3D); the fixed values are ``values`` (default: the points).
+    """
+    n = len(points)
+    values = points if values is None else values
+    dim = values.shape[1]
+    i, j, w, mass = laplacian(points, triangles, weights)
+    diag = np.bincount(i, weights=w, minlength=n)
+    # K = diag - W (rows i, cols j)
+    k_rows = np.concatenate([np.arange(n), i])
+    k_cols = np.concatenate([np.arange(n), j])
+    k_vals = np.concatenate([diag, -w])
+    free_idx = np.flatnonzero(free)
+    local = -np.ones(n, dtype=np.int64)
+    local[free_idx] = np.arange(len(free_idx))
+    if order == 1:
+        keep = free[k_rows]
+        r, c, v = k_rows[keep], k_cols[keep], k_vals[keep]
+        fc = free[c]
+        rhs = np.zeros((len(free_idx), dim))
+        np.add.at(rhs, local[r[~fc]], -v[~fc, None] * values[c[~fc]])
+        return local[r[fc]], local[c[fc]], v[fc], rhs
+    # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows j of K
+    indptr, cols, vals = _csr(k_rows, k_cols, k_vals, n)
+    row_of = np.repeat(np.arange(n), np.diff(indptr))
+    is_free = free[cols]
+    # rows that touch a free vertex
+    touches = np.zeros(n, dtype=bool)
+    touches[row_of[is_free]] = True
+    # Kx_B per row (fixed part)
+    fixed_part = np.zeros((n, dim))
+    fb = ~is_free & touches[row_of]
+    np.add.at(fixed_part, row_of[fb], vals[fb, None] * values[cols[fb]])
+    # pairs (a, b) of free columns within each touching row
+    sel = is_free & touches[row_of]
+    fr, fcol, fval = row_of[sel], local[cols[sel]], vals[sel]
+    counts = np.bincount(fr, minlength=n)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    # for each entry e in row r: pair it with every entry of the same row
+    rep = counts[fr]
+    left = np.repeat(np.arange(len(fr)), rep)
+    offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
+    right = starts[fr[left]] + offs
+    inv_mass = 1.0 / mass
+    a_rows = fcol[left]
+    a_cols = fcol[right]
+    a_vals = fval[left] * fval[right] * inv_mass[fr[left]]
+    rhs = np.zeros((len(free_idx), dim))
+    np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
+    return a_rows, a_cols, a_vals, rhs
+
+
+def _ranges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, e)`` for each pair, vectorised."""
+    lens = ends - starts
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.repeat(starts - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens)
+    return np.arange(total) + offsets
+
+
+def _bfs_levels(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
+    """Breadth-first level of every unknown over the matrix graph, from a far-out start.
+
+    Components are numbered one after the other. Neighbours in the graph differ by at most one
+    level, so the matrix in level order is block tridiagonal.
+    """
+    order = np.argsort(rows, kind="stable")
+    c = cols[order]
+    indptr = np.searchsorted(rows[order], np.arange(n + 1))
+
+    def sweep(start: int, level: np.ndarray, base: int) -> tuple[int, int]:
+        level[start] = base
+        frontier = np.array([start])
+        depth, last = base, start
+        while True:
+            nb = np.unique(c[_ranges(indptr[frontier], indptr[frontier + 1])])
+            nb = nb[level[nb] < 0]
+            if nb.size == 0:
+                return depth, last
+            depth += 1
+            level[nb] = depth
+            frontier = nb
+            last = int(nb[0])
+
+    level = -np.ones(n, dtype=np.int64)
+    base = 0
+    while True:
+        todo = np.flatnonzero(level < 0)
+        if todo.size == 0:
+            return level
+        probe = level.copy()
+        _, far = sweep(int(todo[0]), probe, base)  # a far-out vertex: one end of a long path
+        depth, _ = sweep(far, level, base)
+        base = depth + 1
+
+
+def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the sparse SPD system (COO, duplicates summed) by block-tridiagonal elimination."""
+    n = len(rhs)
+    if n == 0:
+        return rhs.copy()
+    level = _bfs_levels(rows, cols, n)
+    n_levels = int(level.max()) + 1
+    order = np.argsort(level, kind="stable")
+    counts = np.bincount(level, minlength=n_levels)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    pos = np.empty(n, dtype=np.int64)
+    pos[order] = np.arange(n) - starts[level[order]]
+    lr, lc = level[rows], level[cols]
+    diag_blocks = []
+    low_blocks = []  # A[level k, level k-1]
+    same = lr == lc
+    below = lr == lc + 1
+    for k in range(n_levels):
+        size = int(counts[k])
+        m = same & (lr == k)
+        d = np.bincount(pos[rows[m]] * size + pos[cols[m]], weights=vals[m], minlength=size * size)
+        diag_blocks.append(d.reshape(size, size))
+        if k:
+            prev = int(counts[k - 1])
+            m = below & (lr == k)
+            b = np.bincount(pos[rows[m]] * prev + pos[cols[m]], weights=vals[m], minlength=size * prev)
+            low_blocks.append(b.reshape(size, prev))
+    r = [rhs[order[starts[k]:starts[k + 1]]] for k in range(n_levels)]
+    inverses: list[np.ndarray] = []
+    s = diag_blocks[0]
+    for k in range(n_levels):
+        if k:
+            b = low_blocks[k - 1]
+            x = inverses[k - 1] @ b.T
+            s = diag_blocks[k] - b @ x
+            r[k] = r[k] - b @ (inverses[k - 1] @ r[k - 1])
+        inverses.append(np.linalg.inv(s))
+    out = [np.empty(0)] * n_levels
+    out[-1] = inverses[-1] @ r[-1]
+    for k in range(n_levels - 2, -1, -1):
+        out[k] = inverses[k] @ (r[k] - low_blocks[k].T @ out[k + 1])
+    x = np.empty_like(rhs)
+    x[order] = np.concatenate(out)
+    return x
+
+
+def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str, weights: str) -> np.ndarray:
+    """New positions ``(n, 3)``: ``points`` with the ``free`` vertices faired.
+
+    Cotangent weights are taken from ``points`` as given (the lifted patch), which is what makes
+    the faired patch follow the surface closely; re-solving with weights from the faired or
+    relaxed result was measured to drift further from the true surface.
+
+    ``triangles`` must hold the patch and every old face around its rim (the rim's full star),
+    so that the Laplacian at the rim vertices is complete.
+    """
+    if mode == "none" or not free.any():
+        return points.copy()
+    order = 1 if mode == "harmonic" else 2
+    out = points.copy()
+    rows, cols, vals, rhs = system(out, triangles, free, order, weights)
+    out[free] = solve_spd(rows, cols, vals, rhs)
+    return out
+
+
+def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    p = points[triangles]
+    fn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    vn = np.zeros_like(points)
+    for c in range(3):
+        vn += np.stack([np.bincount(triangles[:, c], weights=fn[:, d], minlength=len(points)) for d in range(3)], 1)
+    return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
+
+
+def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarray,
+                       iterations: int = 10, step: float = 0.5) -> np.ndarray:
+    """Even out the free vertices over the surface: each moves towards its neighbours' centroid
+    within its tangent plane, so triangle shapes improve while the surface stays put."""
+    n = len(points)
+    e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
+    deg = np.bincount(i, minlength=n).astype(np.float64)
+    out = points.copy()
+    for _ in range(iterations):
+        centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(3)], 1) / np.maximum(deg, 1)[:, None]
+        move = centroid - out
+        nrm = vertex_normals(out, triangles)
+        move -= (move * nrm).sum(axis=1, keepdims=True) * nrm
+        out[free] += step * move[free]
+    return out

@@ -1,0 +1,530 @@
+"""The advancing front: fills a simple counter-clockwise polygon with triangles, rim inward.
+
+The front is a set of closed loops of *nodes* (a point can stand on two loops after the front
+touches itself and splits). Each step takes the node with the smallest interior angle θ:
+
+- θ ≤ 75°: one triangle (prev, v, next) closes the corner (an *ear*);
+- 75° < θ ≤ 135°: one new point on the bisector, two triangles;
+- θ > 135°: two new points on the trisectors, three triangles.
+
+New points sit at the local step length (the mean of the two front edges at v, drawn towards the
+target length). Before a new point is used, the baseline merge rule and the three EAFM corrections
+(core.corrections) may replace it with an existing active point. Every candidate is tested; a node
+with no valid move is deferred, and when a whole pass commits nothing the best valid ear is cut,
+so the front always terminates. All geometry is on plain floats: this loop runs per triangle.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import corrections
+from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
+from .options import FillOptions
+from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
+
+EAR_MAX_ANGLE = math.radians(75.0)
+BISECTOR_MAX_ANGLE = math.radians(135.0)
+
+#: A fan item between the two front neighbours: an existing node id, or the (x, y) of a new point.
+FanItem = int | tuple[float, float]
+
+
+@dataclass
+class FrontOutcome:
+    """Points (rim first, in the order given), triangles over them, counters, and an error."""
+
+    points: np.ndarray
+    triangles: np.ndarray
+    counters: dict[str, int]
+    error: str = ""
+
+
+@dataclass
+class Front:
+    rim: np.ndarray
+    target: float
+    options: FillOptions
+    px: list[float] = field(default_factory=list)
+    py: list[float] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.node_point: list[int] = []
+        self.nxt: list[int] = []
+        self.prv: list[int] = []
+        self.loop: list[int] = []
+        self.alive: list[bool] = []
+        self.stamp: list[int] = []
+        self.loop_size: dict[int, int] = {}
+        self.next_loop_id = 0
+        self.inv_cell = 1.0 / self.target
+        self.point_grid: dict[tuple[int, int], set[int]] = {}
+        self.node_cell: list[tuple[int, int]] = []
+        self.edge_grid: dict[tuple[int, int], set[int]] = {}
+        self.edge_cells: dict[int, list[tuple[int, int]]] = {}
+        self.triangles: list[tuple[int, int, int]] = []
+        self.heap: list[tuple[float, int, int]] = []
+        self.deferred: set[int] = set()
+        self.counters = dict.fromkeys(CORRECTION_COUNTERS + FALLBACK_COUNTERS, 0)
+        self.area_eps = 1e-6 * self.target * self.target
+        self.touch_eps = 1e-9 * self.target * self.target
+        loop_id = self._new_loop_id()
+        n = len(self.rim)
+        for x, y in self.rim.tolist():
+            self.px.append(float(x))
+            self.py.append(float(y))
+        for i in range(n):
+            self._add_node(i, loop_id)
+        for i in range(n):
+            self.nxt[i] = (i + 1) % n
+            self.prv[i] = (i - 1) % n
+        self.loop_size[loop_id] = n
+        for i in range(n):
+            self._set_edge(i)
+        for i in range(n):
+            self._push(i)
+
+    # ----------------------------------------------------------------- bookkeeping
+    def _new_loop_id(self) -> int:
+        self.next_loop_id += 1
+        return self.next_loop_id - 1
+
+    def _key(self, x: float, y: float) -> tuple[int, int]:
+        return (math.floor(x * self.inv_cell), math.floor(y * self.inv_cell))
+
+    def _add_point(self, x: float, y: float) -> int:
+        self.px.append(x)
+        self.py.append(y)
+        return len(self.px) - 1
+
+    def _add_node(self, point: int, loop_id: int) -> int:
+        node = len(self.node_point)
+        self.node_point.append(point)
+        self.nxt.append(-1)
+        self.prv.append(-1)
+        self.loop.append(loop_id)
+        self.alive.append(True)
+        self.stamp.append(0)
+        key = self._key(self.px[point], self.py[point])
+        self.node_cell.append(key)
+        self.point_grid.setdefault(key, set()).add(node)
+        return node
+
+    def _kill_node(self, node: int) -> None:
+        self.alive[node] = False
+        self.point_grid[self.node_cell[node]].discard(node)
+        self._drop_edge(node)
+        self.deferred.discard(node)
+
+    def _drop_edge(self, node: int) -> None:
+        for key in self.edge_cells.pop(node, ()):
+            self.edge_grid[key].discard(node)
+
+    def _set_edge(self, node: int) -> None:
+        """(Re)file the front edge node -> nxt[node] in the edge grid."""
+        self._drop_edge(node)
+        a, b = self.node_point[node], self.node_point[self.nxt[node]]
+        keys = list(self._cells(min(self.px[a], self.px[b]), min(self.py[a], self.py[b]),
+                                max(self.px[a], self.px[b]), max(self.py[a], self.py[b])))
+        for key in keys:
+            self.edge_grid.setdefault(key, set()).add(node)
+        self.edge_cells[node] = keys
+
+    def _cells(self, x0: float, y0: float, x1: float, y1: float):
+        i0, j0 = self._key(x0, y0)
+        i1, j1 = self._key(x1, y1)
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                yield (i, j)
+
+    def xy(self, node: int) -> tuple[float, float]:
+        p = self.node_point[node]
+        return (self.px[p], self.py[p])
+
+    def angle(self, node: int) -> float:
+        """Interior angle at ``node`` (on the unfilled side), in [0, 2π)."""
+        vx, vy = self.xy(node)
+        ax, ay = self.xy(self.prv[node])
+        bx, by = self.xy(self.nxt[node])
+        e1x, e1y, e2x, e2y = bx - vx, by - vy, ax - vx, ay - vy
+        theta = math.atan2(e1x * e2y - e1y * e2x, e1x * e2x + e1y * e2y)
+        return theta if theta >= 0.0 else theta + 2.0 * math.pi
+
+    def _push(self, node: int) -> None:
+        self.stamp[node] += 1
+        heapq.heappush(self.heap, (self.angle(node), node, self.stamp[node]))
+
+    # ----------------------------------------------------------------- spatial queries
+    def nodes_near(self, x: float, y: float, radius: float, loop_id: int, exclude: tuple[int, ...]) -> list[int]:
+        """Alive nodes of ``loop_id`` within ``radius`` of (x, y), nearest first."""
+        found: list[tuple[float, int]] = []
+        r2 = radius * radius
+        for key in self._cells(x - radius, y - radius, x + radius, y + radius):
+            for node in self.point_grid.get(key, ()):
+                if self.loop[node] != loop_id or node in exclude:
+                    continue
+                qx, qy = self.xy(node)
+                d2 = (qx - x) ** 2 + (qy - y) ** 2
+                if d2 <= r2:
+                    found.append((d2, node))
+        found.sort()
+        return [node for _, node in found]
+
+    def edges_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+        out: set[int] = set()
+        for key in self._cells(x0, y0, x1, y1):
+            out.update(self.edge_grid.get(key, ()))
+        return out
+
+    def nodes_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+        out: set[int] = set()
+        for key in self._cells(x0, y0, x1, y1):
+            out.update(self.point_grid.get(key, ()))
+        return out
+
+    # ----------------------------------------------------------------- candidates
+    def step_length(self, node: int) -> float:
+        vx, vy = self.xy(node)
+        ax, ay = self.xy(self.prv[node])
+        bx, by = self.xy(self.nxt[node])
+        mean = 0.5 * (math.hypot(ax - vx, ay - vy) + math.hypot(bx - vx, by - vy))
+        d = 0.75 * mean + 0.25 * self.target
+        return min(max(d, 0.5 * self.target), 2.0 * self.target)
+
+    def ray_point(self, node: int, fraction: float, theta: float, d: float) -> tuple[float, float]:
+        """Point at distance d from node, turned ``fraction * theta`` from the edge to nxt."""
+        vx, vy = self.xy(node)
+        bx, by = self.xy(self.nxt[node])
+        base = math.atan2(by - vy, bx - vx) + fraction * theta
+        return (vx + d * math.cos(base), vy + d * math.sin(base))
+
+    def fan_coords(self, node: int, items: list[FanItem]) -> tuple[list[tuple[float, float]], list[int]]:
+        """Coordinates and point ids (-1 for new points) of [next, *items, prev]."""
+        coords = [self.xy(self.nxt[node])]
+        ids = [self.node_point[self.nxt[node]]]
+        for item in items:
+            if isinstance(item, int):
+                coords.append(self.xy(item))
+                ids.append(self.node_point[item])
+            else:
+                coords.append(item)
+                ids.append(-1)
+        coords.append(self.xy(self.prv[node]))
+        ids.append(self.node_point[self.prv[node]])
+        return coords, ids
+
+    def is_valid(self, node: int, items: list[FanItem], check_front: bool) -> bool:
+        """Orientation and area of every fan triangle; with ``check_front`` also that no new
+        edge touches a front edge and no active point lies in a new triangle."""
+        v = self.xy(node)
+        vid = self.node_point[node]
+        coords, ids = self.fan_coords(node, items)
+        if len(set(i for i in ids if i >= 0)) != sum(1 for i in ids if i >= 0):
+            return False  # a point twice in one fan
+        for s, t in zip(coords, coords[1:], strict=False):
+            if orient(v[0], v[1], s[0], s[1], t[0], t[1]) <= self.area_eps:
+                return False
+        if not check_front:
+            return True
+        segments = [(v, vid, coords[i], ids[i]) for i in range(1, len(coords) - 1)]
+        segments += [(coords[i], ids[i], coords[i + 1], ids[i + 1]) for i in range(len(coords) - 1)]
+        for p, pid, q, qid in segments:
+            for edge in self.edges_in_box(min(p[0], q[0]), min(p[1], q[1]), max(p[0], q[0]), max(p[1], q[1])):
+                e0, e1 = self.node_point[edge], self.node_point[self.nxt[edge]]
+                if e0 in (pid, qid) or e1 in (pid, qid):
+                    continue
+                if segments_touch(p, q, (self.px[e0], self.py[e0]), (self.px[e1], self.py[e1]), self.touch_eps):
+                    return False
+        xs = [c[0] for c in coords] + [v[0]]
+        ys = [c[1] for c in coords] + [v[1]]
+        fan_ids = set(ids) | {vid}
+        for other in self.nodes_in_box(min(xs), min(ys), max(xs), max(ys)):
+            if self.node_point[other] in fan_ids:
+                continue
+            p = self.xy(other)
+            for s, t in zip(coords, coords[1:], strict=False):
+                if point_in_triangle(p, v, s, t, self.touch_eps):
+                    return False
+        return True
+
+    def fan_quality(self, node: int, items: list[FanItem]) -> float:
+        v = self.xy(node)
+        coords, _ = self.fan_coords(node, items)
+        return min(min_angle(v, s, t) for s, t in zip(coords, coords[1:], strict=False))
+
+    # ----------------------------------------------------------------- commit
+    def commit(self, node: int, items: list[FanItem]) -> None:
+        """Add the fan of triangles around ``node`` and rewire the front through ``items``."""
+        a, b = self.prv[node], self.nxt[node]
+        loop_id = self.loop[node]
+        vid = self.node_point[node]
+        chain: list[int] = []  # nodes from the next side to the prev side
+        for item in items:
+            if isinstance(item, int):
+                chain.append(item)
+            else:
+                chain.append(self._add_node(self._add_point(item[0], item[1]), loop_id))
+        pts = [self.node_point[b]] + [self.node_point[c] for c in chain] + [self.node_point[a]]
+        for s, t in zip(pts, pts[1:], strict=False):
+            self.triangles.append((vid, s, t))
+        self._kill_node(node)
+        existing = [item for item in items if isinstance(item, int)]
+        if not existing:
+            # a -> chain reversed -> b
+            order = [a] + chain[::-1] + [b]
+            for s, t in zip(order, order[1:], strict=False):
+                self.nxt[s] = t
+                self.prv[t] = s
+            self.loop_size[loop_id] += len(chain) - 1
+            for s in order[:-1]:
+                self._set_edge(s)
+            if self.loop_size[loop_id] <= 2:
+                self._close_loop(a)
+            else:
+                for s in order:
+                    self._push(s)
+            return
+        q = existing[0]
+        self._split(loop_id, a, q, b)
+
+    def _split(self, loop_id: int, a: int, q: int, b: int) -> None:
+        """After connecting to the active node q: a -> q -> (old q.next ...) and q' -> b -> ... -> q.prev."""
+        q_next, q_prev = self.nxt[q], self.prv[q]
+        q2 = self._add_node(self.node_point[q], loop_id)
+        self.nxt[a], self.prv[q] = q, a
+        self.nxt[q2], self.prv[b] = b, q2
+        self.nxt[q_prev], self.prv[q2] = q2, q_prev
+        self.nxt[q] = q_next  # unchanged, kept for clarity
+        self.prv[q_next] = q
+        for s in (a, q, q2, q_prev):
+            self._set_edge(s)
+        # sizes: walk both loops together until the shorter one ends
+        first, second = [q], [q2]
+        x, y = self.nxt[q], self.nxt[q2]
+        while x != q and y != q2:
+            first.append(x)
+            second.append(y)
+            x, y = self.nxt[x], self.nxt[y]
+        if x == q:
+            small, small_head = first, q
+        else:
+            small, small_head = second, q2
+        big_head = q2 if small_head == q else q
+        total = self.loop_size[loop_id]  # the old loop lost v and gained q2
+        new_id = self._new_loop_id()
+        for s in small:
+            self.loop[s] = new_id
+        self.loop_size[new_id] = len(small)
+        self.loop_size[loop_id] = total - len(small)
+        for head in (small_head, big_head):
+            if self.loop_size[self.loop[head]] <= 2:
+                self._close_loop(head)
+        for s in (a, q, q2, b):
+            if self.alive[s]:
+                self._push(s)
+
+    def _close_loop(self, node: int) -> None:
+        """A loop of two nodes encloses nothing: drop it."""
+        loop_id = self.loop[node]
+        cur = node
+        members = []
+        while cur not in members:
+            members.append(cur)
+            cur = self.nxt[cur]
+        for s in members:
+            self._kill_node(s)
+        self.loop_size.pop(loop_id, None)
+
+    # ----------------------------------------------------------------- moves
+    def _try(self, node: int, candidates: list[tuple[list[FanItem], str | None]], check_front: bool) -> bool:
+        seen: set[tuple] = set()
+        for items, counter in candidates:
+            key = tuple(items)
+            if key in seen:
+                continue
+            seen.add(key)
+            if self.is_valid(node, items, check_front):
+                if counter:
+                    self.counters[counter] += 1
+                self.commit(node, items)
+                return True
+            self.counters["rejected_candidates"] += 1
+        return False
+
+    def point_candidates(self, node: int, p: tuple[float, float], d: float) -> list[tuple[list[FanItem], str | None]]:
+        """Candidates for one proposed new point p: baseline merge, then the corrections."""
+        opts = self.options
+        a, b = self.prv[node], self.nxt[node]
+        loop_id = self.loop[node]
+        radius = opts.threshold_circle.radius_factor * d
+        exclude = (node, a, b)
+        near = self.nodes_near(p[0], p[1], radius, loop_id, exclude)
+        out: list[tuple[list[FanItem], str | None]] = []
+        if near:
+            out += [([q], "merged") for q in near]
+            points: list[tuple[float, float]] = []
+        elif opts.boundary_guard.enabled and corrections.too_close_to_front(self, node, p, d):
+            enlarged, points = corrections.boundary_guard(self, node, p, d, radius)
+            out += [([q], "boundary_guard_enlarged") for q in enlarged]
+            out += [([pb], "boundary_guard_bisection") for pb in points]
+            points = []
+        else:
+            if opts.threshold_circle.enabled:
+                out += [([q], "threshold_circle") for q in corrections.threshold_circle(self, node, p, radius)]
+            points = [p]
+        final: list[tuple[list[FanItem], str | None]] = []
+        if opts.overlap_check.enabled:
+            for items, counter in out:
+                if counter == "boundary_guard_bisection":
+                    pb = items[0]
+                    assert not isinstance(pb, int)
+                    final += [([q], "overlap_check") for q in corrections.overlap_check(self, node, pb)]
+                final.append((items, counter))
+            for pt in points:
+                final += [([q], "overlap_check") for q in corrections.overlap_check(self, node, pt)]
+                final.append(([pt], None))
+        else:
+            final = out + [([pt], None) for pt in points]
+        return final
+
+    def advance(self, node: int) -> bool:
+        """One front step at ``node``; False if nothing valid could be done there now."""
+        check = self.options.overlap_check.enabled
+        if self.loop_size[self.loop[node]] == 4:
+            return self._close_quad(node)
+        theta = self.angle(node)
+        if theta <= EAR_MAX_ANGLE:
+            if self._try(node, [([], None)], check):
+                return True
+            if check:
+                return self._try(node, [([q], "overlap_check") for q in corrections.ear_blockers(self, node)], check)
+            return False
+        d = self.step_length(node)
+        if theta > BISECTOR_MAX_ANGLE:
+            p1 = self.ray_point(node, 1.0 / 3.0, theta, d)
+            p2 = self.ray_point(node, 2.0 / 3.0, theta, d)
+            c1 = self.point_candidates(node, p1, d)
+            c2 = self.point_candidates(node, p2, d)
+            if c1 == [([p1], None)] and c2 == [([p2], None)] and self._try(node, [([p1, p2], None)], check):
+                return True
+        p = self.ray_point(node, 0.5, theta, d)
+        return self._try(node, self.point_candidates(node, p, d), check)
+
+    def _close_quad(self, node: int) -> bool:
+        """A loop of four: the two triangles on the better valid diagonal."""
+        a, b = self.prv[node], self.nxt[node]
+        c = self.nxt[b]
+        options: list[tuple[float, int, list[FanItem]]] = []
+        if self.is_valid(node, [c], True):  # diagonal node-c
+            options.append((self.fan_quality(node, [c]), node, [c]))
+        if self.is_valid(node, [], True):  # diagonal a-b, then the triangle a, b, c
+            options.append((min(self.fan_quality(node, []), min_angle(self.xy(a), self.xy(b), self.xy(c))), node, []))
+        if not options:
+            return False
+        options.sort(key=lambda o: -o[0])
+        _, at, items = options[0]
+        self.commit(at, items)
+        return True
+
+    def cut_best_ear(self) -> bool:
+        """Last resort when a whole pass committed nothing: the best valid ear anywhere stuck."""
+        pool = {n for n in self.deferred if self.alive[n]}
+        loops = {self.loop[n] for n in pool}
+        for candidates in (pool, {n for n in range(len(self.alive)) if self.alive[n] and self.loop[n] in loops}):
+            best: tuple[float, int] | None = None
+            for n in sorted(candidates):
+                if self.angle(n) < math.pi and self.is_valid(n, [], True):
+                    quality = self.fan_quality(n, [])
+                    if best is None or quality > best[0]:
+                        best = (quality, n)
+            if best is not None:
+                self.counters["ear_clip_closure"] += 1
+                self.commit(best[1], [])
+                return True
+        return False
+
+    def run(self, max_steps: int) -> str:
+        """Advance until every loop is closed. Returns an error message, or "" on success."""
+        steps = 0
+        while self.loop_size:
+            steps += 1
+            if steps > max_steps:
+                return f"the front did not close within {max_steps} steps"
+            if not self.heap:
+                if not self.deferred:
+                    return "the front has no node left to advance"  # pragma: no cover
+                if not self.cut_best_ear():
+                    return "the front is stuck: no valid triangle can be added"
+                self._requeue_deferred()
+                continue
+            _, node, stamp = heapq.heappop(self.heap)
+            if not self.alive[node] or stamp != self.stamp[node]:
+                continue
+            if self.advance(node):
+                self._requeue_deferred()
+            else:
+                self.counters["deferred"] += 1
+                self.deferred.add(node)
+        return ""
+
+    def _requeue_deferred(self) -> None:
+        for n in sorted(self.deferred):
+            if self.alive[n]:
+                self._push(n)
+        self.deferred.clear()
+
+    def outcome(self, error: str) -> FrontOutcome:
+        return FrontOutcome(
+            points=np.column_stack([self.px, self.py]).astype(np.float64),
+            triangles=np.asarray(self.triangles, dtype=np.int64).reshape(-1, 3),
+            counters=dict(self.counters),
+            error=error,
+        )
+
+
+def advance_front(rim: np.ndarray, target: float, options: FillOptions) -> FrontOutcome:
+    """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``."""
+    front = Front(np.asarray(rim, dtype=np.float64), float(target), options)
+    area = abs(0.5 * float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1])))
+    expected = area / (0.433 * target * target) + len(rim)
+    max_steps = int(options.max_steps_factor * expected) + 1000
+    error = front.run(max_steps)
+    return front.outcome(error)
+
+
+def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:
+    """Certificate that the 2D patch is an embedded disk bounded by the rim; "" if it is.
+
+    All triangles positively oriented, total area equal to the rim polygon's, every interior edge
+    shared by exactly two triangles and the border exactly the rim edges: together these rule out
+    overlaps (a covering of the polygon by positive triangles with that area has degree one).
+    """
+    if len(triangles) == 0:
+        return "no triangles"
+    p = points
+    t = triangles
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    rim = p[:n_rim]
+    poly2 = float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1]))
+    if np.any(area2 <= 0.0):
+        return f"{int(np.sum(area2 <= 0.0))} triangles are inverted or degenerate"
+    if abs(area2.sum() - poly2) > 1e-7 * abs(poly2):
+        return "triangles overlap (their area exceeds the hole's)"
+    he = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+    n = len(p)
+    key = he[:, 0] * n + he[:, 1]
+    if len(np.unique(key)) != len(key):
+        return "an edge is used twice in one direction"
+    rev = he[:, 1] * n + he[:, 0]
+    border = he[~np.isin(key, rev)]
+    rim_edges = np.stack([np.arange(n_rim), (np.arange(n_rim) + 1) % n_rim], axis=1)
+    if len(border) != n_rim or not np.array_equal(
+        np.sort(border[:, 0] * n + border[:, 1]), np.sort(rim_edges[:, 0] * n + rim_edges[:, 1])
+    ):
+        return "the patch border is not the rim"
+    return ""
