@@ -1,0 +1,405 @@
+"""The bmesh round trip: a Blender mesh object in, the patch faces written into it, a report out.
+
+:func:`fill_object` is the plain entry point the operator and batch scripts share; it works in
+Edit Mode (through the edit-mesh) and in Object Mode (through a temporary bmesh). The geometry is
+computed by ``core``; this module only reads arrays from the mesh, chooses which boundary loops
+to fill (selection, hidden geometry) and writes the result back, carrying materials, shading,
+UVs and colour attributes over to the new faces. Original elements are never modified, apart
+from their selection state.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+import bmesh
+import bpy
+import numpy as np
+
+from .. import core
+
+#: Boolean face attribute set on every face the fill adds.
+PATCH_ATTRIBUTE = "eafm_patch"
+
+
+class FillError(Exception):
+    """Something the user can fix (wrong object type, mesh changed underneath); the mesh is untouched."""
+
+
+@dataclass
+class MeshArrays:
+    """The mesh as plain arrays: positions, a triangulation of its faces, and per-element flags."""
+
+    vertices: np.ndarray  # (n, 3) float64
+    triangles: np.ndarray  # (t, 3) int64, vertex indices, winding of the source face
+    triangle_corners: np.ndarray  # (t, 3) int64, mesh loop (face corner) index of each triangle corner
+    triangle_face: np.ndarray  # (t,) int64, source face of each triangle
+    vertex_hidden: np.ndarray  # (n,) bool
+    vertex_selected: np.ndarray  # (n,) bool
+    edge_selected: np.ndarray  # (e,) bool
+    face_hidden: np.ndarray  # (f,) bool
+    face_selected: np.ndarray  # (f,) bool
+
+
+@dataclass
+class FillRun:
+    """What :func:`run_fill` did: the engine's result plus how the loops to fill were chosen."""
+
+    result: core.FillResult
+    loops_found: int = 0  # boundary loops of the mesh
+    loops_hidden: int = 0  # left alone because they touch hidden geometry
+    loops_unselected: int = 0  # left alone because the selection does not touch them
+    notes: list[str] = field(default_factory=list)
+
+
+def _foreach(seq: Any, attr: str, count: int, dtype: Any, width: int = 1) -> np.ndarray:
+    buf = np.empty(count * width, dtype=dtype)
+    if count:
+        seq.foreach_get(attr, buf)
+    return buf.reshape(count, width) if width > 1 else buf
+
+
+def mesh_of(obj: bpy.types.Object | None) -> bpy.types.Mesh:
+    """The mesh data of ``obj``; :class:`FillError` if it is not a mesh object."""
+    me = getattr(obj, "data", None)
+    if obj is None or not isinstance(me, bpy.types.Mesh):
+        raise FillError(f"{getattr(obj, 'name', 'nothing')!r} is not a mesh object")
+    return me
+
+
+def read_mesh(obj: bpy.types.Object) -> MeshArrays:
+    """Arrays of ``obj``'s mesh; in Edit Mode the edit-mesh is synced into the mesh first."""
+    me = mesh_of(obj)
+    if obj.mode == "EDIT":
+        obj.update_from_editmode()
+    n, e, f = len(me.vertices), len(me.edges), len(me.polygons)
+    tris = me.loop_triangles
+    t = len(tris)
+    return MeshArrays(
+        vertices=_foreach(me.vertices, "co", n, np.float32, 3).astype(np.float64),
+        triangles=_foreach(tris, "vertices", t, np.int32, 3).astype(np.int64),
+        triangle_corners=_foreach(tris, "loops", t, np.int32, 3).astype(np.int64),
+        triangle_face=_foreach(tris, "polygon_index", t, np.int32).astype(np.int64),
+        vertex_hidden=_foreach(me.vertices, "hide", n, bool),
+        vertex_selected=_foreach(me.vertices, "select", n, bool),
+        edge_selected=_foreach(me.edges, "select", e, bool),
+        face_hidden=_foreach(me.polygons, "hide", f, bool),
+        face_selected=_foreach(me.polygons, "select", f, bool),
+    )
+
+
+class HalfEdges:
+    """Look-up from a directed edge ``(a, b)`` of the triangulation to its triangle and corner."""
+
+    def __init__(self, mesh: MeshArrays) -> None:
+        tri = mesh.triangles
+        self.n = max(len(mesh.vertices), 1)
+        keys = (tri * self.n + np.roll(tri, -1, axis=1)).ravel()
+        order = np.argsort(keys, kind="stable")
+        self.keys = keys[order]
+        self.triangle = (order // 3).astype(np.int64)
+        self.corner = (order % 3).astype(np.int64)
+
+    def find(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Flat index (triangle * 3 + corner) of each half-edge ``a[i] -> b[i]``; -1 where absent."""
+        want = np.asarray(a, dtype=np.int64) * self.n + np.asarray(b, dtype=np.int64)
+        pos = np.searchsorted(self.keys, want)
+        pos = np.minimum(pos, len(self.keys) - 1)
+        found = self.keys[pos] == want if len(self.keys) else np.zeros(len(want), dtype=bool)
+        return np.where(found, self.triangle[pos] * 3 + self.corner[pos], -1)
+
+
+def rim_halfedges(loop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The boundary half-edges ``(loop[i], loop[i + 1])`` of one loop."""
+    return loop, np.roll(loop, -1)
+
+
+def choose_loops(mesh: MeshArrays, *, selection_only: bool) -> tuple[list[np.ndarray], FillRun]:
+    """Boundary loops to hand to the engine, and the counts of those left alone (and why).
+
+    Loops touching hidden vertices or hidden faces are never filled. With ``selection_only`` and
+    at least one visible vertex selected, only loops with a selected rim vertex are filled.
+    """
+    empty = _empty_result()
+    run = FillRun(result=empty)
+    if len(mesh.triangles) == 0:
+        return [], run
+    loops = core.trace_loops(mesh.triangles)
+    run.loops_found = len(loops)
+    halfedges = HalfEdges(mesh)
+    visible: list[np.ndarray] = []
+    for loop in loops:
+        a, b = rim_halfedges(loop)
+        flat = halfedges.find(a, b)
+        faces = mesh.triangle_face[flat[flat >= 0] // 3]
+        if mesh.vertex_hidden[loop].any() or mesh.face_hidden[faces].any():
+            run.loops_hidden += 1
+        else:
+            visible.append(loop)
+    chosen = visible
+    if selection_only:
+        selected = mesh.vertex_selected & ~mesh.vertex_hidden
+        if selected.any():
+            chosen = [loop for loop in visible if selected[loop].any()]
+            run.loops_unselected = len(visible) - len(chosen)
+    return chosen, run
+
+
+def _empty_result() -> core.FillResult:
+    return core.FillResult(
+        vertices=np.zeros((0, 3)),
+        triangles=np.zeros((0, 3), dtype=np.int64),
+        triangle_hole=np.zeros(0, dtype=np.int64),
+        vertex_hole=np.zeros(0, dtype=np.int64),
+        holes=[],
+    )
+
+
+@dataclass
+class _Channel:
+    """One interpolated per-vertex value on the rim: a UV map or a colour attribute."""
+
+    layer: Any  # the bmesh layer
+    on_corners: bool  # corner (loop) domain: the rim face's corner value; else the vertex value
+    width: int  # 2 for UVs, 4 for colours
+    is_uv: bool
+    offset: int = 0  # columns [offset, offset + width) of the stacked value matrix
+
+
+def _channels(bm: bmesh.types.BMesh) -> list[_Channel]:
+    chans: list[_Channel] = []
+    for layer in bm.loops.layers.uv.values():
+        chans.append(_Channel(layer, True, 2, True))
+    for coll in (bm.loops.layers.float_color, bm.loops.layers.color):
+        for layer in coll.values():
+            chans.append(_Channel(layer, True, 4, False))
+    for coll in (bm.verts.layers.float_color, bm.verts.layers.color):
+        for layer in coll.values():
+            chans.append(_Channel(layer, False, 4, False))
+    offset = 0
+    for chan in chans:
+        chan.offset = offset
+        offset += chan.width
+    return chans
+
+
+def _read_value(chan: _Channel, elem: Any) -> tuple[float, ...]:
+    value = elem[chan.layer]
+    return tuple(value.uv) if chan.is_uv else tuple(value)
+
+
+def _write_value(chan: _Channel, elem: Any, value: Any) -> None:
+    if chan.is_uv:
+        elem[chan.layer].uv = value
+    else:
+        elem[chan.layer] = value
+
+
+def _mode(values: list[Any], default: Any) -> Any:
+    return Counter(values).most_common(1)[0][0] if values else default
+
+
+def _fail_hole(hole: core.HoleReport, reason: str) -> None:
+    hole.status = core.FAILED
+    hole.reason = reason
+    hole.new_vertices = 0
+    hole.triangles = 0
+    hole.min_angle_deg = hole.mean_skewness = hole.max_skewness = hole.skewed_share = None
+
+
+def write_result(
+    obj: bpy.types.Object, mesh: MeshArrays, result: core.FillResult, loops: list[np.ndarray]
+) -> None:
+    """Add the patch of ``result`` to ``obj``'s mesh through bmesh; original elements stay as they are.
+
+    Selection afterwards: the new faces, plus the rim edges of every loop that was skipped or
+    failed. A hole whose patch cannot be added (a triangle that already exists) is reported as
+    failed and none of its faces are added.
+    """
+    me = mesh_of(obj)
+    edit = obj.mode == "EDIT"
+    bm = bmesh.from_edit_mesh(me) if edit else bmesh.new()
+    try:
+        if not edit:
+            bm.from_mesh(me)
+        _write_bmesh(bm, mesh, result, loops)
+        if edit:
+            bmesh.update_edit_mesh(me, loop_triangles=True, destructive=True)
+        else:
+            bm.to_mesh(me)
+            me.update()
+    finally:
+        if not edit:
+            bm.free()
+
+
+def _write_bmesh(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResult, loops: list[np.ndarray]) -> None:
+    n = len(mesh.vertices)
+    for seq in (bm.verts, bm.edges, bm.faces):
+        seq.ensure_lookup_table()
+    if len(bm.verts) != n or len(bm.faces) != len(mesh.face_hidden):
+        raise FillError("the mesh changed while it was being read; run the fill again")
+    k = len(result.vertices)
+    tris = np.asarray(result.triangles, dtype=np.int64).reshape(-1, 3)
+    if len(tris) and (tris.min() < 0 or tris.max() >= n + k):
+        raise ValueError("core returned triangles with vertex indices out of range")
+    tri_hole = np.asarray(result.triangle_hole, dtype=np.int64)
+    vert_hole = np.asarray(result.vertex_hole, dtype=np.int64)
+    halfedges = HalfEdges(mesh)
+
+    # Per hole: the rim faces' corners (for UVs and colours) and their material and shading.
+    old_ids = np.unique(np.concatenate([tris[tris < n], *loops])) if loops else tris[tris < n]
+    old = {int(i): bm.verts[int(i)] for i in old_ids}
+    chans = _channels(bm)
+    width = sum(c.width for c in chans)
+    values = np.zeros((n, width))
+    hole_material: dict[int, int] = {}
+    hole_smooth: dict[int, bool] = {}
+    for hole in result.holes:
+        loop = np.asarray(hole.loop, dtype=np.int64)
+        if len(loop) == 0:
+            continue
+        flat = halfedges.find(*rim_halfedges(loop))
+        faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat[flat >= 0] // 3]]
+        hole_material[hole.index] = _mode([f.material_index for f in faces], 0)
+        hole_smooth[hole.index] = _mode([f.smooth for f in faces], False)
+        for vid, face in zip(loop[flat >= 0].tolist(), faces, strict=True):
+            rim_vert = old[vid]
+            corner = next((lp for lp in face.loops if lp.vert == rim_vert), None)
+            if corner is None:  # pragma: no cover - the triangulation and the faces disagree
+                raise FillError("a rim face does not contain its rim vertex; the mesh may be corrupt")
+            for chan in chans:
+                elem = corner if chan.on_corners else corner.vert
+                values[vid, chan.offset : chan.offset + chan.width] = _read_value(chan, elem)
+
+    # A triangle over old vertices only may already exist (a 3-edge hole with a duplicate face):
+    # fail that hole instead of corrupting the mesh.
+    for t in np.flatnonzero((tris < n).all(axis=1)).tolist():
+        h = int(tri_hole[t])
+        if result.holes[h].status == core.FILLED and bm.faces.get([old[int(i)] for i in tris[t]]) is not None:
+            _fail_hole(result.holes[h], "the closing triangle already exists as a face")
+    keep_hole = np.array([h.status == core.FILLED for h in result.holes], dtype=bool)
+    keep_tri = keep_hole[tri_hole] if len(tri_hole) else np.zeros(0, dtype=bool)
+    keep_vert = keep_hole[vert_hole] if len(vert_hole) else np.zeros(0, dtype=bool)
+
+    new_values = (
+        core.interpolate_new_values(mesh.vertices, mesh.triangles, result, values)
+        if width and k
+        else np.zeros((k, width))
+    )
+
+    # Selection: clear what is selected now (only those elements, not a sweep over the mesh).
+    for seq, flags in ((bm.faces, mesh.face_selected), (bm.edges, mesh.edge_selected),
+                       (bm.verts, mesh.vertex_selected)):
+        for i in np.flatnonzero(flags).tolist():
+            seq[i].select = False
+
+    new_verts: dict[int, Any] = {}
+    for i in np.flatnonzero(keep_vert).tolist():
+        new_verts[n + i] = bm.verts.new(result.vertices[i].tolist())
+
+    def vert(i: int) -> Any:
+        return old[i] if i < n else new_verts[i]
+
+    patch_layer = bm.faces.layers.bool.get(PATCH_ATTRIBUTE)
+    if patch_layer is None:
+        patch_layer = bm.faces.layers.bool.new(PATCH_ATTRIBUTE)
+    for t in np.flatnonzero(keep_tri).tolist():
+        ids = [int(i) for i in tris[t]]
+        face = bm.faces.new([vert(i) for i in ids])
+        h = int(tri_hole[t])
+        face.material_index = hole_material.get(h, 0)
+        face.smooth = hole_smooth.get(h, False)
+        face[patch_layer] = True
+        for corner, vid in zip(face.loops, ids, strict=True):
+            for chan in chans:
+                if vid < n:
+                    value = values[vid, chan.offset : chan.offset + chan.width]
+                else:
+                    value = new_values[vid - n, chan.offset : chan.offset + chan.width]
+                if chan.on_corners:
+                    _write_value(chan, corner, value.tolist())
+                elif vid >= n:
+                    _write_value(chan, corner.vert, value.tolist())
+        face.select_set(True)
+
+    for hole in result.holes:
+        if hole.status == core.FILLED:
+            continue
+        rim = [int(i) for i in hole.loop]
+        for a, b in zip(rim, rim[1:] + rim[:1], strict=True):
+            edge = bm.edges.get([old[a], old[b]]) if a in old and b in old else None
+            if edge is not None:
+                edge.select_set(True)
+    bm.normal_update()
+
+
+def run_fill(
+    obj: bpy.types.Object,
+    options: core.FillOptions | None = None,
+    *,
+    selection_only: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> FillRun:
+    """Fill the holes of mesh object ``obj`` (see :func:`fill_object`) and say how loops were chosen."""
+    mesh_of(obj)
+    if obj.mode not in {"EDIT", "OBJECT"}:
+        raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
+    mesh = read_mesh(obj)
+    loops, run = choose_loops(mesh, selection_only=selection_only)
+    if not loops:
+        return run
+    # core's annotation says Sequence[Sequence[int]]; it takes int arrays as they are.
+    result = core.fill_holes(
+        mesh.vertices, mesh.triangles, loops=cast("list[Sequence[int]]", loops), options=options, progress=progress
+    )
+    write_result(obj, mesh, result, loops)
+    run.result = result
+    return run
+
+
+def fill_object(
+    obj: bpy.types.Object,
+    options: core.FillOptions | None = None,
+    *,
+    selection_only: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> core.FillResult:
+    """Fill the holes of mesh object ``obj`` in place and return the engine's per-hole report.
+
+    Works in Edit Mode and Object Mode. Loops touching hidden geometry are left alone. With
+    ``selection_only``, only holes with a selected rim vertex are filled (every hole when nothing
+    is selected). Outer borders of open sheets follow ``options.fill_outer_border``. New faces get
+    the material and smooth flag of the faces around the hole, interpolated UVs and colours, and
+    the boolean face attribute ``eafm_patch``; they end up selected, together with the rims of the
+    loops that were skipped or failed. Raises :class:`FillError` for an unusable object.
+    """
+    return run_fill(obj, options, selection_only=selection_only, progress=progress).result
+
+
+def summarize(results: list[core.FillResult]) -> str:
+    """One report line over several objects' results (as ``FillResult.summary`` for one)."""
+    if len(results) == 1:
+        return results[0].summary()
+    merged = core.FillResult(
+        vertices=np.zeros((0, 3)),
+        triangles=np.zeros((0, 3), dtype=np.int64),
+        triangle_hole=np.zeros(0, dtype=np.int64),
+        vertex_hole=np.zeros(0, dtype=np.int64),
+        holes=[h for r in results for h in r.holes],
+        seconds=sum(r.seconds for r in results),
+    )
+    return merged.summary()
+
+
+def nothing_to_fill_message(runs: list[FillRun]) -> str:
+    """Why no loop was handed to the engine (for a WARNING report)."""
+    found = sum(r.loops_found for r in runs)
+    if found == 0:
+        return "no holes found (the mesh has no open boundary)"
+    if sum(r.loops_unselected for r in runs):
+        return "no hole touches the selection (select a rim edge, or deselect all to fill every hole)"
+    return f"no holes found: all {found} boundary loops touch hidden geometry"

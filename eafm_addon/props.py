@@ -1,0 +1,213 @@
+"""The tool's settings: one set of properties shared by the scene settings and the operator.
+
+``FillSettings`` declares every option once. The scene's ``PropertyGroup`` (saved with the .blend
+file, shown in the sidebar) and the operator (shown in the Adjust Last Operation panel) both
+inherit it, and :func:`to_options` turns either into ``core.FillOptions``.
+"""
+
+from typing import Any
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from .. import core
+
+_FAIRING_ITEMS = [
+    ("none", "None", "Keep the patch as the front built it, lifted onto the hole's frame"),
+    ("harmonic", "Harmonic", "Membrane fairing: the patch spans the rim like a soap film (flattens)"),
+    (
+        "biharmonic",
+        "Bi-harmonic",
+        "Thin-plate fairing: the patch continues the curvature of the surrounding surface",
+    ),
+]
+_WEIGHT_ITEMS = [
+    ("cotangent", "Cotangent", "Geometric weights (clamped at zero); keep the shape of flat regions"),
+    ("uniform", "Uniform", "Graph Laplacian; also evens out the triangle sizes"),
+]
+_EDGE_LENGTH_ITEMS = [
+    ("AUTO", "From Rim", "Use each hole's mean rim edge length, so the patch is as dense as its surroundings"),
+    ("ABSOLUTE", "Absolute", "Use the same edge length, in object units, for every hole"),
+]
+
+
+class FillSettings:
+    """Mixin: the options of one fill, as Blender properties (names match the panels and redo panel)."""
+
+    edge_length_mode: EnumProperty(  # type: ignore[valid-type]
+        name="Edge Length",
+        description="How the target edge length of the patch is chosen",
+        items=_EDGE_LENGTH_ITEMS,
+        default="AUTO",
+    )
+    target_edge_length: FloatProperty(  # type: ignore[valid-type]
+        name="Length",
+        description="Target edge length of the patch, in object units (used when Edge Length is Absolute)",
+        default=0.1,
+        min=1e-6,
+        soft_max=10.0,
+        subtype="DISTANCE",
+        unit="LENGTH",
+        precision=4,
+    )
+    edge_length_scale: FloatProperty(  # type: ignore[valid-type]
+        name="Density Scale",
+        description="Factor on the target edge length: below 1 gives a denser patch, above 1 a coarser one",
+        default=1.0,
+        min=0.05,
+        max=20.0,
+        soft_min=0.25,
+        soft_max=4.0,
+    )
+    fairing: EnumProperty(  # type: ignore[valid-type]
+        name="Fairing",
+        description="How the new vertices are smoothed into the surrounding surface",
+        items=_FAIRING_ITEMS,
+        default="biharmonic",
+    )
+    fairing_weights: EnumProperty(  # type: ignore[valid-type]
+        name="Weights",
+        description="Laplacian weights used by the fairing",
+        items=_WEIGHT_ITEMS,
+        default="cotangent",
+    )
+    max_hole_edges: IntProperty(  # type: ignore[valid-type]
+        name="Max Hole Edges",
+        description="Holes with more rim edges than this are skipped (0: no limit)",
+        default=0,
+        min=0,
+        soft_max=10000,
+    )
+    skip_outer_border: BoolProperty(  # type: ignore[valid-type]
+        name="Skip Outer Border",
+        description=(
+            "Leave the outer border of an open sheet (a terrain, a single-sided scan) open; "
+            "only real holes are filled"
+        ),
+        default=True,
+    )
+
+    threshold_circle: BoolProperty(  # type: ignore[valid-type]
+        name="Threshold Circle",
+        description=(
+            "Correction 1: when a new point would crowd a nearby part of the front, use that "
+            "segment's nearest valid endpoint instead"
+        ),
+        default=True,
+    )
+    threshold_radius_factor: FloatProperty(  # type: ignore[valid-type]
+        name="Radius",
+        description=(
+            "Radius of the threshold circle around a proposed point, as a multiple of the target "
+            "edge length; larger values merge with the front sooner"
+        ),
+        default=0.6,
+        min=0.01,
+        soft_min=0.2,
+        soft_max=1.5,
+    )
+    overlap_check: BoolProperty(  # type: ignore[valid-type]
+        name="Overlap Check",
+        description=(
+            "Correction 2: search the circle through the starting points and the proposed point "
+            "for other front points and connect to the nearest one, so new triangles never overlap; "
+            "also tests every candidate triangle against the front"
+        ),
+        default=True,
+    )
+    boundary_guard: BoolProperty(  # type: ignore[valid-type]
+        name="Boundary Guard",
+        description=(
+            "Correction 3: a proposed point too close to another part of the front would make a "
+            "skinny triangle; connect to a front point in an enlarged circle or move the point back"
+        ),
+        default=True,
+    )
+    guard_distance_factor: FloatProperty(  # type: ignore[valid-type]
+        name="Distance",
+        description=(
+            "A proposed point nearer than this multiple of the target edge length to a front edge "
+            "that is not its own triggers the guard"
+        ),
+        default=0.35,
+        min=0.001,
+        soft_min=0.05,
+        soft_max=1.0,
+    )
+    guard_enlarge_factor: FloatProperty(  # type: ignore[valid-type]
+        name="Enlarge",
+        description="Factor on the threshold radius when the guard looks for a front point to connect to",
+        default=1.6,
+        min=1.0,
+        soft_max=4.0,
+    )
+    guard_max_bisections: IntProperty(  # type: ignore[valid-type]
+        name="Max Bisections",
+        description="How many times the guard may halve the step towards the proposed point",
+        default=3,
+        min=0,
+        max=16,
+    )
+
+
+#: Names of the options in ``FillSettings`` (copied between the scene settings and the operator).
+SETTING_NAMES: tuple[str, ...] = tuple(FillSettings.__annotations__)
+
+
+def to_options(settings: Any) -> core.FillOptions:
+    """``core.FillOptions`` from anything carrying the ``FillSettings`` properties."""
+    s = settings
+    return core.FillOptions(
+        target_edge_length=float(s.target_edge_length) if s.edge_length_mode == "ABSOLUTE" else 0.0,
+        edge_length_scale=float(s.edge_length_scale),
+        fairing=str(s.fairing),
+        fairing_weights=str(s.fairing_weights),
+        max_hole_edges=int(s.max_hole_edges),
+        fill_outer_border=not s.skip_outer_border,
+        threshold_circle=core.ThresholdCircle(
+            enabled=bool(s.threshold_circle), radius_factor=float(s.threshold_radius_factor)
+        ),
+        overlap_check=core.OverlapCheck(enabled=bool(s.overlap_check)),
+        boundary_guard=core.BoundaryGuard(
+            enabled=bool(s.boundary_guard),
+            distance_factor=float(s.guard_distance_factor),
+            enlarge_factor=float(s.guard_enlarge_factor),
+            max_bisections=int(s.guard_max_bisections),
+        ),
+    )
+
+
+def copy_settings(source: Any, target: Any, *, skip_set: bool = False) -> None:
+    """Copy every option from ``source`` to ``target``; with ``skip_set``, keep ones the caller set."""
+    for name in SETTING_NAMES:
+        if skip_set and target.properties.is_property_set(name):
+            continue
+        setattr(target, name, getattr(source, name))
+
+
+def scene_settings(context: bpy.types.Context) -> Any:
+    """The scene's ``EAFM_PG_settings``."""
+    scene = context.scene
+    if scene is None:
+        raise RuntimeError("no scene in this context")
+    return scene.eafm_hole_fill  # type: ignore[attr-defined]
+
+
+class EAFM_PG_settings(FillSettings, bpy.types.PropertyGroup):
+    """Per-scene settings of EAFM Hole Fill (saved with the .blend file)."""
+
+    last_summary: StringProperty(  # type: ignore[valid-type]
+        name="Last Run",
+        description="Summary of the last fill in this scene",
+        default="",
+    )
+
+
+def register() -> None:
+    bpy.utils.register_class(EAFM_PG_settings)
+    bpy.types.Scene.eafm_hole_fill = PointerProperty(type=EAFM_PG_settings)  # type: ignore[attr-defined]
+
+
+def unregister() -> None:
+    del bpy.types.Scene.eafm_hole_fill  # type: ignore[attr-defined]
+    bpy.utils.unregister_class(EAFM_PG_settings)
