@@ -153,6 +153,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="Laplacian weights of the fairing (default %(default)s)",
     )
     g.add_argument(
+        "--relax-iterations",
+        metavar="N",
+        type=int,
+        default=d.relax_iterations,
+        help="rounds of tangential relaxation after fairing, evening out the triangles; 0 = off "
+        "(default %(default)s)",
+    )
+    g.add_argument(
+        "--snap-min-angle",
+        metavar="DEG",
+        type=float,
+        default=d.snap_min_angle_deg,
+        help="a correction may connect to an existing front point only if every new triangle keeps "
+        "its angles above DEG degrees (default %(default)s)",
+    )
+    g.add_argument(
         "--max-hole-edges",
         metavar="N",
         type=int,
@@ -233,6 +249,8 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         edge_length_scale=args.edge_length_scale,
         fairing=args.fairing,
         fairing_weights=args.fairing_weights,
+        relax_iterations=args.relax_iterations,
+        snap_min_angle_deg=args.snap_min_angle,
         max_hole_edges=args.max_hole_edges,
         fill_outer_border=args.fill_outer_border,
         threshold_circle=core.ThresholdCircle(
@@ -255,6 +273,8 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--edge-length-scale", repr(args.edge_length_scale),
         "--fairing", args.fairing,
         "--fairing-weights", args.fairing_weights,
+        "--relax-iterations", str(args.relax_iterations),
+        "--snap-min-angle", repr(args.snap_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),
         "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",
         "--threshold-circle" if args.threshold_circle else "--no-threshold-circle",
@@ -420,7 +440,8 @@ def save(objects: Sequence[Any], dst: Path) -> None:
                 export_selected_objects=True,
                 export_uv=True,
                 export_normals=True,
-                export_materials=True,
+                # A material file only when there are materials to put in it.
+                export_materials=any(slot.material for obj in objects for slot in obj.material_slots),
                 path_mode="RELATIVE",
             )
         elif ext == ".ply":
@@ -763,6 +784,8 @@ def _run_as_script() -> int:
     """
     import importlib
     import types
+
+    import bpy  # noqa: F401  (first: the add-on's modules import bmesh, which needs bpy loaded)
 
     if SCRIPT_PACKAGE not in sys.modules:
         package = types.ModuleType(SCRIPT_PACKAGE, "The EAFM Hole Fill repository, loaded by batch.py")

@@ -1,0 +1,628 @@
+"""eafm_addon/batch.py as pipelines use it: a subprocess with real Blender (the bpy module).
+
+Each test starts the script the way a user does and checks the files it writes with small
+independent readers (below), never with Blender itself.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import struct
+import subprocess
+import sys
+from collections import Counter
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import core
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "eafm_addon" / "batch.py"
+DATA = ROOT / "tests" / "data"
+BUNNY = DATA / "bunny10k_textured.obj"
+ELEPHANT = DATA / "elephant-with-holes.obj"
+
+EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INCOMPLETE = 0, 1, 2, 3
+
+HOLE_FIELDS = {
+    "index", "status", "reason", "boundary_edges", "new_vertices", "triangles", "frame", "corrections",
+    "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "seconds",
+}  # fmt: skip
+TOTAL_FIELDS = {
+    "holes", "filled", "skipped", "skipped_outer_border", "failed", "new_vertices", "triangles",
+    "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "seconds",
+}  # fmt: skip
+
+pytestmark = pytest.mark.blender
+
+
+def run_batch(*args: object, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """Start the script as a user would: ``python eafm_addon/batch.py ...``."""
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)  # the script must find the project on its own
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        env=env,
+        timeout=300,
+        check=False,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Small mesh readers and writers (independent of Blender)
+
+
+def read_obj(path: Path) -> tuple[np.ndarray, list[tuple[int, ...]], list[bool], list[str]]:
+    """Positions, faces (0-based position indices), whether each face has UV indices, mtllib names."""
+    verts: list[list[float]] = []
+    faces: list[tuple[int, ...]] = []
+    has_uv: list[bool] = []
+    mtllibs: list[str] = []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if not parts:
+            continue
+        if parts[0] == "v":
+            verts.append([float(x) for x in parts[1:4]])
+        elif parts[0] == "f":
+            corners = [c.split("/") for c in parts[1:]]
+            idx = [int(c[0]) for c in corners]
+            faces.append(tuple(i - 1 if i > 0 else len(verts) + i for i in idx))
+            has_uv.append(all(len(c) > 1 and c[1] != "" for c in corners))
+        elif parts[0] == "mtllib":
+            mtllibs.append(line.split(None, 1)[1])
+    return np.array(verts, dtype=np.float64), faces, has_uv, mtllibs
+
+
+PLY_TYPES = {
+    "char": "b", "int8": "b", "uchar": "B", "uint8": "B", "short": "h", "int16": "h",
+    "ushort": "H", "uint16": "H", "int": "i", "int32": "i", "uint": "I", "uint32": "I",
+    "float": "f", "float32": "f", "double": "d", "float64": "d",
+}  # fmt: skip
+
+
+def read_ply(path: Path) -> tuple[np.ndarray, list[tuple[int, ...]], list[str]]:
+    """Positions, faces and vertex property names of an ASCII or binary little-endian PLY."""
+    data = path.read_bytes()
+    end = data.index(b"end_header") + len(b"end_header")
+    end = data.index(b"\n", end) + 1
+    header = data[:end].decode("ascii").splitlines()
+    fmt = next(line.split()[1] for line in header if line.startswith("format"))
+    elements: list[tuple[str, int, list[list[str]]]] = []
+    for line in header:
+        parts = line.split()
+        if parts[:1] == ["element"]:
+            elements.append((parts[1], int(parts[2]), []))
+        elif parts[:1] == ["property"]:
+            elements[-1][2].append(parts[1:])
+    body = data[end:]
+    values: dict[str, list[list[float]]] = {}
+    if fmt == "ascii":
+        tokens = iter(body.split())
+        for name, count, props in elements:
+            rows = []
+            for _ in range(count):
+                row: list[float] = []
+                for prop in props:
+                    if prop[0] == "list":
+                        row += [int(next(tokens)) for _ in range(int(next(tokens)))]
+                    else:
+                        row.append(float(next(tokens)))
+                rows.append(row)
+            values[name] = rows
+    else:
+        assert fmt == "binary_little_endian", fmt
+        pos = 0
+        for name, count, props in elements:
+            rows = []
+            for _ in range(count):
+                row = []
+                for prop in props:
+                    if prop[0] == "list":
+                        (n,) = struct.unpack_from("<" + PLY_TYPES[prop[1]], body, pos)
+                        pos += struct.calcsize(PLY_TYPES[prop[1]])
+                        code = "<" + PLY_TYPES[prop[2]] * n
+                        row += list(struct.unpack_from(code, body, pos))
+                        pos += struct.calcsize(code)
+                    else:
+                        code = "<" + PLY_TYPES[prop[0]]
+                        row.append(struct.unpack_from(code, body, pos)[0])
+                        pos += struct.calcsize(code)
+                rows.append(row)
+            values[name] = rows
+    vprops = [p[-1] for p in elements[0][2]]
+    xyz = [vprops.index(c) for c in "xyz"]
+    verts = np.array(values["vertex"], dtype=np.float64)[:, xyz]
+    faces = [tuple(int(i) for i in row) for row in values["face"]]
+    return verts, faces, vprops
+
+
+def write_obj(path: Path, verts: np.ndarray, faces: list[tuple[int, ...]]) -> None:
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in verts.tolist()]
+    lines += ["f " + " ".join(str(i + 1) for i in f) for f in faces]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def write_ply_ascii(path: Path, verts: np.ndarray, faces: list[tuple[int, ...]]) -> None:
+    head = [
+        "ply", "format ascii 1.0", f"element vertex {len(verts)}", "property float x",
+        "property float y", "property float z", f"element face {len(faces)}",
+        "property list uchar int vertex_indices", "end_header",
+    ]  # fmt: skip
+    body = [f"{x!r} {y!r} {z!r}" for x, y, z in verts.tolist()]
+    body += [f"{len(f)} " + " ".join(map(str, f)) for f in faces]
+    path.write_text("\n".join(head + body) + "\n")
+
+
+def used_only(verts: np.ndarray, faces: list[tuple[int, ...]]) -> tuple[np.ndarray, list[tuple[int, ...]]]:
+    """Drop vertices no face uses (importers differ on keeping them)."""
+    used = sorted({i for f in faces for i in f})
+    new = {old: k for k, old in enumerate(used)}
+    return verts[used], [tuple(new[i] for i in f) for f in faces]
+
+
+def canonical(face: tuple[int, ...]) -> tuple[int, ...]:
+    """The face's cycle started at its smallest index (orientation kept)."""
+    k = face.index(min(face))
+    return face[k:] + face[:k]
+
+
+def boundary_edge_count(faces: list[tuple[int, ...]]) -> int:
+    uses = Counter(tuple(sorted((f[i], f[(i + 1) % len(f)]))) for f in faces for i in range(len(f)))
+    return sum(1 for n in uses.values() if n == 1)
+
+
+def min_angle_deg(verts: np.ndarray, faces: list[tuple[int, ...]]) -> float:
+    tri = verts[np.array(faces)]
+    smallest = math.inf
+    for k in range(3):
+        a, b, c = tri[:, k], tri[:, (k + 1) % 3], tri[:, (k + 2) % 3]
+        u, v = b - a, c - a
+        cos = np.einsum("ij,ij->i", u, v) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        smallest = min(smallest, float(np.degrees(np.arccos(np.clip(cos, -1, 1))).min()))
+    return smallest
+
+
+def octahedron_with_hole() -> tuple[np.ndarray, list[tuple[int, ...]]]:
+    """A closed octahedron minus one face: one 3-edge hole."""
+    v = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+    f = [(0, 2, 4), (2, 1, 4), (1, 3, 4), (3, 0, 4), (2, 0, 5), (1, 2, 5), (3, 1, 5)]  # (0, 3, 5) missing
+    return v, f
+
+
+def grid_with_hole(n: int = 4) -> tuple[np.ndarray, list[tuple[int, ...]]]:
+    """An open n x n grid sheet (outer border of 4(n-1) edges) with the centre cell removed (4 edges)."""
+    v = np.array([[x, y, 0.0] for y in range(n) for x in range(n)])
+    faces: list[tuple[int, ...]] = []
+    centre = (n - 1) // 2
+    for y in range(n - 1):
+        for x in range(n - 1):
+            if (x, y) == (centre, centre):
+                continue
+            a, b, c, d = y * n + x, y * n + x + 1, (y + 1) * n + x + 1, (y + 1) * n + x
+            faces += [(a, b, c), (a, c, d)]
+    return v, faces
+
+
+def report_holes(report: dict) -> list[dict]:
+    return [h for f in report["files"] for o in f["objects"] for h in o["holes"]]
+
+
+def assert_originals_kept(
+    v_in: np.ndarray, f_in: list[tuple[int, ...]], v_out: np.ndarray, f_out: list[tuple[int, ...]]
+) -> None:
+    """Every input vertex at its index and position, every input face (same winding) in the output."""
+    assert len(v_out) >= len(v_in)
+    np.testing.assert_allclose(v_out[: len(v_in)], v_in, atol=1e-4)
+    missing = {canonical(f) for f in f_in} - {canonical(f) for f in f_out}
+    assert not missing, f"{len(missing)} original faces missing, e.g. {sorted(missing)[:3]}"
+
+
+def assert_report_matches_mesh(
+    report: dict,
+    v_in: np.ndarray,
+    f_in: list[tuple[int, ...]],
+    v_out: np.ndarray,
+    f_out: list[tuple[int, ...]],
+) -> None:
+    holes = report_holes(report)
+    t = report["totals"]
+    assert set(t) >= TOTAL_FIELDS
+    assert all(set(h) == HOLE_FIELDS for h in holes)
+    assert t["holes"] == len(holes) and t["filled"] == sum(h["status"] == "filled" for h in holes)
+    assert len(v_out) - len(v_in) == t["new_vertices"] == sum(h["new_vertices"] for h in holes)
+    assert len(f_out) - len(f_in) == t["triangles"] == sum(h["triangles"] for h in holes)
+    # Each loop is one hole of the report; the loops not filled are exactly the rims still open.
+    assert boundary_edge_count(f_in) == sum(h["boundary_edges"] for h in holes)
+    open_edges = sum(h["boundary_edges"] for h in holes if h["status"] != "filled")
+    assert boundary_edge_count(f_out) == open_edges
+    if t["triangles"]:
+        assert all(len(f) == 3 for f in f_out[len(f_in) :])
+        assert min_angle_deg(v_out, f_out[len(f_in) :]) == pytest.approx(t["min_angle_deg"], abs=0.1)
+    fine = all(h["status"] == "filled" or "outer border" in h["reason"] for h in holes)
+    assert report["exit_status"] == (EXIT_OK if fine else EXIT_INCOMPLETE)
+
+
+# --------------------------------------------------------------------------------------------
+# Round trips
+
+
+def test_obj_round_trip_fills_the_bunny_and_keeps_every_original_vertex_face_and_uv(tmp_path: Path) -> None:
+    src = tmp_path / "in"
+    shutil.copytree(DATA, src, ignore=shutil.ignore_patterns("*.obj", "LICENSE*", "COPYRIGHT*"))
+    shutil.copy(BUNNY, src)
+    out, rep = tmp_path / "out" / "bunny_filled.obj", tmp_path / "report.json"
+
+    proc = run_batch(src / BUNNY.name, out, "--report", rep)
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    summary = proc.stdout.strip().splitlines()
+    assert len(summary) == 1 and "5 holes: 5 filled" in summary[0], proc.stdout
+    v_in, f_in, uv_in, _ = read_obj(BUNNY)
+    v_out, f_out, uv_out, mtllibs = read_obj(out)
+    assert_originals_kept(v_in, f_in, v_out, f_out)
+    assert all(uv_in) and all(uv_out), "every face, new ones included, keeps UV coordinates"
+    report = json.loads(rep.read_text())
+    assert_report_matches_mesh(report, v_in, f_in, v_out, f_out)
+    assert report["totals"]["filled"] == 5 and boundary_edge_count(f_out) == 0
+    assert report["files"][0]["output"] == str(out) and report["files"][0]["status"] == "filled"
+    # The material file is renamed with the OBJ, and its texture path resolves from OUT's folder.
+    assert mtllibs == ["bunny_filled.mtl"]
+    mtl = (out.parent / "bunny_filled.mtl").read_text()
+    texture = next(line.split(None, 1)[1] for line in mtl.splitlines() if line.startswith("map_Kd"))
+    assert (out.parent / texture).resolve() == (src / "TextureDouble_A.png").resolve()
+    assert sorted(p.name for p in out.parent.iterdir()) == ["bunny_filled.mtl", "bunny_filled.obj"]
+
+
+def test_ply_round_trip_keeps_every_original_vertex_and_face(tmp_path: Path) -> None:
+    v_obj, f_obj, _, _ = read_obj(ELEPHANT)
+    v_in, f_in = used_only(v_obj, f_obj)
+    src, out, rep = tmp_path / "elephant.ply", tmp_path / "elephant_filled.ply", tmp_path / "r.json"
+    write_ply_ascii(src, v_in, f_in)
+
+    proc = run_batch(src, out, "--report", rep, "--quiet")
+
+    report = json.loads(rep.read_text())
+    assert proc.returncode == report["exit_status"], proc.stderr
+    v_out, f_out, props = read_ply(out)
+    assert props[:3] == ["x", "y", "z"]
+    assert_originals_kept(v_in, f_in, v_out, f_out)
+    assert_report_matches_mesh(report, v_in, f_in, v_out, f_out)
+    assert report["totals"]["filled"] > 0
+
+
+def test_stl_round_trip_fills_the_hole(tmp_path: Path) -> None:
+    v, f = octahedron_with_hole()
+    obj, stl, out = tmp_path / "o.obj", tmp_path / "o.stl", tmp_path / "o_filled.obj"
+    write_obj(obj, v, f)
+    assert run_batch(obj, stl, "--quiet").returncode == EXIT_OK  # OBJ -> STL (filled once)
+    proc = run_batch(stl, out, "--report", tmp_path / "r.json")  # STL in: nothing left to fill
+    assert proc.returncode == EXIT_OK, proc.stderr
+    v_out, f_out, _, _ = read_obj(out)
+    assert len(f_out) == 8 and boundary_edge_count(f_out) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["totals"]["holes"] == 0
+
+
+def test_blend_round_trip_fills_only_the_named_object(tmp_path: Path) -> None:
+    v, f = octahedron_with_hole()
+    obj, blend, out = tmp_path / "octa.obj", tmp_path / "octa.blend", tmp_path / "octa_filled.obj"
+    write_obj(obj, v, f)
+    # OBJ -> .blend with the hole left open (0 < size limit < 3 edges skips it).
+    assert run_batch(obj, blend, "--max-hole-edges", "2", "--quiet").returncode == EXIT_INCOMPLETE
+    assert blend.read_bytes()[:7] == b"BLENDER" or blend.read_bytes()[:4] == b"\x28\xb5\x2f\xfd"  # zstd
+
+    proc = run_batch(blend, out, "--object", "octa", "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    v_out, f_out, _, _ = read_obj(out)
+    assert_originals_kept(v, f, v_out, f_out)
+    assert len(f_out) == 8 and boundary_edge_count(f_out) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["files"][0]["objects"][0]["name"] == "octa"
+
+
+# --------------------------------------------------------------------------------------------
+# Policies, options and exit statuses
+
+
+def test_outer_border_left_open_by_policy_is_success(tmp_path: Path) -> None:
+    v, f = grid_with_hole()
+    src, out, rep = tmp_path / "grid.obj", tmp_path / "grid_filled.obj", tmp_path / "r.json"
+    write_obj(src, v, f)
+
+    proc = run_batch(src, out, "--report", rep)
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    holes = report_holes(json.loads(rep.read_text()))
+    assert sorted((h["boundary_edges"], h["status"]) for h in holes) == [(4, "filled"), (12, "skipped")]
+    assert json.loads(rep.read_text())["totals"]["skipped_outer_border"] == 1
+    v_out, f_out, _, _ = read_obj(out)
+    assert boundary_edge_count(f_out) == 12
+
+
+def test_hole_over_the_size_limit_gives_status_3_and_still_writes_the_rest(tmp_path: Path) -> None:
+    v, f = grid_with_hole()
+    src, out, rep = tmp_path / "grid.obj", tmp_path / "grid_out.ply", tmp_path / "r.json"
+    write_obj(src, v, f)
+
+    proc = run_batch(src, out, "--max-hole-edges", "3", "--report", rep)
+
+    assert proc.returncode == EXIT_INCOMPLETE, proc.stderr
+    report = json.loads(rep.read_text())
+    hole = next(h for h in report_holes(report) if h["boundary_edges"] == 4)
+    assert hole["status"] == "skipped" and "outer border" not in hole["reason"]
+    assert report["files"][0]["status"] == "incomplete" and out.exists()
+    assert "skipped" in proc.stderr and hole["reason"] in proc.stderr
+
+
+def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
+    v, f = grid_with_hole()
+    src, out, rep = tmp_path / "grid.obj", tmp_path / "g.obj", tmp_path / "r.json"
+    write_obj(src, v, f)
+
+    proc = run_batch(
+        src, out, "--report", rep, "--fairing", "harmonic", "--fairing-weights", "uniform",
+        "--target-edge-length", "0.5", "--edge-length-scale", "0.8", "--fill-outer-border",
+        "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-overlap-check",
+        "--no-boundary-guard", "--boundary-distance-factor", "0.3", "--boundary-enlarge-factor", "1.5",
+        "--boundary-max-bisections", "5", "--max-hole-edges", "40", "--relax-iterations", "3",
+        "--snap-min-angle", "20",
+    )  # fmt: skip
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    report = json.loads(rep.read_text())
+    expected = core.FillOptions(
+        target_edge_length=0.5, edge_length_scale=0.8, fairing="harmonic", fairing_weights="uniform",
+        max_hole_edges=40, fill_outer_border=True, relax_iterations=3, snap_min_angle_deg=20.0,
+        threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7),
+        overlap_check=core.OverlapCheck(enabled=False),
+        boundary_guard=core.BoundaryGuard(enabled=False, distance_factor=0.3, enlarge_factor=1.5, max_bisections=5),
+    )  # fmt: skip
+    assert report["options"] == expected.as_dict()
+    assert report["totals"]["filled"] == 2  # the outer border too, as asked
+
+
+def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
+    flags = {
+        "target_edge_length": "--target-edge-length", "edge_length_scale": "--edge-length-scale",
+        "fairing": "--fairing", "fairing_weights": "--fairing-weights",
+        "relax_iterations": "--relax-iterations", "snap_min_angle_deg": "--snap-min-angle",
+        "max_hole_edges": "--max-hole-edges", "fill_outer_border": "--fill-outer-border",
+        "threshold_circle.enabled": "--threshold-circle",
+        "threshold_circle.radius_factor": "--threshold-radius-factor",
+        "overlap_check.enabled": "--overlap-check", "boundary_guard.enabled": "--boundary-guard",
+        "boundary_guard.distance_factor": "--boundary-distance-factor",
+        "boundary_guard.enlarge_factor": "--boundary-enlarge-factor",
+        "boundary_guard.max_bisections": "--boundary-max-bisections",
+    }  # fmt: skip
+    internal = {"reject_invalid_patches", "max_steps_factor"}  # benchmark / safety knobs, not user options
+    names = set()
+    for fld in fields(core.FillOptions):
+        value = getattr(core.FillOptions(), fld.name)
+        if hasattr(value, "__dataclass_fields__"):
+            names |= {f"{fld.name}.{g.name}" for g in fields(value)}
+        else:
+            names.add(fld.name)
+    assert names - internal == set(flags), "a FillOptions field without a batch flag (or a stale flag)"
+
+    proc = run_batch("--help")
+
+    assert proc.returncode == 0
+    text = " ".join(proc.stdout.split())
+    for flag in [
+        *flags.values(),
+        "--report",
+        "--overwrite",
+        "--jobs",
+        "--object",
+        "--quiet",
+        "--no-overlap-check",
+    ]:
+        assert flag in text
+    for status in ("0 every requested hole", "1 unexpected error", "2 bad usage", "3 some holes"):
+        assert status in text
+
+
+def test_blender_style_argv_after_double_dash_is_used(tmp_path: Path) -> None:
+    """How `blender -b ... -P eafm_addon/batch.py -- IN OUT` runs the file: as __main__, Blender's own
+    arguments before `--`. No Blender binary is installed here, so this runs the file the same way
+    under the bpy module (runpy as __main__, with Blender's argv)."""
+    v, f = octahedron_with_hole()
+    src, out = tmp_path / "o.obj", tmp_path / "o_filled.obj"
+    write_obj(src, v, f)
+    argv = [
+        "blender",
+        "-b",
+        "--factory-startup",
+        "--python-exit-code",
+        "1",
+        "-P",
+        str(SCRIPT),
+        "--",
+        str(src),
+        str(out),
+    ]
+    code = f"import runpy, sys; sys.argv = {argv!r}; runpy.run_path({str(SCRIPT)!r}, run_name='__main__')"
+
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False
+    )
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert len(read_obj(out)[1]) == 8
+    direct = run_batch("--", src, tmp_path / "again.obj")  # `--` also accepted by the python form
+    assert direct.returncode == EXIT_OK, direct.stderr
+
+
+# --------------------------------------------------------------------------------------------
+# Folders and parallel workers
+
+
+def test_folder_run_with_two_jobs_processes_each_file_and_merges_the_reports(tmp_path: Path) -> None:
+    src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
+    src.mkdir()
+    v, f = octahedron_with_hole()
+    write_obj(src / "a_octa.obj", v, f)
+    write_ply_ascii(src / "b_octa.ply", v, f)
+    gv, gf = grid_with_hole()
+    write_obj(src / "c_grid.obj", gv, gf)
+    (src / "notes.txt").write_text("not a mesh; ignored")
+
+    proc = run_batch(src, out, "--jobs", "2", "--report", rep)
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert len(proc.stdout.strip().splitlines()) == 1 and "3 files" in proc.stdout
+    assert sorted(p.name for p in out.iterdir()) == ["a_octa.obj", "b_octa.ply", "c_grid.obj"]
+    report = json.loads(rep.read_text())
+    assert [Path(f["input"]).name for f in report["files"]] == ["a_octa.obj", "b_octa.ply", "c_grid.obj"]
+    assert report["totals"]["files"] == 3 and report["totals"]["files_filled"] == 3
+    assert report["totals"]["filled"] == 3 and report["totals"]["skipped_outer_border"] == 1
+    assert len(read_ply(out / "b_octa.ply")[1]) == 8
+    assert_report_matches_mesh(
+        {"files": [report["files"][2]], "totals": report["files"][2]["totals"], "exit_status": 0},
+        gv, gf, *read_obj(out / "c_grid.obj")[:2],
+    )  # fmt: skip
+
+
+def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path) -> None:
+    src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
+    src.mkdir()
+    v, f = octahedron_with_hole()
+    write_obj(src / "good.obj", v, f)
+    (src / "broken.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n")
+
+    proc = run_batch(src, out, "--jobs", "2", "--report", rep)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "broken.ply" in proc.stderr and "cannot read" in proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["good.obj"]
+    statuses = {Path(f["input"]).name: f["status"] for f in json.loads(rep.read_text())["files"]}
+    assert statuses == {"broken.ply": "error", "good.obj": "filled"}
+
+
+# --------------------------------------------------------------------------------------------
+# Bad input: a clear message, status 2, nothing written
+
+
+def _octa(path: Path) -> Path:
+    write_obj(path, *octahedron_with_hole())
+    return path
+
+
+BAD_INPUTS = {
+    "missing input": (lambda d: d / "nope.obj", "no such file"),
+    "unsupported input extension": (lambda d: _write(d / "scan.fbx", "x"), "unsupported input format"),
+    "corrupt ply": (lambda d: _write(d / "bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n"), "cannot read"),
+    "corrupt blend": (lambda d: _write(d / "bad.blend", "BLENDER-v500" + "garbage" * 20), "cannot read"),
+    "corrupt stl": (lambda d: _write(d / "bad.stl", "solid x\n facet garbage\n"), "cannot read"),
+    "obj without a mesh": (lambda d: _write(d / "empty.obj", "# only a comment\nv 0 0 0\n"), "no mesh"),
+    "input is a folder of nothing": (lambda d: (d / "nothing").mkdir() or d / "nothing", "no .obj"),
+}  # fmt: skip
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS))
+def test_bad_input_is_refused_with_status_2_and_no_output(tmp_path: Path, case: str) -> None:
+    make, message = BAD_INPUTS[case]
+    src = make(tmp_path)
+    out_dir = tmp_path / "out"
+    out = out_dir / "result.obj" if not src.is_dir() else out_dir
+
+    proc = run_batch(src, out, "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_BAD_INPUT, proc.stderr
+    assert message in proc.stderr and src.name in proc.stderr
+    assert not out_dir.exists() or not any(out_dir.iterdir()), "no output file may be left behind"
+
+
+def test_output_equal_to_input_is_refused_without_overwrite(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+    before = src.read_bytes()
+
+    proc = run_batch(src, src)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "scan.obj" in proc.stderr and "--overwrite" in proc.stderr and "input file" in proc.stderr
+    assert src.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scan.obj"]
+
+
+def test_output_equal_to_input_is_replaced_with_overwrite(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+
+    proc = run_batch(src, src, "--overwrite")
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert len(read_obj(src)[1]) == 8
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scan.obj"]
+
+
+def test_existing_output_is_kept_without_overwrite(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+    out = _write(tmp_path / "filled.obj", "precious")
+
+    proc = run_batch(src, out)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "filled.obj" in proc.stderr and "already exists" in proc.stderr
+    assert out.read_text() == "precious"
+
+
+def test_unwritable_output_is_refused_before_any_work(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+    blocker = _write(tmp_path / "blocker", "a file where OUT's folder should be")
+
+    proc = run_batch(src, blocker / "filled.obj")
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "filled.obj" in proc.stderr and "cannot write" in proc.stderr
+    assert blocker.read_text().startswith("a file")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["blocker", "scan.obj"]
+
+
+def test_unsupported_output_extension_is_refused(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+
+    proc = run_batch(src, tmp_path / "scan.fbx")
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "scan.fbx" in proc.stderr and "unsupported output format" in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scan.obj"]
+
+
+def test_missing_object_name_lists_the_mesh_objects(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "octa.obj")
+
+    proc = run_batch(src, tmp_path / "out.obj", "--object", "Suzanne")
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "Suzanne" in proc.stderr and "octa" in proc.stderr
+    assert not (tmp_path / "out.obj").exists()
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["--frobnicate"], ["--fairing", "cubic"], ["--edge-length-scale", "0"], ["--jobs", "0"], []],
+    ids=["unknown option", "bad choice", "engine rejects value", "zero jobs", "no arguments"],
+)
+def test_bad_usage_gives_status_2(tmp_path: Path, args: list[str]) -> None:
+    src = _octa(tmp_path / "octa.obj")
+    files = [src, tmp_path / "out.obj"] if args else []
+
+    proc = run_batch(*files, *args)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "error" in proc.stderr
+    assert not (tmp_path / "out.obj").exists()
