@@ -8,10 +8,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 import bench_mesh as bm
 import measures
+import numpy as np
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"

@@ -10,7 +10,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-
 from bench_mesh import halfedges
 
 
@@ -70,7 +69,7 @@ def _seg_tri(p0: np.ndarray, p1: np.ndarray, a: np.ndarray, b: np.ndarray, c: np
     cross = ((d0 > eps) & (d1 < -eps)) | ((d0 < -eps) & (d1 > eps))
     with np.errstate(invalid="ignore", divide="ignore"):
         t = d0 / (d0 - d1)
-    x = p0 + t[:, None] * (p1 - p0)
+        x = p0 + t[:, None] * (p1 - p0)
     # barycentric sign test, strictly inside
     s1 = np.einsum("ij,ij->i", np.cross(b - a, x - a), n) / nn
     s2 = np.einsum("ij,ij->i", np.cross(c - b, x - b), n) / nn
@@ -131,7 +130,7 @@ def _pairs_grid(P: np.ndarray, T: np.ndarray, query: np.ndarray, cell: float) ->
                 c = clo[small] + np.array([dx, dy, dz])
                 ok = np.all(c <= chi[small], axis=1)
                 ids.append(small[ok])
-                cells.append(((c[ok, 0] * dims[1] + c[ok, 1]) * dims[2] + c[ok, 2]))
+                cells.append((c[ok, 0] * dims[1] + c[ok, 1]) * dims[2] + c[ok, 2])
     ids_a = np.concatenate(ids)
     cells_a = np.concatenate(cells)
     order = np.argsort(cells_a, kind="stable")
@@ -236,6 +235,11 @@ def point_triangle_distance(X: np.ndarray, P: np.ndarray, T: np.ndarray, chunk: 
     nn = np.linalg.norm(n, axis=1)
     nu = n / (nn[:, None] + 1e-300)
     out = np.empty(len(X))
+    # visit the points in spatial order so that each chunk is compact and meets few triangles
+    span = X.max(axis=0) - X.min(axis=0) + 1e-30
+    g = np.floor((X - X.min(axis=0)) / span * 15.999).astype(np.int64)
+    order = np.lexsort((g[:, 2], g[:, 1], g[:, 0]))
+    Xs = X[order]
 
     def seg(x: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
         d = q - p
@@ -243,8 +247,8 @@ def point_triangle_distance(X: np.ndarray, P: np.ndarray, T: np.ndarray, chunk: 
         proj = p[None] + t[..., None] * d[None]
         return np.linalg.norm(x[:, None, :] - proj, axis=2)
 
-    for s in range(0, len(X), chunk):
-        x = X[s : s + chunk]
+    for s in range(0, len(Xs), chunk):
+        x = Xs[s : s + chunk]
         # restrict to triangles near this chunk
         lo, hi = x.min(axis=0), x.max(axis=0)
         pad = 0.25 * np.linalg.norm(hi - lo) + 1e-12
@@ -261,7 +265,7 @@ def point_triangle_distance(X: np.ndarray, P: np.ndarray, T: np.ndarray, chunk: 
         d = np.minimum(d, seg(x, A, B))
         d = np.minimum(d, seg(x, B, C))
         d = np.minimum(d, seg(x, C, A))
-        out[s : s + chunk] = d.min(axis=1)
+        out[order[s : s + chunk]] = d.min(axis=1)
     return out
 
 

@@ -194,7 +194,7 @@ def fill_cgal(method: str, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray]
         facets: list[Any] = []
         verts: list[Any] = []
         t0 = time.perf_counter()
-        out = pmp.triangulate_refine_and_fair_hole(P, h, facets, verts, 1.41421356237, 1)
+        pmp.triangulate_refine_and_fair_hole(P, h, facets, verts, 1.41421356237, 1)  # density √2, C1
         seconds += time.perf_counter() - t0
         # The bindings return None (the fairing flag is not exposed): count the holes patched.
         fair_ok += int(len(facets) > 0)

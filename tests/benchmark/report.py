@@ -7,9 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 import methods
+import numpy as np
 
 PEERS = ("blender", "meshlab", "meshlab+refine", "cgal")
 LABEL = {m: lab for m, (_, lab) in methods.METHODS.items()}

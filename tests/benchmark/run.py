@@ -18,7 +18,6 @@ not counted); all methods are measured by the same code (measures.py) on their o
 from __future__ import annotations
 
 import argparse
-import json
 import multiprocessing as mp
 import os
 import platform

@@ -1,0 +1,61 @@
+"""Fast smoke test of the benchmark's own measuring code (no peers, no matplotlib needed)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import bench_mesh as bm  # noqa: E402
+import measures  # noqa: E402
+
+
+def grid(n: int) -> tuple[np.ndarray, np.ndarray]:
+    u = np.linspace(0, 1, n)
+    x, y = np.meshgrid(u, u)
+    V = np.column_stack([x.ravel(), y.ravel(), 0.1 * np.sin(3 * x.ravel()) * np.cos(2 * y.ravel())])
+    idx = np.arange(n * n).reshape(n, n)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    F = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return V, F
+
+
+def test_measures_on_a_hand_filled_hole() -> None:
+    V, F = grid(12)
+    cen = V[F].mean(axis=1)
+    remove = (np.abs(cen[:, 0] - 0.5) < 0.2) & (np.abs(cen[:, 1] - 0.5) < 0.2)
+    Vh, Fh = bm.remove_faces_clean(V, F, remove)
+    loops, pinched = bm.trace_loops(Fh)
+    assert pinched == 0 and len(loops) == 2
+    hole = min(loops, key=len)
+    border = [lp for lp in loops if lp is not hole]
+    # a fan around a new centre vertex closes the hole with the right winding
+    centre = Vh[hole].mean(axis=0)
+    k = len(Vh)
+    fan = np.stack([np.roll(hole, -1), hole, np.full(len(hole), k)], axis=1)
+    r = measures.measure(Vh, Fh, [hole], border, np.vstack([Vh, centre]), np.vstack([Fh, fan]), None)
+    assert r["closed"] == 1 and r["kept"] == 1.0 and r["border_open"] is True
+    assert r["nonmanifold"] == 0 and r["miswound"] == 0 and r["intersecting"] == 0
+    assert r["patch_triangles"] == len(hole) and r["new_vertices"] == 1
+    # the same fan wound the wrong way is counted as mis-wound
+    bad = measures.measure(Vh, Fh, [hole], border, np.vstack([Vh, centre]), np.vstack([Fh, fan[:, ::-1]]), None)
+    assert bad["miswound"] > 0
+
+
+def test_intersection_check_finds_a_crossing_triangle() -> None:
+    V, F = grid(6)
+    P = np.vstack([V, [[0.5, 0.5, -1.0], [0.5, 0.5, 1.0], [0.6, 0.55, 1.0]]])
+    T = np.vstack([F, [[len(V), len(V) + 1, len(V) + 2]]])
+    assert measures.intersecting_patch_triangles(P, T, np.array([len(T) - 1])) == 1
+    assert measures.intersecting_patch_triangles(V, F, np.arange(len(F))) == 0
+
+
+def test_point_triangle_distance() -> None:
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    F = np.array([[0, 1, 2]])
+    X = np.array([[0.2, 0.2, 0.5], [2.0, 0.0, 0.0], [-1.0, -1.0, 0.0]])
+    d = measures.point_triangle_distance(X, V, F)
+    assert np.allclose(d, [0.5, 1.0, np.sqrt(2)])
