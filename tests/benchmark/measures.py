@@ -138,17 +138,16 @@ def _pairs_grid(P: np.ndarray, T: np.ndarray, query: np.ndarray, cell: float) ->
     is_query = np.zeros(len(T), dtype=bool)
     is_query[query] = True
     out = []
-    # group by cell: pair every query triangle with every triangle of the same cell
+    # pair every entry with every entry of the same cell (vectorised), keep pairs led by a query
     starts = np.nonzero(np.r_[True, cells_a[1:] != cells_a[:-1]])[0]
-    ends = np.r_[starts[1:], len(cells_a)]
-    for s, e in zip(starts.tolist(), ends.tolist(), strict=True):
-        grp = ids_a[s:e]
-        qg = grp[is_query[grp]]
-        if len(qg) == 0 or len(grp) < 2:
-            continue
-        a = np.repeat(qg, len(grp))
-        b = np.tile(grp, len(qg))
-        out.append(np.stack([a, b], axis=1))
+    sizes = np.diff(np.r_[starts, len(cells_a)])
+    gid = np.repeat(np.arange(len(starts)), sizes)
+    lead = np.nonzero(is_query[ids_a])[0]
+    reps = sizes[gid[lead]]
+    ii = np.repeat(lead, reps)
+    offs = np.arange(len(ii)) - np.repeat(np.cumsum(reps) - reps, reps)
+    jj = starts[gid[ii]] + offs
+    out.append(np.stack([ids_a[ii], ids_a[jj]], axis=1))
     # big query triangles (long slivers) and big others: brute-force bounding boxes
     for q in np.nonzero(big & is_query)[0].tolist() + [None]:
         if q is None:

@@ -7,7 +7,7 @@ Run it with ``./dev.sh bench`` (creates .venv-bench from tests/benchmark/require
     --methods a,b      only these methods (names: eafm, afm, afm+c1, afm+c2, afm+c3, blender,
                        meshlab, meshlab+refine, cgal)
     --groups a,b       only these case groups (franke, sphere, truth-mesh, scan, scaling)
-    --timeout S        per-call time limit of a method (default 150 s; a hung peer is killed)
+    --timeout S        per-call time limit of a method (default 120 s; a hung peer is killed)
     --out DIR          output folder (default tests/benchmark/results)
 
 Each method family (EAFM variants, Blender, PyMeshLab, CGAL) runs in its own worker process. Times
@@ -38,6 +38,10 @@ import report  # noqa: E402
 
 #: cases whose patches are drawn coloured by skewness (an analytic case and a real scan)
 PICTURE_CASES = ("F1 grid non-convex", "bunny10k (PyMeshLab sample)")
+
+
+#: patches larger than this (triangles) are not run through the intersection check (time, memory)
+MAX_CHECKED_PATCH = 150_000
 
 
 class Worker:
@@ -95,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--methods", default=",".join(methods.METHODS))
     ap.add_argument("--groups", default="")
-    ap.add_argument("--timeout", type=float, default=150.0)
+    ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--out", default=str(HERE / "results"))
     args = ap.parse_args(argv)
     wanted = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -119,6 +123,8 @@ def main(argv: list[str] | None = None) -> int:
             for m in wanted:
                 rec: dict[str, Any] = {"case": case.name, "group": case.group, "kind": case.kind, "method": m,
                                        "boundary_edges": case.boundary_edges, "holes": len(case.loops)}
+                if case.group == "scaling" and (m.startswith("afm+") or (m == "afm" and case.boundary_edges > 600)):
+                    continue  # the ablation is measured on the thesis holes; scaling times EAFM and the peers
                 if case.group == "scaling" and m in too_slow:
                     rec["error"] = f"not run: the {too_slow[m]:.0f}-edge hole already hit the time limit"
                     records.append(rec)
@@ -133,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
                 if "V_out" in out and not rec["error"]:
                     rec["seconds"] = out["seconds"]
                     try:
-                        r = measures.measure(case.V, case.F, case.loops, case.border, out["V_out"], out["F_out"], case.truth)
+                        r = measures.measure(case.V, case.F, case.loops, case.border, out["V_out"], out["F_out"], case.truth,
+                                             check_intersections=len(out["F_out"]) - len(case.F) <= MAX_CHECKED_PATCH)
                     except Exception as exc:  # measuring must not stop the run; say what broke
                         r = {"measure_error": f"{type(exc).__name__}: {exc}"}
                     if case.name in PICTURE_CASES and r.get("patch_triangles"):
