@@ -81,6 +81,19 @@ class Worker:
         self.proc = None
 
 
+def engine_revision() -> str:
+    """The commit the engine was measured at, and whether core/ had uncommitted changes."""
+    import subprocess
+
+    repo = HERE.parent.parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=repo, capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "core"], cwd=repo, capture_output=True, text=True, check=True).stdout.strip()
+    except Exception:
+        return "unknown"
+    return rev + (" + uncommitted changes in core/" if dirty else "")
+
+
 def versions() -> dict[str, str]:
     out = {"python": platform.python_version(), "numpy": np.__version__}
     for mod, name in (("pymeshlab", "pymeshlab"), ("CGAL", "cgal"), ("bpy", "bpy"), ("matplotlib", "matplotlib")):
@@ -166,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     total = time.perf_counter() - t_start
     meta = {"command": "./dev.sh bench" + (" --quick" if args.quick else ""), "argv": sys.argv[1:],
             "seconds": total, "versions": versions(), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
-            "date": time.strftime("%Y-%m-%d %H:%M"), "quick": args.quick, "timeout": args.timeout,
+            "date": time.strftime("%Y-%m-%d %H:%M"), "engine": engine_revision(), "quick": args.quick, "timeout": args.timeout,
             "cases": {c.name: c.note for c in all_cases}}
     report.write_all(out_dir, records, pictures, meta)
     print(f"done in {total:.0f} s; wrote {out_dir / 'RESULTS.md'}", flush=True)
