@@ -20,6 +20,7 @@ import bpy
 import numpy as np
 
 from .. import core
+from . import uv_rim
 
 #: Boolean face attribute set on every face the fill adds.
 PATCH_ATTRIBUTE = "eafm_patch"
@@ -198,6 +199,14 @@ def _write_value(chan: _Channel, elem: Any, value: Any) -> None:
         elem[chan.layer] = value
 
 
+def _corner(face: Any, vert: Any) -> Any:
+    """The corner (BMLoop) of ``face`` at ``vert``."""
+    for corner in face.loops:
+        if corner.vert == vert:
+            return corner
+    raise FillError("a rim face does not contain its rim vertex; the mesh may be corrupt")
+
+
 def _mode(values: list[Any], default: Any) -> Any:
     return Counter(values).most_common(1)[0][0] if values else default
 
@@ -259,21 +268,24 @@ def _write_bmesh(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResul
     hole_material: dict[int, int] = {}
     hole_smooth: dict[int, bool] = {}
     for hole in result.holes:
-        loop = np.asarray(hole.loop, dtype=np.int64)
-        if len(loop) == 0:
+        if hole.status != core.FILLED:
             continue
+        loop = np.asarray(hole.loop, dtype=np.int64)
         flat = halfedges.find(*rim_halfedges(loop))
-        faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat[flat >= 0] // 3]]
+        if (flat < 0).any():  # pragma: no cover - the engine returns the loops it was given
+            raise ValueError("core returned a loop that is not along boundary half-edges")
+        faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat // 3]]
         hole_material[hole.index] = _mode([f.material_index for f in faces], 0)
         hole_smooth[hole.index] = _mode([f.smooth for f in faces], False)
-        for vid, face in zip(loop[flat >= 0].tolist(), faces, strict=True):
-            rim_vert = old[vid]
-            corner = next((lp for lp in face.loops if lp.vert == rim_vert), None)
-            if corner is None:  # pragma: no cover - the triangulation and the faces disagree
-                raise FillError("a rim face does not contain its rim vertex; the mesh may be corrupt")
-            for chan in chans:
-                elem = corner if chan.on_corners else corner.vert
-                values[vid, chan.offset : chan.offset + chan.width] = _read_value(chan, elem)
+        # The rim faces' corners at each rim vertex: on the rim edge leaving it and arriving at it.
+        corners_out = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), faces, strict=True)]
+        corners_in = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), faces[-1:] + faces[:-1], strict=True)]
+        for chan in chans:
+            cols = slice(chan.offset, chan.offset + chan.width)
+            if chan.is_uv:
+                values[loop, cols] = uv_rim.rim_uvs(corners_out, corners_in, chan.layer)
+            else:
+                values[loop, cols] = [_read_value(chan, c if chan.on_corners else c.vert) for c in corners_out]
 
     # A triangle over old vertices only may already exist (a 3-edge hole with a duplicate face):
     # fail that hole instead of corrupting the mesh.
@@ -329,6 +341,10 @@ def _write_bmesh(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResul
     for hole in result.holes:
         if hole.status == core.FILLED:
             continue
+        if hole.status == core.SKIPPED and core.is_outer_border(
+            mesh.vertices, mesh.triangles, np.asarray(hole.loop, dtype=np.int64)
+        ):
+            continue  # an open sheet's border, left open on purpose: not a problem to point at
         rim = [int(i) for i in hole.loop]
         for a, b in zip(rim, rim[1:] + rim[:1], strict=True):
             edge = bm.edges.get([old[a], old[b]]) if a in old and b in old else None
@@ -380,10 +396,24 @@ def fill_object(
     return run_fill(obj, options, selection_only=selection_only, progress=progress).result
 
 
+def correction_uses(results: list[core.FillResult]) -> dict[str, int]:
+    """How often each of the three corrections acted, over all holes of ``results``."""
+    counts: Counter[str] = Counter()
+    for result in results:
+        for hole in result.holes:
+            counts.update(hole.corrections)
+    return {
+        "threshold_circle": counts["threshold_circle"],
+        "overlap_check": counts["overlap_check"],
+        "boundary_guard": counts["boundary_guard_enlarged"] + counts["boundary_guard_bisection"],
+    }
+
+
 def summarize(results: list[core.FillResult]) -> str:
-    """One report line over several objects' results (as ``FillResult.summary`` for one)."""
-    if len(results) == 1:
-        return results[0].summary()
+    """One report line over several objects' results: ``FillResult.summary`` plus why holes were left.
+
+    Parts are separated by "; " (the sidebar shows one part per line).
+    """
     merged = core.FillResult(
         vertices=np.zeros((0, 3)),
         triangles=np.zeros((0, 3), dtype=np.int64),
@@ -392,7 +422,13 @@ def summarize(results: list[core.FillResult]) -> str:
         holes=[h for r in results for h in r.holes],
         seconds=sum(r.seconds for r in results),
     )
-    return merged.summary()
+    line = merged.summary()
+    reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)
+    for reason, count in reasons.most_common(3):
+        line += f"; {reason}" + (f" (x{count})" if count > 1 else "")
+    if len(reasons) > 3:
+        line += f"; and {len(reasons) - 3} other reasons"
+    return line
 
 
 def nothing_to_fill_message(runs: list[FillRun]) -> str:

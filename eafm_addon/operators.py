@@ -60,6 +60,10 @@ class MESH_OT_eafm_fill_holes(props.FillSettings, bpy.types.Operator):
                 setattr(settings, name, getattr(self, name))
 
         results = [run.result for run in runs]
+        uses = bridge.correction_uses(results)
+        settings.last_threshold_circle_uses = uses["threshold_circle"]
+        settings.last_overlap_check_uses = uses["overlap_check"]
+        settings.last_boundary_guard_uses = uses["boundary_guard"]
         if not any(r.holes for r in results):
             message = bridge.nothing_to_fill_message(runs)
             settings.last_summary = message

@@ -154,24 +154,29 @@ class FillSettings:
 SETTING_NAMES: tuple[str, ...] = tuple(FillSettings.__annotations__)
 
 
+def _real(value: float) -> float:
+    """A float property's value without its float32 noise (0.6, not 0.6000000238)."""
+    return float(f"{value:.7g}")
+
+
 def to_options(settings: Any) -> core.FillOptions:
     """``core.FillOptions`` from anything carrying the ``FillSettings`` properties."""
     s = settings
     return core.FillOptions(
-        target_edge_length=float(s.target_edge_length) if s.edge_length_mode == "ABSOLUTE" else 0.0,
-        edge_length_scale=float(s.edge_length_scale),
+        target_edge_length=_real(s.target_edge_length) if s.edge_length_mode == "ABSOLUTE" else 0.0,
+        edge_length_scale=_real(s.edge_length_scale),
         fairing=str(s.fairing),
         fairing_weights=str(s.fairing_weights),
         max_hole_edges=int(s.max_hole_edges),
         fill_outer_border=not s.skip_outer_border,
         threshold_circle=core.ThresholdCircle(
-            enabled=bool(s.threshold_circle), radius_factor=float(s.threshold_radius_factor)
+            enabled=bool(s.threshold_circle), radius_factor=_real(s.threshold_radius_factor)
         ),
         overlap_check=core.OverlapCheck(enabled=bool(s.overlap_check)),
         boundary_guard=core.BoundaryGuard(
             enabled=bool(s.boundary_guard),
-            distance_factor=float(s.guard_distance_factor),
-            enlarge_factor=float(s.guard_enlarge_factor),
+            distance_factor=_real(s.guard_distance_factor),
+            enlarge_factor=_real(s.guard_enlarge_factor),
             max_bisections=int(s.guard_max_bisections),
         ),
     )
@@ -201,6 +206,10 @@ class EAFM_PG_settings(FillSettings, bpy.types.PropertyGroup):
         description="Summary of the last fill in this scene",
         default="",
     )
+    # How often each correction acted in the last run (shown in its sub-panel).
+    last_threshold_circle_uses: IntProperty(default=0, min=0)  # type: ignore[valid-type]
+    last_overlap_check_uses: IntProperty(default=0, min=0)  # type: ignore[valid-type]
+    last_boundary_guard_uses: IntProperty(default=0, min=0)  # type: ignore[valid-type]
 
 
 def register() -> None:

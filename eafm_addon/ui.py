@@ -98,6 +98,9 @@ class _CorrectionPanel(_SidebarPanel):
         col = layout.column()
         col.active = bool(getattr(settings, self.switch))
         self.body(col, settings)
+        if settings.last_summary:
+            uses = getattr(settings, f"last_{self.switch}_uses")
+            layout.label(text=f"Last run: acted {uses} times")
 
 
 class VIEW3D_PT_eafm_threshold_circle(_CorrectionPanel):

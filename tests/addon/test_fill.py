@@ -1,0 +1,473 @@
+"""The Fill Holes (EAFM) operator and fill_object on real Blender meshes.
+
+Every test checks the geometry: the hole is closed, the mesh manifold with consistent winding,
+and the original vertices, faces, UVs and attributes unchanged.
+"""
+
+from __future__ import annotations
+
+import bmesh
+import bpy
+import numpy as np
+import pytest
+
+from tests.addon import meshcheck as mc
+
+
+def fill(**props) -> set[str]:
+    return bpy.ops.mesh.eafm_fill_holes(**props)
+
+
+def settings():
+    return bpy.context.scene.eafm_hole_fill
+
+
+# --- the basic cases ---------------------------------------------------------------------------
+
+
+def test_sphere_cap_hole_is_closed_with_neighbour_material_and_shading(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    rim = mc.boundary_edges(before.faces)
+    assert len(rim) == 32
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    new = mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == set()
+    assert (after.material_index[len(before.faces):] == 1).all()
+    assert after.smooth[len(before.faces):].all()
+    # The patch follows the sphere: new vertices lie above the rim and near the unit sphere.
+    new_ids = np.unique([v for f in new for v in f if v >= len(before.vertices)])
+    assert len(new_ids) > 0
+    rim_z = before.vertices[[v for e in rim for v in e], 2].max()
+    assert (after.vertices[new_ids, 2] > rim_z - 1e-4).all()
+    radius = np.linalg.norm(after.vertices[new_ids], axis=1)
+    assert np.abs(radius - 1.0).max() < 0.1
+    assert settings().last_summary.startswith("1 filled, 0 skipped, 0 failed")
+
+
+def test_open_grid_interior_hole_filled_and_outer_border_left_open(addon) -> None:
+    obj = mc.grid_with_hole()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    border = mc.boundary_edges(before.faces)
+    assert len(border) == 4 * 10 + 8
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    remaining = mc.boundary_edges(after.faces)
+    assert len(remaining) == 4 * 10  # the outer border, and only it
+    assert remaining < border
+    # The outer border was skipped as a border, so it is not selected as a problem loop.
+    assert not (after.edge_selected_keys & remaining)
+    assert "1 filled, 1 skipped" in settings().last_summary
+    # The flat grid stays flat.
+    assert np.abs(after.vertices[:, 2]).max() < 1e-5
+
+
+def test_only_the_hole_touched_by_the_selection_is_filled(addon) -> None:
+    obj = mc.sphere_with_three_holes()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    rims = mc.boundary_edges(before.faces)
+    side = {e for e in rims if before.vertices[list(e), 0].min() > 0.5 and np.abs(before.vertices[list(e), 2]).max() < 0.5}
+    assert 0 < len(side) < len(rims)
+    mc.set_edit_mode(obj)
+    bm = bmesh.from_edit_mesh(obj.data)
+    bm.verts.ensure_lookup_table()
+    a, b = next(iter(side))
+    bm.edges.get([bm.verts[a], bm.verts[b]]).select_set(True)  # one rim edge of the side hole
+    bmesh.update_edit_mesh(obj.data)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == rims - side
+
+
+def test_nothing_selected_fills_every_hole(addon) -> None:
+    obj = mc.sphere_with_three_holes()
+    before = mc.mesh_arrays(obj)
+    mc.set_edit_mode(obj)
+    assert fill() == {"FINISHED"}
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == set()
+    assert settings().last_summary.startswith("3 filled")
+
+
+def test_selection_touching_no_hole_is_a_warning_and_changes_nothing(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+    bm = bmesh.from_edit_mesh(obj.data)
+    min(bm.faces, key=lambda f: f.calc_center_median().z).select_set(True)  # at the bottom pole
+    bmesh.update_edit_mesh(obj.data)
+
+    assert fill() == {"CANCELLED"}
+
+    mc.object_mode()
+    after = mc.assert_originals_untouched(snap, obj)
+    assert after.counts == snap.counts
+    assert "no hole touches the selection" in settings().last_summary
+
+
+def test_closed_mesh_reports_no_holes_as_a_warning(addon) -> None:
+    bpy.ops.mesh.primitive_ico_sphere_add()
+    obj = bpy.context.active_object
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+    assert fill() == {"CANCELLED"}
+    mc.object_mode()
+    assert mc.snapshot(obj).counts == snap.counts
+    assert "no holes found" in settings().last_summary
+
+
+def test_quads_and_ngons_around_the_hole_stay_as_they_are(addon) -> None:
+    bm = bmesh.new()
+    bm.loops.layers.uv.new("UVMap")
+    bmesh.ops.create_grid(bm, x_segments=10, y_segments=10, size=1.0, calc_uvs=True)
+    cell = 2.0 / 10
+    mc.delete_faces(bm, lambda c: abs(c.x) < cell * 1.01 and abs(c.y) < cell * 1.01)
+    # Merge rim quads of the interior hole into n-gons.
+    rim_faces = [
+        f for f in bm.faces
+        if any(e.is_boundary and max(abs(v.co.x) + abs(v.co.y) for v in e.verts) < 0.5 for e in f.edges)
+    ]
+    assert len(rim_faces) == 8
+    shared = [e for e in bm.edges if len(e.link_faces) == 2 and all(f in rim_faces for f in e.link_faces)]
+    bmesh.ops.dissolve_edges(bm, edges=shared[:3])
+    sizes = sorted(len(f.verts) for f in bm.faces)
+    assert sizes[-1] >= 6 and sizes[0] == 4
+    obj = mc.link_object("Ngons", bm)
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert after.faces[: len(before.faces)] == before.faces
+    assert len(mc.boundary_edges(after.faces)) == 4 * 10
+
+
+def test_uv_mapped_bunny_gets_uvs_inside_the_rim_range_without_flips(addon) -> None:
+    obj = mc.import_obj("bunny10k_textured.obj")
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    rims = mc.boundary_edges(before.faces)
+    assert rims
+    uv_before = mc.corner_uvs(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == set()
+    result_line = settings().last_summary
+    assert result_line.startswith("5 filled, 0 skipped, 0 failed"), result_line
+
+    uv = mc.corner_uvs(obj)
+    ranges = mc.face_corner_ranges(obj)
+    n_old, n_faces = len(before.vertices), len(before.faces)
+    original_uvs: dict[int, set[tuple[float, float]]] = {}
+    for f, r in zip(before.faces, ranges, strict=False):
+        for v, c in zip(f, r, strict=True):
+            original_uvs.setdefault(v, set()).add(tuple(uv_before[c]))
+    patches = mc.connected_face_sets(after.faces[n_faces:])
+    assert len(patches) == 5
+    seamless = 0
+    for patch in patches:
+        corners = [(v, c) for i in patch for v, c in zip(after.faces[n_faces + i], ranges[n_faces + i], strict=True)]
+        rim_uv = np.array([uv[c] for v, c in corners if v < n_old])
+        new_uv = np.array([uv[c] for v, c in corners if v >= n_old])
+        assert np.isfinite(new_uv).all()
+        # Harmonic interpolation: the new UVs stay inside the range of the patch's rim UVs ...
+        assert (new_uv >= rim_uv.min(axis=0) - 1e-6).all() and (new_uv <= rim_uv.max(axis=0) + 1e-6).all()
+        # ... which are the rim faces' own UVs (all of them where no UV seam runs into the hole,
+        # most of them where one does: that stretch is mapped across the seam).
+        matches = [tuple(uv[c]) in original_uvs[v] for v, c in corners if v < n_old]
+        rim = {v for v, _ in corners if v < n_old}
+        if all(len(original_uvs[v]) == 1 for v in rim):
+            seamless += 1
+            assert all(matches)
+        assert np.mean(matches) >= 0.5
+    assert seamless >= 3
+    # No flipped UV triangle: every patch triangle has the UV orientation of the rim faces.
+    rim_verts = {v for e in rims for v in e}
+    rim_sign = np.sign(np.median([
+        mc.signed_uv_area(uv_before[list(r)]) for f, r in zip(before.faces, ranges, strict=False)
+        if rim_verts & set(f)
+    ]))
+    areas = np.array([mc.signed_uv_area(uv[list(r)]) for r in ranges[n_faces:]])
+    assert rim_sign != 0
+    assert (np.sign(areas) == rim_sign).all(), f"{int((np.sign(areas) != rim_sign).sum())} flipped UV triangles"
+
+
+# --- options, corrections, selection of problem loops ---------------------------------------------
+
+
+def test_settings_map_onto_fill_options(addon) -> None:
+    s = settings()
+    default = addon.eafm_addon.props.to_options(s)
+    assert default == addon.core.FillOptions()  # the panel's defaults are the engine's defaults
+    s.edge_length_mode, s.target_edge_length, s.edge_length_scale = "ABSOLUTE", 0.25, 0.5
+    s.fairing, s.fairing_weights, s.max_hole_edges, s.skip_outer_border = "harmonic", "uniform", 40, False
+    s.threshold_circle, s.threshold_radius_factor, s.overlap_check = False, 0.9, False
+    s.boundary_guard, s.guard_distance_factor, s.guard_enlarge_factor, s.guard_max_bisections = False, 0.2, 2.0, 5
+    o = addon.eafm_addon.props.to_options(s)
+    assert (o.target_edge_length, o.edge_length_scale) == (0.25, 0.5)
+    assert (o.fairing, o.fairing_weights, o.max_hole_edges, o.fill_outer_border) == ("harmonic", "uniform", 40, True)
+    assert o.threshold_circle == addon.core.ThresholdCircle(enabled=False, radius_factor=pytest.approx(0.9))
+    assert o.overlap_check == addon.core.OverlapCheck(enabled=False)
+    g = o.boundary_guard
+    assert (g.enabled, g.max_bisections) == (False, 5)
+    assert (g.distance_factor, g.enlarge_factor) == (pytest.approx(0.2), pytest.approx(2.0))
+    s.edge_length_mode = "AUTO"
+    assert addon.eafm_addon.props.to_options(s).target_edge_length == 0.0
+
+
+def test_operator_writes_its_settings_back_to_the_scene(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    mc.set_edit_mode(obj)
+    assert fill(fairing="harmonic", max_hole_edges=500, boundary_guard=False) == {"FINISHED"}
+    s = settings()
+    assert (s.fairing, s.max_hole_edges, s.boundary_guard) == ("harmonic", 500, False)
+
+
+@pytest.mark.parametrize("switch", ["threshold_circle", "overlap_check", "boundary_guard", "all"])
+def test_each_correction_can_be_switched_off_through_the_operator(addon, switch: str) -> None:
+    names = ["threshold_circle", "overlap_check", "boundary_guard"] if switch == "all" else [switch]
+    obj = mc.import_obj("bunny10k_textured.obj")
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill(**dict.fromkeys(names, False)) == {"FINISHED"}
+
+    mc.object_mode()
+    s = settings()
+    for name in names:
+        assert getattr(s, name) is False
+        assert getattr(s, f"last_{name}_uses") == 0
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert "failed" in s.last_summary
+
+
+def test_switching_the_threshold_circle_off_changes_the_patch(addon) -> None:
+    """It acts on the bunny's holes with the defaults; without it the patch comes out differently."""
+    patches = {}
+    for on in (True, False):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        import addon_utils
+
+        assert addon_utils.enable(addon.__name__, default_set=True) is not None
+        obj = mc.import_obj("bunny10k_textured.obj")
+        mc.set_edit_mode(obj)
+        assert fill(threshold_circle=on) == {"FINISHED"}
+        mc.object_mode()
+        uses = settings().last_threshold_circle_uses
+        assert (uses > 0) if on else (uses == 0)
+        patches[on] = mc.mesh_arrays(obj)
+    assert len(patches[True].faces) != len(patches[False].faces) or not np.array_equal(
+        patches[True].vertices, patches[False].vertices
+    )
+
+
+def test_skipped_holes_stay_selected_and_open(addon) -> None:
+    obj = mc.sphere_with_three_holes()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    rims = mc.boundary_edges(before.faces)
+    caps = {e for e in rims if np.abs(before.vertices[list(e), 2]).min() > 0.5}
+    mc.set_edit_mode(obj)
+
+    assert fill(max_hole_edges=20) == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == caps
+    assert caps <= after.edge_selected_keys
+    line = settings().last_summary
+    assert line.startswith("1 filled, 2 skipped, 0 failed")
+    assert "skipped: the hole has 32 rim edges, more than the limit of 20 (x2)" in line
+
+
+def test_hidden_geometry_is_left_alone(addon) -> None:
+    obj = mc.sphere_with_three_holes()
+    before = mc.mesh_arrays(obj)
+    rims = mc.boundary_edges(before.faces)
+    top = {e for e in rims if before.vertices[list(e), 2].min() > 0.5}
+    mc.set_edit_mode(obj)
+    bpy.ops.mesh.select_mode(type="FACE")  # hide exactly the selected faces
+    bm = bmesh.from_edit_mesh(obj.data)
+    hidden = [f for f in bm.faces if f.calc_center_median().z > 0.6]
+    for f in hidden:
+        f.select_set(True)
+    bmesh.update_edit_mesh(obj.data)
+    bpy.ops.mesh.hide(unselected=False)
+    mc.object_mode()
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert settings().last_summary.startswith("2 filled"), settings().last_summary
+    assert mc.boundary_edges(after.faces) == top
+    hide = np.empty(len(obj.data.polygons), dtype=bool)
+    obj.data.polygons.foreach_get("hide", hide)
+    assert hide.sum() == len(hidden) and not hide[len(before.faces):].any()
+    assert settings().last_summary.startswith("2 filled")
+
+
+def test_colour_attributes_are_interpolated_into_the_patch(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    me = obj.data
+    point = me.color_attributes.new("PointColour", "FLOAT_COLOR", "POINT")
+    corner = me.color_attributes.new("CornerColour", "BYTE_COLOR", "CORNER")
+    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    rgba = np.column_stack([0.5 + 0.5 * co, np.ones(len(co))]).astype(np.float32)
+    point.data.foreach_set("color", rgba.ravel())
+    corner.data.foreach_set("color", np.tile([0.2, 0.4, 0.6, 1.0], len(me.loops)).astype(np.float32))
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    n = len(before.vertices)
+    new_point = mc.attribute_array(obj.data.attributes["PointColour"])[n:]
+    expected = 0.5 + 0.5 * after.vertices[n:]
+    assert np.abs(new_point[:, :3] - expected).max() < 0.1  # close to the rim's (linear) colour field
+    assert np.allclose(new_point[:, 3], 1.0)
+    new_corner = mc.attribute_array(obj.data.attributes["CornerColour"])[len(snap.attributes["CornerColour"][1]):]
+    assert np.abs(new_corner - mc.attribute_array(obj.data.attributes["CornerColour"])[0]).max() < 0.01
+
+
+def test_every_mesh_in_edit_mode_is_filled(addon) -> None:
+    first = mc.sphere_with_cap_hole("A")
+    second = mc.sphere_with_cap_hole("B")
+    second.location.x = 3.0
+    snaps = {o.name: (mc.mesh_arrays(o), mc.snapshot(o)) for o in (first, second)}
+    for o in (first, second):
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = first
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="DESELECT")
+
+    assert fill() == {"FINISHED"}
+
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for o in (first, second):
+        before, snap = snaps[o.name]
+        mc.assert_originals_untouched(snap, o)
+        after = mc.mesh_arrays(o)
+        mc.assert_patch_sound(before, after)
+        assert mc.boundary_edges(after.faces) == set()
+    assert settings().last_summary.startswith("2 objects: 2 filled")
+
+
+def test_one_undo_step_removes_the_whole_fill(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+    bpy.ops.ed.undo_push(message="before the fill")
+    # Python calls of operators push no undo step unless asked to (the second argument).
+    assert bpy.ops.mesh.eafm_fill_holes("EXEC_DEFAULT", True) == {"FINISHED"}
+    obj.update_from_editmode()
+    assert len(obj.data.polygons) > snap.counts["FACE"]
+
+    bpy.ops.ed.undo()
+
+    obj = bpy.context.active_object
+    mc.object_mode()
+    restored = mc.assert_originals_untouched(snap, obj)
+    assert restored.counts == snap.counts
+    assert "eafm_patch" not in obj.data.attributes
+    assert mc.boundary_edges(mc.mesh_arrays(obj).faces)
+
+
+# --- the plain function --------------------------------------------------------------------------
+
+
+def test_fill_object_works_in_object_mode(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    calls = []
+    core = addon.core
+
+    result = addon.eafm_addon.bridge.fill_object(
+        obj, core.FillOptions(fairing="harmonic"), progress=lambda done, total: calls.append((done, total))
+    )
+
+    assert obj.mode == "OBJECT"
+    assert isinstance(result, core.FillResult)
+    assert (result.filled, result.skipped, result.failed) == (1, 0, 0)
+    assert calls[-1] == (1, 1)
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    new = mc.assert_patch_sound(before, after)
+    assert len(new) == len(result.triangles)
+    assert len(after.vertices) == len(before.vertices) + len(result.vertices)
+    assert mc.boundary_edges(after.faces) == set()
+    uv = mc.corner_uvs(obj)[len(obj.data.loops) - 3 * len(new):]
+    assert np.isfinite(uv).all() and np.ptp(uv[:, 0]) > 0
+
+
+def test_fill_object_selection_only_in_object_mode(addon) -> None:
+    obj = mc.sphere_with_three_holes()
+    before = mc.mesh_arrays(obj)
+    rims = mc.boundary_edges(before.faces)
+    top = {e for e in rims if before.vertices[list(e), 2].min() > 0.5}
+    sel = np.zeros(len(obj.data.vertices), dtype=bool)
+    sel[next(iter(top))[0]] = True
+    obj.data.vertices.foreach_set("select", sel)
+
+    result = addon.eafm_addon.bridge.fill_object(obj, selection_only=True)
+
+    assert (result.filled, len(result.holes)) == (1, 1)
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == rims - top
+
+
+def test_fill_object_rejects_what_is_not_a_mesh(addon) -> None:
+    bpy.ops.object.empty_add()
+    with pytest.raises(addon.eafm_addon.bridge.FillError, match="not a mesh"):
+        addon.eafm_addon.bridge.fill_object(bpy.context.active_object)
+
+
+def test_fill_object_on_a_closed_mesh_returns_an_empty_report(addon) -> None:
+    bpy.ops.mesh.primitive_cube_add()
+    obj = bpy.context.active_object
+    snap = mc.snapshot(obj)
+    result = addon.eafm_addon.bridge.fill_object(obj)
+    assert result.holes == [] and len(result.triangles) == 0
+    assert mc.snapshot(obj).counts == snap.counts
