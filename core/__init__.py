@@ -14,11 +14,12 @@ from .api import fill_holes, interpolate_new_values
 from .loops import boundary_halfedges, is_outer_border, nonmanifold_edges, trace_loops
 from .options import BoundaryGuard, FillOptions, OverlapCheck, ThresholdCircle
 from .quality import equiangle_skewness, quality_summary, triangle_angles
-from .report import FAILED, FILLED, SKIPPED, FillResult, HoleReport
+from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
 __all__ = [
     "FAILED",
     "FILLED",
+    "REASON_OUTER_BORDER",
     "SKIPPED",
     "BoundaryGuard",
     "FillOptions",

@@ -7,13 +7,13 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .fairing import fair, relax_tangentially, solve_spd, system
+from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .frame import Frame, hole_frame
 from .front import advance_front, check_patch
 from .loops import is_outer_border, nonmanifold_edges, trace_loops
 from .options import FillOptions
 from .quality import quality_summary
-from .report import FAILED, FILLED, SKIPPED, FillResult, HoleReport
+from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
 Progress = Callable[[int, int], object]
 
@@ -125,6 +125,36 @@ def _lift(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray, uv_new: np.ndarra
     return frame.origin + uv_new @ frame.axes + height[:, None] * frame.normal[None, :]
 
 
+def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
+                   report: HoleReport, planar: bool) -> np.ndarray:
+    """Fair all three coordinates, starting from the height-faired patch.
+
+    Fairing in space follows curved surfaces (caps, sleeves) much better than a height field
+    over one plane, but the vertices may also slide sideways; where the rim's neighbourhood is
+    badly shaped (folded or degenerate faces) that sliding ruins the triangles. So the result is
+    kept only if its triangles are about as good as the height-faired ones; otherwise the
+    height-faired patch stays and the report counts a ``fairing_height_only`` fallback. A
+    developed hole starts from a flat membrane, which is no shape to hold on to: there the
+    result is kept unless its triangles degenerate.
+    """
+    spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights)
+    if not np.all(np.isfinite(spatial)):
+        report.fallbacks["fairing_height_only"] += 1
+        return positions
+    patch = local_tris[free[local_tris].any(axis=1)]
+    before = quality_summary(positions, patch)
+    after = quality_summary(spatial, patch)
+    min_before = before["min_angle_deg"] or 0.0
+    mean_before = before["mean_skewness"] or 0.0
+    min_after = after["min_angle_deg"] or 0.0
+    if not planar and min_after >= min(min_before, 10.0):
+        return spatial
+    if min_after >= min(min_before, 20.0) - 1e-9 and (after["mean_skewness"] or 1.0) <= mean_before + 0.1:
+        return spatial
+    report.fallbacks["fairing_height_only"] += 1
+    return positions
+
+
 def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int):
     """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None."""
     front_ids = loop[::-1]  # the patch runs against the rim's half-edges
@@ -137,7 +167,8 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
         vnormals[k] = mesh.face_area_vec[f].sum(axis=0) if len(f) else face_normal
     if not np.all(np.isfinite(face_normal)):
         face_normal = np.zeros(3)
-    frame = hole_frame(rim3d, face_normal, vnormals)
+    edge_faces = mesh.t[faces]
+    frame = hole_frame(rim3d, face_normal, vnormals, mesh.v[edge_faces])
     if frame is None:
         report.status, report.reason = FAILED, "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
         return None
@@ -179,18 +210,24 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     free[n_old_local:] = True
     ring_ids = np.setdiff1d(np.unique(ring_faces), loop)
     lifted = _lift(frame, rim3d, mesh.v[ring_ids], uv_new)
-    if lifted is None:
-        positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
-    else:
+    if lifted is not None:
+        # planar frame: fair the height over the frame, keep the front's layout in the plane
         positions[free] = lifted
+        frame_basis = np.vstack([frame.axes, frame.normal])
+        uvh = (positions - frame.origin) @ frame_basis.T
+        uvh[free, :2] = uv_new
+        uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, opts.fairing_weights)
+        positions[free] = frame.origin + uvh[free] @ frame_basis
+    else:
+        # developed frame: no height field; start from the membrane
+        positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
+    if opts.fairing != "none" and len(uv_new):
+        positions = _fair_in_space(positions, local_tris, free, opts, report, frame.planar)
     if len(uv_new) and not np.all(np.isfinite(positions)):
         report.status, report.reason = FAILED, "non-finite coordinates near the rim"
         return None
-    if len(uv_new):
-        if opts.fairing != "none":
-            positions = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights)
-        if opts.relax_iterations:
-            positions = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
+    if len(uv_new) and opts.relax_iterations:
+        positions = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
     new_positions = positions[n_old_local:]
     if not np.all(np.isfinite(new_positions)):
         report.status, report.reason = FAILED, "fairing produced non-finite positions"
@@ -257,7 +294,7 @@ def fill_holes(
             report.reason = f"the hole has {len(loop)} rim edges, more than the limit of {opts.max_hole_edges}"
         elif not opts.fill_outer_border and is_outer_border(v, t, loop):
             report.status = SKIPPED
-            report.reason = "outer border of an open sheet (filling outer borders is off)"
+            report.reason = REASON_OUTER_BORDER
         else:
             try:
                 filled = _fill_one(mesh, loop, opts, report, next_index)

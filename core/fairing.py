@@ -32,7 +32,8 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str) -> tuple[
     if weights == "cotangent":
         p0, p1, p2 = points[t[:, 0]], points[t[:, 1]], points[t[:, 2]]
         cross = np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
-        cross = np.maximum(cross, 1e-300)
+        # degenerate faces (folded rings in real scans) must not blow the weights up
+        cross = np.maximum(cross, 1e-6 * float(np.median(cross)) + 1e-300)
         cots = []
         for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
             # cotangent of the angle at a, which lies opposite edge (b, c)
@@ -61,7 +62,7 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str) -> tuple[
     i, j = uniq // n, uniq % n
     if weights != "cotangent":
         mass = np.bincount(np.concatenate([i, j]), minlength=n).astype(np.float64)
-    mass = np.maximum(mass, 1e-300)
+    mass = np.maximum(mass, 1e-6 * float(mass.mean()) + 1e-300)
     return np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]), mass
 
 
@@ -191,34 +192,46 @@ def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndar
     pos = np.empty(n, dtype=np.int64)
     pos[order] = np.arange(n) - starts[level[order]]
     lr, lc = level[rows], level[cols]
-    diag_blocks = []
-    low_blocks = []  # A[level k, level k-1]
-    same = lr == lc
-    below = lr == lc + 1
+    # entries of the diagonal blocks and of the blocks below them, grouped by their row's level
+    keep = (lr == lc) | (lr == lc + 1)
+    rows, cols, vals, lr, lc = rows[keep], cols[keep], vals[keep], lr[keep], lc[keep]
+    by_level = np.argsort(lr, kind="stable")
+    bounds = np.searchsorted(lr[by_level], np.arange(n_levels + 1))
+    diag_blocks: list[np.ndarray] = []
+    low_blocks: list[np.ndarray] = [np.zeros((0, 0))]  # low_blocks[k] = A[level k, level k-1]
     for k in range(n_levels):
+        idx = by_level[bounds[k]:bounds[k + 1]]
         size = int(counts[k])
-        m = same & (lr == k)
-        d = np.bincount(pos[rows[m]] * size + pos[cols[m]], weights=vals[m], minlength=size * size)
+        prev = int(counts[k - 1]) if k else 0
+        same = lc[idx] == k
+        d_idx, b_idx = idx[same], idx[~same]
+        d = np.bincount(pos[rows[d_idx]] * size + pos[cols[d_idx]], weights=vals[d_idx], minlength=size * size)
         diag_blocks.append(d.reshape(size, size))
         if k:
-            prev = int(counts[k - 1])
-            m = below & (lr == k)
-            b = np.bincount(pos[rows[m]] * prev + pos[cols[m]], weights=vals[m], minlength=size * prev)
+            b = np.bincount(pos[rows[b_idx]] * prev + pos[cols[b_idx]], weights=vals[b_idx], minlength=size * prev)
             low_blocks.append(b.reshape(size, prev))
     r = [rhs[order[starts[k]:starts[k + 1]]] for k in range(n_levels)]
-    inverses: list[np.ndarray] = []
+    # forward: S_k = D_k - B_k S_{k-1}^-1 B_k^T; one solve per level gives both
+    # X_{k+1} = S_k^-1 B_{k+1}^T and z_k = S_k^-1 y_k, so back substitution needs no inverse.
+    dim = rhs.shape[1]
+    couplings: list[np.ndarray] = []
+    z: list[np.ndarray] = []
     s = diag_blocks[0]
+    y = r[0]
     for k in range(n_levels):
-        if k:
-            b = low_blocks[k - 1]
-            x = inverses[k - 1] @ b.T
-            s = diag_blocks[k] - b @ x
-            r[k] = r[k] - b @ (inverses[k - 1] @ r[k - 1])
-        inverses.append(np.linalg.inv(s))
-    out = [np.empty(0)] * n_levels
-    out[-1] = inverses[-1] @ r[-1]
+        if k + 1 < n_levels:
+            bt = low_blocks[k + 1].T
+            sol = np.linalg.solve(s, np.hstack([bt, y]))
+            couplings.append(sol[:, : bt.shape[1]])
+            z.append(sol[:, bt.shape[1]:])
+            s = diag_blocks[k + 1] - low_blocks[k + 1] @ couplings[k]
+            y = r[k + 1] - low_blocks[k + 1] @ z[k]
+        else:
+            z.append(np.linalg.solve(s, y))
+    out = [np.empty((0, dim))] * n_levels
+    out[-1] = z[-1]
     for k in range(n_levels - 2, -1, -1):
-        out[k] = inverses[k] @ (r[k] - low_blocks[k].T @ out[k + 1])
+        out[k] = z[k] - couplings[k] @ out[k + 1]
     x = np.empty_like(rhs)
     x[order] = np.concatenate(out)
     return x
@@ -241,6 +254,25 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
     rows, cols, vals, rhs = system(out, triangles, free, order, weights)
     out[free] = solve_spd(rows, cols, vals, rhs)
     return out
+
+
+def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
+                weights: str) -> np.ndarray:
+    """Faired heights ``(n,)`` over a planar frame: ``frame_points`` holds (u, v, h) per vertex.
+
+    Only the height h along the frame's normal is solved for; the vertices keep the positions
+    the front gave them in the plane, so fairing cannot spoil the triangles' shapes. The weights
+    come from the (u, v) layout, where the front's triangles are well shaped.
+    """
+    h = frame_points[:, 2].copy()
+    if mode == "none" or not free.any():
+        return h
+    flat = frame_points.copy()
+    flat[:, 2] = 0.0
+    order = 1 if mode == "harmonic" else 2
+    rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None])
+    h[free] = solve_spd(rows, cols, vals, rhs)[:, 0]
+    return h
 
 
 def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:

@@ -14,6 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Share of the rim's faces that may appear flipped in a plane that is still used as the hole's
+#: frame: a few come from noise or creases, many mean the surface folds over the plane.
+FLIPPED_FACE_SHARE = 0.1
+
 
 @dataclass(frozen=True)
 class Frame:
@@ -123,12 +127,16 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     return np.concatenate([[np.zeros(2)], np.cumsum(steps, axis=0)[:-1]])
 
 
-def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray) -> Frame | None:
+def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray,
+               rim_faces: np.ndarray | None = None) -> Frame | None:
     """The frame for a hole whose front (the rim taken against its half-edges) is ``points``.
 
     ``face_normal`` is the area-weighted mean normal of the rim faces (zero if unknown),
-    ``vertex_normals`` the rim vertices' normals, used only to develop a rim. Returns ``None``
-    when no frame shows the rim as a simple polygon.
+    ``vertex_normals`` the rim vertices' normals, used only to develop a rim. ``rim_faces``
+    ``(f, 3, 3)`` are the corner positions of the old faces around the rim: a plane in which
+    more than a tenth of them appear flipped does not see the surroundings as a height field (a hole around
+    a hemisphere, say) and is passed over. Returns ``None`` when no frame shows the rim as a
+    simple polygon.
     """
     origin = points.mean(axis=0)
     candidates: list[tuple[str, np.ndarray]] = []
@@ -151,6 +159,10 @@ def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.n
         normal = normal / np.linalg.norm(normal)
         axes = _plane_basis(normal)
         uv = centred @ axes.T
+        if rim_faces is not None and len(rim_faces):
+            e1, e2 = rim_faces[:, 1] - rim_faces[:, 0], rim_faces[:, 2] - rim_faces[:, 0]
+            if np.mean(np.cross(e1, e2) @ normal <= 0.0) > FLIPPED_FACE_SHARE:
+                continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
             return Frame(kind, uv, origin, axes, normal)
     if len(points) >= 3 and np.all(np.isfinite(vertex_normals)):

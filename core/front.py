@@ -30,6 +30,9 @@ from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 EAR_MAX_ANGLE = math.radians(75.0)
 BISECTOR_MAX_ANGLE = math.radians(135.0)
 
+#: Counters of candidates that connect to an existing point on behalf of a correction.
+SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
+
 #: A fan item between the two front neighbours: an existing node id, or the (x, y) of a new point.
 FanItem = int | tuple[float, float]
 
@@ -70,6 +73,7 @@ class Front:
         self.heap: list[tuple[float, int, int]] = []
         self.deferred: set[int] = set()
         self.counters = dict.fromkeys(CORRECTION_COUNTERS + FALLBACK_COUNTERS, 0)
+        self.snap_min_angle = math.radians(self.options.snap_min_angle_deg)
         self.area_eps = 1e-6 * self.target * self.target
         self.touch_eps = 1e-9 * self.target * self.target
         loop_id = self._new_loop_id()
@@ -341,12 +345,19 @@ class Front:
 
     # ----------------------------------------------------------------- moves
     def _try(self, node: int, candidates: list[tuple[list[FanItem], str | None]], check_front: bool) -> bool:
+        """Commit the first valid candidate. A correction's snap to an existing point must also
+        keep every fan angle above ``snap_min_angle_deg``: a snap exists to avoid bad triangles."""
+        # with the boundary guard on, the baseline merge is held to the same angle floor
+        snap_counters = SNAP_COUNTERS + (("merged",) if self.options.boundary_guard.enabled else ())
         seen: set[tuple] = set()
         for items, counter in candidates:
             key = tuple(items)
             if key in seen:
                 continue
             seen.add(key)
+            if counter in snap_counters and self.fan_quality(node, items) < self.snap_min_angle:
+                self.counters["rejected_candidates"] += 1
+                continue
             if self.is_valid(node, items, check_front):
                 if counter:
                     self.counters[counter] += 1
@@ -364,9 +375,11 @@ class Front:
         exclude = (node, a, b)
         near = self.nodes_near(p[0], p[1], radius, loop_id, exclude)
         out: list[tuple[list[FanItem], str | None]] = []
+        points: list[tuple[float, float]] = []
         if near:
             out += [([q], "merged") for q in near]
-            points: list[tuple[float, float]] = []
+        if near and not opts.boundary_guard.enabled:
+            pass  # plain AFM merges, whatever the triangles look like
         elif opts.boundary_guard.enabled and corrections.too_close_to_front(self, node, p, d):
             enlarged, points = corrections.boundary_guard(self, node, p, d, radius)
             out += [([q], "boundary_guard_enlarged") for q in enlarged]

@@ -74,6 +74,8 @@ class FillOptions:
         fill_outer_border: also fill loops that are the outer border of an open sheet.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
+        snap_min_angle_deg: a correction connects to an existing active point only if every new
+            triangle keeps its angles above this; otherwise the next candidate is tried.
         reject_invalid_patches: a patch that fails the final overlap certificate is reported as
             failed and not returned. Only the benchmark turns this off, to measure the baseline.
         max_steps_factor: the front may take at most this many steps per expected triangle.
@@ -89,6 +91,7 @@ class FillOptions:
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
     boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)
+    snap_min_angle_deg: float = 25.0
     reject_invalid_patches: bool = True
     max_steps_factor: float = 20.0
 

@@ -24,7 +24,11 @@ FALLBACK_COUNTERS = (
     "deferred",
     "ear_clip_closure",
     "rejected_candidates",
+    "fairing_height_only",
 )
+
+#: Reason given for loops left open by the outer-border policy (tools may match on it).
+REASON_OUTER_BORDER = "outer border of an open sheet (filling outer borders is off)"
 
 
 @dataclass
