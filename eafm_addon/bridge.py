@@ -199,6 +199,21 @@ def _write_value(chan: _Channel, elem: Any, value: Any) -> None:
         elem[chan.layer] = value
 
 
+def _patch_layer(bm: bmesh.types.BMesh) -> Any:
+    """The face layer of :data:`PATCH_ATTRIBUTE`: boolean; integer (1) where bmesh has no boolean
+    layers (Blender 4.2) or an integer attribute of that name already exists."""
+    layers = bm.faces.layers
+    bool_layers = getattr(layers, "bool", None)
+    if bool_layers is not None and PATCH_ATTRIBUTE in bool_layers:
+        return bool_layers[PATCH_ATTRIBUTE]
+    if PATCH_ATTRIBUTE in layers.int:
+        return layers.int[PATCH_ATTRIBUTE]
+    for other in (layers.float, layers.string, layers.float_vector, layers.float_color, layers.color):
+        if PATCH_ATTRIBUTE in other:
+            raise FillError(f"the mesh has a face attribute {PATCH_ATTRIBUTE!r} that is not boolean; rename it")
+    return bool_layers.new(PATCH_ATTRIBUTE) if bool_layers is not None else layers.int.new(PATCH_ATTRIBUTE)
+
+
 def _corner(face: Any, vert: Any) -> Any:
     """The corner (BMLoop) of ``face`` at ``vert``."""
     for corner in face.loops:
@@ -316,16 +331,14 @@ def _write_bmesh(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResul
     def vert(i: int) -> Any:
         return old[i] if i < n else new_verts[i]
 
-    patch_layer = bm.faces.layers.bool.get(PATCH_ATTRIBUTE)
-    if patch_layer is None:
-        patch_layer = bm.faces.layers.bool.new(PATCH_ATTRIBUTE)
+    patch_layer = _patch_layer(bm)
     for t in np.flatnonzero(keep_tri).tolist():
         ids = [int(i) for i in tris[t]]
         face = bm.faces.new([vert(i) for i in ids])
         h = int(tri_hole[t])
         face.material_index = hole_material.get(h, 0)
         face.smooth = hole_smooth.get(h, False)
-        face[patch_layer] = True
+        face[patch_layer] = 1
         for corner, vid in zip(face.loops, ids, strict=True):
             for chan in chans:
                 if vid < n:

@@ -471,3 +471,32 @@ def test_fill_object_on_a_closed_mesh_returns_an_empty_report(addon) -> None:
     result = addon.eafm_addon.bridge.fill_object(obj)
     assert result.holes == [] and len(result.triangles) == 0
     assert mc.snapshot(obj).counts == snap.counts
+
+
+def test_patch_is_marked_by_a_face_attribute(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    n_faces = len(obj.data.polygons)
+    mc.set_edit_mode(obj)
+    assert fill() == {"FINISHED"}
+    mc.object_mode()
+    attr = obj.data.attributes["eafm_patch"]
+    assert attr.domain == "FACE"
+    # Boolean where bmesh can write boolean layers (Blender 4.3+); an integer 0/1 on 4.2.
+    expected = "BOOLEAN" if hasattr(bmesh.types.BMLayerAccessFace, "bool") else "INT"
+    assert attr.data_type == expected
+    marks = mc.attribute_array(attr).ravel().astype(bool)
+    assert not marks[:n_faces].any() and marks[n_faces:].all()
+    # A second fill keeps using the same attribute.
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    mc.delete_faces(bm, lambda c: c.z < -0.8)
+    bm.to_mesh(obj.data)
+    bm.free()
+    before_second = mc.attribute_array(obj.data.attributes["eafm_patch"]).ravel().astype(bool)
+    mc.set_edit_mode(obj)
+    assert fill() == {"FINISHED"}
+    mc.object_mode()
+    marks = mc.attribute_array(obj.data.attributes["eafm_patch"]).ravel().astype(bool)
+    assert [a.name for a in obj.data.attributes].count("eafm_patch") == 1
+    assert np.array_equal(marks[: len(before_second)], before_second)
+    assert len(marks) > len(before_second) and marks[len(before_second):].all()
