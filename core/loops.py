@@ -45,8 +45,13 @@ def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
     """Ordered boundary loops, each in the direction of its boundary half-edges.
 
     At a vertex where the boundary passes more than once (a pinched or bow-tie vertex) the loop
-    follows the fan of faces around the vertex, so every loop returned is simple: it visits each
-    vertex once. Loops are ordered by their smallest vertex index, each starting at that vertex.
+    follows the fan of faces around the vertex; a loop that still comes back to a vertex it
+    visited (two holes touching at one vertex, or a hole touching itself) is split there into
+    simple loops, so every loop returned visits each vertex once. Around non-manifold edges the
+    boundary may not close: such a chain is returned as it is (its last vertex does not connect
+    to its first, and it touches a non-manifold edge, which the filler reports). Every boundary
+    half-edge is in exactly one loop. Loops are ordered by their smallest vertex index, each
+    starting at that vertex.
     """
     tri = np.asarray(triangles, dtype=np.int64)
     bhe = boundary_halfedges(tri)
@@ -58,42 +63,75 @@ def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
         face_next[(a, b)] = c
         face_next[(b, c)] = a
         face_next[(c, a)] = b
+    degree = np.bincount(tri.ravel(), minlength=int(tri.max()) + 1)
     outgoing: dict[int, list[int]] = {}
     for a, b in bhe.tolist():
         outgoing.setdefault(a, []).append(b)
+    unused = {(a, b) for a, b in bhe.tolist()}
 
-    def next_boundary(a: int, b: int) -> int:
-        """The boundary half-edge leaving b that follows (a, b) around b's fan of faces."""
-        if len(outgoing[b]) == 1:
-            return outgoing[b][0]
+    def next_boundary(a: int, b: int) -> int | None:
+        """The unused boundary half-edge leaving b that follows (a, b) around b's fan of faces,
+        any unused one if the fan is not manifold, None if there is none."""
+        free = [c for c in outgoing.get(b, ()) if (b, c) in unused]
+        if len(free) <= 1:
+            return free[0] if free else None
         # Rotate around b: in the face of (a, b), the edge leaving b is (b, c); cross to the
         # face on the other side of (b, c) until an edge leaving b has no twin.
-        c = face_next[(a, b)]
-        for _ in range(len(face_next)):
+        c = face_next.get((a, b))
+        for _ in range(int(degree[b]) + 1):
+            if c is None:
+                break
             if (c, b) not in face_next:
-                return c
+                return c if (b, c) in unused else free[0]
             c = face_next[(c, b)]
-        raise RuntimeError("fan walk did not end")  # pragma: no cover - needs corrupt input
+        return free[0]
 
-    unused = {(a, b) for a, b in bhe.tolist()}
     loops: list[np.ndarray] = []
     for a, b in sorted(unused):
         if (a, b) not in unused:
             continue
-        loop = [a]
-        cur = (a, b)
-        while cur in unused:
+        chain = [a]
+        cur: tuple[int, int] | None = (a, b)
+        while cur is not None and cur in unused:
             unused.discard(cur)
             x, y = cur
             if y == a:
                 break
-            loop.append(y)
-            cur = (y, next_boundary(x, y))
-        arr = np.asarray(loop, dtype=np.int64)
-        arr = np.roll(arr, -int(np.argmin(arr)))
-        loops.append(arr)
-    loops.sort(key=lambda lp: int(lp[0]))
+            chain.append(y)
+            nxt = next_boundary(x, y)
+            cur = None if nxt is None else (y, nxt)
+        closed = cur is not None and cur[1] == a
+        for part, part_closed in _split_simple(chain, closed):
+            arr = np.asarray(part, dtype=np.int64)
+            loops.append(np.roll(arr, -int(np.argmin(arr))) if part_closed else arr)
+    loops.sort(key=lambda lp: int(lp.min()))
     return loops
+
+
+def _split_simple(chain: list[int], closed: bool) -> list[tuple[list[int], bool]]:
+    """Split a vertex chain at every vertex it visits again into pieces that visit each vertex
+    once (for a closed chain the last vertex connects to the first). The pieces between two
+    visits are closed loops; what is left is the rest of the chain, closed if the chain was.
+    Returns (piece, closed) pairs."""
+    stack: list[int] = []
+    pos: dict[int, int] = {}
+    out: list[tuple[list[int], bool]] = []
+    walk = chain + [chain[0]] if closed else chain
+    for k, v in enumerate(walk):
+        if v in pos:
+            i = pos[v]
+            piece = stack[i:]
+            for u in piece:
+                del pos[u]
+            del stack[i:]
+            out.append((piece, True))
+            if closed and k == len(walk) - 1:
+                continue
+        pos[v] = len(stack)
+        stack.append(v)
+    if stack:
+        out.append((stack, closed))
+    return out
 
 
 def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarray) -> bool:
