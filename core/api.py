@@ -125,8 +125,19 @@ def _lift(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray, uv_new: np.ndarra
     return frame.origin + uv_new @ frame.axes + height[:, None] * frame.normal[None, :]
 
 
+def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bool:
+    """Whether any triangle turned over between two sets of positions: its normal reversed, or
+    (for a hole with a planar frame, normal ``up``) it folded over as seen along ``up``."""
+    def normals(p: np.ndarray) -> np.ndarray:
+        return np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])
+    n_before, n_after = normals(before), normals(after)
+    if np.any(np.einsum("ij,ij->i", n_before, n_after) <= 0.0):
+        return True
+    return up is not None and bool(np.any((n_after @ up <= 0.0) & (n_before @ up > 0.0)))
+
+
 def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
-                   report: HoleReport, planar: bool) -> np.ndarray:
+                   report: HoleReport, up: np.ndarray | None) -> np.ndarray:
     """Fair all three coordinates, starting from the height-faired patch.
 
     Fairing in space follows curved surfaces (caps, sleeves) much better than a height field
@@ -142,14 +153,17 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
         report.fallbacks["fairing_height_only"] += 1
         return positions
     patch = local_tris[free[local_tris].any(axis=1)]
+    if _flips(positions, spatial, patch, up):
+        report.fallbacks["fairing_height_only"] += 1
+        return positions
     before = quality_summary(positions, patch)
     after = quality_summary(spatial, patch)
     min_before = before["min_angle_deg"] or 0.0
     mean_before = before["mean_skewness"] or 0.0
     min_after = after["min_angle_deg"] or 0.0
-    if not planar and min_after >= min(min_before, 10.0):
+    if up is None and min_after >= min(min_before, 10.0):
         return spatial
-    if min_after >= min(min_before, 20.0) - 1e-9 and (after["mean_skewness"] or 1.0) <= mean_before + 0.1:
+    if min_after >= 0.8 * min(min_before, 20.0) and (after["mean_skewness"] or 1.0) <= mean_before + 0.1:
         return spatial
     report.fallbacks["fairing_height_only"] += 1
     return positions
@@ -208,6 +222,7 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     positions[:n_old_local] = mesh.v[local_ids[:n_old_local]]
     free = np.zeros(len(local_ids), dtype=bool)
     free[n_old_local:] = True
+    up = frame.normal if frame.planar else None
     ring_ids = np.setdiff1d(np.unique(ring_faces), loop)
     lifted = _lift(frame, rim3d, mesh.v[ring_ids], uv_new)
     if lifted is not None:
@@ -216,18 +231,22 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
         frame_basis = np.vstack([frame.axes, frame.normal])
         uvh = (positions - frame.origin) @ frame_basis.T
         uvh[free, :2] = uv_new
-        uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, opts.fairing_weights)
+        uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, "uniform")
         positions[free] = frame.origin + uvh[free] @ frame_basis
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
     if opts.fairing != "none" and len(uv_new):
-        positions = _fair_in_space(positions, local_tris, free, opts, report, frame.planar)
+        positions = _fair_in_space(positions, local_tris, free, opts, report, up)
     if len(uv_new) and not np.all(np.isfinite(positions)):
         report.status, report.reason = FAILED, "non-finite coordinates near the rim"
         return None
     if len(uv_new) and opts.relax_iterations:
-        positions = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
+        relaxed = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
+        if _flips(positions, relaxed, local_tris[free[local_tris].any(axis=1)], up):
+            report.fallbacks["relaxation_skipped"] += 1
+        else:
+            positions = relaxed
     new_positions = positions[n_old_local:]
     if not np.all(np.isfinite(new_positions)):
         report.status, report.reason = FAILED, "fairing produced non-finite positions"

@@ -21,23 +21,33 @@ from __future__ import annotations
 import numpy as np
 
 
-def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.ndarray | None = None,
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Off-diagonal entries (rows, cols, values) of ``-K`` (positive weights) and the mass per vertex.
 
     Returns ``(i, j, w, mass)``: undirected edges listed in both directions with weight ``w > 0``;
-    the diagonal of K is the row sum of w.
+    the diagonal of K is the row sum of w. With ``up`` given (a flat layout), a face that appears
+    turned over as seen along it (a folded face of a messy rim) is weighted as an equilateral
+    triangle of median size: its own cotangents are meaningless and were measured to throw the
+    faired patch far off the surface.
     """
     t = triangles
     n = len(points)
     if weights == "cotangent":
         p0, p1, p2 = points[t[:, 0]], points[t[:, 1]], points[t[:, 2]]
-        cross = np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+        cross_vec = np.cross(p1 - p0, p2 - p0)
+        cross = np.linalg.norm(cross_vec, axis=1)
+        folded = (cross_vec @ up <= 0.0) if up is not None else np.zeros(len(t), dtype=bool)
+        if folded.any() and (~folded).any():
+            cross[folded] = float(np.median(cross[~folded]))
         # degenerate faces (folded rings in real scans) must not blow the weights up
         cross = np.maximum(cross, 1e-6 * float(np.median(cross)) + 1e-300)
         cots = []
         for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
             # cotangent of the angle at a, which lies opposite edge (b, c)
             cots.append(np.einsum("ij,ij->i", b - a, c - a) / cross)
+        for c in cots:
+            c[folded] = 1.0 / np.sqrt(3.0)
         w_edges = np.concatenate([0.5 * cots[0], 0.5 * cots[1], 0.5 * cots[2]])
         ei = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
         ej = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
@@ -79,7 +89,7 @@ def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple[
 
 
 def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: int, weights: str,
-           values: np.ndarray | None = None):
+           values: np.ndarray | None = None, up: np.ndarray | None = None):
     """Sparse SPD system ``(rows, cols, vals)`` over the free vertices and its right-hand side.
 
     The weights come from ``points`` (3D); the fixed values are ``values`` (default: the points).
@@ -87,7 +97,7 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     n = len(points)
     values = points if values is None else values
     dim = values.shape[1]
-    i, j, w, mass = laplacian(points, triangles, weights)
+    i, j, w, mass = laplacian(points, triangles, weights, up)
     diag = np.bincount(i, weights=w, minlength=n)
     # K = diag - W (rows i, cols j)
     k_rows = np.concatenate([np.arange(n), i])
@@ -270,7 +280,8 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
     flat = frame_points.copy()
     flat[:, 2] = 0.0
     order = 1 if mode == "harmonic" else 2
-    rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None])
+    rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None],
+                                   up=np.array([0.0, 0.0, 1.0]))
     h[free] = solve_spd(rows, cols, vals, rhs)[:, 0]
     return h
 

@@ -139,6 +139,7 @@ def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.n
     simple polygon.
     """
     origin = points.mean(axis=0)
+    planarity = 0.0
     candidates: list[tuple[str, np.ndarray]] = []
     va = loop_vector_area(points)
     if np.linalg.norm(va) > 0.0:
@@ -147,7 +148,8 @@ def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.n
         candidates.append(("face_normals", face_normal))
     centred = points - origin
     try:
-        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+        planarity = float(sv[2] / sv[0]) if sv[0] > 0 else 0.0
         normal = vt[2]
         ref = va if np.linalg.norm(va) > 0 else face_normal
         if np.dot(normal, ref) < 0:
@@ -155,17 +157,21 @@ def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.n
         candidates.append(("best_fit", normal))
     except np.linalg.LinAlgError:  # pragma: no cover - SVD of finite data converges
         pass
+    flat_but_crossing = False
     for kind, normal in candidates:
         normal = normal / np.linalg.norm(normal)
         axes = _plane_basis(normal)
         uv = centred @ axes.T
+        if kind == "best_fit" and planarity < 1e-3 and not is_simple_polygon(uv):
+            flat_but_crossing = True  # a flat rim that crosses itself: no frame can fix that
         if rim_faces is not None and len(rim_faces):
             e1, e2 = rim_faces[:, 1] - rim_faces[:, 0], rim_faces[:, 2] - rim_faces[:, 0]
             if np.mean(np.cross(e1, e2) @ normal <= 0.0) > FLIPPED_FACE_SHARE:
                 continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
             return Frame(kind, uv, origin, axes, normal)
-    if len(points) >= 3 and np.all(np.isfinite(vertex_normals)):
+    has_normals = np.all(np.isfinite(vertex_normals)) and np.all(np.linalg.norm(vertex_normals, axis=1) > 0.0)
+    if len(points) >= 3 and has_normals and not flat_but_crossing:
         uv = develop_polygon(points, vertex_normals)
         uv -= uv.mean(axis=0)
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):

@@ -223,17 +223,32 @@ class Front:
 
     def is_valid(self, node: int, items: list[FanItem], check_front: bool) -> bool:
         """Orientation and area of every fan triangle; with ``check_front`` also that no new
-        edge touches a front edge and no active point lies in a new triangle."""
+        edge touches a front edge and no active point lies in a new triangle. A fan that only
+        the front test rejects is an overlap prevented, counted for correction 2."""
+        if not self._well_oriented(node, items):
+            return False
+        if not check_front:
+            return True
+        if self._clear_of_front(node, items):
+            return True
+        if self.options.overlap_check.enabled:
+            self.counters["overlap_check"] += 1
+        return False
+
+    def _well_oriented(self, node: int, items: list[FanItem]) -> bool:
         v = self.xy(node)
-        vid = self.node_point[node]
         coords, ids = self.fan_coords(node, items)
         if len(set(i for i in ids if i >= 0)) != sum(1 for i in ids if i >= 0):
             return False  # a point twice in one fan
-        for s, t in zip(coords, coords[1:], strict=False):
-            if orient(v[0], v[1], s[0], s[1], t[0], t[1]) <= self.area_eps:
-                return False
-        if not check_front:
-            return True
+        return all(
+            orient(v[0], v[1], s[0], s[1], t[0], t[1]) > self.area_eps
+            for s, t in zip(coords, coords[1:], strict=False)
+        )
+
+    def _clear_of_front(self, node: int, items: list[FanItem]) -> bool:
+        v = self.xy(node)
+        vid = self.node_point[node]
+        coords, ids = self.fan_coords(node, items)
         segments = [(v, vid, coords[i], ids[i]) for i in range(1, len(coords) - 1)]
         segments += [(coords[i], ids[i], coords[i + 1], ids[i + 1]) for i in range(len(coords) - 1)]
         for p, pid, q, qid in segments:

@@ -25,6 +25,7 @@ FALLBACK_COUNTERS = (
     "ear_clip_closure",
     "rejected_candidates",
     "fairing_height_only",
+    "relaxation_skipped",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

@@ -1,0 +1,161 @@
+"""The engine's contract: shapes and dtypes, reports for bad data, policy, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from checks import assert_disk_closing, patch_of
+from holes import circle, ring_mesh
+from meshes import grid, remove_faces
+
+import core
+
+
+def _hole_in_grid():
+    v, f = grid(20, 20)
+    return v, remove_faces(v, f, lambda x, y, z: (x - 0.5) ** 2 + (y - 0.5) ** 2 < 0.2**2)
+
+
+@pytest.mark.parametrize(
+    ("vertices", "triangles", "message"),
+    [
+        (np.zeros((4, 2)), np.zeros((1, 3), dtype=int), "vertices must have shape"),
+        (np.zeros((4, 3), dtype=complex), np.zeros((1, 3), dtype=int), "float array"),
+        (np.zeros((4, 3)), np.zeros((1, 4), dtype=int), "triangles must have shape"),
+        (np.zeros((4, 3)), np.zeros((1, 3)), "integer array"),
+        (np.zeros((4, 3)), np.array([[0, 1, 7]]), "indices must lie in"),
+    ],
+)
+def test_wrong_shapes_and_dtypes_raise_value_error(vertices, triangles, message):
+    with pytest.raises(ValueError, match=message):
+        core.fill_holes(vertices, triangles)
+
+
+def test_bad_loop_argument_raises_value_error():
+    v, f = _hole_in_grid()
+    with pytest.raises(ValueError, match="1-D sequence"):
+        core.fill_holes(v, f, loops=[np.zeros((2, 2), dtype=int)])
+    with pytest.raises(ValueError, match="outside"):
+        core.fill_holes(v, f, loops=[[0, 1, 10**6]])
+
+
+def test_options_are_validated():
+    with pytest.raises(ValueError, match="fairing"):
+        core.FillOptions(fairing="cubic")
+    with pytest.raises(ValueError, match="edge_length_scale"):
+        core.FillOptions(edge_length_scale=0.0)
+
+
+def _report_for(rim_xy, mutate=None):
+    v, f, loop = ring_mesh(rim_xy)
+    if mutate is not None:
+        v, loop = mutate(v.copy(), loop.copy())
+    result = core.fill_holes(v, f, loops=[loop])
+    return result.holes[0], result
+
+
+def test_too_few_points_is_skipped_with_reason():
+    v, f = _hole_in_grid()
+    result = core.fill_holes(v, f, loops=[[0, 1]])
+    assert result.holes[0].status == core.SKIPPED
+    assert "too few points" in result.holes[0].reason
+
+
+@pytest.mark.parametrize(
+    ("mutate", "reason"),
+    [
+        (lambda v, lp: (v, np.concatenate([lp[:5], lp[2:3], lp[5:]])), "more than once"),
+        (lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[3], np.nan, v), lp), "non-finite"),
+        (lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[3], v[lp[4]], v), lp), "zero-length"),
+        (lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[3], v[lp[9]], v), lp), "coincident"),
+    ],
+    ids=["repeated-vertex", "nan", "zero-length-edge", "coincident-points"],
+)
+def test_bad_rims_fail_with_reason_and_add_nothing(mutate, reason):
+    hole, result = _report_for(circle(24), mutate)
+    assert hole.status == core.FAILED
+    assert reason in hole.reason
+    assert len(result.triangles) == 0 and len(result.vertices) == 0
+
+
+def test_collinear_rim_fails_with_reason():
+    out = np.stack([np.linspace(0, 1, 11), np.zeros(11)], 1)
+    back = np.stack([np.linspace(0.95, 0.05, 10), np.full(10, 1e-9)], 1)
+    rim = np.vstack([out, back])
+    v = np.column_stack([rim, np.zeros(len(rim))])
+    result = core.fill_holes(v, np.zeros((0, 3), dtype=int), loops=[np.arange(len(rim))[::-1]])
+    assert result.holes[0].status == core.FAILED
+    assert "collinear" in result.holes[0].reason or "simple polygon" in result.holes[0].reason
+
+
+def test_self_intersecting_rim_fails_with_reason():
+    # a figure eight: the rim crosses itself
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False) + 0.05  # no vertex on the crossing
+    rim = np.stack([np.sin(t), np.sin(t) * np.cos(t)], 1)
+    v = np.column_stack([rim, np.zeros(len(rim))])
+    result = core.fill_holes(v, np.zeros((0, 3), dtype=int), loops=[np.arange(len(rim))])
+    assert result.holes[0].status == core.FAILED
+    assert "simple polygon" in result.holes[0].reason
+
+
+def test_outer_border_of_a_sheet_is_left_open_by_default():
+    v, f = _hole_in_grid()
+    result = core.fill_holes(v, f)
+    statuses = sorted((h.boundary_edges, h.status) for h in result.holes)
+    assert statuses[-1][1] == core.SKIPPED  # the longest loop is the sheet's border
+    border = max(result.holes, key=lambda h: h.boundary_edges)
+    assert border.reason == core.REASON_OUTER_BORDER
+    inner = [h for h in result.holes if h is not border]
+    assert [h.status for h in inner] == [core.FILLED]
+
+
+def test_outer_border_filled_when_asked():
+    v, f = _hole_in_grid()
+    result = core.fill_holes(v, f, options=core.FillOptions(fill_outer_border=True))
+    assert [h.status for h in result.holes] == [core.FILLED, core.FILLED]
+
+
+def test_hole_larger_than_limit_is_skipped():
+    v, f = _hole_in_grid()
+    inner = [lp for lp in core.trace_loops(f) if not core.is_outer_border(v, f, lp)][0]
+    result = core.fill_holes(v, f, loops=[inner], options=core.FillOptions(max_hole_edges=len(inner) - 1))
+    assert result.holes[0].status == core.SKIPPED
+    assert "more than the limit" in result.holes[0].reason
+
+
+def test_fill_closes_the_hole_and_reports_what_it_added():
+    v, f = _hole_in_grid()
+    v0, f0 = v.copy(), f.copy()
+    result = core.fill_holes(v, f)
+    hole = next(h for h in result.holes if h.status == core.FILLED)
+    tris = patch_of(result, hole.index)
+    assert_disk_closing(tris, np.asarray(hole.loop))
+    assert hole.triangles == len(tris) and hole.new_vertices == len(result.vertices)
+    assert hole.min_angle_deg is not None and hole.min_angle_deg > 20.0
+    assert 0.0 <= hole.mean_skewness <= hole.max_skewness < 1.0
+    assert np.array_equal(v, v0) and np.array_equal(f, f0), "inputs were modified"
+    assert set(hole.as_dict()) >= {"status", "reason", "boundary_edges", "corrections", "fallbacks", "seconds"}
+
+
+def test_result_is_deterministic():
+    v, f = _hole_in_grid()
+    a = core.fill_holes(v, f)
+    b = core.fill_holes(v, f)
+    assert np.array_equal(a.vertices, b.vertices)
+    assert np.array_equal(a.triangles, b.triangles)
+
+
+def test_progress_is_called_per_hole():
+    v, f = _hole_in_grid()
+    calls = []
+    core.fill_holes(v, f, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1, 2), (2, 2)]
+
+
+def test_new_values_interpolate_linear_data_exactly():
+    v, f = _hole_in_grid()
+    result = core.fill_holes(v, f)
+    values = np.column_stack([2 * v[:, 0] + 1, v[:, 1] - v[:, 0]])
+    new = core.interpolate_new_values(v, f, result, values)
+    expected = np.column_stack([2 * result.vertices[:, 0] + 1, result.vertices[:, 1] - result.vertices[:, 0]])
+    assert np.allclose(new, expected, atol=1e-9)
