@@ -313,7 +313,14 @@ def measure(
     closed = sum(1 for lp in loops if all(c == 2 for c in edges_used(lp)))
     border_open = all(all(c == 1 for c in edges_used(lp)) for lp in border_loops) if border_loops else None
     rim_len = float(np.mean(np.concatenate([np.linalg.norm(V[lp] - V[np.roll(lp, -1)], axis=1) for lp in loops])))
+    rim_angles = []
+    for lp in loops:
+        p = V[lp]
+        u, w = np.roll(p, 1, axis=0) - p, np.roll(p, -1, axis=0) - p
+        cos = np.einsum("ij,ij->i", u, w) / (np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1) + 1e-300)
+        rim_angles.append(np.degrees(np.arccos(np.clip(cos, -1, 1))).min())
     rec: dict[str, Any] = {
+        "rim_min_angle": float(min(rim_angles)) if rim_angles else None,
         "holes": len(loops),
         "closed": closed,
         "kept": kept,

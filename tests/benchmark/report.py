@@ -171,9 +171,9 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
             ok = sum(1 for e, c in dev if e["dev_rms"] <= c["dev_rms"] * 1.0 + 1e-12)
             floors.append(f"{'PASS' if ok == len(dev) else 'FAIL'} — deviation from the true surface no worse than CGAL's C1 fairing on {ok}/{len(dev)} ground-truth cases.")
     eall = [r for r in records if r["method"] == "eafm" and _ok(r) and r.get("min_angle") is not None]
-    low = [r for r in eall if r["min_angle"] < 10]
-    floors.append(f"{'PASS' if not low else 'CHECK'} — EAFM smallest angle ≥ 10° in {len(eall) - len(low)}/{len(eall)} cases"
-                  + (": below in " + ", ".join(f"{r['case']} ({r['min_angle']:.1f}°)" for r in low) + " (allowed only where the rim has an angle < 20°)" if low else "") + ".")
+    low = [r for r in eall if r["min_angle"] < 10 and (r.get("rim_min_angle") is None or r["rim_min_angle"] >= 20)]
+    floors.append(f"{'PASS' if not low else 'FAIL'} — EAFM smallest angle ≥ 10° in {len(eall) - len(low)}/{len(eall)} cases"
+                  + (": below in " + ", ".join(f"{r['case']} ({r['min_angle']:.1f}°)" for r in low) + " (where no rim angle is below 20°)" if low else "") + "; cases whose rim has an angle below 20° are exempt.")
     fr = [(rs["eafm"], rs["afm"]) for rs in by_case.values() if "eafm" in rs and "afm" in rs and rs["eafm"]["group"] == "franke"
           and _ok(rs["eafm"]) and _ok(rs["afm"]) and rs["eafm"].get("mean_skew") is not None and rs["afm"].get("mean_skew") is not None]
     if fr:
@@ -255,7 +255,7 @@ def plot_patches(path: Path, case: str, pic: dict[str, Any], method_order: list[
     V, F, loops = pic["V"], pic["F"], pic["loops"]
     lp = max(loops, key=len)  # the largest hole
     c = V[lp].mean(axis=0)
-    rad = np.linalg.norm(V[lp] - c, axis=1).max() * 1.5
+    rad = np.linalg.norm(V[lp] - c, axis=1).max() * 1.15
     near = np.linalg.norm(V[F].mean(axis=1) - c, axis=1) < rad
     ctx = F[near]
     # view along the rim's normal
@@ -280,11 +280,13 @@ def plot_patches(path: Path, case: str, pic: dict[str, Any], method_order: list[
         ax.set_ylim(c[1] - rad, c[1] + rad)
         ax.set_zlim(c[2] - rad, c[2] + rad)
         ax.view_init(elev=elev, azim=azim)
+        ax.set_box_aspect((1, 1, 1), zoom=1.7)
         ax.set_axis_off()
         sk = d["skew"][sel]
         ax.set_title(f"{LABEL[m]}\nmean skew {sk.mean():.3f}" if len(sk) else LABEL[m], fontsize=9)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1))
-    fig.colorbar(sm, ax=fig.axes, shrink=0.5, label="equiangle skewness")
+    fig.colorbar(sm, cax=fig.add_axes((0.9, 0.3, 0.015, 0.4)), label="equiangle skewness")
+    fig.subplots_adjust(left=0, right=0.88, bottom=0, top=0.92, wspace=0, hspace=0.08)
     fig.suptitle(f"{case}: largest hole, patches coloured by skewness (green good, red skinny)")
     fig.savefig(path, dpi=100)
     plt.close(fig)
