@@ -49,6 +49,9 @@ case "$cmd" in
     .venv/bin/mypy core
     .venv/bin/mypy eafm_addon
     .venv/bin/python -m pytest "$@"
+    # the add-on again on the oldest supported Blender, 4.2 LTS
+    make_env .venv-bl42 requirements-bl42.txt
+    .venv-bl42/bin/python -m pytest tests/addon -q
     ;;
   bench)
     env_dev
