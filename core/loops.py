@@ -67,12 +67,18 @@ def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
     outgoing: dict[int, list[int]] = {}
     for a, b in bhe.tolist():
         outgoing.setdefault(a, []).append(b)
-    unused = {(a, b) for a, b in bhe.tolist()}
+    # how often each boundary half-edge is still to be walked (twice where two faces use it in
+    # the same direction and none the other way)
+    unused: dict[tuple[int, int], int] = {}
+    for a, b in bhe.tolist():
+        unused[(a, b)] = unused.get((a, b), 0) + 1
+    n_in = np.bincount(bhe[:, 1], minlength=len(degree))
+    n_out = np.bincount(bhe[:, 0], minlength=len(degree))
 
     def next_boundary(a: int, b: int) -> int | None:
         """The unused boundary half-edge leaving b that follows (a, b) around b's fan of faces,
         any unused one if the fan is not manifold, None if there is none."""
-        free = [c for c in outgoing.get(b, ()) if (b, c) in unused]
+        free = [c for c in dict.fromkeys(outgoing.get(b, ())) if unused.get((b, c), 0)]
         if len(free) <= 1:
             return free[0] if free else None
         # Rotate around b: in the face of (a, b), the edge leaving b is (b, c); cross to the
@@ -82,28 +88,30 @@ def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
             if c is None:
                 break
             if (c, b) not in face_next:
-                return c if (b, c) in unused else free[0]
+                return c if unused.get((b, c), 0) else free[0]
             c = face_next[(c, b)]
         return free[0]
 
     loops: list[np.ndarray] = []
-    for a, b in sorted(unused):
-        if (a, b) not in unused:
-            continue
-        chain = [a]
-        cur: tuple[int, int] | None = (a, b)
-        while cur is not None and cur in unused:
-            unused.discard(cur)
-            x, y = cur
-            if y == a:
-                break
-            chain.append(y)
-            nxt = next_boundary(x, y)
-            cur = None if nxt is None else (y, nxt)
-        closed = cur is not None and cur[1] == a
-        for part, part_closed in _split_simple(chain, closed):
-            arr = np.asarray(part, dtype=np.int64)
-            loops.append(np.roll(arr, -int(np.argmin(arr))) if part_closed else arr)
+    # open chains (only at non-manifold edges) are walked from their start: a vertex with more
+    # boundary half-edges leaving it than arriving
+    starts = sorted(unused, key=lambda e: (n_out[e[0]] <= n_in[e[0]], e))
+    for a, b in starts:
+        while unused.get((a, b), 0):
+            chain = [a]
+            cur: tuple[int, int] | None = (a, b)
+            while cur is not None and unused.get(cur, 0):
+                unused[cur] -= 1
+                x, y = cur
+                if y == a:
+                    break
+                chain.append(y)
+                nxt = next_boundary(x, y)
+                cur = None if nxt is None else (y, nxt)
+            closed = cur is not None and cur[1] == a
+            for part, part_closed in _split_simple(chain, closed):
+                arr = np.asarray(part, dtype=np.int64)
+                loops.append(np.roll(arr, -int(np.argmin(arr))) if part_closed else arr)
     loops.sort(key=lambda lp: int(lp.min()))
     return loops
 

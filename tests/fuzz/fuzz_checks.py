@@ -51,8 +51,9 @@ def check_reports(f: np.ndarray, result, traced: bool) -> list[str]:
         n = int(f.max()) + 1 if len(f) else 0
         he = halfedges(f) if len(f) else np.zeros((0, 2), dtype=np.int64)
         key = he[:, 0] * n + he[:, 1]
-        boundary = np.unique(key[~np.isin(key, he[:, 1] * n + he[:, 0])])
-        seen: list[np.ndarray] = []
+        boundary, multiplicity = np.unique(key[~np.isin(key, he[:, 1] * n + he[:, 0])], return_counts=True)
+        walked: list[np.ndarray] = []
+        covered: list[np.ndarray] = []
         for h in result.holes:
             loop = np.asarray(h.loop, dtype=np.int64)
             if len(loop) == 0:
@@ -66,10 +67,15 @@ def check_reports(f: np.ndarray, result, traced: bool) -> list[str]:
                 out.append(f"hole {h.index}: an open boundary chain was filled")
             if len(np.unique(loop)) != len(loop):
                 out.append(f"hole {h.index}: the traced loop visits a vertex twice")
-            seen.append(pairs[on])
-        reported = np.concatenate(seen) if seen else np.zeros(0, dtype=np.int64)
-        if len(reported) != len(np.unique(reported)) or not np.array_equal(np.unique(reported), boundary):
-            out.append(f"the reported loops ({len(reported)} edges) do not cover the {len(boundary)} boundary half-edges once")
+            walked.append(pairs[:-1])
+            covered.append(pairs[on])
+        if walked:
+            w, wc = np.unique(np.concatenate(walked), return_counts=True)
+            too_often = wc > multiplicity[np.searchsorted(boundary, w).clip(0, len(boundary) - 1)]
+            if np.any(too_often):
+                out.append(f"{int(too_often.sum())} boundary half-edges are walked by more than one loop")
+        if not np.isin(boundary, np.concatenate(covered) if covered else []).all():
+            out.append("some boundary half-edges are in no reported loop")
     return out
 
 

@@ -1,7 +1,7 @@
 """Fuzz the engine: fill generated holed meshes and check that no fill damages a mesh.
 
 Each case is built from its seed alone (tests/fuzz/generate.py), filled with core.fill_holes and
-checked (tests/fuzz/checks.py): the call returns, every hole is filled or has a reason (never
+checked (tests/fuzz/fuzz_checks.py): the call returns, every hole is filled or has a reason (never
 "numerical failure"), no edge gets a third face, winding agrees across every edge, the input
 arrays are unchanged, new vertices are finite and no new triangle intersects another triangle.
 
@@ -17,6 +17,7 @@ saved as ``<out>/<name>.npz`` (vertices, triangles, seed, options, problems) for
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import multiprocessing
 import sys
@@ -27,15 +28,29 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import checks  # noqa: E402
-import generate  # noqa: E402
 
 import core  # noqa: E402
+
+
+def _sibling(name: str):
+    """Load tests/fuzz/<name>.py under a unique module name (tests elsewhere have modules
+    called checks or generate too)."""
+    key = f"eafm_fuzz_{name}"
+    if key not in sys.modules:
+        spec = importlib.util.spec_from_file_location(key, HERE / f"{name}.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[key] = module
+        spec.loader.exec_module(module)
+    return sys.modules[key]
+
+
+checks = _sibling("fuzz_checks")
+generate = _sibling("generate")
 
 
 def fill_and_check(v: np.ndarray, f: np.ndarray, options: dict) -> tuple[list[str], object]:

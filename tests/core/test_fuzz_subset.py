@@ -1,0 +1,130 @@
+"""A fixed-seed subset of the fuzz suite (tests/fuzz) and every failure the fuzz has found, as
+named regression tests. The full run is ``./dev.sh fuzz`` (see tests/fuzz/run.py --help).
+
+Cases whose failure is an open engine bug are marked ``xfail(strict=True)`` with the bug's name:
+when the bug is fixed they pass, strict xfail turns that into a failure, and the mark must go.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
+
+
+def _load_run():
+    spec = importlib.util.spec_from_file_location("eafm_fuzz_run", FUZZ / "run.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["eafm_fuzz_run"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+run = sys.modules.get("eafm_fuzz_run") or _load_run()
+generate = run.generate
+
+CHORD = ("BUG chord (front/api): the patch connects two rim vertices already joined by an edge of the mesh, "
+         "so an edge gets 3-4 faces and a half-edge is used twice")
+INTERSECT = ("BUG intersect (api/fairing): the lifted and faired patch passes through old faces next to the rim; "
+             "nothing in the engine tests the patch against the mesh in 3D")
+
+#: The regular subset: seeds 1000..1039; the failing ones with the bug they show.
+SUBSET = range(1000, 1040)
+KNOWN = {1003: INTERSECT, 1009: CHORD, 1014: INTERSECT, 1017: INTERSECT, 1031: INTERSECT, 1033: INTERSECT,
+         1038: INTERSECT}
+
+
+def _param(seed: int):
+    marks = [pytest.mark.xfail(strict=True, reason=KNOWN[seed])] if seed in KNOWN else []
+    return pytest.param(seed, marks=marks, id=f"seed{seed}")
+
+
+@pytest.mark.parametrize("seed", [_param(s) for s in SUBSET])
+def test_fuzz_subset(seed: int) -> None:
+    outcome = run.run_case(seed)
+    assert outcome["problems"] == []
+
+
+# --------------------------------------------------------------------------- regressions
+def _chord(problems: list[str]) -> list[str]:
+    return [p for p in problems if p.startswith(("winding", "non-manifold"))]
+
+
+def _intersect(problems: list[str]) -> list[str]:
+    return [p for p in problems if "intersecting" in p]
+
+
+def _replay(name: str) -> list[str]:
+    data = np.load(FUZZ / "regressions" / f"{name}.npz")
+    problems, _ = run.fill_and_check(data["vertices"], data["triangles"], json.loads(str(data["options"])))
+    return problems
+
+
+def test_regression_seed11_torus_trace_loops_keyerror_at_a_fin() -> None:
+    assert _replay("seed11_torus") == []
+
+
+def test_regression_seed18_sphere_trace_loops_keyerror_at_a_fin() -> None:
+    assert _replay("seed18_sphere") == []
+
+
+def test_regression_seed28_torus_trace_loops_keyerror_at_a_fin() -> None:
+    assert _replay("seed28_torus") == []
+
+
+def test_regression_seed9_terrain_open_chain_at_a_fin_was_cut_into_pieces_and_filled() -> None:
+    assert run.run_case(9)["problems"] == []
+
+
+def test_regression_seed22_sphere_traced_loop_visited_a_pinched_vertex_twice() -> None:
+    case = generate.make_case(22)
+    from core import trace_loops
+
+    assert all(len(np.unique(lp)) == len(lp) for lp in trace_loops(case.triangles))
+    assert run.run_case(22)["problems"] == []
+
+
+def test_regression_seed42_elephant_duplicate_boundary_half_edge_walked_once() -> None:
+    assert run.run_case(42)["problems"] == []
+
+
+@pytest.mark.xfail(strict=True, reason=CHORD)
+def test_regression_seed24_torus_chord_edge_reused() -> None:
+    assert _chord(_replay("seed24_torus")) == []
+
+
+@pytest.mark.xfail(strict=True, reason=CHORD)
+def test_regression_seed51_torus_patch_caps_an_old_triangle() -> None:
+    assert _chord(_replay("seed51_torus")) == []
+
+
+@pytest.mark.xfail(strict=True, reason=CHORD)
+def test_regression_seed85_sphere_chord_edge_reused() -> None:
+    assert _chord(_replay("seed85_sphere")) == []
+
+
+@pytest.mark.xfail(strict=True, reason=CHORD)
+def test_regression_seed123_torus_chord_edge_reused() -> None:
+    assert _chord(_replay("seed123_torus")) == []
+
+
+@pytest.mark.xfail(strict=True, reason=INTERSECT)
+def test_regression_seed0_grid_patch_intersects_noisy_rim_faces() -> None:
+    assert _intersect(_replay("seed0_grid")) == []
+
+
+@pytest.mark.xfail(strict=True, reason=INTERSECT)
+def test_regression_seed110_torus_patch_intersects_rim_faces() -> None:
+    assert _intersect(_replay("seed110_torus")) == []
+
+
+@pytest.mark.xfail(strict=True, reason=INTERSECT)
+def test_regression_seed168_shark_patch_intersects_rim_faces_without_noise() -> None:
+    assert _intersect(run.run_case(168)["problems"]) == []

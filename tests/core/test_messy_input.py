@@ -1,0 +1,312 @@
+"""Messy input at the engine level (issue 6): the engine fills it or says why, and never
+damages the mesh. Every fill here goes through the fuzz suite's damage checks."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import core
+
+
+def _load_run():
+    spec = importlib.util.spec_from_file_location("eafm_fuzz_run", Path(__file__).resolve().parents[1] / "fuzz" / "run.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["eafm_fuzz_run"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+_run = sys.modules.get("eafm_fuzz_run") or _load_run()
+checks, generate = _run.checks, _run.generate
+
+
+def fill_clean(v, f, **kw):
+    """Fill and assert that nothing was damaged; returns the result."""
+    v0, f0 = v.copy(), f.copy()
+    result = core.fill_holes(v, f, **kw)
+    problems = checks.check_unchanged(v, f, v0, f0) + checks.check_fill(v0, f0, result, traced=kw.get("loops") is None)
+    assert problems == []
+    return result
+
+
+def reasons(result, status=None):
+    return [h.reason for h in result.holes if status is None or h.status == status]
+
+
+def remove_cells(nx, ny, cells, height=None):
+    """A grid with the two triangles of each (i, j) cell removed."""
+    v, f = generate.grid(nx, ny)
+    if height is not None:
+        v[:, 2] = height(v[:, 0], v[:, 1])
+    cell = np.concatenate([np.arange(nx * ny), np.arange(nx * ny)])
+    drop = np.isin(cell, [j * nx + i for i, j in cells])
+    return v, f[~drop]
+
+
+def interior_holes(result):
+    return [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+
+
+# --------------------------------------------------------------------------- pinched rims
+def test_bow_tie_two_holes_touching_at_a_vertex_are_traced_and_filled_as_simple_loops():
+    # cells (3,3) .. (4,4) and (5,5) .. (6,6) touch at the grid vertex (5, 5) only
+    v, f = remove_cells(10, 10, [(3, 3), (4, 3), (3, 4), (4, 4), (5, 5), (6, 5), (5, 6), (6, 6)])
+    pinch = 5 * 11 + 5
+    loops = core.trace_loops(f)
+    through = [lp for lp in loops if pinch in lp]
+    assert len(through) == 2 and all(len(np.unique(lp)) == len(lp) == 8 for lp in through)
+    result = fill_clean(v, f)
+    holes = interior_holes(result)
+    assert [h.status for h in holes] == ["filled", "filled"]
+
+
+def test_hole_touching_itself_at_a_vertex_is_split_into_simple_loops():
+    v, f = remove_cells(10, 10, [(3, 3), (4, 3), (5, 3), (5, 4), (5, 5), (4, 5), (3, 5), (2, 4)])
+    for lp in core.trace_loops(f):
+        assert len(np.unique(lp)) == len(lp)
+
+
+ISLAND_BUG = ("BUG island: a hole around an island (kept faces inside it, here attached at one vertex) is "
+              "filled as a disk over the island: the outer loop's patch reuses the island's edges and overlaps "
+              "its faces; api.py does not detect loops nested inside a hole")
+
+
+@pytest.mark.xfail(strict=True, reason=ISLAND_BUG)
+def test_hole_around_an_island_pinched_at_a_vertex_does_not_damage():
+    # an L of cells whose ends meet diagonally at one vertex around a kept cell: the boundary
+    # passes the pinch twice; every traced loop is simple and the fill damages nothing
+    cells = [(3, 3), (4, 3), (5, 3), (5, 4), (5, 5), (4, 5), (3, 5), (2, 4)]
+    v, f = remove_cells(10, 10, cells)
+    for lp in core.trace_loops(f):
+        assert len(np.unique(lp)) == len(lp)
+    result = fill_clean(v, f)
+    assert all(h.status == "filled" or h.reason for h in result.holes)
+
+
+# --------------------------------------------------------------------------- non-manifold
+def test_non_manifold_edge_at_the_rim_fails_with_a_reason_and_other_holes_fill():
+    v, f = remove_cells(12, 12, [(3, 3), (4, 3), (8, 8)])
+    a, c = 3 * 13 + 3, 2 * 13 + 3  # an interior edge from the first hole's rim vertex a
+    v = np.vstack([v, [[0.28, 0.24, 0.3]]])
+    f = np.vstack([f, [[a, c, len(v) - 1]]])  # a third face on that edge: a fin
+    assert len(core.nonmanifold_edges(f)) == 1
+    result = fill_clean(v, f)
+    holes = interior_holes(result)
+    assert any("non-manifold" in h.reason for h in holes if h.status != "filled")
+    assert any(h.status == "filled" and h.boundary_edges == 4 for h in holes)
+
+
+CHORD_BUG = ("BUG chord: the patch connects two rim vertices that are already joined by an edge of the mesh "
+             "(a face glued into the hole, or a hole wrapping round a thin part): the new triangles reuse that "
+             "edge, giving an edge with 3-4 faces and a half-edge used twice")
+
+
+@pytest.mark.xfail(strict=True, reason=CHORD_BUG)
+def test_face_sticking_into_the_hole_does_not_make_the_patch_reuse_its_edge():
+    v, f = remove_cells(12, 12, [(3, 3), (4, 3)])
+    a, b = 3 * 13 + 3, 3 * 13 + 4  # the hole's bottom edge; the old face below uses (b, a)
+    v = np.vstack([v, [[0.28, 0.24, 0.3]]])
+    f = np.vstack([f, [[a, b, len(v) - 1]]])  # a flap on the rim edge, inside the hole
+    fill_clean(v, f)
+
+
+def test_fin_makes_an_open_chain_reported_not_a_crash():
+    v, f = remove_cells(8, 8, [(3, 3), (4, 3)])
+    a, c = 3 * 9 + 3, 2 * 9 + 3  # interior edge below the hole's rim vertex a
+    v = np.vstack([v, [[0.4, 0.3, 0.2]]])
+    f = np.vstack([f, [[c, a, len(v) - 1]]])
+    result = fill_clean(v, f)
+    assert any(h.status == "failed" and "non-manifold" in h.reason for h in result.holes)
+
+
+def test_non_manifold_vertex_near_the_hole_does_not_stop_the_fill():
+    v, f = remove_cells(10, 10, [(4, 4), (5, 4)])
+    # a second sheet touching the first at one vertex two rings away from the hole
+    touch = 2 * 11 + 2
+    extra = np.array([[0.2, 0.2, 0.0], [0.2, 0.3, 0.5], [0.1, 0.2, 0.5]])
+    extra[0] = v[touch]
+    v2 = np.vstack([v, extra[1:]])
+    f2 = np.vstack([f, [[touch, len(v), len(v) + 1]]])
+    result = fill_clean(v2, f2)
+    assert any(h.status == "filled" and h.boundary_edges == 6 for h in result.holes)
+
+
+def test_loose_vertices_near_the_hole_change_nothing():
+    v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5)])
+    base = fill_clean(v, f)
+    loose = np.vstack([v, [[0.45, 0.45, 0.0], [0.5, 0.5, 0.01]]])  # inside the hole, unused
+    result = fill_clean(loose, f)
+    assert np.array_equal(result.triangles, base.triangles)
+    assert np.allclose(result.vertices, base.vertices)
+
+
+# --------------------------------------------------------------------------- degenerate
+def test_duplicate_rim_vertex_and_zero_length_rim_edge_are_reported():
+    v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
+    a, b = 4 * 11 + 4, 4 * 11 + 5  # neighbours on the rim
+    v = v.copy()
+    v[b] = v[a]
+    result = fill_clean(v, f)
+    bad = [h for h in interior_holes(result) if h.status != "filled"]
+    assert bad and all(("zero-length" in h.reason) or ("coincident" in h.reason) for h in bad)
+
+
+def test_unwelded_duplicate_vertices_on_the_rim_are_filled_or_reported():
+    v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
+    a = 4 * 11 + 6
+    v = np.vstack([v, v[a]])
+    faces = np.flatnonzero((f == a).any(axis=1))
+    f = f.copy()
+    f[faces[:2]] = np.where(f[faces[:2]] == a, len(v) - 1, f[faces[:2]])
+    result = fill_clean(v, f)
+    assert all(h.status == "filled" or h.reason for h in result.holes)
+
+
+def test_zero_area_face_on_the_rim():
+    v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
+    a, b = 4 * 11 + 5, 4 * 11 + 4  # the rim half-edge (a, b) runs along the bottom of the hole
+    he = set(map(tuple, checks.halfedges(f).tolist()))
+    if (a, b) in he:
+        a, b = b, a
+    v = np.vstack([v, 0.5 * (v[a] + v[b])])
+    f = np.vstack([f, [[b, a, len(v) - 1]]])  # collinear apex: zero area, on the rim
+    result = fill_clean(v, f)
+    assert all(h.status == "filled" or h.reason for h in result.holes)
+
+
+def test_two_holes_sharing_a_vertex_on_a_sphere():
+    v, f = generate.sphere(16, 24)
+    # the two triangles of one quad, and the two of the quad diagonally across one vertex
+    ring = 5 * 24
+    quad = lambda i, j: [ring + i * 24 + j, ring + i * 24 + j + 1]  # noqa: E731
+    faces = np.flatnonzero(np.isin(np.arange(len(f)), [2 * (5 * 24 + 3), 2 * (5 * 24 + 3) + 1,
+                                                        2 * (6 * 24 + 4), 2 * (6 * 24 + 4) + 1]))
+    assert quad(0, 0)
+    f2 = np.delete(f, faces, axis=0)
+    loops = core.trace_loops(f2)
+    assert all(len(np.unique(lp)) == len(lp) for lp in loops)
+    result = fill_clean(v, f2)
+    assert result.holes and all(h.status == "filled" for h in result.holes)
+
+
+# --------------------------------------------------------------------------- islands
+@pytest.mark.xfail(strict=True, reason="BUG island: a hole with an island inside is filled over the island "
+                                       "(the outer loop's patch overlaps the island's faces); api.py does not "
+                                       "detect loops nested inside a hole")
+def test_hole_with_an_island_is_not_filled_over_the_island():
+    ring = [(i, j) for i in range(2, 8) for j in range(2, 8) if not (4 <= i <= 5 and 4 <= j <= 5)]
+    v, f = remove_cells(10, 10, ring)
+    loops = core.trace_loops(f)
+    assert len(loops) == 3  # outer border, the hole's rim, the island's rim
+    fill_clean(v, f)
+
+
+def test_hole_with_an_island_is_reported_per_loop():
+    ring = [(i, j) for i in range(2, 8) for j in range(2, 8) if not (4 <= i <= 5 and 4 <= j <= 5)]
+    v, f = remove_cells(10, 10, ring)
+    result = core.fill_holes(v, f)
+    assert len(result.holes) == 3
+    island = [h for h in result.holes if h.boundary_edges == 8]
+    assert island and island[0].status == "skipped" and island[0].reason == core.REASON_OUTER_BORDER
+
+
+# --------------------------------------------------------------------------- shapes and limits
+def test_long_narrow_slot():
+    v, f = remove_cells(40, 6, [(i, 3) for i in range(3, 37)])
+    result = fill_clean(v, f)
+    (hole,) = interior_holes(result)
+    assert hole.status == "filled" or hole.reason
+
+
+def test_nearly_collinear_rim():
+    v, f = generate.grid(10, 10)
+    v = v.copy()
+    # squash one row of vertices almost onto its neighbour row, then remove a strip in between
+    row = np.flatnonzero(np.isclose(v[:, 1], 0.5))
+    v[row, 1] = 0.4 + 1e-6
+    cell = np.concatenate([np.arange(100), np.arange(100)])
+    f = f[~np.isin(cell, [4 * 10 + i for i in range(3, 7)])]
+    result = fill_clean(v, f)
+    (hole,) = interior_holes(result)
+    assert hole.status == "filled" or hole.reason
+
+
+def test_hole_bigger_than_the_limit_is_skipped_with_the_reason():
+    v, f = remove_cells(12, 12, [(i, j) for i in range(3, 8) for j in range(3, 8)] + [(10, 10)])
+    result = fill_clean(v, f, options=core.FillOptions(max_hole_edges=10))
+    big = [h for h in interior_holes(result) if h.boundary_edges == 20]
+    small = [h for h in interior_holes(result) if h.boundary_edges == 4]
+    assert big[0].status == "skipped" and "limit of 10" in big[0].reason
+    assert small[0].status == "filled"
+
+
+def test_quads_and_ngons_around_the_hole_triangulated_by_the_caller():
+    # a quad grid with an octagonal n-gon hole: quads split in two, the n-gon ring fanned
+    n = 8
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    inner = np.stack([np.cos(t), np.sin(t), np.zeros(n)], 1)
+    mid = 2.0 * inner
+    outer = 3.0 * inner
+    v = np.vstack([inner, mid, outer])
+    i = np.arange(n)
+    j = (i + 1) % n
+    quads = [np.stack([i, j, n + j, n + i], 1), np.stack([n + i, n + j, 2 * n + j, 2 * n + i], 1)]
+    tris = [np.stack([q[:, 0], q[:, 1], q[:, 2]], 1) for q in quads] + [np.stack([q[:, 0], q[:, 2], q[:, 3]], 1) for q in quads]
+    f = np.concatenate(tris).astype(np.int64)
+    result = fill_clean(v, f)
+    hole = [h for h in result.holes if h.boundary_edges == n and h.reason != core.REASON_OUTER_BORDER]
+    assert hole and hole[0].status == "filled"
+
+
+@pytest.mark.parametrize("scale", [1e-4, 1e4])
+def test_results_are_scale_invariant(scale):
+    v, f = generate.sphere(14, 20)
+    f = generate.punch(f, np.random.default_rng(3), 3, 12)
+    v, f = generate.compact(v, f)
+    base = fill_clean(v, f)
+    scaled = fill_clean(v * scale, f)
+    assert [h.status for h in scaled.holes] == [h.status for h in base.holes]
+    assert np.array_equal(scaled.triangles, base.triangles)
+    assert np.allclose(scaled.vertices, base.vertices * scale, rtol=1e-6, atol=1e-6 * scale)
+
+
+def test_100k_faces_100_holes_one_call_with_progress():
+    v, f = generate.sphere(225, 224)
+    assert len(f) >= 100_000
+    rng = np.random.default_rng(100)
+    # 100 holes of 2 to 8 faces around seed faces spread over the sphere
+    nbrs = generate.face_neighbours(f)
+    centres = v[f].mean(axis=1)
+    removed = np.zeros(len(f), dtype=bool)
+    blocked = np.zeros(len(f), dtype=bool)
+    holes = 0
+    for start in rng.permutation(len(f)).tolist():
+        if holes == 100:
+            break
+        if blocked[start] or abs(centres[start, 2]) > 0.95:
+            continue
+        blob = [start]
+        for _ in range(int(rng.integers(1, 8))):
+            options = [g for b in blob for g in nbrs[b] if g not in blob]
+            blob.append(options[int(rng.integers(len(options)))])
+        removed[blob] = True
+        near = np.linalg.norm(centres - centres[start], axis=1) < 0.08
+        blocked |= near
+        holes += 1
+    f = f[~removed]
+    calls = []
+    t0 = time.perf_counter()
+    result = core.fill_holes(v, f, progress=lambda done, total: calls.append((done, total)))
+    seconds = time.perf_counter() - t0
+    assert len(result.holes) == 100
+    assert calls == [(k, 100) for k in range(1, 101)]
+    assert result.filled == 100
+    assert seconds < 20.0
+    assert checks.check_patches(v, f, result) == []
