@@ -154,7 +154,7 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
             ratios.append((r["boundary_edges"], float("inf")))
     if ratios:
         worst = min(q for _, q in ratios)
-        txt = ", ".join(f"{b} edges: {'CGAL hit the limit' if not np.isfinite(q) else f'{q:.1f}×'}" for b, q in ratios)
+        txt = ", ".join(f"{b} edges: {'CGAL hit the limit' if not np.isfinite(q) else f'{q:.2f}×'}" for b, q in ratios)
         floors.append(f"{'PASS' if worst >= 3 else 'FAIL'} — EAFM vs CGAL speed on 400+-edge holes: {txt} (floor: ≥ 3×).")
     es = [r for r in scal if r["method"] == "eafm" and _ok(r) and r["boundary_edges"] >= 100]
     sl = _slope([r["patch_triangles"] for r in es], [r["seconds"] for r in es])
@@ -328,7 +328,7 @@ def write_all(out_dir: Path, records: list[dict], pictures: dict[str, Any], meta
             if not _ok(r):
                 rows.append([LABEL[m], r.get("error", "")] + [""] * 8)
                 continue
-            ratio = f"{cg['seconds'] / max(r['seconds'], 1e-9):.1f}×" if cg else "–"
+            ratio = f"{cg['seconds'] / max(r['seconds'], 1e-9):.2f}×" if cg else "–"
             rows.append([LABEL[m], f"{r['closed']}/{r['holes']}", _f(r.get("mean_skew")), _f(r.get("share_skewed")), _f(r.get("min_angle"), 1),
                          _f(r.get("dev_rms"), 4), _f(r.get("dev_max"), 4), _f(r.get("intersecting")), _f(r.get("seconds"), 3), ratio])
         L.append(_table(["method", "closed", "mean skew", "share >0.5", "min angle °", "dev RMS / edge", "dev max / edge", "intersecting", "seconds", "CGAL time / this"], rows))

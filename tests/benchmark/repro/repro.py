@@ -13,6 +13,14 @@
 3. scaling_500_edges.npz: one 500-edge hole at rim density on Franke's F1. The patch's mean edge
    is ~0.56 of the rim's (about 3x the triangles CGAL makes at density sqrt(2)), and fill +
    fairing takes ~10 s here (floor: about 1 s, and 3x faster than CGAL's 1.3 s).
+4. tests/data/mech-holes-shark.obj: 2-3 of the 4 holes (96, 80[, 80] edges, depending on the
+   engine revision) fail with "the rim does not flatten to a simple polygon"; CGAL, PyMeshLab and Blender fill all four (issue 2 asks
+   for curved/folded rims to be filled, e.g. with per-vertex frames or splitting).
+5. tests/benchmark/data/face000.ply, default policy: ~20 missing-data holes (3-64 edges) are
+   skipped as "outer border of an open sheet" (only the 2,468-edge loop is the border; an earlier
+   revision also failed that one with "the rim visits vertex 34296 more than once").
+6. bunny10k (tests/data): 3 EAFM patch triangles intersect the rest of the mesh (the benchmark's
+   triangle-triangle check): `./dev.sh bench --groups scan --methods eafm`.
 """
 
 from __future__ import annotations
@@ -53,6 +61,19 @@ def main() -> None:
     dt = time.perf_counter() - t0
     print(f"3. 500-edge hole: {res.holes[0].status}, {len(res.triangles)} triangles, "
           f"patch edge / rim edge {edge_ratio(d['V'], res, d['loop']):.2f}, {dt:.2f} s")
+
+    sys.path.insert(0, str(HERE.parent))
+    import bench_mesh
+
+    V, F = bench_mesh.read_obj(HERE.parent.parent / "data" / "mech-holes-shark.obj")
+    res = core.fill_holes(V, F)
+    print("4. shark:", [(h.boundary_edges, h.status, h.reason) for h in res.holes])
+
+    V, F = bench_mesh.compact(*bench_mesh.read_ply(HERE.parent / "data" / "face000.ply"))
+    res = core.fill_holes(V, F)
+    small = [h.boundary_edges for h in res.holes if h.status == "skipped" and h.boundary_edges < 100]
+    big = [(h.boundary_edges, h.status, h.reason) for h in res.holes if h.boundary_edges >= 1000]
+    print(f"5. face scan: {res.filled} filled; small holes skipped as outer border: {small}; border: {big}")
 
 
 if __name__ == "__main__":
