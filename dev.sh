@@ -46,8 +46,12 @@ case "$cmd" in
   test)
     env_dev
     .venv/bin/ruff check core eafm_addon tests
-    .venv/bin/mypy core
-    .venv/bin/mypy eafm_addon
+    # mypy sees the repository root as the package it is inside Blender; the checkout's folder
+    # name may not be a valid one, so check it through a link with the extension's name
+    link_dir="$(mktemp -d)"; ln -s "$here" "$link_dir/eafm_hole_fill"
+    (cd "$link_dir" && "$here/.venv/bin/mypy" --config-file "$here/pyproject.toml" \
+      -p eafm_hole_fill.core -p eafm_hole_fill.eafm_addon)
+    rm -rf "$link_dir"
     .venv/bin/python -m pytest "$@"
     # the add-on again on the oldest supported Blender, 4.2 LTS
     make_env .venv-bl42 requirements-bl42.txt
