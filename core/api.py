@@ -137,36 +137,34 @@ def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarr
 
 
 def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
-                   report: HoleReport, up: np.ndarray | None) -> np.ndarray:
-    """Fair all three coordinates, starting from the height-faired patch.
+                   report: HoleReport, up: np.ndarray | None,
+                   height_faired: Callable[[], np.ndarray] | None) -> np.ndarray:
+    """Fair all three coordinates, with cotangent weights from the lifted patch.
 
-    Fairing in space follows curved surfaces (caps, sleeves) much better than a height field
-    over one plane, but the vertices may also slide sideways; where the rim's neighbourhood is
-    badly shaped (folded or degenerate faces) that sliding ruins the triangles. So the result is
-    kept only if its triangles are about as good as the height-faired ones; otherwise the
-    height-faired patch stays and the report counts a ``fairing_height_only`` fallback. A
-    developed hole starts from a flat membrane, which is no shape to hold on to: there the
-    result is kept unless its triangles degenerate.
+    Fairing in space follows curved surfaces (caps, sleeves) closely, but the vertices may also
+    slide sideways; where the rim's neighbourhood is badly shaped (folded or degenerate faces)
+    that ruins the triangles. So the result is kept only if no triangle turns over and the
+    triangles stay about as good as the lifted ones. Otherwise a planar hole falls back to
+    fairing its height over the frame alone (``height_faired``; the report counts
+    ``fairing_height_only``), which cannot move vertices sideways. A developed hole starts from a
+    flat membrane, which is no shape to hold on to: there the result is kept unless its triangles
+    degenerate.
     """
     spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights)
-    if not np.all(np.isfinite(spatial)):
-        report.fallbacks["fairing_height_only"] += 1
-        return positions
     patch = local_tris[free[local_tris].any(axis=1)]
-    if _flips(positions, spatial, patch, up):
-        report.fallbacks["fairing_height_only"] += 1
+    if np.all(np.isfinite(spatial)) and not _flips(positions, spatial, patch, up):
+        before = quality_summary(positions, patch)
+        after = quality_summary(spatial, patch)
+        min_before = before["min_angle_deg"] or 0.0
+        min_after = after["min_angle_deg"] or 0.0
+        if up is None and min_after >= min(min_before, 10.0):
+            return spatial
+        if min_after >= 0.8 * min(min_before, 20.0) and (after["mean_skewness"] or 1.0) <= (before["mean_skewness"] or 0.0) + 0.1:
+            return spatial
+    if height_faired is None:
         return positions
-    before = quality_summary(positions, patch)
-    after = quality_summary(spatial, patch)
-    min_before = before["min_angle_deg"] or 0.0
-    mean_before = before["mean_skewness"] or 0.0
-    min_after = after["min_angle_deg"] or 0.0
-    if up is None and min_after >= min(min_before, 10.0):
-        return spatial
-    if min_after >= 0.8 * min(min_before, 20.0) and (after["mean_skewness"] or 1.0) <= mean_before + 0.1:
-        return spatial
     report.fallbacks["fairing_height_only"] += 1
-    return positions
+    return height_faired()
 
 
 def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int):
@@ -225,19 +223,25 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     up = frame.normal if frame.planar else None
     ring_ids = np.setdiff1d(np.unique(ring_faces), loop)
     lifted = _lift(frame, rim3d, mesh.v[ring_ids], uv_new)
+    height_faired: Callable[[], np.ndarray] | None = None
     if lifted is not None:
-        # planar frame: fair the height over the frame, keep the front's layout in the plane
         positions[free] = lifted
-        frame_basis = np.vstack([frame.axes, frame.normal])
-        uvh = (positions - frame.origin) @ frame_basis.T
-        uvh[free, :2] = uv_new
-        uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, "uniform")
-        positions[free] = frame.origin + uvh[free] @ frame_basis
+        start = positions.copy()
+
+        def height_faired() -> np.ndarray:
+            """Fair only the height over the frame; the front's layout in the plane stays."""
+            frame_basis = np.vstack([frame.axes, frame.normal])
+            uvh = (start - frame.origin) @ frame_basis.T
+            uvh[free, :2] = uv_new
+            uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, "uniform")
+            out = start.copy()
+            out[free] = frame.origin + uvh[free] @ frame_basis
+            return out
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
     if opts.fairing != "none" and len(uv_new):
-        positions = _fair_in_space(positions, local_tris, free, opts, report, up)
+        positions = _fair_in_space(positions, local_tris, free, opts, report, up, height_faired)
     if len(uv_new) and not np.all(np.isfinite(positions)):
         report.status, report.reason = FAILED, "non-finite coordinates near the rim"
         return None
@@ -348,7 +352,8 @@ def interpolate_new_values(
     ``triangles`` are the mesh's faces as passed to :func:`fill_holes` (the patch alone is read
     from ``result``). ``values`` is ``(n, d)`` per old vertex (only rim vertices are read; others may be NaN), e.g.
     UV coordinates or colours. Cotangent weights of the filled 3D patch make the interpolation
-    reproduce values that vary linearly over the surface. Returns ``(k, d)``.
+    reproduce values that vary linearly over the surface (exactly where no triangle is obtuse:
+    negative weights are clamped at zero). Returns ``(k, d)``.
     """
     v = _as_vertices(vertices)
     vals = np.asarray(values, dtype=np.float64)

@@ -30,6 +30,15 @@ from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 EAR_MAX_ANGLE = math.radians(75.0)
 BISECTOR_MAX_ANGLE = math.radians(135.0)
 
+#: Smallest front angle a move may leave behind (a loop about to close is exempt: its last
+#: points meet).
+MIN_FRONT_ANGLE = math.radians(3.0)
+
+#: Step length over the target edge length: with steps at the target, fronts settle at about 0.8
+#: of it (measured on round, star-shaped and 500-edge holes); 1.25 brings the mean patch edge to
+#: within about 10 % of the target.
+STEP_FACTOR = 1.25
+
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
 
@@ -192,12 +201,20 @@ class Front:
 
     # ----------------------------------------------------------------- candidates
     def step_length(self, node: int) -> float:
+        """Distance of new points from ``node``: mostly the target, a quarter the local front.
+
+        Leaning on the local front edges alone (Zhao's rule) lets the density drift: the front
+        shrinks as it moves inward, its edges get shorter and so do the next steps (measured: a
+        500-edge hole ended with edges at 0.57 of the rim's). ``STEP_FACTOR`` makes up for the
+        shrinking that remains, so the patch's mean edge matches the target.
+        """
         vx, vy = self.xy(node)
         ax, ay = self.xy(self.prv[node])
         bx, by = self.xy(self.nxt[node])
         mean = 0.5 * (math.hypot(ax - vx, ay - vy) + math.hypot(bx - vx, by - vy))
-        d = 0.75 * mean + 0.25 * self.target
-        return min(max(d, 0.5 * self.target), 2.0 * self.target)
+        target = STEP_FACTOR * self.target
+        d = 0.25 * mean + 0.75 * target
+        return min(max(d, 0.5 * target), 2.0 * target)
 
     def ray_point(self, node: int, fraction: float, theta: float, d: float) -> tuple[float, float]:
         """Point at distance d from node, turned ``fraction * theta`` from the edge to nxt."""
@@ -240,10 +257,35 @@ class Front:
         coords, ids = self.fan_coords(node, items)
         if len(set(i for i in ids if i >= 0)) != sum(1 for i in ids if i >= 0):
             return False  # a point twice in one fan
-        return all(
+        if not all(
             orient(v[0], v[1], s[0], s[1], t[0], t[1]) > self.area_eps
             for s, t in zip(coords, coords[1:], strict=False)
-        )
+        ):
+            return False
+        return self._leaves_no_cusp(node, items, coords)
+
+    def _leaves_no_cusp(self, node: int, items: list[FanItem], coords: list[tuple[float, float]]) -> bool:
+        """The front angles the fan leaves at its ends (and at a point it connects to) must stay
+        above ``MIN_FRONT_ANGLE``: a cusp in the front can later only be closed by a sliver."""
+        a, b = self.prv[node], self.nxt[node]
+        checks = [
+            (self.xy(self.prv[a]), coords[-1], coords[-2]),  # at a: from its prev to the new next
+            (coords[1], coords[0], self.xy(self.nxt[b])),     # at b
+        ]
+        for item in items:
+            if isinstance(item, int):
+                q = self.xy(item)
+                checks.append((coords[-1], q, self.xy(self.nxt[item])))  # a -> q -> q.next
+                checks.append((self.xy(self.prv[item]), q, coords[0]))   # q.prev -> q' -> b
+        for prev, at, nxt in checks:
+            e1x, e1y = nxt[0] - at[0], nxt[1] - at[1]
+            e2x, e2y = prev[0] - at[0], prev[1] - at[1]
+            theta = math.atan2(e1x * e2y - e1y * e2x, e1x * e2x + e1y * e2y)
+            if theta < 0.0:
+                theta += 2.0 * math.pi
+            if theta < MIN_FRONT_ANGLE and (e1x or e1y) and (e2x or e2y) and prev != nxt:
+                return False
+        return True
 
     def _clear_of_front(self, node: int, items: list[FanItem]) -> bool:
         v = self.xy(node)

@@ -6,13 +6,17 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from holes import circle, comb, resample, ring_mesh, slot, spiral, star
 
 import core
-from core.front import Front, advance_front, check_patch
+from core.front import STEP_FACTOR, Front, advance_front, check_patch
 from core.geometry2d import point_segment_distance
 
 RAW = core.FillOptions(fairing="none", relax_iterations=0)  # measure the front itself
+
+#: The target edge length for which a corner with front edges of length 1 steps exactly 1.
+UNIT_STEP_TARGET = 1.0 / STEP_FACTOR
 
 
 def _without(**switches) -> core.FillOptions:
@@ -22,14 +26,16 @@ def _without(**switches) -> core.FillOptions:
 def test_threshold_circle_connects_instead_of_leaving_an_unconnected_point():
     # v = (0, 0) with a 90° corner; its bisector point p lands 0.45 L from the front edge
     # e1-e2, whose endpoints both lie outside the threshold circle (radius 0.6 L).
-    p = np.array([math.sqrt(0.5), math.sqrt(0.5)])
-    centre = p + 0.45 * p / np.linalg.norm(p)
+    d = 1.0  # the step at v, with front edges of length 1 and the target UNIT_STEP_TARGET
+    p = d * np.array([math.sqrt(0.5), math.sqrt(0.5)])
+    centre = p + 0.45 * d * p / np.linalg.norm(p)
     along = np.array([math.sqrt(0.5), -math.sqrt(0.5)])
-    e1, e2 = centre + 0.5 * along, centre - 0.5 * along
+    e1, e2 = centre + 0.5 * d * along, centre - 0.5 * d * along
     rim = np.array([[0.0, 0.0], [1.0, 0.0], e1, e2, [0.0, 1.0]])
 
     def step(options):
-        front = Front(rim, 1.0, options)
+        front = Front(rim, UNIT_STEP_TARGET, options)
+        assert front.step_length(0) == pytest.approx(d)
         assert front.advance(0)
         return front
 
@@ -37,7 +43,7 @@ def test_threshold_circle_connects_instead_of_leaving_an_unconnected_point():
     # the defect: a new point near the front segment, connected to neither of its ends
     assert len(off.px) == len(rim) + 1
     new = (off.px[-1], off.py[-1])
-    assert point_segment_distance(new, tuple(e1), tuple(e2)) < 0.6
+    assert point_segment_distance(new, tuple(e1), tuple(e2)) < 0.6 * d
     assert all(3 not in t and 2 not in t for t in off.triangles)
 
     on = step(RAW)
@@ -97,19 +103,20 @@ def _skinny_triangles(options: core.FillOptions) -> int:
 def test_boundary_guard_removes_skinny_triangles_near_the_front():
     off_count = _skinny_triangles(_without(boundary_guard=core.BoundaryGuard(enabled=False)))
     on_count = _skinny_triangles(RAW)
-    assert off_count > 40, "the situation did not arise: the test lost its point"
+    assert off_count > 15, "the situation did not arise: the test lost its point"
     assert on_count * 2 < off_count
 
 
 def test_boundary_guard_moves_a_point_too_close_to_the_front_to_the_bisection_point():
     # the bisector point p lands 0.2 L from a long front edge with no active point nearby
-    p = np.array([math.sqrt(0.5), math.sqrt(0.5)])
-    centre = p + 0.2 * p / np.linalg.norm(p)
+    d = 1.0
+    p = d * np.array([math.sqrt(0.5), math.sqrt(0.5)])
+    centre = p + 0.2 * d * p / np.linalg.norm(p)
     along = np.array([math.sqrt(0.5), -math.sqrt(0.5)])
-    rim = np.array([[0.0, 0.0], [1.0, 0.0], centre + 1.6 * along, centre - 1.6 * along, [0.0, 1.0]])
+    rim = np.array([[0.0, 0.0], [1.0, 0.0], centre + 1.6 * d * along, centre - 1.6 * d * along, [0.0, 1.0]])
     opts = _without(threshold_circle=core.ThresholdCircle(enabled=False))
-    front = Front(rim, 1.0, opts)
-    d = front.step_length(0)
+    front = Front(rim, UNIT_STEP_TARGET, opts)
+    assert front.step_length(0) == pytest.approx(d)
     proposed = front.ray_point(0, 0.5, front.angle(0), d)
     candidates = front.point_candidates(0, proposed, d)
     kinds = [counter for _, counter in candidates]
@@ -118,7 +125,7 @@ def test_boundary_guard_moves_a_point_too_close_to_the_front_to_the_bisection_po
     assert not isinstance(bisected, int)
     assert math.dist(bisected, (0.0, 0.0)) < 0.6 * math.dist(proposed, (0.0, 0.0))
 
-    unguarded = Front(rim, 1.0, _without(threshold_circle=core.ThresholdCircle(enabled=False),
+    unguarded = Front(rim, UNIT_STEP_TARGET, _without(threshold_circle=core.ThresholdCircle(enabled=False),
                                          boundary_guard=core.BoundaryGuard(enabled=False)))
     assert unguarded.point_candidates(0, proposed, d) == [([proposed], None)]
 
