@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, cast
 
 import bmesh
@@ -43,6 +43,41 @@ class MeshArrays:
     edge_selected: np.ndarray  # (e,) bool
     face_hidden: np.ndarray  # (f,) bool
     face_selected: np.ndarray  # (f,) bool
+    on_boundary: np.ndarray | None = None  # (n,) bool, kept when the triangles are cut down
+
+    def boundary_vertices(self) -> np.ndarray:
+        """``(n,)`` bool: vertices on a boundary half-edge (one with no opposite half-edge)."""
+        if self.on_boundary is not None:
+            return self.on_boundary
+        tri = self.triangles
+        n = max(len(self.vertices), 1)
+        fwd = (tri * n + np.roll(tri, -1, axis=1)).ravel()
+        rev = (np.roll(tri, -1, axis=1) * n + tri).ravel()
+        open_he = ~np.isin(fwd, rev)
+        mask = np.zeros(len(self.vertices), dtype=bool)
+        mask[tri.ravel()[open_he]] = True
+        return mask
+
+    def near_boundary(self, rings: int = 2) -> MeshArrays:
+        """The same mesh with only the triangles within ``rings`` rings of the boundary.
+
+        The engine reads only the faces around each hole, and tracing loops over a scan of a
+        million faces in full costs seconds; vertex indices stay those of the whole mesh.
+        """
+        on_boundary = self.boundary_vertices()
+        near = on_boundary
+        keep = np.zeros(len(self.triangles), dtype=bool)
+        for _ in range(rings):
+            keep = near[self.triangles].any(axis=1)
+            near = near.copy()
+            near[self.triangles[keep].ravel()] = True
+        return replace(
+            self,
+            triangles=self.triangles[keep],
+            triangle_corners=self.triangle_corners[keep],
+            triangle_face=self.triangle_face[keep],
+            on_boundary=on_boundary,
+        )
 
 
 @dataclass
@@ -128,7 +163,10 @@ def choose_loops(mesh: MeshArrays, *, selection_only: bool) -> tuple[list[np.nda
     run = FillRun(result=empty)
     if len(mesh.triangles) == 0:
         return [], run
-    loops = core.trace_loops(mesh.triangles)
+    # Only loops over boundary vertices: a mesh cut down by near_boundary() has extra borders
+    # where it was cut, and those run over interior vertices only.
+    on_boundary = mesh.boundary_vertices()
+    loops = [lp for lp in core.trace_loops(mesh.triangles) if on_boundary[lp].all()]
     run.loops_found = len(loops)
     halfedges = HalfEdges(mesh)
     visible: list[np.ndarray] = []
@@ -377,7 +415,7 @@ def run_fill(
     mesh_of(obj)
     if obj.mode not in {"EDIT", "OBJECT"}:
         raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
-    mesh = read_mesh(obj)
+    mesh = read_mesh(obj).near_boundary()
     loops, run = choose_loops(mesh, selection_only=selection_only)
     if not loops:
         return run

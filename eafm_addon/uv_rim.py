@@ -97,6 +97,15 @@ def rim_uvs(corners_out: list[Any], corners_in: list[Any], layer: Any) -> np.nda
             cross = np.eye(3)
             cross[:2, 2] = raw[start] - raw_in[start]
         to_main[c] = prev @ np.linalg.inv(cross)
+        end = int(breaks[(c + 1) % len(breaks)])
+        if (c + 1) % len(breaks) == main and end != start:
+            # The chain ends next to the main chain as well: the similarity that joins it to its
+            # neighbours at both seam vertices exactly (the seam edge only decides on a mirror).
+            mirror = bool(np.linalg.det(to_main[c][:2, :2]) < 0)
+            p = np.array([raw[start], raw_in[end]])
+            q = np.array([_apply(prev, raw_in[start]), raw[end]])
+            if np.abs(p[1] - p[0]).max() > SAME_UV:
+                to_main[c] = _similarity(p, q, mirror)
     out = raw.copy()
     for i in range(count):
         out[i] = _apply(to_main[int(chain[i])], raw[i])
