@@ -10,6 +10,7 @@ import numpy as np
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .frame import Frame, hole_frame
 from .front import advance_front, check_patch
+from .intersect import intersecting_pairs
 from .loops import is_outer_border, nonmanifold_edges, trace_loops
 from .options import FillOptions
 from .quality import quality_summary
@@ -167,8 +168,61 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
     return height_faired()
 
 
-def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int):
-    """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None."""
+def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray) -> set[tuple[int, int]]:
+    """Pairs of front positions (i < j) whose rim vertices an old edge joins although they are
+    not neighbours on the rim: the patch must not add that edge a second time."""
+    position = {int(vid): k for k, vid in enumerate(front_ids.tolist())}
+    n = len(front_ids)
+    chords: set[tuple[int, int]] = set()
+    for tri in mesh.t[faces].tolist():
+        for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+            i, j = position.get(a), position.get(b)
+            if i is None or j is None or (i - j) % n in (1, n - 1):
+                continue
+            chords.add((min(i, j), max(i, j)))
+    return chords
+
+
+def _relaxed(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
+             report: HoleReport, up: np.ndarray | None) -> np.ndarray:
+    """Tangential relaxation, unless it would turn a triangle over."""
+    if not opts.relax_iterations or not np.all(np.isfinite(positions)):
+        return positions
+    relaxed = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
+    if _flips(positions, relaxed, local_tris[free[local_tris].any(axis=1)], up):
+        report.fallbacks["relaxation_skipped"] += 1
+        return positions
+    return relaxed
+
+
+def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_positions: np.ndarray,
+                  tris: np.ndarray) -> bool:
+    """Whether the patch ``tris`` (global ids) crosses an old face or an earlier patch."""
+    points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
+    patch = points[tris]
+    lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
+    pad = 1e-9 * float(np.abs(hi - lo).max() + 1.0)
+    others = np.vstack([mesh.t] + [t for _, t in prior]) if prior else mesh.t
+    corners = points[others]
+    near = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
+    nearby = others[near]
+    if len(nearby) == 0:
+        return False
+    everything = np.vstack([tris, nearby])
+    pairs = intersecting_pairs(points, everything, np.arange(len(tris)),
+                               candidates=np.arange(len(tris), len(everything)))
+    return len(pairs) > 0
+
+
+def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
+              prior: list[tuple[np.ndarray, np.ndarray]]):
+    """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
+
+    ``prior`` holds the patches already made in this call (positions, triangles): the new patch
+    must cross neither them nor the old faces. When the faired patch would, the less ambitious
+    shapes are tried in turn — height-only fairing, no relaxation, the plain lift — before the
+    hole fails.
+    """
     front_ids = loop[::-1]  # the patch runs against the rim's half-edges
     rim3d = mesh.v[front_ids]
     faces = mesh.faces_of(loop)
@@ -197,7 +251,7 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
         edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
-    outcome = advance_front(uv, target, opts)
+    outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces))
     report.corrections = {k: outcome.counters[k] for k in report.corrections}
     report.fallbacks = {k: outcome.counters[k] for k in report.fallbacks}
     if outcome.error:
@@ -240,20 +294,29 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
+    shapes: list[Callable[[], np.ndarray]] = []
     if opts.fairing != "none" and len(uv_new):
-        positions = _fair_in_space(positions, local_tris, free, opts, report, up, height_faired)
-    if len(uv_new) and not np.all(np.isfinite(positions)):
-        report.status, report.reason = FAILED, "non-finite coordinates near the rim"
-        return None
-    if len(uv_new) and opts.relax_iterations:
-        relaxed = relax_tangentially(positions, local_tris, free, opts.relax_iterations)
-        if _flips(positions, relaxed, local_tris[free[local_tris].any(axis=1)], up):
-            report.fallbacks["relaxation_skipped"] += 1
-        else:
-            positions = relaxed
-    new_positions = positions[n_old_local:]
-    if not np.all(np.isfinite(new_positions)):
-        report.status, report.reason = FAILED, "fairing produced non-finite positions"
+        shapes.append(lambda: _relaxed(
+            _fair_in_space(positions, local_tris, free, opts, report, up, height_faired),
+            local_tris, free, opts, report, up))
+        if height_faired is not None:
+            shapes.append(height_faired)
+    shapes.append(lambda: _relaxed(positions, local_tris, free, opts, report, up))
+    shapes.append(lambda: positions)
+    new_positions = None
+    for attempt, shape in enumerate(shapes):
+        candidate = shape()[n_old_local:]
+        if not np.all(np.isfinite(candidate)):
+            continue
+        if opts.check_intersections and _cuts_through(mesh, prior, candidate, tris):
+            continue
+        new_positions = candidate
+        report.fallbacks["intersection_fallback"] += attempt
+        break
+    if new_positions is None:
+        report.status, report.reason = FAILED, (
+            "the patch would cut through the mesh around the hole" if opts.check_intersections
+            else "fairing produced non-finite positions")
         return None
     all_pos = np.vstack([mesh.v[front_ids], new_positions])
     quality = quality_summary(all_pos, outcome.triangles)
@@ -303,6 +366,7 @@ def fill_holes(
     tri_hole: list[np.ndarray] = []
     vert_hole: list[np.ndarray] = []
     reports: list[HoleReport] = []
+    prior: list[tuple[np.ndarray, np.ndarray]] = []
     next_index = len(v)
     for k, loop in enumerate(hole_loops):
         t0 = time.perf_counter()
@@ -320,7 +384,7 @@ def fill_holes(
             report.reason = REASON_OUTER_BORDER
         else:
             try:
-                filled = _fill_one(mesh, loop, opts, report, next_index)
+                filled = _fill_one(mesh, loop, opts, report, next_index, prior)
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 filled = None
                 report.status, report.reason = FAILED, f"numerical failure: {exc}"
@@ -328,6 +392,7 @@ def fill_holes(
                 pos, tris = filled
                 new_vertices.append(pos)
                 new_triangles.append(tris)
+                prior.append((pos, tris))
                 tri_hole.append(np.full(len(tris), k, dtype=np.int64))
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)

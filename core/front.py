@@ -58,9 +58,14 @@ class FrontOutcome:
 
 @dataclass
 class Front:
+    """The front over ``rim`` (counter-clockwise, ``(n, 2)``). ``forbidden`` holds pairs of rim
+    point ids that the mesh already joins by an edge (a face reaching into the hole): the patch
+    must not join them again."""
+
     rim: np.ndarray
     target: float
     options: FillOptions
+    forbidden: set[tuple[int, int]] = field(default_factory=set)
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
 
@@ -262,6 +267,11 @@ class Front:
             for s, t in zip(coords, coords[1:], strict=False)
         ):
             return False
+        if self.forbidden:
+            vid = self.node_point[node]
+            new_edges = [(vid, i) for i in ids[1:-1]] + list(zip(ids, ids[1:], strict=False))
+            if any((min(p, q), max(p, q)) in self.forbidden for p, q in new_edges):
+                return False
         return self._leaves_no_cusp(node, items, coords)
 
     def _leaves_no_cusp(self, node: int, items: list[FanItem], coords: list[tuple[float, float]]) -> bool:
@@ -556,9 +566,13 @@ class Front:
         )
 
 
-def advance_front(rim: np.ndarray, target: float, options: FillOptions) -> FrontOutcome:
-    """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``."""
-    front = Front(np.asarray(rim, dtype=np.float64), float(target), options)
+def advance_front(rim: np.ndarray, target: float, options: FillOptions,
+                  forbidden: set[tuple[int, int]] | None = None) -> FrontOutcome:
+    """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
+
+    ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
+    """
+    front = Front(np.asarray(rim, dtype=np.float64), float(target), options, forbidden or set())
     area = abs(0.5 * float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1])))
     expected = area / (0.433 * target * target) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000

@@ -76,6 +76,9 @@ class FillOptions:
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new
             triangle keeps its angles above this; otherwise the next candidate is tried.
+        check_intersections: test every patch in 3D against the faces around it and the patches
+            made before it; one that would cut through them falls back to a less ambitious shape
+            (height-only fairing, no relaxation, the plain lift), or the hole fails.
         reject_invalid_patches: a patch that fails the final overlap certificate is reported as
             failed and not returned. Only the benchmark turns this off, to measure the baseline.
         max_steps_factor: the front may take at most this many steps per expected triangle.
@@ -92,6 +95,7 @@ class FillOptions:
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
     boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)
     snap_min_angle_deg: float = 25.0
+    check_intersections: bool = True
     reject_invalid_patches: bool = True
     max_steps_factor: float = 20.0
 

@@ -26,6 +26,7 @@ FALLBACK_COUNTERS = (
     "rejected_candidates",
     "fairing_height_only",
     "relaxation_skipped",
+    "intersection_fallback",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

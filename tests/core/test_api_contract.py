@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from checks import assert_disk_closing, patch_of
 from holes import circle, ring_mesh
-from meshes import grid, remove_faces
+from meshes import grid, remove_faces, uv_sphere
 
 import core
 
@@ -110,9 +110,21 @@ def test_outer_border_of_a_sheet_is_left_open_by_default():
 
 
 def test_outer_border_filled_when_asked():
+    # a bowl: a sphere with more than its upper half removed; its rim is a border, not a hole
+    v, f = uv_sphere()
+    bowl = remove_faces(v, f, lambda x, y, z: z > -0.5)
+    default = core.fill_holes(v, bowl)
+    assert [h.status for h in default.holes] == [core.SKIPPED]
+    asked = core.fill_holes(v, bowl, options=core.FillOptions(fill_outer_border=True))
+    assert [h.status for h in asked.holes] == [core.FILLED]
+
+
+def test_filling_the_border_of_a_flat_sheet_fails_instead_of_covering_the_sheet():
     v, f = _hole_in_grid()
     result = core.fill_holes(v, f, options=core.FillOptions(fill_outer_border=True))
-    assert [h.status for h in result.holes] == [core.FILLED, core.FILLED]
+    border = max(result.holes, key=lambda h: h.boundary_edges)
+    assert border.status == core.FAILED and "cut through" in border.reason
+    assert sum(h.status == core.FILLED for h in result.holes) == 1
 
 
 def test_hole_larger_than_limit_is_skipped():

@@ -74,7 +74,7 @@ def test_overlap_check_prevents_an_ear_that_covers_part_of_the_front():
 
 
 def test_overlap_check_off_is_caught_before_anything_is_returned():
-    v, f, loop = ring_mesh(_spike_rim(), offset=0.05)
+    v, f, loop = ring_mesh(_spike_rim(), offset=0.004)  # thin: the spike is narrow
     result = core.fill_holes(v, f, loops=[loop], options=core.FillOptions.plain_afm())
     assert result.holes[0].status == core.FAILED
     assert len(result.triangles) == 0, "an overlapping patch is never returned"

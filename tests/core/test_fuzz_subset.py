@@ -37,8 +37,7 @@ INTERSECT = ("BUG intersect (api/fairing): the lifted and faired patch passes th
 
 #: The regular subset: seeds 1000..1039; the failing ones with the bug they show.
 SUBSET = range(1000, 1040)
-KNOWN = {1003: INTERSECT, 1009: CHORD, 1014: INTERSECT, 1017: INTERSECT, 1031: INTERSECT, 1033: INTERSECT,
-         1038: INTERSECT}
+KNOWN: dict[int, str] = {}
 
 
 def _param(seed: int):
@@ -95,36 +94,29 @@ def test_regression_seed42_elephant_duplicate_boundary_half_edge_walked_once() -
     assert run.run_case(42)["problems"] == []
 
 
-@pytest.mark.xfail(strict=True, reason=CHORD)
 def test_regression_seed24_torus_chord_edge_reused() -> None:
     assert _chord(_replay("seed24_torus")) == []
 
 
-@pytest.mark.xfail(strict=True, reason=CHORD)
 def test_regression_seed51_torus_patch_caps_an_old_triangle() -> None:
     assert _chord(_replay("seed51_torus")) == []
 
 
-@pytest.mark.xfail(strict=True, reason=CHORD)
 def test_regression_seed85_sphere_chord_edge_reused() -> None:
     assert _chord(_replay("seed85_sphere")) == []
 
 
-@pytest.mark.xfail(strict=True, reason=CHORD)
 def test_regression_seed123_torus_chord_edge_reused() -> None:
     assert _chord(_replay("seed123_torus")) == []
 
 
-@pytest.mark.xfail(strict=True, reason=INTERSECT)
 def test_regression_seed0_grid_patch_intersects_noisy_rim_faces() -> None:
     assert _intersect(_replay("seed0_grid")) == []
 
 
-@pytest.mark.xfail(strict=True, reason=INTERSECT)
 def test_regression_seed110_torus_patch_intersects_rim_faces() -> None:
     assert _intersect(_replay("seed110_torus")) == []
 
 
-@pytest.mark.xfail(strict=True, reason=INTERSECT)
 def test_regression_seed168_shark_patch_intersects_rim_faces_without_noise() -> None:
     assert _intersect(run.run_case(168)["problems"]) == []

@@ -78,7 +78,6 @@ ISLAND_BUG = ("BUG island: a hole around an island (kept faces inside it, here a
               "its faces; api.py does not detect loops nested inside a hole")
 
 
-@pytest.mark.xfail(strict=True, reason=ISLAND_BUG)
 def test_hole_around_an_island_pinched_at_a_vertex_does_not_damage():
     # an L of cells whose ends meet diagonally at one vertex around a kept cell: the boundary
     # passes the pinch twice; every traced loop is simple and the fill damages nothing
@@ -108,7 +107,6 @@ CHORD_BUG = ("BUG chord: the patch connects two rim vertices that are already jo
              "edge, giving an edge with 3-4 faces and a half-edge used twice")
 
 
-@pytest.mark.xfail(strict=True, reason=CHORD_BUG)
 def test_face_sticking_into_the_hole_does_not_make_the_patch_reuse_its_edge():
     v, f = remove_cells(12, 12, [(3, 3), (4, 3)])
     a, b = 3 * 13 + 3, 3 * 13 + 4  # the hole's bottom edge; the old face below uses (b, a)
@@ -197,9 +195,6 @@ def test_two_holes_sharing_a_vertex_on_a_sphere():
 
 
 # --------------------------------------------------------------------------- islands
-@pytest.mark.xfail(strict=True, reason="BUG island: a hole with an island inside is filled over the island "
-                                       "(the outer loop's patch overlaps the island's faces); api.py does not "
-                                       "detect loops nested inside a hole")
 def test_hole_with_an_island_is_not_filled_over_the_island():
     ring = [(i, j) for i in range(2, 8) for j in range(2, 8) if not (4 <= i <= 5 and 4 <= j <= 5)]
     v, f = remove_cells(10, 10, ring)

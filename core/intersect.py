@@ -1,0 +1,174 @@
+"""Triangle–triangle intersection in 3D, numpy only: does a patch cut through the mesh?
+
+Candidate pairs come from a uniform grid over the triangles' bounding boxes. A pair intersects
+when an edge of one passes strictly through the other (this also covers pairs that share a
+vertex), or, for nearly coplanar pairs, when they overlap in their common plane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_pairs: int = 20_000_000):
+    """Index pairs (i into a, j into b) whose boxes overlap, through a uniform grid."""
+    origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
+
+    def expand(lo, hi):
+        c0 = np.floor((lo - origin) / cell).astype(np.int64)
+        c1 = np.floor((hi - origin) / cell).astype(np.int64)
+        span = c1 - c0 + 1
+        cnt = span.prod(axis=1)
+        owner = np.repeat(np.arange(len(lo)), cnt)
+        local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        sp = span[owner]
+        ix = c0[owner, 0] + local % sp[:, 0]
+        iy = c0[owner, 1] + (local // sp[:, 0]) % sp[:, 1]
+        iz = c0[owner, 2] + local // (sp[:, 0] * sp[:, 1])
+        return owner, (ix * 1_000_003 + iy) * 1_000_033 + iz
+
+    oa, ka = expand(lo_a, hi_a)
+    ob, kb = expand(lo_b, hi_b)
+    order = np.argsort(kb, kind="stable")
+    ob, kb = ob[order], kb[order]
+    left = np.searchsorted(kb, ka, "left")
+    right = np.searchsorted(kb, ka, "right")
+    cnt = right - left
+    total = int(cnt.sum())
+    if total > max_pairs:
+        raise MemoryError(f"{total} candidate pairs")
+    ia = np.repeat(oa, cnt)
+    jb = ob[np.repeat(left, cnt) + np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)]
+    pairs = np.unique(np.stack([ia, jb], 1), axis=0) if total else np.zeros((0, 2), dtype=np.int64)
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        keep = np.all((lo_a[i] <= hi_b[j]) & (lo_b[j] <= hi_a[i]), axis=1)
+        pairs = pairs[keep]
+    return pairs
+
+
+def _segment_crosses(p, q, a, b, c, eps):
+    """Segment pq passes strictly through the interior of triangle abc (all arrays (k, 3))."""
+    n = np.cross(b - a, c - a)
+    nn = np.linalg.norm(n, axis=1)
+    ok = nn > 0
+    nn = np.where(ok, nn, 1.0)
+    dp = np.einsum("ij,ij->i", n, p - a) / nn
+    dq = np.einsum("ij,ij->i", n, q - a) / nn
+    cross = ok & (((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps)))
+    t = np.where(cross, dp / np.where(cross, dp - dq, 1.0), 0.0)
+    x = p + t[:, None] * (q - p)
+    # barycentric signs: x strictly inside abc, by more than eps (as a distance) from each edge
+    inside = cross.copy()
+    for s, e in ((a, b), (b, c), (c, a)):
+        edge = e - s
+        le = np.maximum(np.linalg.norm(edge, axis=1), 1e-300)
+        side = np.einsum("ij,ij->i", np.cross(edge, x - s), n) / (nn * le)
+        inside &= side > eps
+    return inside
+
+
+def _coplanar_overlap(t1, t2, eps):
+    """Triangles (k, 3, 3) known to be nearly coplanar overlap in the plane of t1: an edge of one
+    properly crosses an edge of the other, or a vertex of one lies strictly inside the other."""
+    n = np.cross(t1[:, 1] - t1[:, 0], t1[:, 2] - t1[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    ax = np.cross(n, helper)
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    ay = np.cross(n, ax)
+    o = t1[:, :1]
+
+    def flat(t):
+        d = t - o
+        return np.stack([np.einsum("ikj,ij->ik", d, ax), np.einsum("ikj,ij->ik", d, ay)], -1)
+
+    u1, u2 = flat(t1), flat(t2)
+
+    def orient(a, b, c):
+        return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+    size = np.maximum(np.ptp(np.concatenate([u1, u2], 1), axis=1).max(axis=1), 1e-300)
+    e2 = eps * size * size  # an area tolerance
+    hit = np.zeros(len(t1), dtype=bool)
+    for i in range(3):
+        p, q = u1[:, i], u1[:, (i + 1) % 3]
+        for j in range(3):
+            r, s = u2[:, j], u2[:, (j + 1) % 3]
+            d1, d2 = orient(p, q, r), orient(p, q, s)
+            d3, d4 = orient(r, s, p), orient(r, s, q)
+            hit |= (((d1 > e2) & (d2 < -e2)) | ((d1 < -e2) & (d2 > e2))) & (
+                ((d3 > e2) & (d4 < -e2)) | ((d3 < -e2) & (d4 > e2)))
+
+    def strictly_inside(pt, tri):
+        s0 = orient(tri[:, 0], tri[:, 1], pt)
+        s1 = orient(tri[:, 1], tri[:, 2], pt)
+        s2 = orient(tri[:, 2], tri[:, 0], pt)
+        pos = (s0 > e2) & (s1 > e2) & (s2 > e2)
+        neg = (s0 < -e2) & (s1 < -e2) & (s2 < -e2)
+        return pos | neg
+
+    for i in range(3):
+        hit |= strictly_inside(u1[:, i], u2) | strictly_inside(u2[:, i], u1)
+    return hit
+
+
+def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
+                       eps: float = 1e-7, coplanar_tol: float = 1e-4,
+                       candidates: np.ndarray | None = None) -> np.ndarray:
+    """Pairs ``(q, j)`` with ``q`` in ``query`` (triangle ids) and ``j`` any other triangle of
+    ``tris`` that intersect.
+
+    Triangles sharing no vertex: an edge of one passes strictly through the other (tolerances
+    relative to the pair's size). Sharing one vertex: the edge opposite the shared vertex of one
+    passes through the other (the same test covers it: the edges at the shared vertex meet the
+    other's plane only there). Nearly coplanar pairs (every vertex within ``coplanar_tol`` of
+    the other's plane, relative) are also tested for overlap in the plane — this catches a patch
+    lying over the flat mesh next to it, and two triangles on one edge folded onto each other.
+    ``candidates`` limits the other side of each pair to those triangle ids.
+    """
+    if len(query) == 0 or len(tris) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    p = points[tris]
+    lo, hi = p.min(axis=1), p.max(axis=1)
+    ext = (hi - lo).max(axis=1)
+    qlo, qhi = lo[query], hi[query]
+    scope = np.all((lo <= qhi.max(axis=0)) & (hi >= qlo.min(axis=0)), axis=1)
+    cand = np.flatnonzero(scope)
+    if candidates is not None:
+        cand = np.intersect1d(cand, candidates)
+        if len(cand) == 0:
+            return np.zeros((0, 2), dtype=np.int64)
+    cell = float(np.percentile(ext[query], 75)) * 2.0 or 1.0
+    pairs = _bbox_pairs(qlo, qhi, lo[cand], hi[cand], cell)
+    if len(pairs) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    qi, cj = query[pairs[:, 0]], cand[pairs[:, 1]]
+    keep = qi != cj
+    qi, cj = qi[keep], cj[keep]
+    ta, tb = tris[qi], tris[cj]
+    shared = (ta[:, :, None] == tb[:, None, :]).sum(axis=(1, 2))
+    pa, pb = points[ta], points[tb]
+    size = np.maximum((np.maximum(pa.max(1), pb.max(1)) - np.minimum(pa.min(1), pb.min(1))).max(1), 1e-300)
+    tol = eps * size
+    hit = np.zeros(len(qi), dtype=bool)
+    m = shared <= 1
+    for k in range(3):
+        e0, e1 = k, (k + 1) % 3
+        hit[m] |= _segment_crosses(pa[m, e0], pa[m, e1], pb[m, 0], pb[m, 1], pb[m, 2], tol[m])
+        hit[m] |= _segment_crosses(pb[m, e0], pb[m, e1], pa[m, 0], pa[m, 1], pa[m, 2], tol[m])
+
+    def plane_dist(t_from, t_to):
+        n = np.cross(t_to[:, 1] - t_to[:, 0], t_to[:, 2] - t_to[:, 0])
+        nn = np.linalg.norm(n, axis=1)
+        d = np.abs(np.einsum("ikj,ij->ik", t_from - t_to[:, :1], n)).max(axis=1)
+        return np.where(nn > 0, d / np.where(nn > 0, nn, 1.0), np.inf)
+
+    cop = (shared <= 2) & (np.maximum(plane_dist(pb, pa), plane_dist(pa, pb)) <= coplanar_tol * size)
+    if np.any(cop):
+        hit[cop] |= _coplanar_overlap(pa[cop], pb[cop], eps)
+    out = np.stack([qi[hit], cj[hit]], 1)
+    # each unordered pair once
+    if len(out):
+        out = np.unique(np.sort(out, axis=1), axis=0)
+    return out
