@@ -103,23 +103,22 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     """Lay the closed 3D polyline ``points`` out in the plane.
 
     Edge lengths are kept; the turning angle at each vertex is measured in the plane normal to
-    ``vertex_normals[i]``, then all turning angles are scaled to sum to 2π and the small closing
+    ``vertex_normals[i]``, the shortfall from 2π is spread along the rim, and the small closing
     gap is spread along the polygon.
     """
-    n = len(points)
     e_in = points - np.roll(points, 1, axis=0)
     e_out = np.roll(points, -1, axis=0) - points
     nrm = vertex_normals / np.maximum(np.linalg.norm(vertex_normals, axis=1, keepdims=True), 1e-300)
     a = e_in - (e_in * nrm).sum(axis=1, keepdims=True) * nrm
     b = e_out - (e_out * nrm).sum(axis=1, keepdims=True) * nrm
     turn = np.arctan2((np.cross(a, b) * nrm).sum(axis=1), (a * b).sum(axis=1))
-    total = turn.sum()
-    if abs(total) < 1e-9:
-        turn = turn + (2.0 * np.pi - total) / n
-    else:
-        turn = turn * (2.0 * np.pi / total)
-    heading = np.concatenate([[0.0], np.cumsum(turn[1:])])
+    # The turning falls short of 2π by the curvature inside the hole (Gauss–Bonnet). Spread the
+    # shortfall along the rim in proportion to arc length, as if that curvature sat evenly
+    # under it; scaling the measured angles instead was seen to fold rims around creases.
     length = np.linalg.norm(e_out, axis=1)
+    arc = 0.5 * (length + np.roll(length, 1))
+    turn = turn + (2.0 * np.pi - turn.sum()) * arc / arc.sum()
+    heading = np.concatenate([[0.0], np.cumsum(turn[1:])])
     steps = np.stack([np.cos(heading), np.sin(heading)], axis=1) * length[:, None]
     gap = steps.sum(axis=0)
     weights = length / length.sum()
