@@ -61,8 +61,8 @@ class MeshArrays:
     def near_boundary(self, rings: int = 2) -> MeshArrays:
         """The same mesh with only the triangles within ``rings`` rings of the boundary.
 
-        The engine reads only the faces around each hole, and tracing loops over a scan of a
-        million faces in full costs seconds; vertex indices stay those of the whole mesh.
+        Enough to trace the boundary loops and look up the rim faces, and much faster on big
+        scans; vertex indices stay those of the whole mesh.
         """
         on_boundary = self.boundary_vertices()
         near = on_boundary
@@ -273,9 +273,16 @@ def _fail_hole(hole: core.HoleReport, reason: str) -> None:
 
 
 def write_result(
-    obj: bpy.types.Object, mesh: MeshArrays, result: core.FillResult, loops: list[np.ndarray]
+    obj: bpy.types.Object,
+    mesh: MeshArrays,
+    result: core.FillResult,
+    loops: list[np.ndarray],
+    engine_triangles: np.ndarray | None = None,
 ) -> None:
     """Add the patch of ``result`` to ``obj``'s mesh through bmesh; original elements stay as they are.
+
+    ``mesh`` needs the triangles around the rims only (``MeshArrays.near_boundary``);
+    ``engine_triangles`` are the triangles the engine was given (default: ``mesh.triangles``).
 
     Selection afterwards: the new faces, plus the rim edges of every loop that was skipped or
     failed. A hole whose patch cannot be added (a triangle that already exists) is reported as
@@ -287,7 +294,7 @@ def write_result(
     try:
         if not edit:
             bm.from_mesh(me)
-        _write_bmesh(bm, mesh, result, loops)
+        _write_bmesh(bm, mesh, result, loops, mesh.triangles if engine_triangles is None else engine_triangles)
         if edit:
             bmesh.update_edit_mesh(me, loop_triangles=True, destructive=True)
         else:
@@ -298,7 +305,13 @@ def write_result(
             bm.free()
 
 
-def _write_bmesh(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResult, loops: list[np.ndarray]) -> None:
+def _write_bmesh(
+    bm: bmesh.types.BMesh,
+    mesh: MeshArrays,
+    result: core.FillResult,
+    loops: list[np.ndarray],
+    engine_triangles: np.ndarray,
+) -> None:
     n = len(mesh.vertices)
     for seq in (bm.verts, bm.edges, bm.faces):
         seq.ensure_lookup_table()
@@ -351,7 +364,7 @@ def _write_bmesh(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResul
     keep_vert = keep_hole[vert_hole] if len(vert_hole) else np.zeros(0, dtype=bool)
 
     new_values = (
-        core.interpolate_new_values(mesh.vertices, mesh.triangles, result, values)
+        core.interpolate_new_values(mesh.vertices, engine_triangles, result, values)
         if width and k
         else np.zeros((k, width))
     )
@@ -415,15 +428,18 @@ def run_fill(
     mesh_of(obj)
     if obj.mode not in {"EDIT", "OBJECT"}:
         raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
-    mesh = read_mesh(obj).near_boundary()
-    loops, run = choose_loops(mesh, selection_only=selection_only)
+    whole = read_mesh(obj)
+    # Loops are traced on the faces near the boundary (tracing a big scan in full costs seconds);
+    # the engine gets every face, since it checks that a patch cuts through none of them.
+    near = whole.near_boundary()
+    loops, run = choose_loops(near, selection_only=selection_only)
     if not loops:
         return run
     # core's annotation says Sequence[Sequence[int]]; it takes int arrays as they are.
     result = core.fill_holes(
-        mesh.vertices, mesh.triangles, loops=cast("list[Sequence[int]]", loops), options=options, progress=progress
+        whole.vertices, whole.triangles, loops=cast("list[Sequence[int]]", loops), options=options, progress=progress
     )
-    write_result(obj, mesh, result, loops)
+    write_result(obj, near, result, loops, engine_triangles=whole.triangles)
     run.result = result
     return run
 

@@ -15,12 +15,13 @@ else:
     OperatorReturnItems = str
 
 
-class MESH_OT_eafm_fill_holes(props.FillSettings, bpy.types.Operator):
+class MESH_OT_eafm_fill_holes(bpy.types.Operator):
     """Fill the holes touched by the selection (every hole if nothing is selected) with an EAFM patch"""
 
     bl_idname = "mesh.eafm_fill_holes"
     bl_label = "Fill Holes (EAFM)"
     bl_options = {"REGISTER", "UNDO"}
+    __annotations__ = props.operator_properties()
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
@@ -33,13 +34,11 @@ class MESH_OT_eafm_fill_holes(props.FillSettings, bpy.types.Operator):
             return False
         return True
 
-    def invoke(self, context: bpy.types.Context, event: Any) -> set[OperatorReturnItems]:
-        # Start from the scene's settings (the sidebar), except for options the caller set.
-        props.copy_settings(props.scene_settings(context), self, skip_set=True)
-        return self.execute(context)
-
     def execute(self, context: bpy.types.Context) -> set[OperatorReturnItems]:
         settings = props.scene_settings(context)
+        # Start from the scene's settings (the sidebar), except for options the caller set; the
+        # redo panel then re-runs with every option set.
+        props.fill_unset(self, settings)
         try:
             options = props.to_options(self)
         except ValueError as exc:

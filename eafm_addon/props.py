@@ -1,8 +1,8 @@
 """The tool's settings: one set of properties shared by the scene settings and the operator.
 
-``FillSettings`` declares every option once. The scene's ``PropertyGroup`` (saved with the .blend
-file, shown in the sidebar) and the operator (shown in the Adjust Last Operation panel) both
-inherit it, and :func:`to_options` turns either into ``core.FillOptions``.
+:func:`_setting_properties` declares every option once. The scene's ``PropertyGroup`` (saved with
+the .blend file, shown in the sidebar) and the operator (shown in the Adjust Last Operation panel)
+both take their properties from it, and :func:`to_options` turns either into ``core.FillOptions``.
 """
 
 from typing import Any
@@ -31,127 +31,152 @@ _EDGE_LENGTH_ITEMS = [
 ]
 
 
-class FillSettings:
-    """Mixin: the options of one fill, as Blender properties (names match the panels and redo panel)."""
+def _setting_properties(options: Any) -> dict[str, Any]:
+    """The options of one fill as Blender properties (names match the panels and the redo panel).
 
-    edge_length_mode: EnumProperty(  # type: ignore[valid-type]
-        name="Edge Length",
-        description="How the target edge length of the patch is chosen",
-        items=_EDGE_LENGTH_ITEMS,
-        default="AUTO",
-    )
-    target_edge_length: FloatProperty(  # type: ignore[valid-type]
-        name="Length",
-        description="Target edge length of the patch, in object units (used when Edge Length is Absolute)",
-        default=0.1,
-        min=1e-6,
-        soft_max=10.0,
-        subtype="DISTANCE",
-        unit="LENGTH",
-        precision=4,
-    )
-    edge_length_scale: FloatProperty(  # type: ignore[valid-type]
-        name="Density Scale",
-        description="Factor on the target edge length: below 1 gives a denser patch, above 1 a coarser one",
-        default=1.0,
-        min=0.05,
-        max=20.0,
-        soft_min=0.25,
-        soft_max=4.0,
-    )
-    fairing: EnumProperty(  # type: ignore[valid-type]
-        name="Fairing",
-        description="How the new vertices are smoothed into the surrounding surface",
-        items=_FAIRING_ITEMS,
-        default="biharmonic",
-    )
-    fairing_weights: EnumProperty(  # type: ignore[valid-type]
-        name="Weights",
-        description="Laplacian weights used by the fairing",
-        items=_WEIGHT_ITEMS,
-        default="cotangent",
-    )
-    max_hole_edges: IntProperty(  # type: ignore[valid-type]
-        name="Max Hole Edges",
-        description="Holes with more rim edges than this are skipped (0: no limit)",
-        default=0,
-        min=0,
-        soft_max=10000,
-    )
-    skip_outer_border: BoolProperty(  # type: ignore[valid-type]
-        name="Skip Outer Border",
-        description=(
-            "Leave the outer border of an open sheet (a terrain, a single-sided scan) open; "
-            "only real holes are filled"
+    Used as the ``__annotations__`` of both the scene settings and the operator, so each option
+    is declared once; the operator passes ``{"SKIP_SAVE"}`` so that it starts from the scene's
+    settings rather than from Blender's memory of its last run.
+    """
+    return {
+        "edge_length_mode": EnumProperty(
+            options=options,
+            name="Edge Length",
+            description="How the target edge length of the patch is chosen",
+            items=_EDGE_LENGTH_ITEMS,
+            default="AUTO",
         ),
-        default=True,
-    )
+        "target_edge_length": FloatProperty(
+            options=options,
+            name="Length",
+            description="Target edge length of the patch, in object units (used when Edge Length is Absolute)",
+            default=0.1,
+            min=1e-6,
+            soft_max=10.0,
+            subtype="DISTANCE",
+            unit="LENGTH",
+            precision=4,
+        ),
+        "edge_length_scale": FloatProperty(
+            options=options,
+            name="Density Scale",
+            description="Factor on the target edge length: below 1 gives a denser patch, above 1 a coarser one",
+            default=1.0,
+            min=0.05,
+            max=20.0,
+            soft_min=0.25,
+            soft_max=4.0,
+        ),
+        "fairing": EnumProperty(
+            options=options,
+            name="Fairing",
+            description="How the new vertices are smoothed into the surrounding surface",
+            items=_FAIRING_ITEMS,
+            default="biharmonic",
+        ),
+        "fairing_weights": EnumProperty(
+            options=options,
+            name="Weights",
+            description="Laplacian weights used by the fairing",
+            items=_WEIGHT_ITEMS,
+            default="cotangent",
+        ),
+        "max_hole_edges": IntProperty(
+            options=options,
+            name="Max Hole Edges",
+            description="Holes with more rim edges than this are skipped (0: no limit)",
+            default=0,
+            min=0,
+            soft_max=10000,
+        ),
+        "skip_outer_border": BoolProperty(
+            options=options,
+            name="Skip Outer Border",
+            description=(
+                "Leave the outer border of an open sheet (a terrain, a single-sided scan) open; "
+                "only real holes are filled"
+            ),
+            default=True,
+        ),
 
-    threshold_circle: BoolProperty(  # type: ignore[valid-type]
-        name="Threshold Circle",
-        description=(
-            "Correction 1: when a new point would crowd a nearby part of the front, use that "
-            "segment's nearest valid endpoint instead"
+        "threshold_circle": BoolProperty(
+            options=options,
+            name="Threshold Circle",
+            description=(
+                "Correction 1: when a new point would crowd a nearby part of the front, use that "
+                "segment's nearest valid endpoint instead"
+            ),
+            default=True,
         ),
-        default=True,
-    )
-    threshold_radius_factor: FloatProperty(  # type: ignore[valid-type]
-        name="Radius",
-        description=(
-            "Radius of the threshold circle around a proposed point, as a multiple of the target "
-            "edge length; larger values merge with the front sooner"
+        "threshold_radius_factor": FloatProperty(
+            options=options,
+            name="Radius",
+            description=(
+                "Radius of the threshold circle around a proposed point, as a multiple of the target "
+                "edge length; larger values merge with the front sooner"
+            ),
+            default=0.6,
+            min=0.01,
+            soft_min=0.2,
+            soft_max=1.5,
         ),
-        default=0.6,
-        min=0.01,
-        soft_min=0.2,
-        soft_max=1.5,
-    )
-    overlap_check: BoolProperty(  # type: ignore[valid-type]
-        name="Overlap Check",
-        description=(
-            "Correction 2: search the circle through the starting points and the proposed point "
-            "for other front points and connect to the nearest one, so new triangles never overlap; "
-            "also tests every candidate triangle against the front"
+        "overlap_check": BoolProperty(
+            options=options,
+            name="Overlap Check",
+            description=(
+                "Correction 2: search the circle through the starting points and the proposed point "
+                "for other front points and connect to the nearest one, so new triangles never overlap; "
+                "also tests every candidate triangle against the front"
+            ),
+            default=True,
         ),
-        default=True,
-    )
-    boundary_guard: BoolProperty(  # type: ignore[valid-type]
-        name="Boundary Guard",
-        description=(
-            "Correction 3: a proposed point too close to another part of the front would make a "
-            "skinny triangle; connect to a front point in an enlarged circle or move the point back"
+        "boundary_guard": BoolProperty(
+            options=options,
+            name="Boundary Guard",
+            description=(
+                "Correction 3: a proposed point too close to another part of the front would make a "
+                "skinny triangle; connect to a front point in an enlarged circle or move the point back"
+            ),
+            default=True,
         ),
-        default=True,
-    )
-    guard_distance_factor: FloatProperty(  # type: ignore[valid-type]
-        name="Distance",
-        description=(
-            "A proposed point nearer than this multiple of the target edge length to a front edge "
-            "that is not its own triggers the guard"
+        "guard_distance_factor": FloatProperty(
+            options=options,
+            name="Distance",
+            description=(
+                "A proposed point nearer than this multiple of the target edge length to a front edge "
+                "that is not its own triggers the guard"
+            ),
+            default=0.35,
+            min=0.001,
+            soft_min=0.05,
+            soft_max=1.0,
         ),
-        default=0.35,
-        min=0.001,
-        soft_min=0.05,
-        soft_max=1.0,
-    )
-    guard_enlarge_factor: FloatProperty(  # type: ignore[valid-type]
-        name="Enlarge",
-        description="Factor on the threshold radius when the guard looks for a front point to connect to",
-        default=1.6,
-        min=1.0,
-        soft_max=4.0,
-    )
-    guard_max_bisections: IntProperty(  # type: ignore[valid-type]
-        name="Max Bisections",
-        description="How many times the guard may halve the step towards the proposed point",
-        default=3,
-        min=0,
-        max=16,
-    )
+        "guard_enlarge_factor": FloatProperty(
+            options=options,
+            name="Enlarge",
+            description="Factor on the threshold radius when the guard looks for a front point to connect to",
+            default=1.6,
+            min=1.0,
+            soft_max=4.0,
+        ),
+        "guard_max_bisections": IntProperty(
+            options=options,
+            name="Max Bisections",
+            description="How many times the guard may halve the step towards the proposed point",
+            default=3,
+            min=0,
+            max=16,
+        ),
+    }
 
 
-#: Names of the options in ``FillSettings`` (copied between the scene settings and the operator).
-SETTING_NAMES: tuple[str, ...] = tuple(FillSettings.__annotations__)
+#: Names of the fill options (copied between the scene settings and the operator).
+SETTING_NAMES: tuple[str, ...] = tuple(_setting_properties(set()))
+
+
+def operator_properties() -> dict[str, Any]:
+    """``__annotations__`` for the operator: every fill option, not remembered between runs."""
+    return _setting_properties({"SKIP_SAVE"})
 
 
 def _real(value: float) -> float:
@@ -160,7 +185,7 @@ def _real(value: float) -> float:
 
 
 def to_options(settings: Any) -> core.FillOptions:
-    """``core.FillOptions`` from anything carrying the ``FillSettings`` properties."""
+    """``core.FillOptions`` from the scene settings or the operator (anything with the fill options)."""
     s = settings
     return core.FillOptions(
         target_edge_length=_real(s.target_edge_length) if s.edge_length_mode == "ABSOLUTE" else 0.0,
@@ -182,12 +207,11 @@ def to_options(settings: Any) -> core.FillOptions:
     )
 
 
-def copy_settings(source: Any, target: Any, *, skip_set: bool = False) -> None:
-    """Copy every option from ``source`` to ``target``; with ``skip_set``, keep ones the caller set."""
+def fill_unset(operator: Any, settings: Any) -> None:
+    """Give ``operator`` the scene's value of every option its caller did not set."""
     for name in SETTING_NAMES:
-        if skip_set and target.properties.is_property_set(name):
-            continue
-        setattr(target, name, getattr(source, name))
+        if not operator.properties.is_property_set(name):
+            setattr(operator, name, getattr(settings, name))
 
 
 def scene_settings(context: bpy.types.Context) -> Any:
@@ -198,18 +222,19 @@ def scene_settings(context: bpy.types.Context) -> Any:
     return scene.eafm_hole_fill  # type: ignore[attr-defined]
 
 
-class EAFM_PG_settings(FillSettings, bpy.types.PropertyGroup):
+class EAFM_PG_settings(bpy.types.PropertyGroup):
     """Per-scene settings of EAFM Hole Fill (saved with the .blend file)."""
 
-    last_summary: StringProperty(  # type: ignore[valid-type]
-        name="Last Run",
-        description="Summary of the last fill in this scene",
-        default="",
-    )
-    # How often each correction acted in the last run (shown in its sub-panel).
-    last_threshold_circle_uses: IntProperty(default=0, min=0)  # type: ignore[valid-type]
-    last_overlap_check_uses: IntProperty(default=0, min=0)  # type: ignore[valid-type]
-    last_boundary_guard_uses: IntProperty(default=0, min=0)  # type: ignore[valid-type]
+    __annotations__ = {
+        **_setting_properties(set()),
+        "last_summary": StringProperty(
+            name="Last Run", description="Summary of the last fill in this scene", default=""
+        ),
+        # How often each correction acted in the last run (shown in its sub-panel).
+        "last_threshold_circle_uses": IntProperty(default=0, min=0),
+        "last_overlap_check_uses": IntProperty(default=0, min=0),
+        "last_boundary_guard_uses": IntProperty(default=0, min=0),
+    }
 
 
 def register() -> None:

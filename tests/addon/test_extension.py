@@ -145,3 +145,25 @@ def test_operator_poll_explains_why_it_cannot_run(addon, mode: str) -> None:
     assert bpy.ops.mesh.eafm_fill_holes.poll() is False
     with pytest.raises(RuntimeError, match="Edit Mode"):
         bpy.ops.mesh.eafm_fill_holes()
+
+
+def test_panels_and_redo_panel_use_existing_settings(addon) -> None:
+    """Every property the UI draws exists on the settings and on the operator."""
+    pkg = addon.eafm_addon
+    settings = bpy.context.scene.eafm_hole_fill
+    op_props = bpy.ops.mesh.eafm_fill_holes.get_rna_type().properties
+    for panel in (pkg.ui.VIEW3D_PT_eafm_threshold_circle, pkg.ui.VIEW3D_PT_eafm_overlap_check,
+                  pkg.ui.VIEW3D_PT_eafm_boundary_guard):
+        assert panel.switch in pkg.props.SETTING_NAMES
+        assert hasattr(settings, f"last_{panel.switch}_uses")
+        assert panel.icon in pkg.icons.NAMES
+        assert panel.bl_options == {"DEFAULT_CLOSED"}
+    import inspect
+    import re
+
+    drawn = set(re.findall(r'\.prop\(\s*settings,\s*"(\w+)"', inspect.getsource(pkg.ui)))
+    assert drawn and drawn <= set(pkg.props.SETTING_NAMES)
+    for name in pkg.props.SETTING_NAMES:
+        assert name in op_props, name
+        assert op_props[name].description, f"{name} has no tooltip"
+    assert set(pkg.props.SETTING_NAMES) - drawn <= {"threshold_circle", "overlap_check", "boundary_guard"}

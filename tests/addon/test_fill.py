@@ -509,9 +509,9 @@ def test_patch_is_marked_by_a_face_attribute(addon) -> None:
     assert len(marks) > len(before_second) and marks[len(before_second):].all()
 
 
-def test_the_engine_sees_enough_of_the_mesh_around_each_hole(addon) -> None:
-    """The bridge hands the engine only the triangles near the boundary (fast on big scans);
-    the fill must come out exactly as with the whole mesh."""
+def test_loops_traced_near_the_boundary_are_the_mesh_s_loops(addon) -> None:
+    """The bridge traces loops on the faces near the boundary only (fast on big scans), and
+    the engine still gets the whole mesh, so the fill is the engine's own on the whole mesh."""
     bridge, core = addon.eafm_addon.bridge, addon.core
     obj = mc.import_obj("bunny10k_textured.obj")
     whole = bridge.read_mesh(obj)
@@ -521,7 +521,55 @@ def test_the_engine_sees_enough_of_the_mesh_around_each_hole(addon) -> None:
     loops_near, _ = bridge.choose_loops(near, selection_only=False)
     assert len(loops_near) == 5
     assert all(np.array_equal(a, b) for a, b in zip(loops_whole, loops_near, strict=True))
-    full = core.fill_holes(whole.vertices, whole.triangles, loops=loops_whole)
-    part = core.fill_holes(near.vertices, near.triangles, loops=loops_near)
-    assert np.array_equal(full.triangles, part.triangles)
-    assert np.array_equal(full.vertices, part.vertices)
+    expected = core.fill_holes(whole.vertices, whole.triangles)
+
+    result = bridge.fill_object(obj)
+
+    assert np.array_equal(result.triangles, expected.triangles)
+    assert np.array_equal(result.vertices, expected.vertices)
+    assert [h.status for h in result.holes] == [h.status for h in expected.holes]
+
+
+def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
+    """A zero-width slit (split edges: coincident rim points) fails; its rim stays selected."""
+    bm = bmesh.new()
+    bmesh.ops.create_grid(bm, x_segments=10, y_segments=10, size=1.0)
+    cell = 2.0 / 10
+    mc.delete_faces(bm, lambda c: abs(c.x - 0.5) < cell * 1.01 and abs(c.y - 0.5) < cell * 1.01)
+    slit = [e for e in bm.edges if all(abs(v.co.y + 0.4) < 1e-6 and abs(v.co.x) < 0.5 for v in e.verts)]
+    assert len(slit) == 4
+    bmesh.ops.split_edges(bm, edges=slit)
+    obj = mc.link_object("Slit", bm)
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    rims = mc.boundary_edges(before.faces)
+    slit_rim = {e for e in rims if np.abs(before.vertices[list(e), 1] + 0.4).max() < 1e-6
+                and np.abs(before.vertices[list(e), 0]).max() < 0.5}
+    assert len(slit_rim) == 8
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    line = settings().last_summary
+    assert line.startswith("1 filled, 1 skipped, 1 failed"), line
+    assert "failed: " in line
+    assert slit_rim <= mc.boundary_edges(after.faces)
+    assert slit_rim <= after.edge_selected_keys
+
+
+def test_the_scene_settings_apply_unless_the_caller_sets_an_option(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    mc.set_edit_mode(obj)
+    settings().max_hole_edges = 10  # the cap has 32 rim edges
+
+    assert fill() == {"FINISHED"}
+    assert settings().last_summary.startswith("0 filled, 1 skipped")
+
+    assert fill(max_hole_edges=0) == {"FINISHED"}
+    assert settings().last_summary.startswith("1 filled")
+    assert settings().max_hole_edges == 0  # written back: the sidebar shows what was used
+    mc.object_mode()
+    assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == set()
