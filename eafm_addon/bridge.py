@@ -237,6 +237,16 @@ def _write_value(chan: _Channel, elem: Any, value: Any) -> None:
         elem[chan.layer] = value
 
 
+def _check_patch_attribute(me: bpy.types.Mesh) -> None:
+    """Refuse early (before the engine runs) an attribute named like the patch mark of another kind."""
+    attr = me.attributes.get(PATCH_ATTRIBUTE)
+    if attr is not None and (attr.domain != "FACE" or attr.data_type not in {"BOOLEAN", "INT"}):
+        raise FillError(
+            f"the mesh has a {attr.domain.lower()} attribute {PATCH_ATTRIBUTE!r} that is not a boolean "
+            "face attribute; rename it"
+        )
+
+
 def _patch_layer(bm: bmesh.types.BMesh) -> Any:
     """The face layer of :data:`PATCH_ATTRIBUTE`: boolean; integer (1) where bmesh has no boolean
     layers (Blender 4.2) or an integer attribute of that name already exists."""
@@ -324,6 +334,7 @@ def _write_bmesh(
     tri_hole = np.asarray(result.triangle_hole, dtype=np.int64)
     vert_hole = np.asarray(result.vertex_hole, dtype=np.int64)
     halfedges = HalfEdges(mesh)
+    patch_layer = _patch_layer(bm)  # may refuse: before anything is changed
 
     # Per hole: the rim faces' corners (for UVs and colours) and their material and shading.
     old_ids = np.unique(np.concatenate([tris[tris < n], *loops])) if loops else tris[tris < n]
@@ -382,7 +393,6 @@ def _write_bmesh(
     def vert(i: int) -> Any:
         return old[i] if i < n else new_verts[i]
 
-    patch_layer = _patch_layer(bm)
     for t in np.flatnonzero(keep_tri).tolist():
         ids = [int(i) for i in tris[t]]
         face = bm.faces.new([vert(i) for i in ids])
@@ -428,6 +438,7 @@ def run_fill(
     mesh_of(obj)
     if obj.mode not in {"EDIT", "OBJECT"}:
         raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
+    _check_patch_attribute(mesh_of(obj))
     whole = read_mesh(obj)
     # Loops are traced on the faces near the boundary (tracing a big scan in full costs seconds);
     # the engine gets every face, since it checks that a patch cuts through none of them.

@@ -554,8 +554,10 @@ def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
     mc.assert_originals_untouched(snap, obj)
     mc.assert_patch_sound(before, after)
     line = settings().last_summary
-    assert line.startswith("1 filled, 1 skipped, 1 failed"), line
-    assert "failed: " in line
+    # Filled: the square hole. Skipped: the outer border (and, on 4.2, where split_edges leaves
+    # two-edge loops at the slit's ends). Failed: the slit.
+    assert line.startswith("1 filled,") and ", 1 failed;" in line, line
+    assert "failed: coincident rim points" in line
     assert slit_rim <= mc.boundary_edges(after.faces)
     assert slit_rim <= after.edge_selected_keys
 
@@ -573,3 +575,20 @@ def test_the_scene_settings_apply_unless_the_caller_sets_an_option(addon) -> Non
     assert settings().max_hole_edges == 0  # written back: the sidebar shows what was used
     mc.object_mode()
     assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == set()
+
+
+def test_a_user_error_is_reported_and_leaves_the_mesh_alone(addon) -> None:
+    """A float face attribute named eafm_patch: a clear ERROR report, CANCELLED, nothing changed."""
+    obj = mc.sphere_with_cap_hole()
+    obj.data.attributes.new("eafm_patch", "FLOAT", "FACE")
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    # An operator's ERROR report reaches a Python caller as a RuntimeError with the message.
+    with pytest.raises(RuntimeError, match="attribute .eafm_patch. that is not a boolean face attribute") as err:
+        fill()
+    assert "Traceback" not in str(err.value)
+
+    mc.object_mode()
+    after = mc.assert_originals_untouched(snap, obj)
+    assert after.counts == snap.counts
