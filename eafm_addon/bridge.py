@@ -427,6 +427,14 @@ def _write_bmesh(
     bm.normal_update()
 
 
+def check_object(obj: bpy.types.Object) -> None:
+    """Raise :class:`FillError` if ``obj`` cannot be filled (not a mesh, wrong mode, name clash)."""
+    me = mesh_of(obj)
+    if obj.mode not in {"EDIT", "OBJECT"}:
+        raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
+    _check_patch_attribute(me)
+
+
 def run_fill(
     obj: bpy.types.Object,
     options: core.FillOptions | None = None,
@@ -435,10 +443,7 @@ def run_fill(
     progress: Callable[[int, int], None] | None = None,
 ) -> FillRun:
     """Fill the holes of mesh object ``obj`` (see :func:`fill_object`) and say how loops were chosen."""
-    mesh_of(obj)
-    if obj.mode not in {"EDIT", "OBJECT"}:
-        raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
-    _check_patch_attribute(mesh_of(obj))
+    check_object(obj)
     whole = read_mesh(obj)
     # Loops are traced on the faces near the boundary (tracing a big scan in full costs seconds);
     # the engine gets every face, since it checks that a patch cuts through none of them.

@@ -82,6 +82,12 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
         """Fill every object; ``None`` (after an error report) if one of them failed."""
         wm = context.window_manager
         runs: list[bridge.FillRun] = []
+        try:  # refuse before filling any, so that no object is left half done
+            for ob in objects:
+                bridge.check_object(ob)
+        except bridge.FillError as exc:
+            self.report({"ERROR"}, f"Fill Holes (EAFM): {exc}")
+            return None
         if wm is not None:
             wm.progress_begin(0, 1000)
         try:

@@ -592,3 +592,21 @@ def test_a_user_error_is_reported_and_leaves_the_mesh_alone(addon) -> None:
     mc.object_mode()
     after = mc.assert_originals_untouched(snap, obj)
     assert after.counts == snap.counts
+
+
+def test_an_unusable_object_among_several_stops_the_fill_before_any_change(addon) -> None:
+    good = mc.sphere_with_cap_hole("Good")
+    bad = mc.sphere_with_cap_hole("Bad")
+    bad.data.attributes.new("eafm_patch", "FLOAT", "FACE")
+    snaps = {o.name: mc.snapshot(o) for o in (good, bad)}
+    for o in (good, bad):
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = good
+    bpy.ops.object.mode_set(mode="EDIT")
+
+    with pytest.raises(RuntimeError, match="not a boolean face attribute"):
+        fill()
+
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for o in (good, bad):
+        assert mc.assert_originals_untouched(snaps[o.name], o).counts == snaps[o.name].counts
