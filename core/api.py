@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
-from .frame import Frame, hole_frame
+from .frame import Frame, hole_frames
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs
 from .loops import is_outer_border, nonmanifold_edges, trace_loops
@@ -41,7 +41,7 @@ def _as_triangles(triangles: np.ndarray, n: int) -> np.ndarray:
     return t.astype(np.int64, copy=False)
 
 
-def _as_loops(loops: Sequence[Sequence[int]], n: int) -> list[np.ndarray]:
+def _as_loops(loops: Sequence[Sequence[int] | np.ndarray], n: int) -> list[np.ndarray]:
     out = []
     for k, loop in enumerate(loops):
         arr = np.asarray(loop)
@@ -104,6 +104,39 @@ def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:
     if touching:
         return f"non-manifold edge at the rim (vertex {touching[0]})"
     return ""
+
+
+def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> list[tuple[np.ndarray, str]]:
+    """Split a loop that passes twice through one position (two unwelded vertices, a pinch the
+    topology does not show) into loops that pass once, with a note naming the pair.
+
+    Each part closes over the coincident pair: the patch's border there runs to the first of the
+    two vertices where the mesh has the second, a seam of zero width exactly like the one the
+    mesh already has between them (Merge by Distance welds both). Loops at non-manifold edges
+    (possibly open chains) are left whole: they fail with that reason.
+    """
+    p = mesh.v[loop]
+    if len(loop) < 6 or not np.all(np.isfinite(p)) or mesh.nonmanifold_vertices.intersection(loop.tolist()):
+        return [(loop, "")]
+    edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    scale = float(edge.mean())
+    if scale == 0.0 or np.any(edge <= 1e-9 * scale):
+        return [(loop, "")]
+    keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
+    seen: dict[tuple[int, ...], int] = {}
+    n = len(loop)
+    for j, key in enumerate(keys):
+        i = seen.get(key)
+        if i is not None and 3 <= j - i <= n - 3:  # both parts keep at least 3 vertices
+            note = (f"split at coincident vertices {int(loop[i])} and {int(loop[j])}" if loop[i] != loop[j]
+                    else f"split at coincident vertices: the rim passes vertex {int(loop[i])} twice")
+            parts = [loop[i:j], np.concatenate([loop[j:], loop[:i]])]
+            out = []
+            for part in parts:
+                out += [(sub, sub_note or note) for sub, sub_note in _split_at_coincident(mesh, part)]
+            return out
+        seen.setdefault(key, j)
+    return [(loop, "")]
 
 
 def _lift(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray, uv_new: np.ndarray) -> np.ndarray | None:
@@ -183,6 +216,20 @@ def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray) -> set[tu
     return chords
 
 
+def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray) -> Callable[[int, int, int], bool]:
+    """For the front: whether a triangle of three rim points stays clear of the old faces
+    around its corners (checked in 3D, where rim points already are)."""
+    def ok(i: int, j: int, k: int) -> bool:
+        tri = front_ids[[i, j, k]]
+        around = mesh.faces_of(tri)
+        if len(around) == 0:
+            return True
+        everything = np.vstack([tri[None, :], mesh.t[around]])
+        pairs = intersecting_pairs(mesh.v, everything, np.array([0]), candidates=np.arange(1, len(everything)))
+        return len(pairs) == 0
+    return ok
+
+
 def _relaxed(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
              report: HoleReport, up: np.ndarray | None) -> np.ndarray:
     """Tangential relaxation, unless it would turn a triangle over."""
@@ -234,10 +281,24 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     if not np.all(np.isfinite(face_normal)):
         face_normal = np.zeros(3)
     edge_faces = mesh.t[faces]
-    frame = hole_frame(rim3d, face_normal, vnormals, mesh.v[edge_faces])
-    if frame is None:
+    frames = hole_frames(rim3d, face_normal, vnormals, mesh.v[edge_faces])
+    if not frames:
         report.status, report.reason = FAILED, "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
         return None
+    for attempt, frame in enumerate(frames):
+        if attempt:
+            report.fallbacks["frame_retries"] += 1
+        filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces)
+        if filled is not None or report.reason.startswith("the rim is degenerate"):
+            return filled
+    return None
+
+
+def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
+                   prior: list[tuple[np.ndarray, np.ndarray]], frame: Frame, faces: np.ndarray):
+    """Fill one simple loop in one frame; ``None`` with the report saying why if it fails."""
+    front_ids = loop[::-1]
+    rim3d = mesh.v[front_ids]
     report.frame = frame.kind
     uv = frame.uv
     edges2d = np.linalg.norm(np.roll(uv, -1, axis=0) - uv, axis=1)
@@ -251,9 +312,11 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
         edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
-    outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces))
-    report.corrections = {k: outcome.counters[k] for k in report.corrections}
-    report.fallbacks = {k: outcome.counters[k] for k in report.fallbacks}
+    outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces),
+                            _rim_triangle_judge(mesh, front_ids) if opts.check_intersections else None)
+    for counters in (report.corrections, report.fallbacks):
+        for k in counters:
+            counters[k] += outcome.counters.get(k, 0)
     if outcome.error:
         report.status, report.reason = FAILED, outcome.error
         return None
@@ -334,7 +397,7 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
 def fill_holes(
     vertices: np.ndarray,
     triangles: np.ndarray,
-    loops: Sequence[Sequence[int]] | None = None,
+    loops: Sequence[Sequence[int] | np.ndarray] | None = None,
     options: FillOptions | None = None,
     progress: Progress | None = None,
 ) -> FillResult:
@@ -360,7 +423,10 @@ def fill_holes(
     v = _as_vertices(vertices)
     t = _as_triangles(triangles, len(v))
     mesh = _Mesh(v, t)
-    hole_loops = trace_loops(t) if loops is None else _as_loops(loops, len(v))
+    given = trace_loops(t) if loops is None else _as_loops(loops, len(v))
+    split = [part for loop in given for part in _split_at_coincident(mesh, loop)]
+    hole_loops = [loop for loop, _ in split]
+    notes = [note for _, note in split]
     new_vertices: list[np.ndarray] = []
     new_triangles: list[np.ndarray] = []
     tri_hole: list[np.ndarray] = []
@@ -396,6 +462,8 @@ def fill_holes(
                 tri_hole.append(np.full(len(tris), k, dtype=np.int64))
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)
+        if notes[k]:
+            report.reason = f"{report.reason} ({notes[k]})" if report.reason else notes[k]
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))

@@ -10,6 +10,7 @@ rim vertex's own tangent plane, which keeps the polygon simple for caps, saddles
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,17 +127,19 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     return np.concatenate([[np.zeros(2)], np.cumsum(steps, axis=0)[:-1]])
 
 
-def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray,
-               rim_faces: np.ndarray | None = None) -> Frame | None:
-    """The frame for a hole whose front (the rim taken against its half-edges) is ``points``.
+def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray,
+                rim_faces: np.ndarray | None = None) -> list[Frame]:
+    """The frames for a hole whose front (the rim taken against its half-edges) is ``points``,
+    best first: the engine tries the next when a patch made in one fails.
 
     ``face_normal`` is the area-weighted mean normal of the rim faces (zero if unknown),
     ``vertex_normals`` the rim vertices' normals, used only to develop a rim. ``rim_faces``
     ``(f, 3, 3)`` are the corner positions of the old faces around the rim: a plane in which
     more than a tenth of them appear flipped does not see the surroundings as a height field (a hole around
-    a hemisphere, say) and is passed over. Returns ``None`` when no frame shows the rim as a
-    simple polygon.
+    a hemisphere, say) and is passed over. Planes within a degree of an earlier one are left out.
+    Empty when no frame shows the rim as a simple polygon.
     """
+    frames: list[Frame] = []
     origin = points.mean(axis=0)
     planarity = 0.0
     candidates: list[tuple[str, np.ndarray]] = []
@@ -167,12 +170,14 @@ def hole_frame(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.n
             e1, e2 = rim_faces[:, 1] - rim_faces[:, 0], rim_faces[:, 2] - rim_faces[:, 0]
             if np.mean(np.cross(e1, e2) @ normal <= 0.0) > FLIPPED_FACE_SHARE:
                 continue
+        if any(f.normal @ normal > math.cos(math.radians(1.0)) for f in frames):
+            continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
-            return Frame(kind, uv, origin, axes, normal)
+            frames.append(Frame(kind, uv, origin, axes, normal))
     has_normals = np.all(np.isfinite(vertex_normals)) and np.all(np.linalg.norm(vertex_normals, axis=1) > 0.0)
     if len(points) >= 3 and has_normals and not flat_but_crossing:
         uv = develop_polygon(points, vertex_normals)
         uv -= uv.mean(axis=0)
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
-            return Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3))
-    return None
+            frames.append(Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3)))
+    return frames

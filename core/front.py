@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,12 +61,15 @@ class FrontOutcome:
 class Front:
     """The front over ``rim`` (counter-clockwise, ``(n, 2)``). ``forbidden`` holds pairs of rim
     point ids that the mesh already joins by an edge (a face reaching into the hole): the patch
-    must not join them again."""
+    must not join them again. ``rim_triangle_ok(i, j, k)`` judges a triangle made of rim points
+    alone in 3D (where they are known): one that would cut through the faces next to it is
+    refused, although it looks fine in the plane."""
 
     rim: np.ndarray
     target: float
     options: FillOptions
     forbidden: set[tuple[int, int]] = field(default_factory=set)
+    rim_triangle_ok: Callable[[int, int, int], bool] | None = None
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
 
@@ -86,6 +90,7 @@ class Front:
         self.triangles: list[tuple[int, int, int]] = []
         self.heap: list[tuple[float, int, int]] = []
         self.deferred: set[int] = set()
+        self.rim_cache: dict[tuple[int, int, int], bool] = {}
         self.counters = dict.fromkeys(CORRECTION_COUNTERS + FALLBACK_COUNTERS, 0)
         self.snap_min_angle = math.radians(self.options.snap_min_angle_deg)
         self.area_eps = 1e-6 * self.target * self.target
@@ -267,6 +272,17 @@ class Front:
             for s, t in zip(coords, coords[1:], strict=False)
         ):
             return False
+        if self.rim_triangle_ok is not None:
+            vid = self.node_point[node]
+            n_rim = len(self.rim)
+            for p, q in zip(ids, ids[1:], strict=False):
+                if 0 <= p < n_rim and 0 <= q < n_rim and vid < n_rim:
+                    key = (vid, p, q)
+                    ok = self.rim_cache.get(key)
+                    if ok is None:
+                        ok = self.rim_cache[key] = self.rim_triangle_ok(vid, p, q)
+                    if not ok:
+                        return False
         if self.forbidden:
             vid = self.node_point[node]
             new_edges = [(vid, i) for i in ids[1:-1]] + list(zip(ids, ids[1:], strict=False))
@@ -567,12 +583,13 @@ class Front:
 
 
 def advance_front(rim: np.ndarray, target: float, options: FillOptions,
-                  forbidden: set[tuple[int, int]] | None = None) -> FrontOutcome:
+                  forbidden: set[tuple[int, int]] | None = None,
+                  rim_triangle_ok: Callable[[int, int, int], bool] | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
     """
-    front = Front(np.asarray(rim, dtype=np.float64), float(target), options, forbidden or set())
+    front = Front(np.asarray(rim, dtype=np.float64), float(target), options, forbidden or set(), rim_triangle_ok)
     area = abs(0.5 * float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1])))
     expected = area / (0.433 * target * target) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000

@@ -27,6 +27,7 @@ FALLBACK_COUNTERS = (
     "fairing_height_only",
     "relaxation_skipped",
     "intersection_fallback",
+    "frame_retries",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

@@ -64,18 +64,34 @@ def test_too_few_points_is_skipped_with_reason():
 @pytest.mark.parametrize(
     ("mutate", "reason"),
     [
-        (lambda v, lp: (v, np.concatenate([lp[:5], lp[2:3], lp[5:]])), "more than once"),
         (lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[3], np.nan, v), lp), "non-finite"),
         (lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[3], v[lp[4]], v), lp), "zero-length"),
-        (lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[3], v[lp[9]], v), lp), "coincident"),
     ],
-    ids=["repeated-vertex", "nan", "zero-length-edge", "coincident-points"],
+    ids=["nan", "zero-length-edge"],
 )
 def test_bad_rims_fail_with_reason_and_add_nothing(mutate, reason):
     hole, result = _report_for(circle(24), mutate)
     assert hole.status == core.FAILED
     assert reason in hole.reason
     assert len(result.triangles) == 0 and len(result.vertices) == 0
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda v, lp: (v, np.concatenate([lp[:8], lp[2:3], lp[8:]])),
+        lambda v, lp: (np.where(np.arange(len(v))[:, None] == lp[4], v[lp[14]], v), lp),
+    ],
+    ids=["same-vertex-twice", "two-vertices-at-one-point"],
+)
+def test_rim_through_one_point_twice_is_split_into_simple_loops(mutate):
+    v, f, loop = ring_mesh(circle(24))
+    v, loop = mutate(v.copy(), loop.copy())
+    result = core.fill_holes(v, f, loops=[loop])
+    assert len(result.holes) == 2
+    assert all("split at coincident vertices" in h.reason for h in result.holes)
+    assert all(len(np.unique(h.loop)) == len(h.loop) >= 3 for h in result.holes)
+    assert sorted(len(h.loop) for h in result.holes) != [len(loop)]
 
 
 def test_collinear_rim_fails_with_reason():

@@ -38,7 +38,7 @@ def check_unchanged(v: np.ndarray, f: np.ndarray, v_before: np.ndarray, f_before
     return out
 
 
-def check_reports(f: np.ndarray, result, traced: bool) -> list[str]:
+def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = None) -> list[str]:
     out = []
     for h in result.holes:
         if h.status not in STATUSES:
@@ -63,6 +63,17 @@ def check_reports(f: np.ndarray, result, traced: bool) -> list[str]:
                 continue
             pairs = loop * n + np.roll(loop, -1)
             on = np.isin(pairs, boundary)
+            if v is not None and "split at coincident vertices" in h.reason:
+                # the engine split the loop at unwelded vertices sharing a position: a part may
+                # step from a vertex to the twin of the boundary's next vertex
+                size = float(np.ptp(v[loop], axis=0).max()) or 1.0
+                for k in np.flatnonzero(~on).tolist():
+                    a, b = int(loop[k]), int(loop[(k + 1) % len(loop)])
+                    ends = boundary[boundary // n == a] % n
+                    twins = ends[np.linalg.norm(v[ends] - v[b], axis=1) <= 1e-6 * size]
+                    if len(twins):
+                        pairs[k] = a * n + int(twins[0])
+                        on[k] = True
             if not on[:-1].all():
                 out.append(f"hole {h.index}: loop steps along edges that are not boundary half-edges")
             if not on[-1] and h.status == "filled":
@@ -164,5 +175,5 @@ def check_intersections(v: np.ndarray, f: np.ndarray, result) -> list[str]:
 
 
 def check_fill(v: np.ndarray, f: np.ndarray, result, traced: bool = True) -> list[str]:
-    return (check_reports(f, result, traced) + check_patches(v, f, result)
+    return (check_reports(f, result, traced, v) + check_patches(v, f, result)
             + check_intersections(v, f, result))
