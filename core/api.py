@@ -243,8 +243,11 @@ def _relaxed(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, op
 
 
 def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_positions: np.ndarray,
-                  tris: np.ndarray) -> bool:
-    """Whether the patch ``tris`` (global ids) crosses an old face or an earlier patch."""
+                  tris: np.ndarray, itself: bool) -> bool:
+    """Whether the patch ``tris`` (global ids) crosses an old face or an earlier patch, or, with
+    ``itself``, one of its own triangles. (A patch over a planar frame whose triangles all still
+    face up along the frame's normal projects one-to-one onto the rim polygon, so it cannot
+    cross itself; only developed patches need that test.)"""
     points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
     patch = points[tris]
     lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
@@ -253,11 +256,11 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     corners = points[others]
     near = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
     nearby = others[near]
-    if len(nearby) == 0:
+    if len(nearby) == 0 and not itself:
         return False
     everything = np.vstack([tris, nearby])
     pairs = intersecting_pairs(points, everything, np.arange(len(tris)),
-                               candidates=np.arange(len(tris), len(everything)))
+                               candidates=None if itself else np.arange(len(tris), len(everything)))
     return len(pairs) > 0
 
 
@@ -371,7 +374,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         candidate = shape()[n_old_local:]
         if not np.all(np.isfinite(candidate)):
             continue
-        if opts.check_intersections and _cuts_through(mesh, prior, candidate, tris):
+        if opts.check_intersections and _cuts_through(mesh, prior, candidate, tris, itself=up is None):
             continue
         new_positions = candidate
         report.fallbacks["intersection_fallback"] += attempt

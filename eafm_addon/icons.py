@@ -6,7 +6,7 @@ from typing import Any
 import bpy
 import bpy.utils.previews
 
-ICON_DIR = Path(__file__).resolve().parent / "icons"
+ICON_DIR = Path(__file__).resolve().parents[1] / "icons"  # the extension root's icons/
 NAMES = ("threshold_circle", "overlap_check", "boundary_guard")
 
 _previews: Any = None

@@ -56,8 +56,8 @@ def test_zip_ships_the_addon_and_no_development_files(addon_zip: Path) -> None:
     with zipfile.ZipFile(addon_zip) as zf:
         names = set(zf.namelist())
     for required in ("blender_manifest.toml", "__init__.py", "eafm_addon/bridge.py", "core/api.py",
-                     "eafm_addon/icons/threshold_circle.png", "eafm_addon/icons/overlap_check.png",
-                     "eafm_addon/icons/boundary_guard.png"):
+                     "icons/threshold_circle.png", "icons/overlap_check.png",
+                     "icons/boundary_guard.png"):
         assert required in names
     tops = {name.split("/")[0] for name in names}
     assert not tops & {"tests", ".ci", ".git", ".venv", "dev.sh", "pyproject.toml", "dist", "out"}

@@ -30,6 +30,9 @@ REQUIRED = (
     "eafm_addon/ui.py",
     "eafm_addon/icons.py",
     "core/__init__.py",
+    "icons/threshold_circle.png",
+    "icons/overlap_check.png",
+    "icons/boundary_guard.png",
 )
 #: Top-level names that must never ship.
 FORBIDDEN_TOP = ("tests", ".ci", ".git", ".venv", "dist", "out", "dev.sh", "pyproject.toml")

@@ -1,4 +1,4 @@
-"""Draw the three correction icons of the sidebar into eafm_addon/icons/ (32x32 RGBA PNGs).
+"""Draw the three correction icons of the sidebar into icons/ (32x32 RGBA PNGs).
 
     python tests/tools/make_icons.py
 
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 SIZE = 32
-OUT = Path(__file__).resolve().parents[2] / "eafm_addon" / "icons"
+OUT = Path(__file__).resolve().parents[2] / "icons"
 GREY = (0.90, 0.90, 0.90)
 ACCENT = (0.33, 0.70, 1.00)
 WARN = (1.00, 0.55, 0.25)
