@@ -139,11 +139,9 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> list[tuple[np.ndarray
     return [(loop, "")]
 
 
-def _lift(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray, uv_new: np.ndarray) -> np.ndarray | None:
-    """3D starting positions of new points from a planar frame: a least-squares quadric height
-    over the frame fitted to the rim and the ring around it. ``None`` for developed frames."""
-    if not frame.planar:
-        return None
+def _quadric(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """The lift of a planar frame: ``(k, 2)`` frame points to 3D on the least-squares quadric
+    height over the frame fitted to the rim and the ring around it."""
     pts = np.vstack([rim3d, ring3d]) - frame.origin
     u, v = pts @ frame.axes[0], pts @ frame.axes[1]
     h = pts @ frame.normal
@@ -153,10 +151,12 @@ def _lift(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray, uv_new: np.ndarra
     if len(pts) < 12:
         basis = basis[:, :3]
     coef, *_ = np.linalg.lstsq(basis, h, rcond=1e-10)
-    nu, nv = uv_new[:, 0] / scale, uv_new[:, 1] / scale
-    nb = np.stack([np.ones_like(nu), nu, nv, nu * nu, nu * nv, nv * nv], axis=1)[:, : len(coef)]
-    height = nb @ coef
-    return frame.origin + uv_new @ frame.axes + height[:, None] * frame.normal[None, :]
+
+    def lift(uv: np.ndarray) -> np.ndarray:
+        nu, nv = uv[:, 0] / scale, uv[:, 1] / scale
+        nb = np.stack([np.ones_like(nu), nu, nv, nu * nu, nu * nv, nv * nv], axis=1)[:, : len(coef)]
+        return frame.origin + uv @ frame.axes + (nb @ coef)[:, None] * frame.normal[None, :]
+    return lift
 
 
 def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bool:
@@ -216,16 +216,27 @@ def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray) -> set[tu
     return chords
 
 
-def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray) -> Callable[[int, int, int], bool]:
-    """For the front: whether a triangle of three rim points stays clear of the old faces
-    around its corners (checked in 3D, where rim points already are)."""
-    def ok(i: int, j: int, k: int) -> bool:
-        tri = front_ids[[i, j, k]]
-        around = mesh.faces_of(tri)
+def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_ids: np.ndarray):
+    """For the front: whether a triangle with two or three rim corners stays clear of the old
+    faces around those corners, in 3D. Rim points are where they are; a new point is placed on
+    the least-squares quadric the patch will be lifted onto (planar frames only: a developed
+    frame has no map to 3D before fairing, so there only rim-only triangles are judged)."""
+    quadric = _quadric(frame, mesh.v[front_ids], mesh.v[ring_ids]) if frame.planar else None
+
+    def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
+        n_rim = len(front_ids)
+        on_rim = [0 <= i < n_rim for i in ids]
+        known = np.asarray([front_ids[i] for i, r in zip(ids, on_rim, strict=True) if r])
+        if len(known) < 3 and quadric is None:
+            return True
+        around = mesh.faces_of(known)
         if len(around) == 0:
             return True
-        everything = np.vstack([tri[None, :], mesh.t[around]])
-        pairs = intersecting_pairs(mesh.v, everything, np.array([0]), candidates=np.arange(1, len(everything)))
+        points = [mesh.v[front_ids[i]] if r else quadric(np.asarray([c]))[0]  # type: ignore[misc]
+                  for i, r, c in zip(ids, on_rim, corners, strict=True)]
+        local = np.vstack([np.asarray(points), mesh.v])
+        everything = np.vstack([np.array([[0, 1, 2]]), mesh.t[around] + 3])
+        pairs = intersecting_pairs(local, everything, np.array([0]), candidates=np.arange(1, len(everything)))
         return len(pairs) == 0
     return ok
 
@@ -315,8 +326,9 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
+    ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), loop)
     outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces),
-                            _rim_triangle_judge(mesh, front_ids) if opts.check_intersections else None)
+                            _rim_triangle_judge(mesh, front_ids, frame, ring_ids) if opts.check_intersections else None)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)
@@ -341,8 +353,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     free = np.zeros(len(local_ids), dtype=bool)
     free[n_old_local:] = True
     up = frame.normal if frame.planar else None
-    ring_ids = np.setdiff1d(np.unique(ring_faces), loop)
-    lifted = _lift(frame, rim3d, mesh.v[ring_ids], uv_new)
+    lifted = _quadric(frame, rim3d, mesh.v[ring_ids])(uv_new) if frame.planar else None
     height_faired: Callable[[], np.ndarray] | None = None
     if lifted is not None:
         positions[free] = lifted

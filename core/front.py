@@ -43,6 +43,8 @@ STEP_FACTOR = 1.25
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
 
+Point2 = tuple[float, float]
+
 #: A fan item between the two front neighbours: an existing node id, or the (x, y) of a new point.
 FanItem = int | tuple[float, float]
 
@@ -61,15 +63,15 @@ class FrontOutcome:
 class Front:
     """The front over ``rim`` (counter-clockwise, ``(n, 2)``). ``forbidden`` holds pairs of rim
     point ids that the mesh already joins by an edge (a face reaching into the hole): the patch
-    must not join them again. ``rim_triangle_ok(i, j, k)`` judges a triangle made of rim points
-    alone in 3D (where they are known): one that would cut through the faces next to it is
-    refused, although it looks fine in the plane."""
+    must not join them again. ``rim_triangle_ok(ids, corners)`` judges in 3D a triangle with at
+    least two rim points (ids, -1 for a new point, and its corners in the plane): one that would
+    cut through the faces next to the rim is refused, although it looks fine in the plane."""
 
     rim: np.ndarray
     target: float
     options: FillOptions
     forbidden: set[tuple[int, int]] = field(default_factory=set)
-    rim_triangle_ok: Callable[[int, int, int], bool] | None = None
+    rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
 
@@ -90,7 +92,7 @@ class Front:
         self.triangles: list[tuple[int, int, int]] = []
         self.heap: list[tuple[float, int, int]] = []
         self.deferred: set[int] = set()
-        self.rim_cache: dict[tuple[int, int, int], bool] = {}
+        self.rim_cache: dict[tuple[int, int, int] | None, bool] = {}
         self.counters = dict.fromkeys(CORRECTION_COUNTERS + FALLBACK_COUNTERS, 0)
         self.snap_min_angle = math.radians(self.options.snap_min_angle_deg)
         self.area_eps = 1e-6 * self.target * self.target
@@ -275,14 +277,19 @@ class Front:
         if self.rim_triangle_ok is not None:
             vid = self.node_point[node]
             n_rim = len(self.rim)
-            for p, q in zip(ids, ids[1:], strict=False):
-                if 0 <= p < n_rim and 0 <= q < n_rim and vid < n_rim:
-                    key = (vid, p, q)
-                    ok = self.rim_cache.get(key)
-                    if ok is None:
-                        ok = self.rim_cache[key] = self.rim_triangle_ok(vid, p, q)
-                    if not ok:
-                        return False
+            for k in range(len(ids) - 1):
+                tri = (vid, ids[k], ids[k + 1])
+                if sum(0 <= i < n_rim for i in tri) < 2:
+                    continue  # only triangles on the rim can reach the faces around it
+                corners = (v, coords[k], coords[k + 1])
+                key = tri if -1 not in tri else None
+                ok = self.rim_cache.get(key) if key else None
+                if ok is None:
+                    ok = self.rim_triangle_ok(tri, corners)
+                    if key:
+                        self.rim_cache[key] = ok
+                if not ok:
+                    return False
         if self.forbidden:
             vid = self.node_point[node]
             new_edges = [(vid, i) for i in ids[1:-1]] + list(zip(ids, ids[1:], strict=False))
@@ -584,7 +591,7 @@ class Front:
 
 def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                   forbidden: set[tuple[int, int]] | None = None,
-                  rim_triangle_ok: Callable[[int, int, int], bool] | None = None) -> FrontOutcome:
+                  rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.

@@ -176,6 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip holes with more rim edges than N; 0 = no limit (default %(default)s)",
     )
     g.add_argument(
+        "--check-intersections",
+        action=argparse.BooleanOptionalAction,
+        default=d.check_intersections,
+        help="test each patch in 3D against the faces around it; a patch that would cut through "
+        "them falls back to a simpler shape or the hole fails (default: on)",
+    )
+    g.add_argument(
         "--fill-outer-border",
         action=argparse.BooleanOptionalAction,
         default=d.fill_outer_border,
@@ -253,6 +260,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         snap_min_angle_deg=args.snap_min_angle,
         max_hole_edges=args.max_hole_edges,
         fill_outer_border=args.fill_outer_border,
+        check_intersections=args.check_intersections,
         threshold_circle=core.ThresholdCircle(
             enabled=args.threshold_circle, radius_factor=args.threshold_radius_factor
         ),
@@ -277,6 +285,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--snap-min-angle", repr(args.snap_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),
         "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",
+        "--check-intersections" if args.check_intersections else "--no-check-intersections",
         "--threshold-circle" if args.threshold_circle else "--no-threshold-circle",
         "--threshold-radius-factor", repr(args.threshold_radius_factor),
         "--overlap-check" if args.overlap_check else "--no-overlap-check",
