@@ -123,20 +123,31 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> list[tuple[np.ndarray
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
         return [(loop, "")]
     keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
-    seen: dict[tuple[int, ...], int] = {}
-    n = len(loop)
-    for j, key in enumerate(keys):
-        i = seen.get(key)
-        if i is not None and 3 <= j - i <= n - 3:  # both parts keep at least 3 vertices
-            note = (f"split at coincident vertices {int(loop[i])} and {int(loop[j])}" if loop[i] != loop[j]
-                    else f"split at coincident vertices: the rim passes vertex {int(loop[i])} twice")
-            parts = [loop[i:j], np.concatenate([loop[j:], loop[:i]])]
-            out = []
-            for part in parts:
-                out += [(sub, sub_note or note) for sub, sub_note in _split_at_coincident(mesh, part)]
-            return out
-        seen.setdefault(key, j)
-    return [(loop, "")]
+
+    def split(idx: np.ndarray) -> list[tuple[np.ndarray, str]] | None:
+        """Parts of the loop positions ``idx``; None if a pair cannot be split apart (a slit
+        two or fewer edges deep): then the loop stays whole and fails with its reason."""
+        seen: dict[tuple[int, ...], int] = {}
+        m = len(idx)
+        for jj, pos in enumerate(idx.tolist()):
+            ii = seen.setdefault(keys[pos], jj)
+            if ii == jj:
+                continue
+            if not 3 <= jj - ii <= m - 3:
+                return None
+            va, vb = int(loop[idx[ii]]), int(loop[pos])
+            note = (f"split at coincident vertices {va} and {vb}" if va != vb
+                    else f"split at coincident vertices: the rim passes vertex {va} twice")
+            first, second = split(idx[ii:jj]), split(np.concatenate([idx[jj:], idx[:ii]]))
+            if first is None or second is None:
+                return None
+            return [(part, part_note or note) for part, part_note in first + second]
+        return [(idx, "")]
+
+    parts = split(np.arange(len(loop)))
+    if parts is None or len(parts) == 1:
+        return [(loop, "")]
+    return [(loop[idx], note) for idx, note in parts]
 
 
 def _quadric(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:

@@ -147,6 +147,21 @@ class HalfEdges:
         found = self.keys[pos] == want if len(self.keys) else np.zeros(len(want), dtype=bool)
         return np.where(found, self.triangle[pos] * 3 + self.corner[pos], -1)
 
+    def find_via_twins(self, loop: np.ndarray, flat: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """``flat`` with each missing step ``loop[i] -> loop[i + 1]`` replaced by the half-edge
+        from ``loop[i]`` to a vertex at the same position as ``loop[i + 1]`` (the engine splits a
+        loop at unwelded vertices sharing a position, and a part then closes across the pair)."""
+        out = flat.copy()
+        for i in np.flatnonzero(flat < 0).tolist():
+            a, b = int(loop[i]), int(loop[(i + 1) % len(loop)])
+            lo, hi = np.searchsorted(self.keys, [a * self.n, (a + 1) * self.n])
+            for pos in range(int(lo), int(hi)):
+                end = int(self.keys[pos] % self.n)
+                if np.array_equal(positions[end], positions[b]):
+                    out[i] = self.triangle[pos] * 3 + self.corner[pos]
+                    break
+        return out
+
 
 def rim_halfedges(loop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The boundary half-edges ``(loop[i], loop[i + 1])`` of one loop."""
@@ -263,9 +278,13 @@ def _patch_layer(bm: bmesh.types.BMesh) -> Any:
 
 
 def _corner(face: Any, vert: Any) -> Any:
-    """The corner (BMLoop) of ``face`` at ``vert``."""
+    """The corner (BMLoop) of ``face`` at ``vert``, or at an unwelded twin of it (a vertex at the
+    same position: where the engine split a loop, a rim face may hold the twin)."""
     for corner in face.loops:
         if corner.vert == vert:
+            return corner
+    for corner in face.loops:
+        if corner.vert.co == vert.co:
             return corner
     raise FillError("a rim face does not contain its rim vertex; the mesh may be corrupt")
 
@@ -349,6 +368,8 @@ def _write_bmesh(
             continue
         loop = np.asarray(hole.loop, dtype=np.int64)
         flat = halfedges.find(*rim_halfedges(loop))
+        if (flat < 0).any():
+            flat = halfedges.find_via_twins(loop, flat, mesh.vertices)
         if (flat < 0).any():  # pragma: no cover - the engine returns the loops it was given
             raise ValueError("core returned a loop that is not along boundary half-edges")
         faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat // 3]]

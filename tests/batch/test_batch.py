@@ -181,6 +181,15 @@ def boundary_edge_count(faces: list[tuple[int, ...]]) -> int:
     return sum(1 for n in uses.values() if n == 1)
 
 
+def seam_edge_count(verts: np.ndarray, faces: list[tuple[int, ...]]) -> int:
+    """Open edges lying on another open edge: the zero-width seams between unwelded vertices
+    that share a position (the engine splits a hole there and each part closes across it)."""
+    uses = Counter(tuple(sorted((f[i], f[(i + 1) % len(f)]))) for f in faces for i in range(len(f)))
+    open_edges = [e for e, n in uses.items() if n == 1]
+    where = Counter(tuple(sorted((tuple(verts[a]), tuple(verts[b])))) for a, b in open_edges)
+    return sum(n for n in where.values() if n > 1)
+
+
 def min_angle_deg(verts: np.ndarray, faces: list[tuple[int, ...]]) -> float:
     tri = verts[np.array(faces)]
     smallest = math.inf
@@ -244,7 +253,8 @@ def assert_report_matches_mesh(
     # Each loop is one hole of the report; the loops not filled are exactly the rims still open.
     assert boundary_edge_count(f_in) == sum(h["boundary_edges"] for h in holes)
     open_edges = sum(h["boundary_edges"] for h in holes if h["status"] != "filled")
-    assert boundary_edge_count(f_out) == open_edges
+    seams = seam_edge_count(v_out, f_out) if any("split at coincident" in h["reason"] for h in holes) else 0
+    assert boundary_edge_count(f_out) - seams == open_edges
     if t["triangles"]:
         assert all(len(f) == 3 for f in f_out[len(f_in) :])
         assert min_angle_deg(v_out, f_out[len(f_in) :]) == pytest.approx(t["min_angle_deg"], abs=0.1)
@@ -374,7 +384,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
         "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-overlap-check",
         "--no-boundary-guard", "--boundary-distance-factor", "0.3", "--boundary-enlarge-factor", "1.5",
         "--boundary-max-bisections", "5", "--max-hole-edges", "40", "--relax-iterations", "3",
-        "--snap-min-angle", "20",
+        "--snap-min-angle", "20", "--no-check-intersections",
     )  # fmt: skip
 
     assert proc.returncode == EXIT_OK, proc.stderr
@@ -382,12 +392,13 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
     expected = core.FillOptions(
         target_edge_length=0.5, edge_length_scale=0.8, fairing="harmonic", fairing_weights="uniform",
         max_hole_edges=40, fill_outer_border=True, relax_iterations=3, snap_min_angle_deg=20.0,
+        check_intersections=False,
         threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7),
         overlap_check=core.OverlapCheck(enabled=False),
         boundary_guard=core.BoundaryGuard(enabled=False, distance_factor=0.3, enlarge_factor=1.5, max_bisections=5),
     )  # fmt: skip
     assert report["options"] == expected.as_dict()
-    assert report["totals"]["filled"] == 2  # the outer border too, as asked
+    assert report["totals"]["filled"] == 2  # the outer border too, as asked (and unchecked)
 
 
 def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
@@ -396,6 +407,7 @@ def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
         "fairing": "--fairing", "fairing_weights": "--fairing-weights",
         "relax_iterations": "--relax-iterations", "snap_min_angle_deg": "--snap-min-angle",
         "max_hole_edges": "--max-hole-edges", "fill_outer_border": "--fill-outer-border",
+        "check_intersections": "--check-intersections",
         "threshold_circle.enabled": "--threshold-circle",
         "threshold_circle.radius_factor": "--threshold-radius-factor",
         "overlap_check.enabled": "--overlap-check", "boundary_guard.enabled": "--boundary-guard",
