@@ -233,10 +233,21 @@ def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_i
     the least-squares quadric the patch will be lifted onto (planar frames only: a developed
     frame has no map to 3D before fairing, so there only rim-only triangles are judged)."""
     quadric = _quadric(frame, mesh.v[front_ids], mesh.v[ring_ids]) if frame.planar else None
+    n_rim = len(front_ids)
+    # Only a rim corner whose faces turn far from the frame's plane (a fold, an overhang) can
+    # have a face in the way; elsewhere the 2D tests suffice and the 3D test is skipped.
+    risky = np.ones(n_rim, dtype=bool)
+    if frame.planar:
+        for k, vid in enumerate(front_ids.tolist()):
+            f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
+            normals = mesh.face_area_vec[f]
+            lengths = np.linalg.norm(normals, axis=1)
+            risky[k] = bool(np.any(normals @ frame.normal < 0.5 * lengths))
 
     def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
-        n_rim = len(front_ids)
         on_rim = [0 <= i < n_rim for i in ids]
+        if not any(risky[i] for i, r in zip(ids, on_rim, strict=True) if r):
+            return True
         known = np.asarray([front_ids[i] for i, r in zip(ids, on_rim, strict=True) if r])
         if len(known) < 3 and quadric is None:
             return True

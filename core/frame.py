@@ -24,7 +24,8 @@ FLIPPED_FACE_SHARE = 0.1
 class Frame:
     """Rim polygon in 2D and how it was obtained.
 
-    ``kind`` is ``"vector_area"``, ``"face_normals"``, ``"best_fit"`` or ``"developed"``.
+    ``kind`` is ``"vector_area"``, ``"face_normals"``, ``"best_fit"``, ``"principal"``, ``"axis"``
+    or ``"developed"``.
     For the three planar kinds ``origin``, ``axes`` (rows u, v) and ``normal`` map the plane back
     to 3D; a developed frame has no such map (the patch is lifted by fairing alone).
     """
@@ -152,11 +153,14 @@ def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.
     try:
         _, sv, vt = np.linalg.svd(centred, full_matrices=False)
         planarity = float(sv[2] / sv[0]) if sv[0] > 0 else 0.0
-        normal = vt[2]
         ref = va if np.linalg.norm(va) > 0 else face_normal
-        if np.dot(normal, ref) < 0:
-            normal = -normal
-        candidates.append(("best_fit", normal))
+        # the least-squares plane first; then, for rims winding over a bump (a hole on a
+        # slope of a height field), the other principal planes and the coordinate planes
+        for kind, axis in (("best_fit", vt[2]), ("principal", vt[1]), ("principal", vt[0]),
+                           ("axis", np.array([0.0, 0.0, 1.0])), ("axis", np.array([0.0, 1.0, 0.0])),
+                           ("axis", np.array([1.0, 0.0, 0.0]))):
+            if abs(float(np.dot(axis, ref))) > 1e-12:
+                candidates.append((kind, axis if np.dot(axis, ref) > 0 else -axis))
     except np.linalg.LinAlgError:  # pragma: no cover - SVD of finite data converges
         pass
     flat_but_crossing = False

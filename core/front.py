@@ -159,12 +159,13 @@ class Front:
             self.edge_grid.setdefault(key, set()).add(node)
         self.edge_cells[node] = keys
 
-    def _cells(self, x0: float, y0: float, x1: float, y1: float):
-        i0, j0 = self._key(x0, y0)
-        i1, j1 = self._key(x1, y1)
-        for i in range(i0, i1 + 1):
-            for j in range(j0, j1 + 1):
-                yield (i, j)
+    def _cells(self, x0: float, y0: float, x1: float, y1: float) -> list[tuple[int, int]]:
+        inv = self.inv_cell
+        i0, j0 = math.floor(x0 * inv), math.floor(y0 * inv)
+        i1, j1 = math.floor(x1 * inv), math.floor(y1 * inv)
+        if i0 == i1 and j0 == j1:
+            return [(i0, j0)]
+        return [(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)]
 
     def xy(self, node: int) -> tuple[float, float]:
         p = self.node_point[node]
@@ -200,15 +201,21 @@ class Front:
         return [node for _, node in found]
 
     def edges_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+        grid = self.edge_grid
         out: set[int] = set()
         for key in self._cells(x0, y0, x1, y1):
-            out.update(self.edge_grid.get(key, ()))
+            found = grid.get(key)
+            if found:
+                out |= found
         return out
 
     def nodes_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+        grid = self.point_grid
         out: set[int] = set()
         for key in self._cells(x0, y0, x1, y1):
-            out.update(self.point_grid.get(key, ()))
+            found = grid.get(key)
+            if found:
+                out |= found
         return out
 
     # ----------------------------------------------------------------- candidates
