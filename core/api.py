@@ -11,7 +11,7 @@ from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .frame import Frame, hole_frames
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs
-from .loops import is_outer_border, nonmanifold_edges, trace_loops
+from .loops import boundary_halfedges, is_outer_border, nonmanifold_edges, trace_loops
 from .options import FillOptions
 from .quality import quality_summary
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
@@ -72,6 +72,7 @@ class _Mesh:
             self.vf_faces = np.zeros(0, dtype=np.int64)
             self.vf_ptr = np.zeros(n + 1, dtype=np.int64)
             self.face_area_vec = np.zeros((0, 3))
+        self.boundary = {(int(a), int(b)) for a, b in boundary_halfedges(triangles).tolist()}
         bad = nonmanifold_edges(triangles)
         self.nonmanifold_vertices = set(bad.ravel().tolist())
 
@@ -212,16 +213,23 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
     return height_faired()
 
 
-def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray) -> set[tuple[int, int]]:
-    """Pairs of front positions (i < j) whose rim vertices an old edge joins although they are
-    not neighbours on the rim: the patch must not add that edge a second time."""
+def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
+                prior: list[tuple[np.ndarray, np.ndarray]]) -> set[tuple[int, int]]:
+    """Pairs of front positions (i < j) whose rim vertices an edge already joins — an old edge
+    other than the rim's own, or an edge of a patch made before (two holes sharing vertices) —
+    so the patch must not add it a second time."""
     position = {int(vid): k for k, vid in enumerate(front_ids.tolist())}
     n = len(front_ids)
     chords: set[tuple[int, int]] = set()
-    for tri in mesh.t[faces].tolist():
+    triangles = [mesh.t[faces]] + [t[np.isin(t, front_ids).sum(axis=1) >= 2] for _, t in prior]
+    for tri in np.vstack(triangles).tolist():
         for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
             i, j = position.get(a), position.get(b)
-            if i is None or j is None or (i - j) % n in (1, n - 1):
+            if i is None or j is None:
+                continue
+            # the rim's own edge (a -> b, a boundary half-edge, runs j -> i along the front);
+            # a split loop's closing step across unwelded twins is no such edge
+            if (j + 1) % n == i and (a, b) in mesh.boundary:
                 continue
             chords.add((min(i, j), max(i, j)))
     return chords
@@ -349,7 +357,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
     ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), loop)
-    outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces),
+    outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces, prior),
                             _rim_triangle_judge(mesh, front_ids, frame, ring_ids) if opts.check_intersections else None)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:

@@ -10,16 +10,23 @@ from __future__ import annotations
 import numpy as np
 
 
-def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_pairs: int = 20_000_000):
-    """Index pairs (i into a, j into b) whose boxes overlap, through a uniform grid."""
+def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_cells: int = 64):
+    """Index pairs (i into a, j into b) whose boxes overlap, through a uniform grid.
+
+    A box spanning more than ``max_cells`` cells (a face much larger than the patch's, say) is
+    not put in the grid — that could take gigabytes — but compared with every box of the other
+    side directly.
+    """
     origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
 
-    def expand(lo, hi):
+    def spans(lo, hi):
         c0 = np.floor((lo - origin) / cell).astype(np.int64)
         c1 = np.floor((hi - origin) / cell).astype(np.int64)
-        span = c1 - c0 + 1
-        cnt = span.prod(axis=1)
-        owner = np.repeat(np.arange(len(lo)), cnt)
+        return c0, c1 - c0 + 1
+
+    def expand(c0, span, rows):
+        cnt = span[rows].prod(axis=1)
+        owner = np.repeat(rows, cnt)
         local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
         sp = span[owner]
         ix = c0[owner, 0] + local % sp[:, 0]
@@ -27,19 +34,30 @@ def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_pairs: int = 20_000_000
         iz = c0[owner, 2] + local // (sp[:, 0] * sp[:, 1])
         return owner, (ix * 1_000_003 + iy) * 1_000_033 + iz
 
-    oa, ka = expand(lo_a, hi_a)
-    ob, kb = expand(lo_b, hi_b)
+    ca, sa = spans(lo_a, hi_a)
+    cb, sb = spans(lo_b, hi_b)
+    big_a = sa.prod(axis=1) > max_cells
+    big_b = sb.prod(axis=1) > max_cells
+    oa, ka = expand(ca, sa, np.flatnonzero(~big_a))
+    ob, kb = expand(cb, sb, np.flatnonzero(~big_b))
     order = np.argsort(kb, kind="stable")
     ob, kb = ob[order], kb[order]
     left = np.searchsorted(kb, ka, "left")
     right = np.searchsorted(kb, ka, "right")
     cnt = right - left
     total = int(cnt.sum())
-    if total > max_pairs:
-        raise MemoryError(f"{total} candidate pairs")
     ia = np.repeat(oa, cnt)
     jb = ob[np.repeat(left, cnt) + np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)]
-    pairs = np.unique(np.stack([ia, jb], 1), axis=0) if total else np.zeros((0, 2), dtype=np.int64)
+    found = [np.stack([ia, jb], 1)]
+    # the big boxes against everything on the other side
+    for big, lo_big, hi_big, lo_all, hi_all, flip in ((np.flatnonzero(big_a), lo_a, hi_a, lo_b, hi_b, False),
+                                                       (np.flatnonzero(big_b), lo_b, hi_b, lo_a, hi_a, True)):
+        for k in big.tolist():
+            hit = np.flatnonzero(np.all((lo_all <= hi_big[k]) & (lo_big[k] <= hi_all), axis=1))
+            pair = np.stack([np.full(len(hit), k), hit], 1)
+            found.append(pair[:, ::-1] if flip else pair)
+    pairs = np.concatenate(found)
+    pairs = np.unique(pairs, axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
     if len(pairs):
         i, j = pairs[:, 0], pairs[:, 1]
         keep = np.all((lo_a[i] <= hi_b[j]) & (lo_b[j] <= hi_a[i]), axis=1)

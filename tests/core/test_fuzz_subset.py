@@ -120,3 +120,7 @@ def test_regression_seed110_torus_patch_intersects_rim_faces() -> None:
 
 def test_regression_seed168_shark_patch_intersects_rim_faces_without_noise() -> None:
     assert _intersect(run.run_case(168)["problems"]) == []
+
+
+def test_regression_seed36_torus_two_holes_sharing_rim_vertices_do_not_both_add_their_chord() -> None:
+    assert _replay("seed36_torus") == []
