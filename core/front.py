@@ -153,8 +153,17 @@ class Front:
         """(Re)file the front edge node -> nxt[node] in the edge grid."""
         self._drop_edge(node)
         a, b = self.node_point[node], self.node_point[self.nxt[node]]
-        keys = list(self._cells(min(self.px[a], self.px[b]), min(self.py[a], self.py[b]),
-                                max(self.px[a], self.px[b]), max(self.py[a], self.py[b])))
+        ax, ay, bx, by = self.px[a], self.py[a], self.px[b], self.py[b]
+        inv = self.inv_cell
+        span = (abs(math.floor(ax * inv) - math.floor(bx * inv)) + 1) * (abs(math.floor(ay * inv) - math.floor(by * inv)) + 1)
+        if span <= 16:
+            keys = self._cells(min(ax, bx), min(ay, by), max(ax, bx), max(ay, by))
+        else:
+            # a long edge (a rim much coarser than the target): only the cells along it, each
+            # sample at half a cell with its 3 x 3 neighbourhood, a superset of those it crosses
+            steps = int(2.0 * math.hypot(bx - ax, by - ay) * self.inv_cell) + 1
+            along = {self._key(ax + (bx - ax) * k / steps, ay + (by - ay) * k / steps) for k in range(steps + 1)}
+            keys = sorted({(i + di, j + dj) for i, j in along for di in (-1, 0, 1) for dj in (-1, 0, 1)})
         for key in keys:
             self.edge_grid.setdefault(key, set()).add(node)
         self.edge_cells[node] = keys
@@ -201,21 +210,29 @@ class Front:
         return [node for _, node in found]
 
     def edges_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
-        grid = self.edge_grid
-        out: set[int] = set()
-        for key in self._cells(x0, y0, x1, y1):
-            found = grid.get(key)
-            if found:
-                out |= found
-        return out
+        return self._in_box(self.edge_grid, x0, y0, x1, y1)
 
     def nodes_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
-        grid = self.point_grid
+        return self._in_box(self.point_grid, x0, y0, x1, y1)
+
+    def _in_box(self, grid: dict[tuple[int, int], set[int]], x0: float, y0: float, x1: float, y1: float) -> set[int]:
+        """Entries of ``grid`` in the cells the box covers. A box wider than the occupied part
+        of the grid (the circumcircle of a nearly flat triangle is huge) scans the occupied
+        cells instead of listing empty ones."""
+        inv = self.inv_cell
+        i0, j0 = math.floor(x0 * inv), math.floor(y0 * inv)
+        i1, j1 = math.floor(x1 * inv), math.floor(y1 * inv)
         out: set[int] = set()
-        for key in self._cells(x0, y0, x1, y1):
-            found = grid.get(key)
-            if found:
-                out |= found
+        if (i1 - i0 + 1) * (j1 - j0 + 1) > len(grid):
+            for (i, j), found in grid.items():
+                if found and i0 <= i <= i1 and j0 <= j <= j1:
+                    out |= found
+            return out
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                found = grid.get((i, j))
+                if found:
+                    out |= found
         return out
 
     # ----------------------------------------------------------------- candidates

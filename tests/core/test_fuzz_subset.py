@@ -124,3 +124,25 @@ def test_regression_seed168_shark_patch_intersects_rim_faces_without_noise() -> 
 
 def test_regression_seed36_torus_two_holes_sharing_rim_vertices_do_not_both_add_their_chord() -> None:
     assert _replay("seed36_torus") == []
+
+
+def test_regression_seed823_grid_huge_circumcircle_listed_every_grid_cell() -> None:
+    """A nearly flat candidate triangle at scale 4e3 has a circumcircle millions of cells wide;
+    listing its cells drove a fuzz worker out of memory (MemoryError / the OOM killer)."""
+    assert _replay("seed823_grid") == []
+
+
+def test_front_queries_cost_no_more_than_the_occupied_cells() -> None:
+    from core.front import Front
+    from core.options import FillOptions
+
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    front = Front(square, 0.25, FillOptions())
+    assert front.nodes_in_box(-1e12, -1e12, 1e12, 1e12) == {0, 1, 2, 3}
+    assert front.edges_in_box(-1e12, -1e12, 1e12, 1e12) == {0, 1, 2, 3}
+    assert front.nodes_in_box(0.9, 0.9, 1e12, 1e12) == {2}
+    # a rim edge 1e4 target lengths long is filed in the cells along it, not its bounding box
+    sliver = np.array([[0.0, 0.0], [1e4, 1e4], [0.0, 1.0]])
+    front = Front(sliver, 1.0, FillOptions())
+    assert max(len(cells) for cells in front.edge_cells.values()) < 1e6
+    assert 1 in front.edges_in_box(5000.0, 5000.0, 5000.5, 5000.5)

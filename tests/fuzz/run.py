@@ -20,6 +20,7 @@ import argparse
 import importlib.util
 import json
 import multiprocessing
+import resource
 import sys
 import time
 import traceback
@@ -68,6 +69,14 @@ def fill_and_check(v: np.ndarray, f: np.ndarray, options: dict) -> tuple[list[st
     if calls != expected:
         problems.append(f"progress calls {calls[:5]}... do not count the {len(result.holes)} holes")
     return problems, result
+
+
+def limit_memory(gigabytes: float) -> None:
+    """Cap this process's address space: a case that runs away with memory then fails with a
+    MemoryError (reported with its seed) instead of being killed, which would hang the pool."""
+    if gigabytes > 0:
+        cap = int(gigabytes * 2**30)
+        resource.setrlimit(resource.RLIMIT_AS, (cap, resource.getrlimit(resource.RLIMIT_AS)[1]))
 
 
 def run_case(seed: int) -> dict:
@@ -123,6 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "fuzz_failures",
                         help="folder for failing cases as .npz (default out/fuzz_failures)")
     parser.add_argument("--replay", nargs="+", metavar="NPZ", help="re-run saved failing cases instead")
+    parser.add_argument("--memory-gb", type=float, default=6.0,
+                        help="address-space cap per worker in GiB, 0 for none (default 6)")
     parser.add_argument("-v", "--verbose", action="store_true", help="one line per case")
     args = parser.parse_args(argv)
     if args.replay:
@@ -134,7 +145,11 @@ def main(argv: list[str] | None = None) -> int:
     reasons: Counter = Counter()
     bases: Counter = Counter()
     slowest: list[tuple[float, str]] = []
-    pool = multiprocessing.Pool(args.jobs) if args.jobs > 1 else None
+    if args.jobs > 1:
+        pool = multiprocessing.Pool(args.jobs, initializer=limit_memory, initargs=(args.memory_gb,))
+    else:
+        pool = None
+        limit_memory(args.memory_gb)
     outcomes = pool.imap_unordered(run_case, seeds, chunksize=4) if pool else map(run_case, seeds)
     try:
         for k, outcome in enumerate(outcomes, 1):
