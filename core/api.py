@@ -10,7 +10,7 @@ import numpy as np
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .frame import Frame, hole_frames
 from .front import advance_front, check_patch
-from .intersect import intersecting_pairs
+from .intersect import intersecting_pairs, pair_hits
 from .loops import boundary_halfedges, is_outer_border, nonmanifold_edges, trace_loops
 from .options import FillOptions
 from .quality import quality_summary
@@ -264,10 +264,19 @@ def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_i
             return True
         points = [mesh.v[front_ids[i]] if r else quadric(np.asarray([c]))[0]  # type: ignore[misc]
                   for i, r, c in zip(ids, on_rim, corners, strict=True)]
-        local = np.vstack([np.asarray(points), mesh.v])
-        everything = np.vstack([np.array([[0, 1, 2]]), mesh.t[around] + 3])
-        pairs = intersecting_pairs(local, everything, np.array([0]), candidates=np.arange(1, len(everything)))
-        return len(pairs) == 0
+        used, inverse = np.unique(mesh.t[around], return_inverse=True)
+        local = np.vstack([np.asarray(points), mesh.v[used]])
+        others = inverse.reshape(-1, 3) + 3
+        # the old faces keep their vertex ids, so a rim corner counts as shared with them
+        ids_local = np.array([3 + int(np.searchsorted(used, front_ids[i])) if r else k
+                              for k, (i, r) in enumerate(zip(ids, on_rim, strict=True))])
+        lo, hi = local[ids_local].min(axis=0), local[ids_local].max(axis=0)
+        po = local[others]
+        near = np.all((po.min(axis=1) <= hi) & (po.max(axis=1) >= lo), axis=1)
+        if not near.any():
+            return True
+        hit = pair_hits(np.repeat(ids_local[None], int(near.sum()), axis=0), others[near], local)
+        return not hit.any()
     return ok
 
 
@@ -362,6 +371,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)
+    report.lattice_triangles = outcome.lattice_triangles
     if outcome.error:
         report.status, report.reason = FAILED, outcome.error
         return None

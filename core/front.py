@@ -25,6 +25,8 @@ import numpy as np
 
 from . import corrections
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
+from .lattice import Lattice, bridge
+from .lattice import build as build_lattice
 from .options import FillOptions
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 
@@ -57,6 +59,7 @@ class FrontOutcome:
     triangles: np.ndarray
     counters: dict[str, int]
     error: str = ""
+    lattice_triangles: int = 0
 
 
 @dataclass
@@ -72,6 +75,7 @@ class Front:
     options: FillOptions
     forbidden: set[tuple[int, int]] = field(default_factory=set)
     rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None
+    inner: tuple[Lattice, int, int] | None = None
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
 
@@ -108,10 +112,35 @@ class Front:
             self.nxt[i] = (i + 1) % n
             self.prv[i] = (i - 1) % n
         self.loop_size[loop_id] = n
-        for i in range(n):
+        if self.inner is not None:
+            self._splice_lattice(loop_id, *self.inner)
+        for i in range(len(self.node_point)):
             self._set_edge(i)
-        for i in range(n):
+        for i in range(len(self.node_point)):
             self._push(i)
+
+    def _splice_lattice(self, loop_id: int, lattice: Lattice, r0: int, l0: int) -> None:
+        """Make the band between the rim and a lattice interior the front's one loop: its
+        triangles are taken as they are, and the loop runs around the rim from r0, along the cut
+        to the lattice border point l0, around the border the other way (the band lies outside
+        it) and back along the cut. r0 and l0 stand on the loop twice, like a split's point."""
+        n = len(self.rim)
+        base = len(self.px)
+        for x, y in lattice.points.tolist():
+            self.px.append(float(x))
+            self.py.append(float(y))
+        self.triangles.extend((a, b, c) for a, b, c in (lattice.triangles + base).tolist())
+        border = lattice.border
+        walk = [base + int(border[(l0 - k) % len(border)]) for k in range(len(border))]
+        nodes = [self._add_node(r0, loop_id)]  # r0 again, on the way out along the cut
+        nodes += [self._add_node(p, loop_id) for p in walk]
+        nodes.append(self._add_node(walk[0], loop_id))  # l0 again, on the way back
+        before = (r0 - 1) % n
+        chain = [before] + nodes + [r0]
+        for s, t in zip(chain, chain[1:], strict=False):
+            self.nxt[s] = t
+            self.prv[t] = s
+        self.loop_size[loop_id] = n + len(nodes)
 
     # ----------------------------------------------------------------- bookkeeping
     def _new_loop_id(self) -> int:
@@ -224,9 +253,9 @@ class Front:
         i1, j1 = math.floor(x1 * inv), math.floor(y1 * inv)
         out: set[int] = set()
         if (i1 - i0 + 1) * (j1 - j0 + 1) > len(grid):
-            for (i, j), found in grid.items():
-                if found and i0 <= i <= i1 and j0 <= j <= j1:
-                    out |= found
+            for (i, j), cell in grid.items():
+                if cell and i0 <= i <= i1 and j0 <= j <= j1:
+                    out |= cell
             return out
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
@@ -619,13 +648,57 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
+    With ``options.interior == "lattice"`` a large hole gets a lattice interior (core.lattice)
+    and the front fills the band around it; if that fails, the whole hole is filled by the
+    front alone (the report counts ``lattice_fallback``).
     """
-    front = Front(np.asarray(rim, dtype=np.float64), float(target), options, forbidden or set(), rim_triangle_ok)
+    rim = np.asarray(rim, dtype=np.float64)
     area = abs(0.5 * float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1])))
     expected = area / (0.433 * target * target) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
+    inner = None
+    if options.interior == "lattice":
+        lattice = build_lattice(rim, target, options.lattice_margin, options.lattice_min_triangles)
+        cut = bridge(rim, lattice) if lattice is not None else None
+        if lattice is not None and cut is not None:
+            inner = (lattice, cut[0], cut[1])
+    if inner is not None:
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, inner)
+        error = front.run(max_steps)
+        outcome = front.outcome(error)
+        if not error and not check_patch(outcome.points, outcome.triangles, len(rim)):
+            outcome.lattice_triangles = len(inner[0].triangles)
+            outcome.points = smooth_layout(outcome.points, outcome.triangles, len(rim),
+                                           options.lattice_smoothing)
+            return outcome
+    front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok)
     error = front.run(max_steps)
-    return front.outcome(error)
+    outcome = front.outcome(error)
+    if inner is not None:
+        outcome.counters["lattice_fallback"] += 1
+    return outcome
+
+
+def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds: int) -> np.ndarray:
+    """Even out the band between a lattice and the rim: each new point moves a little over half
+    way to its neighbours' centroid, in the plane, for ``rounds`` rounds. A round that would turn
+    a triangle over is not taken (and ends the smoothing). The rim does not move."""
+    n = len(points)
+    e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
+    deg = np.maximum(np.bincount(i, minlength=n), 1).astype(np.float64)
+    out = points.copy()
+    for _ in range(rounds):
+        centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(2)], 1) / deg[:, None]
+        new = out.copy()
+        new[n_rim:] += 0.6 * (centroid[n_rim:] - out[n_rim:])
+        a, b, c = new[triangles[:, 0]], new[triangles[:, 1]], new[triangles[:, 2]]
+        area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        if np.any(area2 <= 0.0):
+            break
+        out = new
+    return out
 
 
 def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:

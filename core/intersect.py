@@ -65,14 +65,21 @@ def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_cells: int = 64):
     return pairs
 
 
+def _cross(u, v):
+    """Row-wise cross product of (k, 3) arrays (np.cross costs more on small arrays)."""
+    return np.stack([u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1],
+                     u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
+                     u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]], axis=1)
+
+
 def _segment_crosses(p, q, a, b, c, eps):
     """Segment pq passes strictly through the interior of triangle abc (all arrays (k, 3))."""
-    n = np.cross(b - a, c - a)
+    n = _cross(b - a, c - a)
     nn = np.linalg.norm(n, axis=1)
     ok = nn > 0
     nn = np.where(ok, nn, 1.0)
-    dp = np.einsum("ij,ij->i", n, p - a) / nn
-    dq = np.einsum("ij,ij->i", n, q - a) / nn
+    dp = (n * (p - a)).sum(axis=1) / nn
+    dq = (n * (q - a)).sum(axis=1) / nn
     cross = ok & (((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps)))
     t = np.where(cross, dp / np.where(cross, dp - dq, 1.0), 0.0)
     x = p + t[:, None] * (q - p)
@@ -81,7 +88,7 @@ def _segment_crosses(p, q, a, b, c, eps):
     for s, e in ((a, b), (b, c), (c, a)):
         edge = e - s
         le = np.maximum(np.linalg.norm(edge, axis=1), 1e-300)
-        side = np.einsum("ij,ij->i", np.cross(edge, x - s), n) / (nn * le)
+        side = (_cross(edge, x - s) * n).sum(axis=1) / (nn * le)
         inside &= side > eps
     return inside
 
@@ -164,20 +171,32 @@ def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
     qi, cj = query[pairs[:, 0]], cand[pairs[:, 1]]
     keep = qi != cj
     qi, cj = qi[keep], cj[keep]
-    ta, tb = tris[qi], tris[cj]
+    hit = pair_hits(tris[qi], tris[cj], points, eps, coplanar_tol)
+    out = np.stack([qi[hit], cj[hit]], 1)
+    # each unordered pair once
+    if len(out):
+        out = np.unique(np.sort(out, axis=1), axis=0)
+    return out
+
+
+def pair_hits(ta: np.ndarray, tb: np.ndarray, points: np.ndarray, eps: float = 1e-7,
+              coplanar_tol: float = 1e-4) -> np.ndarray:
+    """For triangles ``ta[i]`` and ``tb[i]`` (vertex ids into ``points``): whether they
+    intersect, by the test :func:`intersecting_pairs` describes."""
     shared = (ta[:, :, None] == tb[:, None, :]).sum(axis=(1, 2))
     pa, pb = points[ta], points[tb]
     size = np.maximum((np.maximum(pa.max(1), pb.max(1)) - np.minimum(pa.min(1), pb.min(1))).max(1), 1e-300)
     tol = eps * size
-    hit = np.zeros(len(qi), dtype=bool)
+    hit = np.zeros(len(ta), dtype=bool)
     m = shared <= 1
-    for k in range(3):
-        e0, e1 = k, (k + 1) % 3
-        hit[m] |= _segment_crosses(pa[m, e0], pa[m, e1], pb[m, 0], pb[m, 1], pb[m, 2], tol[m])
-        hit[m] |= _segment_crosses(pb[m, e0], pb[m, e1], pa[m, 0], pa[m, 1], pa[m, 2], tol[m])
+    if m.any():
+        for k in range(3):
+            e0, e1 = k, (k + 1) % 3
+            hit[m] |= _segment_crosses(pa[m, e0], pa[m, e1], pb[m, 0], pb[m, 1], pb[m, 2], tol[m])
+            hit[m] |= _segment_crosses(pb[m, e0], pb[m, e1], pa[m, 0], pa[m, 1], pa[m, 2], tol[m])
 
     def plane_dist(t_from, t_to):
-        n = np.cross(t_to[:, 1] - t_to[:, 0], t_to[:, 2] - t_to[:, 0])
+        n = _cross(t_to[:, 1] - t_to[:, 0], t_to[:, 2] - t_to[:, 0])
         nn = np.linalg.norm(n, axis=1)
         d = np.abs(np.einsum("ikj,ij->ik", t_from - t_to[:, :1], n)).max(axis=1)
         return np.where(nn > 0, d / np.where(nn > 0, nn, 1.0), np.inf)
@@ -185,8 +204,4 @@ def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
     cop = (shared <= 2) & (np.maximum(plane_dist(pb, pa), plane_dist(pa, pb)) <= coplanar_tol * size)
     if np.any(cop):
         hit[cop] |= _coplanar_overlap(pa[cop], pb[cop], eps)
-    out = np.stack([qi[hit], cj[hit]], 1)
-    # each unordered pair once
-    if len(out):
-        out = np.unique(np.sort(out, axis=1), axis=0)
-    return out
+    return hit

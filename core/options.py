@@ -11,6 +11,7 @@ from typing import Any
 
 FAIRING_MODES = ("none", "harmonic", "biharmonic")
 FAIRING_WEIGHTS = ("cotangent", "uniform")
+INTERIORS = ("lattice", "front")
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,17 @@ class FillOptions:
         reject_invalid_patches: a patch that fails the final overlap certificate is reported as
             failed and not returned. Only the benchmark turns this off, to measure the baseline.
         max_steps_factor: the front may take at most this many steps per expected triangle.
+        interior: ``"lattice"``: a large hole's interior is an equilateral lattice at the target
+            length, and the advancing front (with the corrections) fills the band between it and
+            the rim; ``"front"``: the advancing front fills the whole hole, as in the thesis.
+            The lattice is what the front tends to deep inside a hole, made in one vectorised
+            step; on a 500-edge hole it cuts the front's steps by about 90 %.
+        lattice_margin: the lattice keeps this far from the rim, in target lengths (>= 0.6);
+            the band the front fills is about this wide.
+        lattice_min_triangles: smaller holes get no lattice (the front fills them alone).
+        lattice_smoothing: rounds of smoothing of the patch's layout in the plane after the
+            front has filled the band around a lattice (the lattice's stepped border leaves
+            uneven gaps; three rounds cut the band's share of skewed triangles about tenfold).
     """
 
     target_edge_length: float = 0.0
@@ -98,6 +110,10 @@ class FillOptions:
     check_intersections: bool = True
     reject_invalid_patches: bool = True
     max_steps_factor: float = 20.0
+    interior: str = "lattice"
+    lattice_margin: float = 1.0
+    lattice_min_triangles: int = 200
+    lattice_smoothing: int = 3
 
     def __post_init__(self) -> None:
         if self.fairing not in FAIRING_MODES:
@@ -106,6 +122,12 @@ class FillOptions:
             raise ValueError(
                 f"fairing_weights must be one of {FAIRING_WEIGHTS}, got {self.fairing_weights!r}"
             )
+        if self.interior not in INTERIORS:
+            raise ValueError(f"interior must be one of {INTERIORS}, got {self.interior!r}")
+        if not self.lattice_margin >= 0.6:
+            raise ValueError("lattice_margin must be >= 0.6 (target lengths)")
+        if self.lattice_smoothing < 0 or self.lattice_min_triangles < 0:
+            raise ValueError("lattice_smoothing and lattice_min_triangles must be >= 0")
         if not self.target_edge_length >= 0.0:
             raise ValueError("target_edge_length must be >= 0 (0 = from the rim)")
         if self.relax_iterations < 0:

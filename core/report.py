@@ -28,6 +28,7 @@ FALLBACK_COUNTERS = (
     "relaxation_skipped",
     "intersection_fallback",
     "frame_retries",
+    "lattice_fallback",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).
@@ -51,6 +52,7 @@ class HoleReport:
     new_vertices: int = 0
     triangles: int = 0
     frame: str = ""
+    lattice_triangles: int = 0
     corrections: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CORRECTION_COUNTERS, 0))
     fallbacks: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FALLBACK_COUNTERS, 0))
     min_angle_deg: float | None = None

@@ -169,6 +169,35 @@ def build_parser() -> argparse.ArgumentParser:
         "its angles above DEG degrees (default %(default)s)",
     )
     g.add_argument(
+        "--interior",
+        choices=("lattice", "front"),
+        default=d.interior,
+        help="lattice: a large hole's interior is a regular lattice and the advancing front fills "
+        "the band around it (fast); front: the front fills the whole hole, as in the thesis "
+        "(default %(default)s)",
+    )
+    g.add_argument(
+        "--lattice-margin",
+        metavar="F",
+        type=float,
+        default=d.lattice_margin,
+        help="distance of the lattice from the rim, in target edge lengths, >= 0.6 (default %(default)s)",
+    )
+    g.add_argument(
+        "--lattice-min-triangles",
+        metavar="N",
+        type=int,
+        default=d.lattice_min_triangles,
+        help="holes whose lattice would have fewer triangles get none (default %(default)s)",
+    )
+    g.add_argument(
+        "--lattice-smoothing",
+        metavar="N",
+        type=int,
+        default=d.lattice_smoothing,
+        help="rounds of smoothing of the band around a lattice, in the hole's plane (default %(default)s)",
+    )
+    g.add_argument(
         "--max-hole-edges",
         metavar="N",
         type=int,
@@ -261,6 +290,10 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         max_hole_edges=args.max_hole_edges,
         fill_outer_border=args.fill_outer_border,
         check_intersections=args.check_intersections,
+        interior=args.interior,
+        lattice_margin=args.lattice_margin,
+        lattice_min_triangles=args.lattice_min_triangles,
+        lattice_smoothing=args.lattice_smoothing,
         threshold_circle=core.ThresholdCircle(
             enabled=args.threshold_circle, radius_factor=args.threshold_radius_factor
         ),
@@ -286,6 +319,10 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--max-hole-edges", str(args.max_hole_edges),
         "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",
         "--check-intersections" if args.check_intersections else "--no-check-intersections",
+        "--interior", args.interior,
+        "--lattice-margin", repr(args.lattice_margin),
+        "--lattice-min-triangles", str(args.lattice_min_triangles),
+        "--lattice-smoothing", str(args.lattice_smoothing),
         "--threshold-circle" if args.threshold_circle else "--no-threshold-circle",
         "--threshold-radius-factor", repr(args.threshold_radius_factor),
         "--overlap-check" if args.overlap_check else "--no-overlap-check",

@@ -25,6 +25,14 @@ _WEIGHT_ITEMS = [
     ("cotangent", "Cotangent", "Geometric weights (clamped at zero); keep the shape of flat regions"),
     ("uniform", "Uniform", "Graph Laplacian; also evens out the triangle sizes"),
 ]
+_INTERIOR_ITEMS = [
+    (
+        "lattice",
+        "Lattice",
+        "A large hole's interior is a regular lattice; the advancing front fills the band around it (fast)",
+    ),
+    ("front", "Advancing Front", "The advancing front fills the whole hole, as the EAFM thesis describes"),
+]
 _EDGE_LENGTH_ITEMS = [
     ("AUTO", "From Rim", "Use each hole's mean rim edge length, so the patch is as dense as its surroundings"),
     ("ABSOLUTE", "Absolute", "Use the same edge length, in object units, for every hole"),
@@ -66,6 +74,13 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             max=20.0,
             soft_min=0.25,
             soft_max=4.0,
+        ),
+        "interior": EnumProperty(
+            options=options,
+            name="Interior",
+            description="How the inside of a large hole is filled",
+            items=_INTERIOR_ITEMS,
+            default="lattice",
         ),
         "fairing": EnumProperty(
             options=options,
@@ -194,6 +209,7 @@ def to_options(settings: Any) -> core.FillOptions:
         fairing_weights=str(s.fairing_weights),
         max_hole_edges=int(s.max_hole_edges),
         fill_outer_border=not s.skip_outer_border,
+        interior=str(s.interior),
         threshold_circle=core.ThresholdCircle(
             enabled=bool(s.threshold_circle), radius_factor=_real(s.threshold_radius_factor)
         ),

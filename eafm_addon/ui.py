@@ -20,6 +20,7 @@ def draw_settings(layout: bpy.types.UILayout, settings: Any, *, redo: bool = Fal
     sub.active = settings.edge_length_mode == "ABSOLUTE"
     sub.prop(settings, "target_edge_length")
     col.prop(settings, "edge_length_scale")
+    col.prop(settings, "interior")
     col = layout.column()
     col.prop(settings, "fairing")
     sub = col.column()

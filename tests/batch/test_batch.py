@@ -31,7 +31,8 @@ ELEPHANT = DATA / "elephant-with-holes.obj"
 EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INCOMPLETE = 0, 1, 2, 3
 
 HOLE_FIELDS = {
-    "index", "status", "reason", "boundary_edges", "new_vertices", "triangles", "frame", "corrections",
+    "index", "status", "reason", "boundary_edges", "new_vertices", "triangles", "frame",
+    "lattice_triangles", "corrections",
     "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "seconds",
 }  # fmt: skip
 TOTAL_FIELDS = {
@@ -384,7 +385,8 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
         "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-overlap-check",
         "--no-boundary-guard", "--boundary-distance-factor", "0.3", "--boundary-enlarge-factor", "1.5",
         "--boundary-max-bisections", "5", "--max-hole-edges", "40", "--relax-iterations", "3",
-        "--snap-min-angle", "20", "--no-check-intersections",
+        "--snap-min-angle", "20", "--no-check-intersections", "--interior", "front",
+        "--lattice-margin", "1.5", "--lattice-min-triangles", "50", "--lattice-smoothing", "2",
     )  # fmt: skip
 
     assert proc.returncode == EXIT_OK, proc.stderr
@@ -392,7 +394,8 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
     expected = core.FillOptions(
         target_edge_length=0.5, edge_length_scale=0.8, fairing="harmonic", fairing_weights="uniform",
         max_hole_edges=40, fill_outer_border=True, relax_iterations=3, snap_min_angle_deg=20.0,
-        check_intersections=False,
+        check_intersections=False, interior="front", lattice_margin=1.5, lattice_min_triangles=50,
+        lattice_smoothing=2,
         threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7),
         overlap_check=core.OverlapCheck(enabled=False),
         boundary_guard=core.BoundaryGuard(enabled=False, distance_factor=0.3, enlarge_factor=1.5, max_bisections=5),
@@ -407,7 +410,9 @@ def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
         "fairing": "--fairing", "fairing_weights": "--fairing-weights",
         "relax_iterations": "--relax-iterations", "snap_min_angle_deg": "--snap-min-angle",
         "max_hole_edges": "--max-hole-edges", "fill_outer_border": "--fill-outer-border",
-        "check_intersections": "--check-intersections",
+        "check_intersections": "--check-intersections", "interior": "--interior",
+        "lattice_margin": "--lattice-margin", "lattice_min_triangles": "--lattice-min-triangles",
+        "lattice_smoothing": "--lattice-smoothing",
         "threshold_circle.enabled": "--threshold-circle",
         "threshold_circle.radius_factor": "--threshold-radius-factor",
         "overlap_check.enabled": "--overlap-check", "boundary_guard.enabled": "--boundary-guard",

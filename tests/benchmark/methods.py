@@ -27,6 +27,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 #: method name -> (family, label for tables)
 METHODS: dict[str, tuple[str, str]] = {
     "eafm": ("eafm", "EAFM (all corrections)"),
+    "eafm-front": ("eafm", "EAFM, front only (no lattice interior)"),
     "afm": ("eafm", "plain AFM"),
     "afm+c1": ("eafm", "AFM + C1 threshold circle"),
     "afm+c2": ("eafm", "AFM + C2 overlap check"),
@@ -36,7 +37,7 @@ METHODS: dict[str, tuple[str, str]] = {
     "meshlab+refine": ("meshlab", "PyMeshLab close holes + refine"),
     "cgal": ("cgal", "CGAL refine + fair (C1)"),
 }
-EAFM_VARIANTS = ("eafm", "afm", "afm+c1", "afm+c2", "afm+c3")
+EAFM_VARIANTS = ("eafm", "eafm-front", "afm", "afm+c1", "afm+c2", "afm+c3")
 
 
 def _rim_edges(loops: list[np.ndarray]) -> set[tuple[int, int]]:
@@ -53,6 +54,8 @@ def _eafm_options(method: str) -> Any:
 
     if method == "eafm":
         return core.FillOptions()
+    if method == "eafm-front":
+        return core.FillOptions(interior="front")
     # The baseline and the single corrections must be measurable even where they overlap.
     base = core.FillOptions.plain_afm(reject_invalid_patches=False)
     from dataclasses import replace

@@ -4,7 +4,7 @@ Run it with ``./dev.sh bench`` (creates .venv-bench from tests/benchmark/require
 ``.venv-bench/bin/python tests/benchmark/run.py``. Options::
 
     --quick            fewer cases (F1-F3 on jittered grids only, scaling up to 500 edges): ~3 min
-    --methods a,b      only these methods (names: eafm, afm, afm+c1, afm+c2, afm+c3, blender,
+    --methods a,b      only these methods (names: eafm, eafm-front, afm, afm+c1, afm+c2, afm+c3, blender,
                        meshlab, meshlab+refine, cgal)
     --groups a,b       only these case groups (franke, sphere, truth-mesh, scan, scaling)
     --timeout S        per-call time limit of a method (default 120 s; a hung peer is killed)
@@ -136,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
             for m in wanted:
                 rec: dict[str, Any] = {"case": case.name, "group": case.group, "kind": case.kind, "method": m,
                                        "boundary_edges": case.boundary_edges, "holes": len(case.loops)}
-                if case.group == "scaling" and (m.startswith("afm+") or (m == "afm" and case.boundary_edges > 600)):
+                if case.group == "scaling" and (m.startswith("afm+") or (m == "afm" and case.boundary_edges > 600)
+                                                or (m == "eafm-front" and case.boundary_edges > 1000)):
                     continue  # the ablation is measured on the thesis holes; scaling times EAFM and the peers
                 if case.group == "scaling" and m in too_slow:
                     rec["error"] = f"not run: the {too_slow[m]:.0f}-edge hole already hit the time limit"

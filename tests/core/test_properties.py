@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from checks import assert_disk_closing, assert_embedded_in_plane, points_in_polygon
 from holes import circle, comb, franke, ring_mesh, spiral, star
 from hypothesis import HealthCheck, given, settings
@@ -39,12 +40,22 @@ def holes(draw):
     return family, surface, rim @ rot.T
 
 
+#: The default, a lattice interior wherever one fits (so that the band code meets every rim
+#: family, even small holes), and the thesis's front over the whole hole.
+INTERIORS = {
+    "default": core.FillOptions(),
+    "lattice_everywhere": core.FillOptions(lattice_min_triangles=1),
+    "front_only": core.FillOptions(interior="front"),
+}
+
+
+@pytest.mark.parametrize("interior", sorted(INTERIORS))
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(holes())
-def test_patch_is_an_embedded_disk_closing_the_rim(case):
+@given(case=holes())
+def test_patch_is_an_embedded_disk_closing_the_rim(interior, case):
     family, surface, rim = case
     v, f, loop = ring_mesh(rim, SURFACES[surface])
-    result = core.fill_holes(v, f, loops=[loop])
+    result = core.fill_holes(v, f, loops=[loop], options=INTERIORS[interior])
     hole = result.holes[0]
     assert hole.status == core.FILLED, (family, surface, hole.reason)
     tris = result.triangles

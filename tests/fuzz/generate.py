@@ -281,6 +281,10 @@ def make_case(seed: int) -> Case:
     if rng.random() < 0.1 and base in ("sphere", "torus", "elephant"):
         # only closed bases: on an open sheet the outer border's patch covers the sheet itself
         options["fill_outer_border"] = True
+    if rng.random() < 0.4:
+        # lattice interiors in holes of every size, so the band between lattice and rim meets
+        # every kind of messy rim (by default only holes with room for 200 lattice triangles)
+        options["lattice_min_triangles"] = int(rng.integers(1, 60))
     return Case(seed=seed, base=base, vertices=v, triangles=f, notes=notes + [f"scale={scale:.3g}"], options=options)
 
 

@@ -92,6 +92,8 @@ def run_case(seed: int) -> dict:
     if result is not None:
         for h in result.holes:
             statuses[h.status] += 1
+            if h.lattice_triangles:
+                statuses["filled with a lattice interior"] += 1
             if h.status != "filled" or h.reason:
                 reasons[h.reason.split(":")[0][:70]] += 1
     return {
