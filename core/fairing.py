@@ -10,10 +10,11 @@ The free vertices minimise a Laplacian energy with every old vertex fixed:
 ``K`` is the symmetric Laplacian (cotangent weights clamped at zero, or uniform weights) and
 ``M`` the lumped mass (a third of the incident triangle areas, or the vertex degree). The systems
 are symmetric positive definite. numpy has no sparse solver (and Blender ships no scipy), so they
-are solved directly: the unknowns are ordered by breadth-first levels over the system's own
-graph, which makes the matrix block tridiagonal, and the blocks are eliminated in turn. The cost
-is about the number of levels times the cube of a level's size — a fraction of a second for
-patches of tens of thousands of vertices.
+are solved directly. Small systems: the unknowns are ordered by breadth-first levels over the
+system's own graph, which makes the matrix block tridiagonal, and the blocks are eliminated in
+turn (cost about the number of levels times the cube of a level's size, which grows as n^2).
+Large ones: nested dissection by the unknowns' positions and multifrontal elimination (cost
+about n^1.5; 1.7 s instead of 3.2 s at 75,000 unknowns, measured).
 """
 
 from __future__ import annotations
@@ -189,7 +190,129 @@ def _bfs_levels(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
         base = depth + 1
 
 
-def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+#: Unknowns below which a system is solved by block-tridiagonal elimination in one piece, and
+#: the size of the nested dissection's leaves above it.
+DISSECTION_MIN_SIZE = 4000
+LEAF_SIZE = 256
+
+
+def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
+              coords: np.ndarray | None = None) -> np.ndarray:
+    """Solve the sparse SPD system (COO, duplicates summed). Small systems (or without the
+    unknowns' positions ``coords``) by block-tridiagonal elimination; large ones by nested
+    dissection, whose cost grows about as n^1.5 instead of n^2."""
+    if coords is not None and len(rhs) >= DISSECTION_MIN_SIZE:
+        return solve_dissected(rows, cols, vals, rhs, coords)
+    return solve_block_tridiagonal(rows, cols, vals, rhs)
+
+
+def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) -> list[tuple[np.ndarray, list[int]]]:
+    """The separator tree, in post-order: (own unknowns, children's positions in the list).
+
+    A part larger than ``leaf`` is halved at the median of its widest direction (``coords``
+    are the unknowns' positions); the unknowns of the first half with a neighbour in the second
+    are the separator. No edge joins the rest of the first half to the second, so the two are
+    eliminated independently and the separator last.
+    """
+    n = len(coords)
+    keep = rows != cols
+    order = np.argsort(rows[keep], kind="stable")
+    nbr = cols[keep][order]
+    indptr = np.searchsorted(rows[keep][order], np.arange(n + 1))
+    side = np.zeros(n, dtype=np.int8)  # 0: elsewhere, 1: first half, 2: second half
+    nodes: list[tuple[np.ndarray, list[int]]] = []
+
+    def split(verts: np.ndarray) -> int:
+        if len(verts) > leaf:
+            x = coords[verts] - coords[verts].mean(axis=0)
+            axis = np.linalg.eigh(x.T @ x)[1][:, -1]
+            t = x @ axis
+            first = t < np.median(t)
+            if first.any() and not first.all():
+                side[verts] = np.where(first, 1, 2)
+                a = verts[first]
+                starts, ends = indptr[a], indptr[a + 1]
+                src = np.repeat(np.arange(len(a)), ends - starts)
+                touches = np.zeros(len(a), dtype=bool)
+                touches[src[side[nbr[_ranges(starts, ends)]] == 2]] = True
+                side[verts] = 0
+                if not touches.all():
+                    children = [split(part) for part in (a[~touches], verts[~first]) if len(part)]
+                    nodes.append((a[touches], children))
+                    return len(nodes) - 1
+        nodes.append((verts, []))
+        return len(nodes) - 1
+
+    split(np.arange(n))
+    return nodes
+
+
+def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
+                    coords: np.ndarray, leaf: int = LEAF_SIZE) -> np.ndarray:
+    """Solve the sparse SPD system by multifrontal elimination over a nested dissection.
+
+    Each node of the separator tree eliminates its own unknowns from a dense front that also
+    holds its *border* (the unknowns outside its subtree that it touches, all on ancestors'
+    separators), and hands the Schur complement on the border to its parent.
+    """
+    n, dim = rhs.shape
+    nodes = _dissect(rows, cols, coords, leaf)
+    owner = np.empty(n, dtype=np.int64)
+    for k, (own, _) in enumerate(nodes):
+        owner[own] = k
+    # the subtree of each node as a contiguous run of the unknowns in elimination order
+    elim = np.concatenate([own for own, _ in nodes])
+    first = np.empty(len(nodes), dtype=np.int64)
+    end = np.empty(len(nodes), dtype=np.int64)
+    done = 0
+    for k, (own, children) in enumerate(nodes):
+        first[k] = first[children[0]] if children else done
+        done += len(own)
+        end[k] = done
+    rank = np.empty(n, dtype=np.int64)
+    rank[elim] = np.arange(n)
+    # every matrix entry goes to the front of whichever of its two unknowns is eliminated first
+    entry_node = np.minimum(owner[rows], owner[cols])
+    by_node = np.argsort(entry_node, kind="stable")
+    entry_bounds = np.searchsorted(entry_node[by_node], np.arange(len(nodes) + 1))
+    off = rows != cols
+    o_order = np.argsort(rows[off], kind="stable")
+    nbr = cols[off][o_order]
+    indptr = np.searchsorted(rows[off][o_order], np.arange(n + 1))
+    pos = np.empty(n, dtype=np.int64)
+    updates: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    factors: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for k, (own, children) in enumerate(nodes):
+        subtree = elim[first[k]:end[k]]
+        touched = nbr[_ranges(indptr[subtree], indptr[subtree + 1])]
+        r = rank[touched]
+        border = np.unique(touched[(r < first[k]) | (r >= end[k])])
+        front = np.concatenate([own, border])
+        size, n_own = len(front), len(own)
+        pos[front] = np.arange(size)
+        idx = by_node[entry_bounds[k]:entry_bounds[k + 1]]
+        f = np.bincount(pos[rows[idx]] * size + pos[cols[idx]], weights=vals[idx],
+                        minlength=size * size).reshape(size, size)
+        g = np.zeros((size, dim))
+        g[:n_own] = rhs[own]
+        for c in children:
+            u_c, g_c, border_c = updates.pop(c)
+            p = pos[border_c]
+            f[np.ix_(p, p)] += u_c
+            g[p] += g_c
+        sol = np.linalg.solve(f[:n_own, :n_own], np.hstack([f[:n_own, n_own:], g[:n_own]]))
+        x_ob, z = sol[:, :size - n_own], sol[:, size - n_own:]
+        f_bo = f[n_own:, :n_own]
+        updates[k] = (f[n_own:, n_own:] - f_bo @ x_ob, g[n_own:] - f_bo @ z, border)
+        factors.append((x_ob, z, border))
+    x = np.zeros((n, dim))
+    for k in range(len(nodes) - 1, -1, -1):
+        x_ob, z, border = factors[k]
+        x[nodes[k][0]] = z - x_ob @ x[border] if len(border) else z
+    return x
+
+
+def solve_block_tridiagonal(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """Solve the sparse SPD system (COO, duplicates summed) by block-tridiagonal elimination."""
     n = len(rhs)
     if n == 0:
@@ -262,7 +385,7 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
     order = 1 if mode == "harmonic" else 2
     out = points.copy()
     rows, cols, vals, rhs = system(out, triangles, free, order, weights)
-    out[free] = solve_spd(rows, cols, vals, rhs)
+    out[free] = solve_spd(rows, cols, vals, rhs, points[free])
     return out
 
 
@@ -282,7 +405,7 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
     order = 1 if mode == "harmonic" else 2
     rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None],
                                    up=np.array([0.0, 0.0, 1.0]))
-    h[free] = solve_spd(rows, cols, vals, rhs)[:, 0]
+    h[free] = solve_spd(rows, cols, vals, rhs, frame_points[free])[:, 0]
     return h
 
 

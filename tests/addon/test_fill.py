@@ -612,3 +612,43 @@ def test_an_unusable_object_among_several_stops_the_fill_before_any_change(addon
     bpy.ops.object.mode_set(mode="OBJECT")
     for o in (good, bad):
         assert mc.assert_originals_untouched(snaps[o.name], o).counts == snaps[o.name].counts
+
+
+def test_a_100k_face_scan_with_100_holes_in_one_operator_call_with_progress(addon, monkeypatch) -> None:
+    bm = bmesh.new()
+    bmesh.ops.create_uvsphere(bm, u_segments=230, v_segments=226, radius=1.0)
+    bmesh.ops.triangulate(bm, faces=bm.faces[:])
+    # 100 small holes at points spread evenly over the sphere, away from the poles
+    k = np.arange(100) + 0.5
+    z = 0.9 * (1.0 - 2.0 * k / 100)
+    phi = np.pi * (1.0 + 5.0**0.5) * k
+    centres = np.stack([np.sqrt(1.0 - z * z) * np.cos(phi), np.sqrt(1.0 - z * z) * np.sin(phi), z], axis=1)
+    doomed = [f for f in bm.faces if np.min(np.linalg.norm(centres - np.array(f.calc_center_median()), axis=1)) < 0.02]
+    bmesh.ops.delete(bm, geom=doomed, context="FACES_ONLY")
+    obj = mc.link_object("Scan", bm)
+    assert len(obj.data.polygons) >= 100_000
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    assert len(mc.connected_face_sets([list(f) for f in before.faces])) == 1
+    calls: list[tuple[int, int]] = []
+    run_fill = addon.eafm_addon.bridge.run_fill
+
+    def watched(*args, progress=None, **kwargs):
+        def report(done: int, total: int) -> None:
+            calls.append((done, total))
+            progress(done, total)
+        return run_fill(*args, progress=report, **kwargs)
+
+    monkeypatch.setattr(addon.eafm_addon.bridge, "run_fill", watched)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    holes = calls[-1][1]  # a blob of deleted faces may leave more than one hole
+    assert holes >= 100
+    assert calls == [(n, holes) for n in range(1, holes + 1)], "progress after each hole"
+    mc.assert_originals_untouched(snap, obj)
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == set()
+    assert settings().last_summary.startswith(f"{holes} filled")

@@ -1,0 +1,63 @@
+"""The sparse SPD solvers behind fairing, against numpy's dense solve."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core import fairing
+
+
+def _grid_system(nx: int, ny: int, order: int, seed: int = 0):
+    """The fairing system of a jittered grid patch with its outer two rings fixed."""
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(nx, dtype=float), np.arange(ny, dtype=float))
+    pts = np.column_stack([x.ravel(), y.ravel(), np.zeros(nx * ny)]) + rng.uniform(-0.2, 0.2, (nx * ny, 3)) * [1, 1, 0]
+    pts[:, 2] = np.sin(0.3 * pts[:, 0]) * np.cos(0.2 * pts[:, 1])
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    tris = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    free = np.zeros((ny, nx), dtype=bool)
+    free[2:-2, 2:-2] = True
+    free = free.ravel()
+    rows, cols, vals, rhs = fairing.system(pts, tris, free, order, "cotangent")
+    return rows, cols, vals, rhs, pts[free]
+
+
+def _dense(rows, cols, vals, rhs):
+    n = len(rhs)
+    a = np.zeros((n, n))
+    np.add.at(a, (rows, cols), vals)
+    return np.linalg.solve(a, rhs)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_nested_dissection_and_block_tridiagonal_agree_with_the_dense_solve(order: int) -> None:
+    rows, cols, vals, rhs, coords = _grid_system(48, 40, order)
+    expected = _dense(rows, cols, vals, rhs)
+    scale = np.abs(expected).max()
+    dissected = fairing.solve_dissected(rows, cols, vals, rhs, coords, leaf=64)
+    tridiagonal = fairing.solve_block_tridiagonal(rows, cols, vals, rhs)
+    assert np.abs(dissected - expected).max() < 1e-8 * scale
+    assert np.abs(tridiagonal - expected).max() < 1e-8 * scale
+
+
+def test_the_separator_tree_covers_every_unknown_once_and_separates_its_halves() -> None:
+    rows, cols, _, rhs, coords = _grid_system(40, 36, 2)
+    nodes = fairing._dissect(rows, cols, coords, 64)
+    owned = np.concatenate([own for own, _ in nodes])
+    assert np.array_equal(np.sort(owned), np.arange(len(rhs)))
+    assert len(nodes) > 7, "a large system is cut up"
+    assert max(len(own) for own, children in nodes if not children) <= 64
+
+    def subtree(k: int) -> np.ndarray:
+        own, children = nodes[k]
+        return np.concatenate([own] + [subtree(c) for c in children])
+
+    side = np.full(len(rhs), -1)
+    for k, (_, children) in enumerate(nodes):
+        if len(children) == 2:
+            side[:] = -1
+            side[subtree(children[0])], side[subtree(children[1])] = 0, 1
+            linked = (side[rows] >= 0) & (side[cols] >= 0) & (side[rows] != side[cols])
+            assert not linked.any(), f"node {k}: an entry joins its two halves past the separator"
