@@ -11,7 +11,7 @@ from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .frame import Frame, hole_frames
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
-from .loops import boundary_halfedges, is_outer_border, nonmanifold_edges, trace_loops
+from .loops import boundary_halfedges, nonmanifold_edges, outer_borders, trace_loops
 from .options import FillOptions
 from .quality import quality_summary
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
@@ -463,7 +463,8 @@ def fill_holes(
             the holes matter; passing the whole mesh is fine.
         loops: the holes to fill, each an ordered sequence of vertex indices in the direction of
             the mesh's boundary half-edges. ``None`` traces every boundary loop and leaves the outer
-            borders of open sheets alone unless ``options.fill_outer_border`` is set.
+            borders of open sheets alone unless ``options.fill_outer_border`` is set (one per
+            connected part: see :func:`core.loops.outer_borders`).
         options: see :class:`core.options.FillOptions`.
         progress: called as ``progress(holes_done, holes_total)`` after each hole.
 
@@ -488,6 +489,7 @@ def fill_holes(
     reports: list[HoleReport] = []
     prior: list[tuple[np.ndarray, np.ndarray]] = []
     next_index = len(v)
+    border = outer_borders(v, t, hole_loops) if not opts.fill_outer_border else [False] * len(hole_loops)
     for k, loop in enumerate(hole_loops):
         t0 = time.perf_counter()
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
@@ -499,7 +501,7 @@ def fill_holes(
         elif opts.max_hole_edges and len(loop) > opts.max_hole_edges:
             report.status = SKIPPED
             report.reason = f"the hole has {len(loop)} rim edges, more than the limit of {opts.max_hole_edges}"
-        elif not opts.fill_outer_border and is_outer_border(v, t, loop):
+        elif border[k]:
             report.status = SKIPPED
             report.reason = REASON_OUTER_BORDER
         else:

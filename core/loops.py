@@ -167,3 +167,46 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
         return False
     agreement = float(face_area_vectors.sum(axis=0) @ (vector_area / norm)) / total
     return agreement < -0.25
+
+
+def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
+    """A label per vertex: vertices joined by triangle edges share the smallest id among them."""
+    tri = np.asarray(triangles, dtype=np.int64)
+    a = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
+    b = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
+    label = np.arange(n)
+    while True:
+        low = np.minimum(label[a], label[b])
+        new = label.copy()
+        np.minimum.at(new, a, low)
+        np.minimum.at(new, b, low)
+        while True:  # pointer jumping: follow labels to their roots
+            jumped = new[new]
+            if np.array_equal(jumped, new):
+                break
+            new = jumped
+        if np.array_equal(new, label):
+            return label
+        label = new
+
+
+def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray]) -> list[bool]:
+    """Which of ``loops`` are outer borders of open sheets: of the loops that
+    :func:`is_outer_border` flags, only the longest in each connected part of the mesh. A sheet
+    has one outer border; a small hole whose rim faces are flipped or folded (scan noise) can
+    wind the wrong way too, and is a hole all the same."""
+    v = np.asarray(vertices, dtype=np.float64)
+    flagged = [is_outer_border(v, triangles, loop) for loop in loops]
+    if sum(flagged) <= 1:
+        return flagged
+    label = vertex_components(triangles, len(v))
+    longest: dict[int, tuple[float, int]] = {}
+    for k, loop in enumerate(loops):
+        if flagged[k]:
+            p = v[loop]
+            length = float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+            part = int(label[loop[0]])
+            if part not in longest or length > longest[part][0]:
+                longest[part] = (length, k)
+    keep = {k for _, k in longest.values()}
+    return [k in keep for k in range(len(loops))]

@@ -233,11 +233,30 @@ def elephant_case() -> Case:
     def truth(p: np.ndarray) -> np.ndarray:
         return measures.point_triangle_distance(p, Vg, Fg)
 
+    # EAFM traces the loops itself, as the add-on and the batch runner do: at the pinched
+    # vertices it continues each loop so that the pieces are simple (the benchmark's own tracer
+    # does not), which is how a user meets it; the holes are still counted by these loops
     return Case("elephant-with-holes vs elephant", "truth-mesh", "real", V, F, loops, [], truth,
-                note=f"{len(loops)} holes, {pinched} pinched vertices")
+                default_policy=True, note=f"{len(loops)} holes, {pinched} pinched vertices")
 
 
 # -------------------------------------------------------------------------------------------- scans
+def _vertex_parts(F: np.ndarray, n: int) -> np.ndarray:
+    """A label per vertex, shared by the vertices of one edge-connected part."""
+    parent = np.arange(n)
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = int(parent[i])
+        return i
+
+    for a, b, c in F.tolist():
+        ra, rb, rc = root(a), root(b), root(c)
+        parent[rb] = ra
+        parent[root(rc)] = ra
+    return np.array([root(i) for i in range(n)])
+
 def scan_cases(quick: bool) -> list[Case]:
     specs = [
         ("bunny10k (PyMeshLab sample)", TESTDATA / "bunny10k_textured.obj", False),
@@ -254,10 +273,18 @@ def scan_cases(quick: bool) -> list[Case]:
         loops, pinched = bm.trace_loops(F)
         border: list[np.ndarray] = []
         if has_border:
-            lengths = [bm.loop_length(V, lp) for lp in loops]
-            border = [loops[int(np.argmax(lengths))]]
-            loops = [lp for lp in loops if lp is not border[0]]
-        note = f"{len(V)} vertices, {len(loops)} holes" + (f", {pinched} pinched rim vertices (their loops left out)" if pinched else "")
+            # each connected part of a sheet has one outer border, its longest loop: the
+            # sheet's own and those of the small islands a range scan leaves (capping an
+            # island is no fix of a hole)
+            part = _vertex_parts(F, len(V))
+            longest: dict[int, int] = {}
+            for k, lp in enumerate(loops):
+                p = int(part[lp[0]])
+                if p not in longest or bm.loop_length(V, lp) > bm.loop_length(V, loops[longest[p]]):
+                    longest[p] = k
+            border = [loops[k] for k in sorted(longest.values())]
+            loops = [lp for k, lp in enumerate(loops) if k not in longest.values()]
+        note = f"{len(V)} vertices, {len(loops)} holes, {len(border)} outer borders left open" + (f", {pinched} pinched rim vertices (their loops left out)" if pinched else "")
         out.append(Case(name, "scan", "real", V, F, loops, border, None, default_policy=has_border, note=note))
     return out
 

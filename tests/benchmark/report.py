@@ -141,7 +141,7 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
     e500 = next((r for r in scal if r["method"] == "eafm" and 400 <= r["boundary_edges"] <= 600 and _ok(r)), None)
     if e500:
         s = e500["seconds"]
-        floors.append(f"{'PASS' if s <= 1.5 else 'FAIL'} — ~500-edge hole filled and faired in {s:.2f} s (floor: about a second).")
+        floors.append(f"{'PASS' if s <= 1.2 else 'FAIL'} — ~500-edge hole filled and faired in {s:.2f} s (floor: about a second, taken as at most 1.2 s).")
     big = [r for r in scal if r["boundary_edges"] >= 400]
     ratios = []
     for r in big:

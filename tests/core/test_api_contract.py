@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from checks import assert_disk_closing, patch_of
 from holes import circle, ring_mesh
-from meshes import grid, remove_faces, uv_sphere
+from meshes import grid, read_obj, remove_faces, uv_sphere
 
 import core
+
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def _hole_in_grid():
@@ -190,3 +194,22 @@ def test_new_values_interpolate_linear_data_closely():
     # closely rather than exactly
     span = np.ptp(values, axis=0)
     assert np.all(np.abs(new - expected) <= 1e-3 * span)
+
+
+def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
+    # the CGAL terrain: 12 loops, of which 7 small holes wind like borders (slivers, folds)
+    v, f = read_obj(DATA / "polygon_mesh.obj")
+    flagged = [core.is_outer_border(v, f, lp) for lp in core.trace_loops(f)]
+    assert sum(flagged) > 1
+    result = core.fill_holes(v, f)
+    skipped = [h for h in result.holes if h.status == core.SKIPPED]
+    assert len(skipped) == 1 and skipped[0].reason == core.REASON_OUTER_BORDER
+    assert skipped[0].boundary_edges == max(h.boundary_edges for h in result.holes)
+    assert result.filled >= 10
+    # a small separate sheet beside a holed one keeps its own border open
+    v1, f1 = _hole_in_grid()
+    island = remove_faces(v1, f1, lambda x, y, z: (x > 0.3) | (y > 0.3))
+    both = core.fill_holes(np.vstack([v1, v1 + [3.0, 0.0, 0.0]]), np.vstack([f1, island + len(v1)]))
+    island_loops = [h for h in both.holes if min(h.loop) >= len(v1)]
+    assert [h.status for h in island_loops] == [core.SKIPPED]
+    assert sorted(h.status for h in both.holes) == [core.FILLED, core.SKIPPED, core.SKIPPED]

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from checks import assert_disk_closing, assert_embedded_in_plane, points_in_polygon
 from holes import circle, comb, franke, ring_mesh, spiral, star
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import core
+from core.intersect import intersecting_pairs
 
 SURFACES = {
     "flat": lambda x, y: 0.0 * x,
@@ -55,6 +56,8 @@ INTERIORS = {
 def test_patch_is_an_embedded_disk_closing_the_rim(interior, case):
     family, surface, rim = case
     v, f, loop = ring_mesh(rim, SURFACES[surface])
+    # a very noisy rim can fold the ring of faces built around it: no valid input, so no case
+    assume(len(intersecting_pairs(v, f, np.arange(len(f)))) == 0)
     result = core.fill_holes(v, f, loops=[loop], options=INTERIORS[interior])
     hole = result.holes[0]
     assert hole.status == core.FILLED, (family, surface, hole.reason)
