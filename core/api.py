@@ -399,15 +399,25 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         positions[free] = lifted
         start = positions.copy()
 
+        cache: list[np.ndarray] = []
+
         def height_faired() -> np.ndarray:
             """Fair only the height over the frame; the front's layout in the plane stays."""
-            frame_basis = np.vstack([frame.axes, frame.normal])
-            uvh = (start - frame.origin) @ frame_basis.T
-            uvh[free, :2] = uv_new
-            uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, "uniform")
-            out = start.copy()
-            out[free] = frame.origin + uvh[free] @ frame_basis
-            return out
+            if not cache:
+                frame_basis = np.vstack([frame.axes, frame.normal])
+                uvh = (start - frame.origin) @ frame_basis.T
+                uvh[free, :2] = uv_new
+                uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, opts.fairing_weights)
+                out = start.copy()
+                out[free] = frame.origin + uvh[free] @ frame_basis
+                cache.append(out)
+            return cache[0]
+
+        if opts.fairing != "none":
+            # fairing in space starts from the faired height field, not the quadric: its
+            # cotangent weights then come from a shape close to the surface (measured: half the
+            # deviation on non-convex holes, and the spatial result is rarely turned down)
+            positions = height_faired().copy()
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]

@@ -283,8 +283,9 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     updates: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     factors: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for k, (own, children) in enumerate(nodes):
-        subtree = elim[first[k]:end[k]]
-        touched = nbr[_ranges(indptr[subtree], indptr[subtree + 1])]
+        # the border: what the own unknowns and the children's borders reach outside the subtree
+        touched = np.concatenate([nbr[_ranges(indptr[own], indptr[own + 1])]]
+                                 + [updates[c][2] for c in children])
         r = rank[touched]
         border = np.unique(touched[(r < first[k]) | (r >= end[k])])
         front = np.concatenate([own, border])
