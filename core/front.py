@@ -42,6 +42,10 @@ MIN_FRONT_ANGLE = math.radians(3.0)
 #: within about 10 % of the target.
 STEP_FACTOR = 1.25
 
+#: Steps the front may take per expected triangle of the band around a lattice interior
+#: before it gives up on the band (measured: a band that closes needs fewer than 2).
+BAND_STEPS_FACTOR = 4.0
+
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
 
@@ -664,7 +668,13 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
             inner = (lattice, cut[0], cut[1])
     if inner is not None:
         front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, inner)
-        error = front.run(max_steps)
+        # the band is narrow: a front that needs many more steps than it has triangles to make
+        # is going round in deferrals, and the whole-hole front is the quicker way out
+        lat = inner[0]
+        p = lat.points[lat.border]
+        lat_area = 0.5 * abs(float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])))
+        band = max(area - lat_area, 0.0) / (0.433 * target * target) + len(rim) + len(lat.border)
+        error = front.run(int(BAND_STEPS_FACTOR * band) + 1000)
         outcome = front.outcome(error)
         if not error and not check_patch(outcome.points, outcome.triangles, len(rim)):
             outcome.lattice_triangles = len(inner[0].triangles)

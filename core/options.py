@@ -89,7 +89,8 @@ class FillOptions:
             The lattice is what the front tends to deep inside a hole, made in one vectorised
             step; on a 500-edge hole it cuts the front's steps by about 90 %.
         lattice_margin: the lattice keeps this far from the rim, in target lengths (>= 0.6);
-            the band the front fills is about this wide.
+            the band the front fills is about this wide. 1.7 was measured best among 1.0-2.0
+            (smallest angles on round, star and steep 500-edge holes; 1.0 left 8° triangles).
         lattice_min_triangles: smaller holes get no lattice (the front fills them alone).
         lattice_smoothing: rounds of smoothing of the patch's layout in the plane after the
             front has filled the band around a lattice (the lattice's stepped border leaves
@@ -111,7 +112,7 @@ class FillOptions:
     reject_invalid_patches: bool = True
     max_steps_factor: float = 20.0
     interior: str = "lattice"
-    lattice_margin: float = 1.0
+    lattice_margin: float = 1.7
     lattice_min_triangles: int = 200
     lattice_smoothing: int = 3
 
