@@ -12,6 +12,10 @@ target length). Before a new point is used, the baseline merge rule and the thre
 (core.corrections) may replace it with an existing active point. Every candidate is tested; a node
 with no valid move is deferred, and when a whole pass commits nothing the best valid ear is cut,
 so the front always terminates. All geometry is on plain floats: this loop runs per triangle.
+
+For a large hole the front may instead start around a ready-made lattice interior
+(core.lattice): its loop then runs along the rim, across one cut to the lattice's border and
+around it, so the front fills only the band between the two (:func:`advance_front`).
 """
 
 from __future__ import annotations

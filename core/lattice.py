@@ -204,12 +204,21 @@ def bridge(rim: np.ndarray, lattice: Lattice) -> tuple[int, int] | None:
     crosses neither the rim nor the lattice: the cut that turns the band between them into one
     loop for the front. Short ones first; None if none of the nearest few is clear."""
     border_pts = lattice.points[lattice.border]
-    d2 = ((border_pts[:, None, :] - rim[None, :, :]) ** 2).sum(axis=2)
     n, k = len(rim), len(border_pts)
+    # the three nearest rim points of each border point (in chunks: both may be long)
+    near = min(3, n)
+    pairs, dists = [], []
+    step = max(1, (1 << 20) // n)
+    for start in range(0, k, step):
+        d2 = ((border_pts[start:start + step, None, :] - rim[None, :, :]) ** 2).sum(axis=2)
+        idx = np.argpartition(d2, near - 1, axis=1)[:, :near]
+        rows = np.arange(len(d2))[:, None]
+        pairs.append(np.stack([np.broadcast_to(rows + start, idx.shape), idx], axis=2).reshape(-1, 2))
+        dists.append(d2[rows, idx].ravel())
+    cand = np.concatenate(pairs)[np.argsort(np.concatenate(dists), kind="stable")[:64]]
     rim_a, rim_b = rim, np.roll(rim, -1, axis=0)
     lat_a, lat_b = border_pts, np.roll(border_pts, -1, axis=0)
-    for flat in np.argsort(d2, axis=None, kind="stable")[:64]:
-        li, ri = divmod(int(flat), n)
+    for li, ri in cand.tolist():
         p, q = rim[ri], border_pts[li]
         rim_ok = np.ones(n, dtype=bool)
         rim_ok[[ri, (ri - 1) % n]] = False  # the rim edges at ri
