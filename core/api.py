@@ -314,6 +314,53 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     return len(pairs) > 0
 
 
+def _edge_folds(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """For triangle pairs ``a[i]``, ``b[i]`` (vertex ids, sharing an edge): the cosine between
+    the directions from the shared edge to their far corners, 1 for two triangles folded flat
+    onto each other, -1 for a flat continuation."""
+    on_edge_a = (a[:, :, None] == b[:, None, :]).any(axis=2)
+    on_edge_b = (b[:, :, None] == a[:, None, :]).any(axis=2)
+    ok = (on_edge_a.sum(axis=1) == 2) & (on_edge_b.sum(axis=1) == 2)
+    a, b, on_edge_a, on_edge_b = a[ok], b[ok], on_edge_a[ok], on_edge_b[ok]
+    ends = points[a[on_edge_a].reshape(-1, 2)]
+    axis = ends[:, 1] - ends[:, 0]
+    axis /= np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-300)
+    ua = points[a[~on_edge_a]] - ends[:, 0]
+    ub = points[b[~on_edge_b]] - ends[:, 0]
+    ua -= (ua * axis).sum(axis=1, keepdims=True) * axis
+    ub -= (ub * axis).sum(axis=1, keepdims=True) * axis
+    length = np.maximum(np.linalg.norm(ua, axis=1) * np.linalg.norm(ub, axis=1), 1e-300)
+    return (ua * ub).sum(axis=1) / length
+
+
+def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces: np.ndarray,
+                    new_positions: np.ndarray, tris: np.ndarray) -> bool:
+    """Whether a patch triangle folds back over the old face across a rim edge more sharply
+    than the surface around the rim creases anywhere (and than ~18°): a fold that is no
+    continuation of the surface, though it cuts through nothing."""
+    points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
+    old = mesh.t[faces]
+    e_old = np.concatenate([old[:, [0, 1]], old[:, [1, 2]], old[:, [2, 0]]])
+    e_new = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    n = len(points)
+    k_old = np.sort(e_old, axis=1) @ np.array([n, 1])
+    k_new = np.sort(e_new, axis=1) @ np.array([n, 1])
+    owner_old, owner_new = np.tile(np.arange(len(old)), 3), np.tile(np.arange(len(tris)), 3)
+    # creases of the old surface: pairs of old faces on one edge
+    order = np.argsort(k_old, kind="stable")
+    same = k_old[order][1:] == k_old[order][:-1]
+    pa, pb = owner_old[order][:-1][same], owner_old[order][1:][same]
+    sharpest = float(_edge_folds(points, old[pa], old[pb]).max()) if len(pa) else -1.0
+    # the patch against the old faces across the rim
+    pos = np.searchsorted(k_old[order], k_new)
+    pos = np.minimum(pos, len(order) - 1)
+    hit = k_old[order][pos] == k_new
+    if not hit.any():
+        return False
+    folds = _edge_folds(points, tris[owner_new[hit]], old[owner_old[order][pos[hit]]])
+    return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, sharpest + 0.01)
+
+
 def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
               prior: list[tuple[np.ndarray, np.ndarray]]):
     """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
@@ -345,6 +392,15 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
         if filled is not None or report.reason.startswith("the rim is degenerate"):
             return filled
     return None
+
+
+#: Two triangles on one edge are folded onto each other when the directions from the edge to
+#: their far corners have a cosine above this (a dihedral angle below ~18°).
+FOLD_COSINE = 0.95
+
+#: A patch vertex farther from the rim's centre than this many times the rim's radius means the
+#: shape went wrong (a hemisphere's cap reaches 1.4); that shape is passed over.
+STRAY_FACTOR = 2.5
 
 
 def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
@@ -413,6 +469,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
                 cache.append(out)
             return cache[0]
 
+        lift_only = positions.copy()
         if opts.fairing != "none":
             # fairing in space starts from the faired height field, not the quadric: its
             # cotangent weights then come from a shape close to the surface (measured: half the
@@ -430,19 +487,26 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
             shapes.append(height_faired)
     shapes.append(lambda: _relaxed(positions, local_tris, free, opts, report, up))
     shapes.append(lambda: positions)
+    if lifted is not None and opts.fairing != "none":
+        shapes.append(lambda: lift_only)
+    centre = rim3d.mean(axis=0)
+    reach = STRAY_FACTOR * float(np.linalg.norm(rim3d - centre, axis=1).max())
     new_positions = None
     for attempt, shape in enumerate(shapes):
         candidate = shape()[n_old_local:]
         if not np.all(np.isfinite(candidate)):
             continue
-        if opts.check_intersections and _cuts_through(mesh, prior, candidate, tris, itself=up is None):
+        if len(candidate) and float(np.linalg.norm(candidate - centre, axis=1).max()) > reach:
+            continue  # a vertex far out of the hole: an ill-conditioned system, not a surface
+        if opts.check_intersections and (_cuts_through(mesh, prior, candidate, tris, itself=up is None)
+                                         or _folds_over_rim(mesh, prior, faces, candidate, tris)):
             continue
         new_positions = candidate
         report.fallbacks["intersection_fallback"] += attempt
         break
     if new_positions is None:
         report.status, report.reason = FAILED, (
-            "the patch would cut through the mesh around the hole" if opts.check_intersections
+            "the patch would cut through the mesh around the hole or fold back onto it" if opts.check_intersections
             else "fairing produced non-finite positions")
         return None
     all_pos = np.vstack([mesh.v[front_ids], new_positions])

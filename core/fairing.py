@@ -21,6 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Largest cotangent weight (that of 3°): slivers must not make the systems ill-conditioned.
+COT_MAX = 1.0 / np.tan(np.radians(3.0))
+
 
 def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.ndarray | None = None,
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -49,6 +52,9 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
             cots.append(np.einsum("ij,ij->i", b - a, c - a) / cross)
         for c in cots:
             c[folded] = 1.0 / np.sqrt(3.0)
+            # a sliver (a face seen edge-on in a flat layout) would weigh its edges almost
+            # infinitely and make the system ill-conditioned: at most the cotangent of 3°
+            np.minimum(c, COT_MAX, out=c)
         w_edges = np.concatenate([0.5 * cots[0], 0.5 * cots[1], 0.5 * cots[2]])
         ei = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
         ej = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from meshes import read_obj
 
 import core
 
@@ -301,3 +302,35 @@ def test_100k_faces_100_holes_one_call_with_progress():
     assert calls == [(k, 100) for k in range(1, 101)]
     assert result.filled == 100  # (its time is the benchmark's business, not a test's)
     assert checks.check_patches(v, f, result) == []
+
+
+def test_regression_elephant_patches_stay_on_the_surface():
+    """A 15-edge elephant hole whose ring looks like slivers in its frame got a vertex 58 edge
+    lengths out in space (near-infinite cotangent weights); every patch vertex must stay close
+    to the closed elephant, the ground truth."""
+    data = Path(__file__).resolve().parents[1] / "data"
+    v, f = read_obj(data / "elephant-with-holes.obj")
+    truth, _ = read_obj(data / "elephant.obj")
+    result = core.fill_holes(v, f)
+    assert result.filled >= 165
+    edge = float(np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1).mean())
+    gaps = [np.linalg.norm(truth - p, axis=1).min() for p in result.vertices]
+    assert max(gaps) < 3.0 * edge
+
+
+def test_a_patch_folding_back_over_the_face_across_its_rim_is_caught_unless_the_surface_creases_so():
+    from core.api import _folds_over_rim, _Mesh
+
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, 1, 0]])
+    mesh = _Mesh(v, np.array([[0, 1, 2]]))
+    faces = np.array([0])
+    tri = np.array([[1, 0, 3]])  # on the rim edge 0-1, against the old face's winding
+    assert not _folds_over_rim(mesh, [], faces, np.array([[0.5, -1.0, 0.0]]), tri), "a flat continuation"
+    assert not _folds_over_rim(mesh, [], faces, np.array([[0.5, -0.5, 0.8]]), tri), "a 60° bend"
+    assert _folds_over_rim(mesh, [], faces, np.array([[0.5, 0.9, 0.05]]), tri), "folded back onto the face"
+    # a surface that already creases this sharply (a knife edge) may be continued so
+    v2 = np.vstack([v, [[0.5, 0.9, -0.04]]])
+    creased = _Mesh(v2, np.array([[0, 1, 2], [1, 0, 3]]))
+    back_over_edge_12 = np.array([[0.12, 0.12, 0.03]])
+    assert _folds_over_rim(mesh, [], faces, back_over_edge_12, np.array([[2, 1, 3]]))
+    assert not _folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]))
