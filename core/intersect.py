@@ -190,10 +190,14 @@ def pair_hits(ta: np.ndarray, tb: np.ndarray, points: np.ndarray, eps: float = 1
     hit = np.zeros(len(ta), dtype=bool)
     m = shared <= 1
     if m.any():
-        for k in range(3):
-            e0, e1 = k, (k + 1) % 3
-            hit[m] |= _segment_crosses(pa[m, e0], pa[m, e1], pb[m, 0], pb[m, 1], pb[m, 2], tol[m])
-            hit[m] |= _segment_crosses(pb[m, e0], pb[m, e1], pa[m, 0], pa[m, 1], pa[m, 2], tol[m])
+        # the six edge-against-triangle tests of every pair in one vectorised call
+        sa, sb, tm = pa[m], pb[m], tol[m]
+        k = len(sa)
+        starts = np.concatenate([sa[:, e] for e in range(3)] + [sb[:, e] for e in range(3)])
+        ends = np.concatenate([sa[:, (e + 1) % 3] for e in range(3)] + [sb[:, (e + 1) % 3] for e in range(3)])
+        other = np.concatenate([sb, sb, sb, sa, sa, sa])
+        crossed = _segment_crosses(starts, ends, other[:, 0], other[:, 1], other[:, 2], np.tile(tm, 6))
+        hit[m] |= crossed.reshape(6, k).any(axis=0)
 
     def plane_dist(t_from, t_to):
         n = _cross(t_to[:, 1] - t_to[:, 0], t_to[:, 2] - t_to[:, 0])

@@ -107,6 +107,10 @@ def versions() -> dict[str, str]:
     return out
 
 
+#: Scaling holes whose filling takes less than this are timed as the best of three calls.
+REPEAT_BELOW = 10.0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
@@ -152,6 +156,14 @@ def main(argv: list[str] | None = None) -> int:
                 rec["notes"] = out.get("notes", {})
                 if "V_out" in out and not rec["error"]:
                     rec["seconds"] = out["seconds"]
+                    # timings of a shared machine wander: the scaling holes are timed as the
+                    # best of up to three calls (while a call takes under REPEAT_BELOW seconds)
+                    for _ in range(2 if case.group == "scaling" else 0):
+                        if rec["seconds"] >= REPEAT_BELOW:
+                            break
+                        again = workers[fam].call(msg, args.timeout)
+                        if "seconds" in again and not again.get("error"):
+                            rec["seconds"] = min(rec["seconds"], again["seconds"])
                     try:
                         r = measures.measure(case.V, case.F, case.loops, case.border, out["V_out"], out["F_out"], case.truth,
                                              check_intersections=len(out["F_out"]) - len(case.F) <= MAX_CHECKED_PATCH)

@@ -49,18 +49,3 @@ def uv_sphere(n_lat: int = 24, n_lon: int = 48, radius: float = 1.0):
         f.append([south, base + (j + 1) % n_lon, base + j])
     return v, np.asarray(f, dtype=np.int64)
 
-
-def read_obj(path):
-    """Vertices and triangles (n-gons fanned) of an OBJ file."""
-    verts, tris = [], []
-    for line in open(path, encoding="utf-8", errors="replace"):
-        parts = line.split()
-        if not parts:
-            continue
-        if parts[0] == "v":
-            verts.append([float(x) for x in parts[1:4]])
-        elif parts[0] == "f":
-            ids = [int(p.split("/")[0]) for p in parts[1:]]
-            ids = [i - 1 if i > 0 else len(verts) + i for i in ids]
-            tris += [[ids[0], ids[k], ids[k + 1]] for k in range(1, len(ids) - 1)]
-    return np.asarray(verts, dtype=np.float64), np.asarray(tris, dtype=np.int64)

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from meshes import read_obj
 
 import core
 
@@ -309,8 +308,8 @@ def test_regression_elephant_patches_stay_on_the_surface():
     lengths out in space (near-infinite cotangent weights); every patch vertex must stay close
     to the closed elephant, the ground truth."""
     data = Path(__file__).resolve().parents[1] / "data"
-    v, f = read_obj(data / "elephant-with-holes.obj")
-    truth, _ = read_obj(data / "elephant.obj")
+    v, f = generate.read_obj(data / "elephant-with-holes.obj")
+    truth, _ = generate.read_obj(data / "elephant.obj")
     result = core.fill_holes(v, f)
     assert result.filled >= 165
     edge = float(np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1).mean())
