@@ -267,9 +267,13 @@ def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_i
         used, inverse = np.unique(mesh.t[around], return_inverse=True)
         local = np.vstack([np.asarray(points), mesh.v[used]])
         others = inverse.reshape(-1, 3) + 3
-        # the old faces keep their vertex ids, so a rim corner counts as shared with them
-        ids_local = np.array([3 + int(np.searchsorted(used, front_ids[i])) if r else k
-                              for k, (i, r) in enumerate(zip(ids, on_rim, strict=True))])
+        # the old faces keep their vertex ids, so a rim corner counts as shared with them (a
+        # corner on none of those faces keeps its copy)
+        ids_local = np.arange(3)
+        for k, (i, r) in enumerate(zip(ids, on_rim, strict=True)):
+            at = int(np.searchsorted(used, front_ids[i])) if r else len(used)
+            if at < len(used) and used[at] == front_ids[i]:
+                ids_local[k] = 3 + at
         lo, hi = local[ids_local].min(axis=0), local[ids_local].max(axis=0)
         po = local[others]
         near = np.all((po.min(axis=1) <= hi) & (po.max(axis=1) >= lo), axis=1)
@@ -338,6 +342,8 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     """Whether a patch triangle folds back over the old face across a rim edge more sharply
     than the surface around the rim creases anywhere (and than ~18°): a fold that is no
     continuation of the surface, though it cuts through nothing."""
+    if len(faces) == 0 or len(tris) == 0:
+        return False
     points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
     old = mesh.t[faces]
     e_old = np.concatenate([old[:, [0, 1]], old[:, [1, 2]], old[:, [2, 0]]])

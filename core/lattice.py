@@ -180,7 +180,7 @@ def build(rim: np.ndarray, spacing: float, margin: float, min_triangles: int) ->
     t = np.concatenate(tris)
     t = t[keep[t].all(axis=1)]
     t = _largest_component(_drop_pinches(_largest_component(t), len(grid_pts)))
-    if len(t) < min_triangles:
+    if len(t) == 0 or len(t) < min_triangles:
         return None
     used, local = np.unique(t, return_inverse=True)
     t = local.reshape(-1, 3)

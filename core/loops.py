@@ -169,6 +169,12 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
     return agreement < -0.25
 
 
+#: A loop that winds like a border is one if it is at least this share of the longest such loop
+#: of its connected part; shorter ones are holes (on the CGAL terrain the holes that wind the
+#: wrong way have 3-7 edges against the border's 432).
+BORDER_SHARE = 0.25
+
+
 def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
     """A label per vertex: vertices joined by triangle edges share the smallest id among them."""
     tri = np.asarray(triangles, dtype=np.int64)
@@ -192,21 +198,23 @@ def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
 
 def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray]) -> list[bool]:
     """Which of ``loops`` are outer borders of open sheets: of the loops that
-    :func:`is_outer_border` flags, only the longest in each connected part of the mesh. A sheet
-    has one outer border; a small hole whose rim faces are flipped or folded (scan noise) can
-    wind the wrong way too, and is a hole all the same."""
+    :func:`is_outer_border` flags, in each connected part of the mesh the longest and those at
+    least ``BORDER_SHARE`` as long (a border pinched into pieces, two sheets meeting at a
+    vertex). A sheet has one outer border; a small hole whose rim faces are flipped or folded
+    (scan noise) can wind the wrong way too, and is a hole all the same."""
     v = np.asarray(vertices, dtype=np.float64)
-    flagged = [is_outer_border(v, triangles, loop) for loop in loops]
+    flagged = [len(loop) >= 3 and is_outer_border(v, triangles, loop) for loop in loops]
     if sum(flagged) <= 1:
         return flagged
     label = vertex_components(triangles, len(v))
-    longest: dict[int, tuple[float, int]] = {}
+    lengths: dict[int, float] = {}
+    parts: dict[int, int] = {}
     for k, loop in enumerate(loops):
         if flagged[k]:
             p = v[loop]
-            length = float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
-            part = int(label[loop[0]])
-            if part not in longest or length > longest[part][0]:
-                longest[part] = (length, k)
-    keep = {k for _, k in longest.values()}
-    return [k in keep for k in range(len(loops))]
+            lengths[k] = float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+            parts[k] = int(label[loop[0]])
+    longest: dict[int, float] = {}
+    for k, part in parts.items():
+        longest[part] = max(longest.get(part, 0.0), lengths[k])
+    return [k in parts and lengths[k] >= BORDER_SHARE * longest[parts[k]] for k in range(len(loops))]

@@ -94,7 +94,8 @@ class FillOptions:
         lattice_min_triangles: smaller holes get no lattice (the front fills them alone).
         lattice_smoothing: rounds of smoothing of the patch's layout in the plane after the
             front has filled the band around a lattice (the lattice's stepped border leaves
-            uneven gaps; three rounds cut the band's share of skewed triangles about tenfold).
+            uneven gaps; with a 1.0 L margin three rounds cut the band's share of skewed triangles
+            from 10 % to 1 %).
     """
 
     target_edge_length: float = 0.0

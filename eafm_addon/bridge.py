@@ -436,7 +436,7 @@ def _write_bmesh(
     for hole in result.holes:
         if hole.status == core.FILLED:
             continue
-        if hole.status == core.SKIPPED and hole.reason == core.REASON_OUTER_BORDER:
+        if hole.status == core.SKIPPED and hole.reason.startswith(core.REASON_OUTER_BORDER):
             continue  # an open sheet's border, left open on purpose: not a problem to point at
         rim = [int(i) for i in hole.loop]
         for a, b in zip(rim, rim[1:] + rim[:1], strict=True):

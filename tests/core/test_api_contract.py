@@ -227,3 +227,23 @@ def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     island_loops = [h for h in both.holes if min(h.loop) >= len(v1)]
     assert [h.status for h in island_loops] == [core.SKIPPED]
     assert sorted(h.status for h in both.holes) == [core.FILLED, core.SKIPPED, core.SKIPPED]
+
+
+def test_a_loop_with_no_faces_around_it_is_filled_without_an_exception():
+    # found in review: the fold test indexed an empty list of old faces
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [5, 5, 0], [6, 5, 0], [5, 6, 0]])
+    result = core.fill_holes(v, np.array([[4, 5, 6]]), loops=[[0, 1, 2, 3]])
+    assert result.holes[0].status == core.FILLED
+
+
+def test_two_sheets_meeting_at_one_vertex_keep_both_borders_open():
+    # found in review: the border of the smaller sheet (the same connected part) was filled
+    va, fa = grid(4, 4)
+    vb, fb = grid(3, 3)
+    v = np.vstack([va, vb + [1.0, 1.0, 0.0]])
+    f = np.vstack([fa, fb + len(va)])
+    corner = len(va)  # the second sheet's (0, 0) corner lies on the first's (1, 1) corner
+    f[f == corner] = len(va) - 1
+    result = core.fill_holes(v, f)
+    assert result.holes and all(h.status == core.SKIPPED for h in result.holes), \
+        [(h.boundary_edges, h.status, h.reason) for h in result.holes]

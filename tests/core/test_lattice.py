@@ -79,3 +79,11 @@ def test_options_reject_a_margin_that_would_let_the_lattice_reach_the_rim() -> N
         core.FillOptions(lattice_margin=0.5)
     with pytest.raises(ValueError, match="interior"):
         core.FillOptions(interior="grid")
+
+
+def test_no_lattice_when_none_survives_even_with_no_minimum() -> None:
+    # found in review: lattice_min_triangles=0 and a thin rim crashed on an empty lattice
+    thin = np.array([[0.0, 0.0], [1.0, 0.0], [21.0, 20.0], [20.0, 20.0]])
+    assert lattice.build(thin, 1.0, 1.7, 0) is None
+    outcome = front.advance_front(thin, 1.0, core.FillOptions(lattice_min_triangles=0))
+    assert outcome.error == "" and outcome.lattice_triangles == 0
