@@ -8,10 +8,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
-from .frame import Frame, hole_frames
+from .frame import Frame, hole_frames, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
-from .loops import boundary_halfedges, nonmanifold_edges, outer_borders, trace_loops
+from .loops import boundary_halfedges, edge_neighbours, nonmanifold_edges, outer_borders, trace_loops
 from .options import FillOptions
 from .quality import quality_summary
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
@@ -353,11 +353,10 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     k_new = np.sort(e_new, axis=1) @ np.array([n, 1])
     owner_old, owner_new = np.tile(np.arange(len(old)), 3), np.tile(np.arange(len(tris)), 3)
     # creases of the old surface: pairs of old faces on one edge
-    order = np.argsort(k_old, kind="stable")
-    same = k_old[order][1:] == k_old[order][:-1]
-    pa, pb = owner_old[order][:-1][same], owner_old[order][1:][same]
+    pa, pb = edge_neighbours(old)
     sharpest = float(_edge_folds(points, old[pa], old[pb]).max()) if len(pa) else -1.0
     # the patch against the old faces across the rim
+    order = np.argsort(k_old, kind="stable")
     pos = np.searchsorted(k_old[order], k_new)
     pos = np.minimum(pos, len(order) - 1)
     hit = k_old[order][pos] == k_new
@@ -418,7 +417,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     uv = frame.uv
     edges2d = np.linalg.norm(np.roll(uv, -1, axis=0) - uv, axis=1)
     perimeter = float(edges2d.sum())
-    area = 0.5 * float(np.sum(uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]))
+    area = signed_area(uv)
     if area <= 1e-6 * perimeter * perimeter:
         report.status, report.reason = FAILED, "the rim is degenerate (its points are collinear)"
         return None

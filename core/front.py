@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import corrections
+from .frame import signed_area
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
 from .lattice import Lattice, bridge
 from .lattice import build as build_lattice
@@ -661,7 +662,7 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     front alone (the report counts ``lattice_fallback``).
     """
     rim = np.asarray(rim, dtype=np.float64)
-    area = abs(0.5 * float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1])))
+    area = abs(signed_area(rim))
     expected = area / (0.433 * target * target) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner = None
@@ -675,8 +676,7 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
         # the band is narrow: a front that needs many more steps than it has triangles to make
         # is going round in deferrals, and the whole-hole front is the quicker way out
         lat = inner[0]
-        p = lat.points[lat.border]
-        lat_area = 0.5 * abs(float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])))
+        lat_area = abs(signed_area(lat.points[lat.border]))
         band = max(area - lat_area, 0.0) / (0.433 * target * target) + len(rim) + len(lat.border)
         error = front.run(int(BAND_STEPS_FACTOR * band) + 1000)
         outcome = front.outcome(error)
@@ -729,7 +729,7 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:
     a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
     area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     rim = p[:n_rim]
-    poly2 = float(np.sum(rim[:, 0] * np.roll(rim[:, 1], -1) - np.roll(rim[:, 0], -1) * rim[:, 1]))
+    poly2 = 2.0 * signed_area(rim)
     if np.any(area2 <= 0.0):
         return f"{int(np.sum(area2 <= 0.0))} triangles are inverted or degenerate"
     if abs(area2.sum() - poly2) > 1e-7 * abs(poly2):

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .loops import edge_neighbours, label_components
+
 #: A lattice thinner than this (triangles per border edge; about the lattice's half-width in
 #: target lengths, for a round one) is not used: in a narrow channel most lattice triangles
 #: would touch the band, whose stepped border the front fills less well than it fills the
@@ -86,25 +88,8 @@ def _largest_component(tris: np.ndarray) -> np.ndarray:
     """The triangles of the largest edge-connected component."""
     if len(tris) == 0:
         return tris
-    n_t = len(tris)
-    e = np.sort(np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
-    owner = np.tile(np.arange(n_t), 3)
-    key = e[:, 0] * (int(tris.max()) + 1) + e[:, 1]
-    order = np.argsort(key, kind="stable")
-    same = key[order][1:] == key[order][:-1]
-    pa, pb = owner[order][:-1][same], owner[order][1:][same]
-    label = np.arange(n_t)
-    while True:  # min-label propagation over shared edges
-        low = np.minimum(label[pa], label[pb])
-        new = label.copy()
-        np.minimum.at(new, pa, low)
-        np.minimum.at(new, pb, low)
-        new = new[new]
-        if np.array_equal(new, label):
-            break
-        label = new
-    keep = label == np.bincount(label).argmax()
-    return tris[keep]
+    label = label_components(*edge_neighbours(tris), len(tris))
+    return tris[label == np.bincount(label).argmax()]
 
 
 def _drop_pinches(tris: np.ndarray, n_points: int) -> np.ndarray:

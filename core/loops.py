@@ -175,11 +175,9 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
 BORDER_SHARE = 0.25
 
 
-def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
-    """A label per vertex: vertices joined by triangle edges share the smallest id among them."""
-    tri = np.asarray(triangles, dtype=np.int64)
-    a = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
-    b = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
+def label_components(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """A label per item 0..n-1: items joined by the pairs (a[i], b[i]) share the smallest id
+    among them (min-label propagation with pointer jumping)."""
     label = np.arange(n)
     while True:
         low = np.minimum(label[a], label[b])
@@ -194,6 +192,27 @@ def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
         if np.array_equal(new, label):
             return label
         label = new
+
+
+def edge_neighbours(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) of triangles that share an edge (each pair once per shared edge)."""
+    tri = np.asarray(triangles, dtype=np.int64)
+    if len(tri) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    key = e[:, 0] * (int(tri.max()) + 1) + e[:, 1]
+    owner = np.tile(np.arange(len(tri)), 3)
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    return owner[order][:-1][same], owner[order][1:][same]
+
+
+def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
+    """A label per vertex: vertices joined by triangle edges share the smallest id among them."""
+    tri = np.asarray(triangles, dtype=np.int64)
+    a = np.concatenate([tri[:, 0], tri[:, 1], tri[:, 2]])
+    b = np.concatenate([tri[:, 1], tri[:, 2], tri[:, 0]])
+    return label_components(a, b, n)
 
 
 def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray]) -> list[bool]:

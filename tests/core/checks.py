@@ -2,9 +2,28 @@
 
 from __future__ import annotations
 
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
 import numpy as np
 
 import core
+
+FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
+
+
+def fuzz_run() -> ModuleType:
+    """tests/fuzz/run.py (and through it the fuzz suite's ``generate`` and ``checks``), loaded
+    once: it is a script, not a package."""
+    if "eafm_fuzz_run" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("eafm_fuzz_run", FUZZ / "run.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["eafm_fuzz_run"] = module
+        spec.loader.exec_module(module)
+    return sys.modules["eafm_fuzz_run"]
 
 
 def patch_of(result: core.FillResult, hole: int) -> np.ndarray:

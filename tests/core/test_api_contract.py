@@ -6,27 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from checks import assert_disk_closing, patch_of
+from checks import assert_disk_closing, fuzz_run, patch_of
 from holes import circle, ring_mesh
 from meshes import grid, remove_faces, uv_sphere
 
 import core
 
 DATA = Path(__file__).resolve().parents[1] / "data"
-
-
-def _fuzz_generate():
-    """tests/fuzz/generate.py (its OBJ reader), loaded once under the fuzz suite's name."""
-    import importlib.util
-    import sys
-
-    key = "eafm_fuzz_generate"
-    if key not in sys.modules:
-        spec = importlib.util.spec_from_file_location(key, DATA.parent / "fuzz" / "generate.py")
-        assert spec is not None and spec.loader is not None
-        sys.modules[key] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[key])
-    return sys.modules[key]
 
 
 def _hole_in_grid():
@@ -212,7 +198,7 @@ def test_new_values_interpolate_linear_data_closely():
 
 def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     # the CGAL terrain: 12 loops, of which 7 small holes wind like borders (slivers, folds)
-    v, f = _fuzz_generate().read_obj(DATA / "polygon_mesh.obj")
+    v, f = fuzz_run().generate.read_obj(DATA / "polygon_mesh.obj")
     flagged = [core.is_outer_border(v, f, lp) for lp in core.trace_loops(f)]
     assert sum(flagged) > 1
     result = core.fill_holes(v, f)

@@ -7,27 +7,17 @@ when the bug is fixed they pass, strict xfail turns that into a failure, and the
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from checks import fuzz_run
 
 FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
 
 
-def _load_run():
-    spec = importlib.util.spec_from_file_location("eafm_fuzz_run", FUZZ / "run.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["eafm_fuzz_run"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-run = sys.modules.get("eafm_fuzz_run") or _load_run()
+run = fuzz_run()
 generate = run.generate
 
 CHORD = ("BUG chord (front/api): the patch connects two rim vertices already joined by an edge of the mesh, "

@@ -3,26 +3,15 @@ damages the mesh. Every fill here goes through the fuzz suite's damage checks.""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from checks import fuzz_run
 
 import core
 
-
-def _load_run():
-    spec = importlib.util.spec_from_file_location("eafm_fuzz_run", Path(__file__).resolve().parents[1] / "fuzz" / "run.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["eafm_fuzz_run"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-_run = sys.modules.get("eafm_fuzz_run") or _load_run()
+_run = fuzz_run()
 checks, generate = _run.checks, _run.generate
 
 
