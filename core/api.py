@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
+from .flips import flip_edges
 from .frame import Frame, hole_frames, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
@@ -427,7 +428,8 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
     ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), loop)
-    outcome = advance_front(uv, target, opts, _rim_chords(mesh, front_ids, faces, prior),
+    chords = _rim_chords(mesh, front_ids, faces, prior)
+    outcome = advance_front(uv, target, opts, chords,
                             _rim_triangle_judge(mesh, front_ids, frame, ring_ids) if opts.check_intersections else None)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
@@ -483,39 +485,67 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
-    shapes: list[Callable[[], np.ndarray]] = []
+    # the patch is the first rows of local_tris; flips must not add an edge the mesh around the
+    # hole already has between two rim vertices
+    n_patch = len(tris)
+    rim_local = np.searchsorted(local_ids, front_ids)
+    chords_local = {(min(p, q), max(p, q)) for i, j in chords
+                    for p, q in [(int(rim_local[i]), int(rim_local[j]))]}
+
+    def settled(shape: np.ndarray, relax: bool) -> tuple[np.ndarray, np.ndarray, int]:
+        """A shape with its edges flipped for better triangles in 3D; with ``relax``, relaxed
+        tangentially over the flipped connectivity and flipped once more (flips first: the
+        relaxation evens out a patch far better once the stretched diagonals are gone)."""
+        patch, count = local_tris[:n_patch], 0
+        if opts.flip_edges:
+            patch, count = flip_edges(shape, patch, n_old_local, chords_local)
+        if relax:
+            shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), free, opts, report, up)
+            if opts.flip_edges:
+                patch, more = flip_edges(shape, patch, n_old_local, chords_local)
+                count += more
+        return shape, patch, count
+
+    shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int]]] = []
     if opts.fairing != "none" and len(uv_new):
-        shapes.append(lambda: _relaxed(
-            _fair_in_space(positions, local_tris, free, opts, report, up, height_faired),
-            local_tris, free, opts, report, up))
+        shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired), True))
         if height_faired is not None:
-            shapes.append(height_faired)
-    shapes.append(lambda: _relaxed(positions, local_tris, free, opts, report, up))
-    shapes.append(lambda: positions)
+            shapes.append(lambda: settled(height_faired(), False))  # type: ignore[misc]
+    shapes.append(lambda: settled(positions, True))
+    shapes.append(lambda: settled(positions, False))
     if lifted is not None and opts.fairing != "none":
-        shapes.append(lambda: lift_only)
+        shapes.append(lambda: settled(lift_only, False))
     centre = rim3d.mean(axis=0)
     reach = STRAY_FACTOR * float(np.linalg.norm(rim3d - centre, axis=1).max())
-    new_positions = None
+    chosen = None
     for attempt, shape in enumerate(shapes):
-        candidate = shape()[n_old_local:]
+        shaped, flipped, count = shape()
+        candidate = shaped[n_old_local:]
         if not np.all(np.isfinite(candidate)):
             continue
         if len(candidate) and float(np.linalg.norm(candidate - centre, axis=1).max()) > reach:
             continue  # a vertex far out of the hole: an ill-conditioned system, not a surface
-        if opts.check_intersections and (_cuts_through(mesh, prior, candidate, tris, itself=up is None)
-                                         or _folds_over_rim(mesh, prior, faces, candidate, tris)):
-            continue
-        new_positions = candidate
-        report.fallbacks["intersection_fallback"] += attempt
-        break
-    if new_positions is None:
+        # the flipped connectivity first; the front's own if the flips would cut through
+        tries = [(flipped, count), (local_tris[:n_patch], 0)] if count else [(flipped, 0)]
+        for patch, flips in tries:
+            if opts.check_intersections and (
+                    _cuts_through(mesh, prior, candidate, local_ids[patch], itself=up is None)
+                    or _folds_over_rim(mesh, prior, faces, candidate, local_ids[patch])):
+                continue
+            chosen = shaped, patch
+            report.fallbacks["edge_flips"] += flips
+            break
+        if chosen is not None:
+            report.fallbacks["intersection_fallback"] += attempt
+            break
+    if chosen is None:
         report.status, report.reason = FAILED, (
             "the patch would cut through the mesh around the hole or fold back onto it" if opts.check_intersections
             else "fairing produced non-finite positions")
         return None
-    all_pos = np.vstack([mesh.v[front_ids], new_positions])
-    quality = quality_summary(all_pos, outcome.triangles)
+    shaped, patch = chosen
+    new_positions, tris = shaped[n_old_local:], local_ids[patch]
+    quality = quality_summary(shaped, patch)
     report.min_angle_deg = quality["min_angle_deg"]
     report.mean_skewness = quality["mean_skewness"]
     report.max_skewness = quality["max_skewness"]

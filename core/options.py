@@ -71,6 +71,10 @@ class FillOptions:
             half-way towards its neighbours' centroid within its tangent plane. It evens out the
             triangles (the 2D layout is distorted where the surface is steep in the hole's
             frame) without leaving the surface. 0 turns it off.
+        flip_edges: after fairing, flip the diagonal of two patch triangles wherever that makes
+            them better shaped in 3D (lower equiangle skewness); no vertex moves and no rim edge
+            changes. It mends the slivers a slanted view of the rim leaves and some of the
+            stretch of steep surfaces. The report counts the flips (``edge_flips``).
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
         fill_outer_border: also fill loops that are the outer border of an open sheet.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
@@ -103,6 +107,7 @@ class FillOptions:
     fairing: str = "biharmonic"
     fairing_weights: str = "cotangent"
     relax_iterations: int = 10
+    flip_edges: bool = True
     max_hole_edges: int = 0
     fill_outer_border: bool = False
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)

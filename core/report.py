@@ -29,6 +29,7 @@ FALLBACK_COUNTERS = (
     "intersection_fallback",
     "frame_retries",
     "lattice_fallback",
+    "edge_flips",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

@@ -161,6 +161,13 @@ def build_parser() -> argparse.ArgumentParser:
         "(default %(default)s)",
     )
     g.add_argument(
+        "--flip-edges",
+        action=argparse.BooleanOptionalAction,
+        default=d.flip_edges,
+        help="after fairing, flip patch edges where that gives better-shaped triangles in 3D "
+        "(default: on)",
+    )
+    g.add_argument(
         "--snap-min-angle",
         metavar="DEG",
         type=float,
@@ -286,6 +293,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         fairing=args.fairing,
         fairing_weights=args.fairing_weights,
         relax_iterations=args.relax_iterations,
+        flip_edges=args.flip_edges,
         snap_min_angle_deg=args.snap_min_angle,
         max_hole_edges=args.max_hole_edges,
         fill_outer_border=args.fill_outer_border,
@@ -315,6 +323,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--fairing", args.fairing,
         "--fairing-weights", args.fairing_weights,
         "--relax-iterations", str(args.relax_iterations),
+        "--flip-edges" if args.flip_edges else "--no-flip-edges",
         "--snap-min-angle", repr(args.snap_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),
         "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",

@@ -13,7 +13,7 @@ import core
 from core.front import STEP_FACTOR, Front, advance_front, check_patch
 from core.geometry2d import point_segment_distance
 
-RAW = core.FillOptions(fairing="none", relax_iterations=0)  # measure the front itself
+RAW = core.FillOptions(fairing="none", relax_iterations=0, flip_edges=False)  # measure the front itself
 
 #: The target edge length for which a corner with front edges of length 1 steps exactly 1.
 UNIT_STEP_TARGET = 1.0 / STEP_FACTOR

@@ -1,0 +1,106 @@
+"""Edge flips in 3D: the last touch on a faired patch.
+
+The front lays the patch out in a plane; lifted onto a curved or steep surface some of its
+triangles stretch, and a rim that the plane sees at a slant leaves slivers along it. Flipping the
+diagonal of two such triangles needs no new vertex and moves none, so the surface stays where
+fairing put it and the rim stays exactly as it was.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .quality import equiangle_skewness, triangle_angles
+
+#: A flip must lower the larger skewness of its two triangles by at least this much.
+MIN_GAIN = 0.02
+#: The two new triangles may meet at a sharper dihedral angle than the old two only up to this
+#: cosine (about 20°): a flip must not put a crease into a smooth patch.
+CREASE_COSINE = 0.94
+
+
+def _normals(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    p = points[tris]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+
+
+def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
+               taken: set[tuple[int, int]] | frozenset[tuple[int, int]] = frozenset(),
+               rounds: int = 8) -> tuple[np.ndarray, int]:
+    """Flip inner edges of a patch where that gives better-shaped triangles.
+
+    ``points`` ``(n, 3)``, ``triangles`` ``(m, 3)`` the patch (consistently wound); vertices
+    ``< fixed`` are the rim. An edge shared by two patch triangles is flipped when the larger
+    equiangle skewness of the two drops by :data:`MIN_GAIN`, both new triangles face the way the
+    old pair did and the new pair is no more creased than the old one (or than :data:`CREASE_COSINE`).
+    The new edge must not exist yet, in the patch or, between two rim vertices, in ``taken``
+    (pairs ``(i, j)``, ``i < j``, that the mesh around the hole already joins). Each round flips
+    an independent set of edges (no triangle twice), best first. Returns the triangles and the
+    number of flips.
+    """
+    tris = np.array(triangles, dtype=np.int64, copy=True)
+    n = len(points)
+    taken_keys = np.array(sorted(i * n + j for i, j in taken), dtype=np.int64)
+    skew = equiangle_skewness(triangle_angles(points, tris))
+    dirty = np.ones(len(tris), dtype=bool)
+    total = 0
+    for _ in range(rounds):
+        m = len(tris)
+        if m < 2:
+            break
+        a_all = tris.ravel()
+        b_all = tris[:, [1, 2, 0]].ravel()
+        opposite = tris[:, [2, 0, 1]].ravel()
+        owner = np.repeat(np.arange(m), 3)
+        key = np.minimum(a_all, b_all) * n + np.maximum(a_all, b_all)
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+        pair = np.flatnonzero(ks[1:] == ks[:-1])
+        h1, h2 = order[pair], order[pair + 1]
+        # only edges next to a triangle that changed in the last round can have become worth flipping
+        near = dirty[owner[h1]] | dirty[owner[h2]]
+        h1, h2 = h1[near], h2[near]
+        if len(h1) == 0:
+            break
+        a, b, c, d = a_all[h1], b_all[h1], opposite[h1], opposite[h2]
+        t1, t2 = owner[h1], owner[h2]
+        new1 = np.stack([a, d, c], axis=1)
+        new2 = np.stack([b, c, d], axis=1)
+        new_skew = np.maximum(equiangle_skewness(triangle_angles(points, new1)),
+                              equiangle_skewness(triangle_angles(points, new2)))
+        gain = np.maximum(skew[t1], skew[t2]) - new_skew
+        ok = (gain >= MIN_GAIN) & (c != d)
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            lo, hi = np.minimum(c[idx], d[idx]), np.maximum(c[idx], d[idx])
+            exists = np.isin(lo * n + hi, ks)
+            if len(taken_keys):
+                exists |= (hi < fixed) & np.isin(lo * n + hi, taken_keys)
+            n1, n2 = _normals(points, tris[t1[idx]]), _normals(points, tris[t2[idx]])
+            m1, m2 = _normals(points, new1[idx]), _normals(points, new2[idx])
+            mean = n1 + n2
+            facing = (np.einsum("ij,ij->i", m1, mean) > 0.0) & (np.einsum("ij,ij->i", m2, mean) > 0.0)
+            creased = np.einsum("ij,ij->i", m1, m2) < np.minimum(np.einsum("ij,ij->i", n1, n2), CREASE_COSINE)
+            ok[idx] = facing & ~creased & ~exists
+        if not ok.any():
+            break
+        cand = np.flatnonzero(ok)
+        # an independent set: each candidate must be the best on both of its triangles
+        score = gain[cand] + np.arange(len(cand)) * 1e-12
+        best = np.full(m, -np.inf)
+        np.maximum.at(best, t1[cand], score)
+        np.maximum.at(best, t2[cand], score)
+        chosen = cand[(score == best[t1[cand]]) & (score == best[t2[cand]])]
+        # two flips of one round must not make the same edge
+        new_key = np.minimum(c[chosen], d[chosen]) * n + np.maximum(c[chosen], d[chosen])
+        _, first = np.unique(new_key, return_index=True)
+        chosen = chosen[np.sort(first)]
+        tris[t1[chosen]] = new1[chosen]
+        tris[t2[chosen]] = new2[chosen]
+        changed = np.concatenate([t1[chosen], t2[chosen]])
+        skew[changed] = equiangle_skewness(triangle_angles(points, tris[changed]))
+        dirty[:] = False
+        dirty[changed] = True
+        total += len(chosen)
+    return tris, total
