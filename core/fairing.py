@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .loops import unique_edges
+
 #: Largest cotangent weight (that of 3°): slivers must not make the systems ill-conditioned.
 COT_MAX = 1.0 / np.tan(np.radians(3.0))
 
@@ -430,8 +432,7 @@ def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarr
     """Even out the free vertices over the surface: each moves towards its neighbours' centroid
     within its tangent plane, so triangle shapes improve while the surface stays put."""
     n = len(points)
-    e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = unique_edges(triangles)
     i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
     deg = np.bincount(i, minlength=n).astype(np.float64)
     out = points.copy()

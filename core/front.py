@@ -32,6 +32,7 @@ from .frame import signed_area
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
 from .lattice import Lattice, bridge
 from .lattice import build as build_lattice
+from .loops import unique_edges
 from .options import FillOptions
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 
@@ -698,8 +699,7 @@ def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds:
     way to its neighbours' centroid, in the plane, for ``rounds`` rounds. A round that would turn
     a triangle over is not taken (and ends the smoothing). The rim does not move."""
     n = len(points)
-    e = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0)
+    e = unique_edges(triangles)
     i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
     deg = np.maximum(np.bincount(i, minlength=n), 1).astype(np.float64)
     out = points.copy()

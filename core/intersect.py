@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .loops import unique_pairs
+
 
 def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_cells: int = 64):
     """Index pairs (i into a, j into b) whose boxes overlap, through a uniform grid.
@@ -57,7 +59,7 @@ def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_cells: int = 64):
             pair = np.stack([np.full(len(hit), k), hit], 1)
             found.append(pair[:, ::-1] if flip else pair)
     pairs = np.concatenate(found)
-    pairs = np.unique(pairs, axis=0) if len(pairs) else np.zeros((0, 2), dtype=np.int64)
+    pairs = unique_pairs(pairs)
     if len(pairs):
         i, j = pairs[:, 0], pairs[:, 1]
         keep = np.all((lo_a[i] <= hi_b[j]) & (lo_b[j] <= hi_a[i]), axis=1)
@@ -175,7 +177,7 @@ def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
     out = np.stack([qi[hit], cj[hit]], 1)
     # each unordered pair once
     if len(out):
-        out = np.unique(np.sort(out, axis=1), axis=0)
+        out = unique_pairs(np.sort(out, axis=1))
     return out
 
 

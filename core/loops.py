@@ -194,6 +194,23 @@ def label_components(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
         label = new
 
 
+def unique_pairs(pairs: np.ndarray) -> np.ndarray:
+    """The distinct rows of ``(k, 2)`` non-negative integer pairs, sorted (as ``np.unique(axis=0)``,
+    through one integer key per row, which is several times faster)."""
+    p = np.asarray(pairs, dtype=np.int64)
+    if len(p) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    base = int(p.max()) + 1
+    key = np.unique(p[:, 0] * base + p[:, 1])
+    return np.stack([key // base, key % base], axis=1)
+
+
+def unique_edges(triangles: np.ndarray) -> np.ndarray:
+    """The undirected edges ``(k, 2)`` of ``triangles``, each once, smaller index first."""
+    t = np.asarray(triangles, dtype=np.int64)
+    return unique_pairs(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1))
+
+
 def edge_neighbours(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pairs (i, j) of triangles that share an edge (each pair once per shared edge)."""
     tri = np.asarray(triangles, dtype=np.int64)
