@@ -185,7 +185,7 @@ def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarr
 
 def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
                    report: HoleReport, up: np.ndarray | None,
-                   height_faired: Callable[[], np.ndarray] | None) -> np.ndarray:
+                   height_faired: Callable[[], np.ndarray] | None, plan: dict) -> np.ndarray:
     """Fair all three coordinates, with cotangent weights from the lifted patch.
 
     Fairing in space follows curved surfaces (caps, sleeves) closely, but the vertices may also
@@ -197,7 +197,7 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
     flat membrane, which is no shape to hold on to: there the result is kept unless its triangles
     degenerate.
     """
-    spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights)
+    spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights, plan)
     patch = local_tris[free[local_tris].any(axis=1)]
     if np.all(np.isfinite(spatial)) and not _flips(positions, spatial, patch, up):
         before = quality_summary(positions, patch)
@@ -457,6 +457,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     free[n_old_local:] = True
     up = frame.normal if frame.planar else None
     lifted = _quadric(frame, rim3d, mesh.v[ring_ids])(uv_new) if frame.planar else None
+    plan: dict = {}  # the solver's dissection, shared by the height and the spatial fairing
     height_faired: Callable[[], np.ndarray] | None = None
     if lifted is not None:
         positions[free] = lifted
@@ -470,7 +471,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
                 frame_basis = np.vstack([frame.axes, frame.normal])
                 uvh = (start - frame.origin) @ frame_basis.T
                 uvh[free, :2] = uv_new
-                uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, opts.fairing_weights)
+                uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, opts.fairing_weights, plan)
                 out = start.copy()
                 out[free] = frame.origin + uvh[free] @ frame_basis
                 cache.append(out)
@@ -508,7 +509,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
 
     shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int]]] = []
     if opts.fairing != "none" and len(uv_new):
-        shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired), True))
+        shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired, plan), True))
         if height_faired is not None:
             shapes.append(lambda: settled(height_faired(), False))  # type: ignore[misc]
     shapes.append(lambda: settled(positions, True))

@@ -149,6 +149,8 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     a_vals = fval[left] * fval[right] * inv_mass[fr[left]]
     rhs = np.zeros((len(free_idx), dim))
     np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
+    # each pair of free unknowns shows up once per row the two share: sum them here, so the
+    # solver handles about a third of the entries
     return a_rows, a_cols, a_vals, rhs
 
 
@@ -205,12 +207,16 @@ LEAF_SIZE = 256
 
 
 def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
-              coords: np.ndarray | None = None) -> np.ndarray:
+              coords: np.ndarray | None = None, plan: dict | None = None) -> np.ndarray:
     """Solve the sparse SPD system (COO, duplicates summed). Small systems (or without the
     unknowns' positions ``coords``) by block-tridiagonal elimination; large ones by nested
-    dissection, whose cost grows about as n^1.5 instead of n^2."""
+    dissection, whose cost grows about as n^1.5 instead of n^2.
+
+    ``plan``, an empty dict at first, keeps the dissection for the next system with the same
+    entries (the engine solves twice on one patch: for the height, then in space).
+    """
     if coords is not None and len(rhs) >= DISSECTION_MIN_SIZE:
-        return solve_dissected(rows, cols, vals, rhs, coords)
+        return solve_dissected(rows, cols, vals, rhs, coords, plan=plan)
     return solve_block_tridiagonal(rows, cols, vals, rhs)
 
 
@@ -256,7 +262,7 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
 
 
 def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
-                    coords: np.ndarray, leaf: int = LEAF_SIZE) -> np.ndarray:
+                    coords: np.ndarray, leaf: int = LEAF_SIZE, plan: dict | None = None) -> np.ndarray:
     """Solve the sparse SPD system by multifrontal elimination over a nested dissection.
 
     Each node of the separator tree eliminates its own unknowns from a dense front that also
@@ -264,7 +270,13 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     separators), and hands the Schur complement on the border to its parent.
     """
     n, dim = rhs.shape
-    nodes = _dissect(rows, cols, coords, leaf)
+    if plan is not None and plan.get("leaf") == leaf and np.array_equal(plan.get("rows"), rows) \
+            and np.array_equal(plan.get("cols"), cols):
+        nodes = plan["nodes"]  # the same entries: the same separators separate
+    else:
+        nodes = _dissect(rows, cols, coords, leaf)
+        if plan is not None:
+            plan.update(rows=rows, cols=cols, leaf=leaf, nodes=nodes)
     owner = np.empty(n, dtype=np.int64)
     for k, (own, _) in enumerate(nodes):
         owner[own] = k
@@ -379,7 +391,8 @@ def solve_block_tridiagonal(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray
     return x
 
 
-def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str, weights: str) -> np.ndarray:
+def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str, weights: str,
+         plan: dict | None = None) -> np.ndarray:
     """New positions ``(n, 3)``: ``points`` with the ``free`` vertices faired.
 
     Cotangent weights are taken from ``points`` as given (the lifted patch), which is what makes
@@ -387,24 +400,25 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
     relaxed result was measured to drift further from the true surface.
 
     ``triangles`` must hold the patch and every old face around its rim (the rim's full star),
-    so that the Laplacian at the rim vertices is complete.
+    so that the Laplacian at the rim vertices is complete. ``plan``: see :func:`solve_spd`.
     """
     if mode == "none" or not free.any():
         return points.copy()
     order = 1 if mode == "harmonic" else 2
     out = points.copy()
     rows, cols, vals, rhs = system(out, triangles, free, order, weights)
-    out[free] = solve_spd(rows, cols, vals, rhs, points[free])
+    out[free] = solve_spd(rows, cols, vals, rhs, points[free], plan)
     return out
 
 
 def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
-                weights: str) -> np.ndarray:
+                weights: str, plan: dict | None = None) -> np.ndarray:
     """Faired heights ``(n,)`` over a planar frame: ``frame_points`` holds (u, v, h) per vertex.
 
     Only the height h along the frame's normal is solved for; the vertices keep the positions
     the front gave them in the plane, so fairing cannot spoil the triangles' shapes. The weights
-    come from the (u, v) layout, where the front's triangles are well shaped.
+    come from the (u, v) layout, where the front's triangles are well shaped. ``plan``: see
+    :func:`solve_spd`.
     """
     h = frame_points[:, 2].copy()
     if mode == "none" or not free.any():
@@ -414,32 +428,37 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
     order = 1 if mode == "harmonic" else 2
     rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None],
                                    up=np.array([0.0, 0.0, 1.0]))
-    h[free] = solve_spd(rows, cols, vals, rhs, frame_points[free])[:, 0]
+    h[free] = solve_spd(rows, cols, vals, rhs, frame_points[free], plan)[:, 0]
     return h
 
 
 def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     p = points[triangles]
     fn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    vn = np.zeros_like(points)
-    for c in range(3):
-        vn += np.stack([np.bincount(triangles[:, c], weights=fn[:, d], minlength=len(points)) for d in range(3)], 1)
+    corner = triangles.ravel()
+    vn = np.stack([np.bincount(corner, weights=np.repeat(fn[:, d], 3), minlength=len(points)) for d in range(3)], 1)
     return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
+
+
+#: Rounds of tangential relaxation between two updates of the vertex normals.
+NORMAL_ROUNDS = 4
 
 
 def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarray,
                        iterations: int = 10, step: float = 0.5) -> np.ndarray:
     """Even out the free vertices over the surface: each moves towards its neighbours' centroid
-    within its tangent plane, so triangle shapes improve while the surface stays put."""
+    within its tangent plane, so triangle shapes improve while the surface stays put. (The
+    moves are small and tangential, so the normals are renewed only every few rounds.)"""
     n = len(points)
     e = unique_edges(triangles)
     i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
     deg = np.bincount(i, minlength=n).astype(np.float64)
     out = points.copy()
-    for _ in range(iterations):
+    for k in range(iterations):
         centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(3)], 1) / np.maximum(deg, 1)[:, None]
         move = centroid - out
-        nrm = vertex_normals(out, triangles)
+        if k % NORMAL_ROUNDS == 0:
+            nrm = vertex_normals(out, triangles)
         move -= (move * nrm).sum(axis=1, keepdims=True) * nrm
         out[free] += step * move[free]
     return out

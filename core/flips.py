@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .quality import equiangle_skewness, triangle_angles
+from .quality import triangle_skewness
 
 #: A flip must lower the larger skewness of its two triangles by at least this much.
 MIN_GAIN = 0.02
@@ -42,65 +42,81 @@ def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
     tris = np.array(triangles, dtype=np.int64, copy=True)
     n = len(points)
     taken_keys = np.array(sorted(i * n + j for i, j in taken), dtype=np.int64)
-    skew = equiangle_skewness(triangle_angles(points, tris))
-    dirty = np.ones(len(tris), dtype=bool)
+    skew = triangle_skewness(points, tris)
+    region = np.arange(len(tris))  # the triangles a round looks at
+    dirty = np.ones(len(tris), dtype=bool)  # ... and those of them that changed last round
     total = 0
     for _ in range(rounds):
-        m = len(tris)
-        if m < 2:
+        if len(region) < 2:
             break
-        a_all = tris.ravel()
-        b_all = tris[:, [1, 2, 0]].ravel()
-        opposite = tris[:, [2, 0, 1]].ravel()
-        owner = np.repeat(np.arange(m), 3)
-        key = np.minimum(a_all, b_all) * n + np.maximum(a_all, b_all)
-        order = np.argsort(key, kind="stable")
-        ks = key[order]
-        pair = np.flatnonzero(ks[1:] == ks[:-1])
-        h1, h2 = order[pair], order[pair + 1]
-        # only edges next to a triangle that changed in the last round can have become worth flipping
-        near = dirty[owner[h1]] | dirty[owner[h2]]
-        h1, h2 = h1[near], h2[near]
-        if len(h1) == 0:
+        t1, t2, new1, new2 = _round(points, tris[region], skew[region], dirty, fixed, taken_keys)
+        if len(t1) == 0:
             break
-        a, b, c, d = a_all[h1], b_all[h1], opposite[h1], opposite[h2]
-        t1, t2 = owner[h1], owner[h2]
-        new1 = np.stack([a, d, c], axis=1)
-        new2 = np.stack([b, c, d], axis=1)
-        new_skew = np.maximum(equiangle_skewness(triangle_angles(points, new1)),
-                              equiangle_skewness(triangle_angles(points, new2)))
-        gain = np.maximum(skew[t1], skew[t2]) - new_skew
-        ok = (gain >= MIN_GAIN) & (c != d)
-        if ok.any():
-            idx = np.flatnonzero(ok)
-            lo, hi = np.minimum(c[idx], d[idx]), np.maximum(c[idx], d[idx])
-            exists = np.isin(lo * n + hi, ks)
-            if len(taken_keys):
-                exists |= (hi < fixed) & np.isin(lo * n + hi, taken_keys)
-            n1, n2 = _normals(points, tris[t1[idx]]), _normals(points, tris[t2[idx]])
-            m1, m2 = _normals(points, new1[idx]), _normals(points, new2[idx])
-            mean = n1 + n2
-            facing = (np.einsum("ij,ij->i", m1, mean) > 0.0) & (np.einsum("ij,ij->i", m2, mean) > 0.0)
-            creased = np.einsum("ij,ij->i", m1, m2) < np.minimum(np.einsum("ij,ij->i", n1, n2), CREASE_COSINE)
-            ok[idx] = facing & ~creased & ~exists
-        if not ok.any():
-            break
-        cand = np.flatnonzero(ok)
-        # an independent set: each candidate must be the best on both of its triangles
-        score = gain[cand] + np.arange(len(cand)) * 1e-12
-        best = np.full(m, -np.inf)
-        np.maximum.at(best, t1[cand], score)
-        np.maximum.at(best, t2[cand], score)
-        chosen = cand[(score == best[t1[cand]]) & (score == best[t2[cand]])]
-        # two flips of one round must not make the same edge
-        new_key = np.minimum(c[chosen], d[chosen]) * n + np.maximum(c[chosen], d[chosen])
-        _, first = np.unique(new_key, return_index=True)
-        chosen = chosen[np.sort(first)]
-        tris[t1[chosen]] = new1[chosen]
-        tris[t2[chosen]] = new2[chosen]
-        changed = np.concatenate([t1[chosen], t2[chosen]])
-        skew[changed] = equiangle_skewness(triangle_angles(points, tris[changed]))
-        dirty[:] = False
-        dirty[changed] = True
-        total += len(chosen)
+        t1, t2 = region[t1], region[t2]
+        tris[t1], tris[t2] = new1, new2
+        changed = np.concatenate([t1, t2])
+        skew[changed] = triangle_skewness(points, tris[changed])
+        total += len(changed) // 2
+        # next round: the changed triangles and every triangle sharing a vertex with them, so
+        # that each edge next to a change and each edge its flip could collide with is in view
+        touched = np.zeros(n, dtype=bool)
+        touched[tris[changed].ravel()] = True
+        region = np.flatnonzero(touched[tris].any(axis=1))
+        is_changed = np.zeros(len(tris), dtype=bool)
+        is_changed[changed] = True
+        dirty = is_changed[region]
     return tris, total
+
+
+def _round(points: np.ndarray, tris: np.ndarray, skew: np.ndarray, dirty: np.ndarray, fixed: int,
+           taken_keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One round of :func:`flip_edges` over ``tris``: the two triangles of each flip (indices
+    into ``tris``) and what they become."""
+    n = len(points)
+    m = len(tris)
+    none = np.zeros(0, dtype=np.int64)
+    a_all = tris.ravel()
+    b_all = tris[:, [1, 2, 0]].ravel()
+    opposite = tris[:, [2, 0, 1]].ravel()
+    owner = np.repeat(np.arange(m), 3)
+    key = np.minimum(a_all, b_all) * n + np.maximum(a_all, b_all)
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    pair = np.flatnonzero(ks[1:] == ks[:-1])
+    h1, h2 = order[pair], order[pair + 1]
+    # only edges next to a triangle that changed in the last round can have become worth flipping
+    near = dirty[owner[h1]] | dirty[owner[h2]]
+    h1, h2 = h1[near], h2[near]
+    a, b, c, d = a_all[h1], b_all[h1], opposite[h1], opposite[h2]
+    t1, t2 = owner[h1], owner[h2]
+    new1 = np.stack([a, d, c], axis=1)
+    new2 = np.stack([b, c, d], axis=1)
+    new_skew = np.maximum(triangle_skewness(points, new1), triangle_skewness(points, new2))
+    gain = np.maximum(skew[t1], skew[t2]) - new_skew
+    ok = (gain >= MIN_GAIN) & (c != d)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        lo, hi = np.minimum(c[idx], d[idx]), np.maximum(c[idx], d[idx])
+        exists = np.isin(lo * n + hi, ks)
+        if len(taken_keys):
+            exists |= (hi < fixed) & np.isin(lo * n + hi, taken_keys)
+        n1, n2 = _normals(points, tris[t1[idx]]), _normals(points, tris[t2[idx]])
+        m1, m2 = _normals(points, new1[idx]), _normals(points, new2[idx])
+        mean = n1 + n2
+        facing = (np.einsum("ij,ij->i", m1, mean) > 0.0) & (np.einsum("ij,ij->i", m2, mean) > 0.0)
+        creased = np.einsum("ij,ij->i", m1, m2) < np.minimum(np.einsum("ij,ij->i", n1, n2), CREASE_COSINE)
+        ok[idx] = facing & ~creased & ~exists
+    if not ok.any():
+        return none, none, np.zeros((0, 3), dtype=np.int64), np.zeros((0, 3), dtype=np.int64)
+    cand = np.flatnonzero(ok)
+    # an independent set: each candidate must be the best on both of its triangles
+    score = gain[cand] + np.arange(len(cand)) * 1e-12
+    best = np.full(m, -np.inf)
+    np.maximum.at(best, t1[cand], score)
+    np.maximum.at(best, t2[cand], score)
+    chosen = cand[(score == best[t1[cand]]) & (score == best[t2[cand]])]
+    # two flips of one round must not make the same edge
+    new_key = np.minimum(c[chosen], d[chosen]) * n + np.maximum(c[chosen], d[chosen])
+    _, first = np.unique(new_key, return_index=True)
+    chosen = chosen[np.sort(first)]
+    return t1[chosen], t2[chosen], new1[chosen], new2[chosen]

@@ -31,6 +31,32 @@ def equiangle_skewness(angles_deg: np.ndarray) -> np.ndarray:
     return np.maximum((angles_deg.max(axis=1) - 60.0) / 120.0, (60.0 - angles_deg.min(axis=1)) / 60.0)
 
 
+def triangle_skewness(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Equiangle skewness per triangle straight from the corners (as ``equiangle_skewness`` of
+    ``triangle_angles``, but with two arccosines a triangle instead of three); 1 for a
+    degenerate triangle."""
+    p = np.asarray(points, dtype=np.float64)
+    t = np.asarray(triangles, dtype=np.int64)
+    if len(t) == 0:
+        return np.zeros(0)
+    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
+    ab, bc, ca = b - a, c - b, a - c
+    lab, lbc, lca = (np.einsum("ij,ij->i", e, e) for e in (ab, bc, ca))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos_a = -np.einsum("ij,ij->i", ab, ca) / np.sqrt(lab * lca)
+        cos_b = -np.einsum("ij,ij->i", ab, bc) / np.sqrt(lab * lbc)
+        cos_c = -np.einsum("ij,ij->i", bc, ca) / np.sqrt(lbc * lca)
+    # (1D reductions: min/max over a short axis of a 2D array is several times slower)
+    hi = np.maximum(np.maximum(cos_a, cos_b), cos_c)
+    lo = np.minimum(np.minimum(cos_a, cos_b), cos_c)
+    bad = ~(np.isfinite(hi) & np.isfinite(lo))
+    largest = np.degrees(np.arccos(np.clip(lo, -1.0, 1.0)))
+    smallest = np.degrees(np.arccos(np.clip(hi, -1.0, 1.0)))
+    skew = np.maximum((largest - 60.0) / 120.0, (60.0 - smallest) / 60.0)
+    skew[bad] = 1.0
+    return skew
+
+
 def quality_summary(points: np.ndarray, triangles: np.ndarray) -> dict[str, float | None]:
     """Smallest angle, mean and max skewness, and the share of triangles with skewness > 0.5."""
     if len(triangles) == 0:
