@@ -85,16 +85,28 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
     return np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]), mass
 
 
+def sum_duplicates(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int,
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """COO entries of an ``n x n`` matrix with repeated (row, col) pairs summed, sorted by row
+    then column. Each entry's key and position are packed into one integer, so one plain sort
+    does the work (several times faster than ``np.unique`` with its inverse)."""
+    key = rows.astype(np.int64) * n + cols
+    shift = int(len(key)).bit_length()
+    if len(key) == 0 or (n * n).bit_length() + shift > 62:  # (too large to pack: the slow way)
+        uniq, inverse = np.unique(key, return_inverse=True)
+        return uniq // n, uniq % n, np.bincount(inverse, weights=vals, minlength=len(uniq))
+    packed = np.sort((key << shift) | np.arange(len(key), dtype=np.int64))
+    sorted_key = packed >> shift
+    starts = np.flatnonzero(np.concatenate([[True], sorted_key[1:] != sorted_key[:-1]]))
+    uniq = sorted_key[starts]
+    return uniq // n, uniq % n, np.add.reduceat(vals[packed & ((1 << shift) - 1)], starts)
+
+
 def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    order = np.lexsort((cols, rows))
-    rows, cols, vals = rows[order], cols[order], vals[order]
-    key = rows * n + cols
-    uniq, start = np.unique(key, return_index=True)
-    summed = np.add.reduceat(vals, start) if len(vals) else vals
-    r, c = uniq // n, uniq % n
+    r, c, summed = sum_duplicates(rows, cols, vals, n)
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.add.at(indptr, r + 1, 1)
-    return np.cumsum(indptr), c, summed
+    indptr[1:] = np.cumsum(np.bincount(r, minlength=n))
+    return indptr, c, summed
 
 
 def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: int, weights: str,
@@ -149,9 +161,9 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     a_vals = fval[left] * fval[right] * inv_mass[fr[left]]
     rhs = np.zeros((len(free_idx), dim))
     np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
-    # each pair of free unknowns shows up once per row the two share: sum them here, so the
-    # solver handles about a third of the entries
-    return a_rows, a_cols, a_vals, rhs
+    # a pair of free unknowns shows up once for every row the two share: summed here, the
+    # solver gets about a third of the entries
+    return (*sum_duplicates(a_rows, a_cols, a_vals, len(free_idx)), rhs)
 
 
 def _ranges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
