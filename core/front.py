@@ -104,6 +104,7 @@ class Front:
         self.edge_grid: dict[tuple[int, int], set[int]] = {}
         self.edge_cells: dict[int, list[tuple[int, int]]] = {}
         self.triangles: list[tuple[int, int, int]] = []
+        self.lattice_triangles = np.zeros((0, 3), dtype=np.int64)  # taken as they are
         self.heap: list[tuple[float, int, int]] = []
         self.deferred: set[int] = set()
         self.rim_cache: dict[tuple[int, int, int] | None, bool] = {}
@@ -139,7 +140,7 @@ class Front:
         for x, y in lattice.points.tolist():
             self.px.append(float(x))
             self.py.append(float(y))
-        self.triangles.extend((a, b, c) for a, b, c in (lattice.triangles + base).tolist())
+        self.lattice_triangles = lattice.triangles.astype(np.int64) + base
         border = lattice.border
         walk = [base + int(border[(l0 - k) % len(border)]) for k in range(len(border))]
         nodes = [self._add_node(r0, loop_id)]  # r0 again, on the way out along the cut
@@ -646,7 +647,8 @@ class Front:
     def outcome(self, error: str) -> FrontOutcome:
         return FrontOutcome(
             points=np.column_stack([self.px, self.py]).astype(np.float64),
-            triangles=np.asarray(self.triangles, dtype=np.int64).reshape(-1, 3),
+            triangles=np.vstack([self.lattice_triangles,
+                                 np.asarray(self.triangles, dtype=np.int64).reshape(-1, 3)]),
             counters=dict(self.counters),
             error=error,
         )
