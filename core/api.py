@@ -372,9 +372,9 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
 
     ``prior`` holds the patches already made in this call (positions, triangles): the new patch
-    must cross neither them nor the old faces. When the faired patch would, the less ambitious
-    shapes are tried in turn — height-only fairing, no relaxation, the plain lift — before the
-    hole fails.
+    must cross neither them nor the old faces. When the faired patch would (with its flipped
+    edges, then with the front's own), the less ambitious shapes are tried in turn — height-only
+    fairing, no relaxation, the plain lift — before the hole fails.
     """
     front_ids = loop[::-1]  # the patch runs against the rim's half-edges
     rim3d = mesh.v[front_ids]

@@ -73,8 +73,9 @@ class FillOptions:
             frame) without leaving the surface. 0 turns it off.
         flip_edges: after fairing, flip the diagonal of two patch triangles wherever that makes
             them better shaped in 3D (lower equiangle skewness); no vertex moves and no rim edge
-            changes. It mends the slivers a slanted view of the rim leaves and some of the
-            stretch of steep surfaces. The report counts the flips (``edge_flips``).
+            changes. The relaxation then runs over the flipped connectivity, and a second pass
+            of flips follows. It mends the slivers a slanted view of the rim leaves and most of
+            the stretch of steep surfaces. The report counts the flips (``edge_flips``).
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
         fill_outer_border: also fill loops that are the outer border of an open sheet.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
