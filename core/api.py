@@ -183,6 +183,15 @@ def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarr
     return up is not None and bool(np.any((n_after @ up <= 0.0) & (n_before @ up > 0.0)))
 
 
+def _faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bool:
+    """Whether every triangle faces along ``up`` (a planar frame's normal): then the patch, a disk
+    whose border is the rim, projects one-to-one onto the rim's polygon and cannot cross itself."""
+    if up is None:
+        return False
+    p = points[tris]
+    return bool(np.all(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ up > 0.0))
+
+
 def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
                    report: HoleReport, up: np.ndarray | None,
                    height_faired: Callable[[], np.ndarray] | None, plan: dict) -> np.ndarray:
@@ -499,11 +508,11 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         relaxation evens out a patch far better once the stretched diagonals are gone)."""
         patch, count = local_tris[:n_patch], 0
         if opts.flip_edges:
-            patch, count = flip_edges(shape, patch, n_old_local, chords_local)
+            patch, count = flip_edges(shape, patch, n_old_local, chords_local, up=up)
         if relax:
             shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), free, opts, report, up)
             if opts.flip_edges:
-                patch, more = flip_edges(shape, patch, n_old_local, chords_local)
+                patch, more = flip_edges(shape, patch, n_old_local, chords_local, up=up)
                 count += more
         return shape, patch, count
 
@@ -530,7 +539,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         tries = [(flipped, count), (local_tris[:n_patch], 0)] if count else [(flipped, 0)]
         for patch, flips in tries:
             if opts.check_intersections and (
-                    _cuts_through(mesh, prior, candidate, local_ids[patch], itself=up is None)
+                    _cuts_through(mesh, prior, candidate, local_ids[patch], itself=not _faces_up(shaped, patch, up))
                     or _folds_over_rim(mesh, prior, faces, candidate, local_ids[patch])):
                 continue
             chosen = shaped, patch

@@ -27,7 +27,7 @@ def _normals(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
 
 def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
                taken: set[tuple[int, int]] | frozenset[tuple[int, int]] = frozenset(),
-               rounds: int = 8) -> tuple[np.ndarray, int]:
+               rounds: int = 8, up: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Flip inner edges of a patch where that gives better-shaped triangles.
 
     ``points`` ``(n, 3)``, ``triangles`` ``(m, 3)`` the patch (consistently wound); vertices
@@ -36,8 +36,9 @@ def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
     old pair did and the new pair is no more creased than the old one (or than :data:`CREASE_COSINE`).
     The new edge must not exist yet, in the patch or, between two rim vertices, in ``taken``
     (pairs ``(i, j)``, ``i < j``, that the mesh around the hole already joins). Each round flips
-    an independent set of edges (no triangle twice), best first. Returns the triangles and the
-    number of flips.
+    an independent set of edges (no triangle twice), best first. With ``up`` (the normal of the
+    plane the patch was laid out in) both new triangles must also face along it, so a patch that
+    is a height field over that plane stays one. Returns the triangles and the number of flips.
     """
     tris = np.array(triangles, dtype=np.int64, copy=True)
     n = len(points)
@@ -49,7 +50,7 @@ def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
     for _ in range(rounds):
         if len(region) < 2:
             break
-        t1, t2, new1, new2 = _round(points, tris[region], skew[region], dirty, fixed, taken_keys)
+        t1, t2, new1, new2 = _round(points, tris[region], skew[region], dirty, fixed, taken_keys, up)
         if len(t1) == 0:
             break
         t1, t2 = region[t1], region[t2]
@@ -69,7 +70,7 @@ def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
 
 
 def _round(points: np.ndarray, tris: np.ndarray, skew: np.ndarray, dirty: np.ndarray, fixed: int,
-           taken_keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+           taken_keys: np.ndarray, up: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One round of :func:`flip_edges` over ``tris``: the two triangles of each flip (indices
     into ``tris``) and what they become."""
     n = len(points)
@@ -104,6 +105,8 @@ def _round(points: np.ndarray, tris: np.ndarray, skew: np.ndarray, dirty: np.nda
         m1, m2 = _normals(points, new1[idx]), _normals(points, new2[idx])
         mean = n1 + n2
         facing = (np.einsum("ij,ij->i", m1, mean) > 0.0) & (np.einsum("ij,ij->i", m2, mean) > 0.0)
+        if up is not None:
+            facing &= (m1 @ up > 0.0) & (m2 @ up > 0.0)
         creased = np.einsum("ij,ij->i", m1, m2) < np.minimum(np.einsum("ij,ij->i", n1, n2), CREASE_COSINE)
         ok[idx] = facing & ~creased & ~exists
     if not ok.any():

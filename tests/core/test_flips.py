@@ -49,6 +49,16 @@ def test_no_flip_across_a_crease() -> None:
     assert count == 0 and np.array_equal(tris, LONG_DIAGONAL)
 
 
+def test_over_a_planar_frame_no_flip_turns_a_triangle_away_from_the_plane_normal() -> None:
+    # both old triangles face up (+z); the flip is better shaped in 3D but one new triangle would
+    # face down, and the patch would no longer be a height field over the frame
+    steep = np.array([[0.1, 1.8, -0.5], [-0.1, 0.0, 0.6], [1.0, -0.6, -0.7], [-0.3, -0.4, -0.1]])
+    up = np.array([0.0, 0.0, 1.0])
+    assert flip_edges(steep, LONG_DIAGONAL, fixed=0)[1] == 1, "the test lost its point"
+    tris, count = flip_edges(steep, LONG_DIAGONAL, fixed=0, up=up)
+    assert count == 0 and np.array_equal(tris, LONG_DIAGONAL)
+
+
 def test_flips_mend_the_stretched_triangles_of_a_steep_saddle() -> None:
     v, f, loop = ring_mesh(circle(120), lambda x, y: 1.2 * (x**2 - y**2))
     on = core.fill_holes(v, f, loops=[loop])
