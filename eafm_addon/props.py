@@ -96,6 +96,15 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             items=_WEIGHT_ITEMS,
             default="cotangent",
         ),
+        "flip_edges": BoolProperty(
+            options=options,
+            name="Flip Edges",
+            description=(
+                "After fairing, flip patch edges wherever that gives better-shaped triangles on the "
+                "surface (mends the stretch of steep holes; the rim never changes)"
+            ),
+            default=True,
+        ),
         "max_hole_edges": IntProperty(
             options=options,
             name="Max Hole Edges",
@@ -207,6 +216,7 @@ def to_options(settings: Any) -> core.FillOptions:
         edge_length_scale=_real(s.edge_length_scale),
         fairing=str(s.fairing),
         fairing_weights=str(s.fairing_weights),
+        flip_edges=bool(s.flip_edges),
         max_hole_edges=int(s.max_hole_edges),
         fill_outer_border=not s.skip_outer_border,
         interior=str(s.interior),

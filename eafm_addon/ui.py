@@ -26,6 +26,7 @@ def draw_settings(layout: bpy.types.UILayout, settings: Any, *, redo: bool = Fal
     sub = col.column()
     sub.active = settings.fairing != "none"
     sub.prop(settings, "fairing_weights")
+    col.prop(settings, "flip_edges")
     col = layout.column()
     col.prop(settings, "max_hole_edges")
     col.prop(settings, "skip_outer_border")
