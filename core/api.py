@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -403,7 +404,13 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     for attempt, frame in enumerate(frames):
         if attempt:
             report.fallbacks["frame_retries"] += 1
+        splits = report.fallbacks["ear_split"]
         filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces)
+        if filled is None and report.fallbacks["ear_split"] > splits:
+            # an ear split's point sits in a tight corner; without it the patch may fit
+            report.fallbacks["ear_split"] = splits
+            filled = _fill_in_frame(mesh, loop, replace(opts, ear_split_min_angle_deg=0.0), report,
+                                    first_new, prior, frame, faces)
         if filled is not None or report.reason.startswith("the rim is degenerate"):
             return filled
     return None
@@ -439,7 +446,8 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), loop)
     chords = _rim_chords(mesh, front_ids, faces, prior)
     outcome = advance_front(uv, target, opts, chords,
-                            _rim_triangle_judge(mesh, front_ids, frame, ring_ids) if opts.check_intersections else None)
+                            _rim_triangle_judge(mesh, front_ids, frame, ring_ids) if opts.check_intersections else None,
+                            rim3d)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)
@@ -502,6 +510,9 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     chords_local = {(min(p, q), max(p, q)) for i, j in chords
                     for p, q in [(int(rim_local[i]), int(rim_local[j]))]}
 
+    relaxing = free.copy()  # the front's ear splits stay put
+    relaxing[n_old_local + outcome.pinned - n_rim] = False
+
     def settled(shape: np.ndarray, relax: bool) -> tuple[np.ndarray, np.ndarray, int]:
         """A shape with its edges flipped for better triangles in 3D; with ``relax``, relaxed
         tangentially over the flipped connectivity and flipped once more (flips first: the
@@ -510,7 +521,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         if opts.flip_edges:
             patch, count = flip_edges(shape, patch, n_old_local, chords_local, up=up)
         if relax:
-            shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), free, opts, report, up)
+            shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), relaxing, opts, report, up)
             if opts.flip_edges:
                 patch, more = flip_edges(shape, patch, n_old_local, chords_local, up=up)
                 count += more

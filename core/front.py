@@ -34,6 +34,7 @@ from .lattice import Lattice, bridge
 from .lattice import build as build_lattice
 from .loops import unique_edges
 from .options import FillOptions
+from .quality import triangle_angles
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 
 EAR_MAX_ANGLE = math.radians(75.0)
@@ -47,6 +48,11 @@ MIN_FRONT_ANGLE = math.radians(3.0)
 #: of it (measured on round, star-shaped and 500-edge holes); 1.25 brings the mean patch edge to
 #: within about 10 % of the target.
 STEP_FACTOR = 1.25
+
+#: An ear split is made only if its two triangles keep their angles above this share of
+#: ``ear_split_min_angle_deg`` in the plane (a split that only halves a sliver's sliver helps
+#: nothing once the patch is lifted).
+SPLIT_MIN_SHARE = 2.0 / 3.0
 
 #: Steps the front may take per expected triangle of the band around a lattice interior
 #: before it gives up on the band (measured: a band that closes needs fewer than 2).
@@ -70,6 +76,9 @@ class FrontOutcome:
     counters: dict[str, int]
     error: str = ""
     lattice_triangles: int = 0
+    #: points placed by an ear split (see ``Front._split_ear``): smoothing and relaxation leave
+    #: them where they are, or the split's triangles drift back into the sliver it avoided
+    pinned: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 @dataclass
@@ -78,7 +87,9 @@ class Front:
     point ids that the mesh already joins by an edge (a face reaching into the hole): the patch
     must not join them again. ``rim_triangle_ok(ids, corners)`` judges in 3D a triangle with at
     least two rim points (ids, -1 for a new point, and its corners in the plane): one that would
-    cut through the faces next to the rim is refused, although it looks fine in the plane."""
+    cut through the faces next to the rim is refused, although it looks fine in the plane.
+    ``rim3d`` ``(n, 3)``, the rim's points in space, lets an ear split look at a rim corner as it
+    really is: a plane that sees the rim at a slant can show a flat corner as a sharp one."""
 
     rim: np.ndarray
     target: float
@@ -86,6 +97,7 @@ class Front:
     forbidden: set[tuple[int, int]] = field(default_factory=set)
     rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None
     inner: tuple[Lattice, int, int] | None = None
+    rim3d: np.ndarray | None = None
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
 
@@ -105,6 +117,7 @@ class Front:
         self.edge_cells: dict[int, list[tuple[int, int]]] = {}
         self.triangles: list[tuple[int, int, int]] = []
         self.lattice_triangles = np.zeros((0, 3), dtype=np.int64)  # taken as they are
+        self.pinned: list[int] = []
         self.heap: list[tuple[float, int, int]] = []
         self.deferred: set[int] = set()
         self.rim_cache: dict[tuple[int, int, int] | None, bool] = {}
@@ -565,6 +578,8 @@ class Front:
             return self._close_quad(node)
         theta = self.angle(node)
         if theta <= EAR_MAX_ANGLE:
+            if self._split_ear(node, theta, check):
+                return True
             if self._try(node, [([], None)], check):
                 return True
             if check:
@@ -580,6 +595,43 @@ class Front:
                 return True
         p = self.ray_point(node, 0.5, theta, d)
         return self._try(node, self.point_candidates(node, p, d), check)
+
+    def _split_ear(self, node: int, theta: float, check: bool) -> bool:
+        """A corner below 75° between a short and a long front edge: its ear is a sliver (small
+        angle at the far end of the short edge), and no later step can mend it. When half the
+        corner is larger than the ear's smallest angle, a point on the corner's bisector, at the
+        geometric mean of the two edge lengths from it, makes two better triangles; that split
+        is made if valid. Only below ``ear_split_min_angle_deg`` (0: never)."""
+        floor = self.options.ear_split_min_angle_deg
+        if floor <= 0.0 or self.loop_size[self.loop[node]] <= 3:
+            return False
+        n_rim = len(self.rim)
+        corner = (self.node_point[self.prv[node]], self.node_point[node], self.node_point[self.nxt[node]])
+        if not all(k < n_rim for k in corner):
+            return False  # only a corner of the rim itself: inside, the front's steps even out
+        ear = self.fan_quality(node, [])
+        if ear >= math.radians(floor) or 0.5 * theta <= ear:
+            return False
+        if self.rim3d is not None:
+            # the same test on the rim in space, where the ear will be
+            angles = triangle_angles(self.rim3d[list(corner)], np.array([[0, 1, 2]]))[0]
+            ear3d, theta3d = float(angles.min()), float(angles[1])
+            if ear3d >= floor or 0.5 * theta3d <= ear3d or theta3d > math.degrees(EAR_MAX_ANGLE):
+                return False
+        vx, vy = self.xy(node)
+        ax, ay = self.xy(self.prv[node])
+        bx, by = self.xy(self.nxt[node])
+        d = math.sqrt(math.hypot(ax - vx, ay - vy) * math.hypot(bx - vx, by - vy))
+        point = self.ray_point(node, 0.5, theta, d)
+        split: list[FanItem] = [point]
+        if self.fan_quality(node, split) < math.radians(SPLIT_MIN_SHARE * floor):
+            return False
+        if corrections.too_close_to_front(self, node, point, d) or not self.is_valid(node, split, check):
+            return False  # a point that crowds the front would only move the sliver along
+        self.counters["ear_split"] += 1
+        self.commit(node, split)
+        self.pinned.append(len(self.px) - 1)
+        return True
 
     def _close_quad(self, node: int) -> bool:
         """A loop of four: the two triangles on the better valid diagonal."""
@@ -651,12 +703,14 @@ class Front:
                                  np.asarray(self.triangles, dtype=np.int64).reshape(-1, 3)]),
             counters=dict(self.counters),
             error=error,
+            pinned=np.asarray(self.pinned, dtype=np.int64),
         )
 
 
 def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                   forbidden: set[tuple[int, int]] | None = None,
-                  rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None) -> FrontOutcome:
+                  rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None,
+                  rim3d: np.ndarray | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
@@ -675,7 +729,7 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
         if lattice is not None and cut is not None:
             inner = (lattice, cut[0], cut[1])
     if inner is not None:
-        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, inner)
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, inner, rim3d)
         # the band is narrow: a front that needs many more steps than it has triangles to make
         # is going round in deferrals, and the whole-hole front is the quicker way out
         lat = inner[0]
@@ -686,9 +740,9 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
         if not error and not check_patch(outcome.points, outcome.triangles, len(rim)):
             outcome.lattice_triangles = len(inner[0].triangles)
             outcome.points = smooth_layout(outcome.points, outcome.triangles, len(rim),
-                                           options.lattice_smoothing)
+                                           options.lattice_smoothing, outcome.pinned)
             return outcome
-    front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok)
+    front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, rim3d=rim3d)
     error = front.run(max_steps)
     outcome = front.outcome(error)
     if inner is not None:
@@ -696,11 +750,17 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     return outcome
 
 
-def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds: int) -> np.ndarray:
+def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds: int,
+                  pinned: np.ndarray | None = None) -> np.ndarray:
     """Even out the band between a lattice and the rim: each new point moves a little over half
     way to its neighbours' centroid, in the plane, for ``rounds`` rounds. A round that would turn
-    a triangle over is not taken (and ends the smoothing). The rim does not move."""
+    a triangle over is not taken (and ends the smoothing). The rim and the ``pinned`` points do
+    not move."""
     n = len(points)
+    moving = np.zeros(n, dtype=bool)
+    moving[n_rim:] = True
+    if pinned is not None:
+        moving[pinned] = False
     e = unique_edges(triangles)
     i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
     deg = np.maximum(np.bincount(i, minlength=n), 1).astype(np.float64)
@@ -708,7 +768,7 @@ def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds:
     for _ in range(rounds):
         centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(2)], 1) / deg[:, None]
         new = out.copy()
-        new[n_rim:] += 0.6 * (centroid[n_rim:] - out[n_rim:])
+        new[moving] += 0.6 * (centroid[moving] - out[moving])
         a, b, c = new[triangles[:, 0]], new[triangles[:, 1]], new[triangles[:, 2]]
         area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
         if np.any(area2 <= 0.0):

@@ -82,6 +82,12 @@ class FillOptions:
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new
             triangle keeps its angles above this; otherwise the next candidate is tried.
+        ear_split_min_angle_deg: a front corner below 75° is closed by one triangle (the ear)
+            unless that triangle would have an angle below this and half the corner is larger:
+            then a point on the corner's bisector makes two better triangles (a corner between
+            a short and a long rim edge, common in scans). That point keeps its place through
+            the smoothing and the relaxation. 0 always takes the ear. The report counts the
+            splits (``ear_split``).
         check_intersections: test every patch in 3D against the faces around it and the patches
             made before it; one that would cut through them falls back to a less ambitious shape
             (height-only fairing, no relaxation, the plain lift), or the hole fails.
@@ -115,6 +121,7 @@ class FillOptions:
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
     boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)
     snap_min_angle_deg: float = 25.0
+    ear_split_min_angle_deg: float = 15.0
     check_intersections: bool = True
     reject_invalid_patches: bool = True
     max_steps_factor: float = 20.0
@@ -138,6 +145,8 @@ class FillOptions:
             raise ValueError("lattice_smoothing and lattice_min_triangles must be >= 0")
         if not self.target_edge_length >= 0.0:
             raise ValueError("target_edge_length must be >= 0 (0 = from the rim)")
+        if not self.ear_split_min_angle_deg >= 0.0:
+            raise ValueError("ear_split_min_angle_deg must be >= 0 (0 = off)")
         if self.relax_iterations < 0:
             raise ValueError("relax_iterations must be >= 0")
         if not self.edge_length_scale > 0.0:

@@ -30,6 +30,7 @@ FALLBACK_COUNTERS = (
     "frame_retries",
     "lattice_fallback",
     "edge_flips",
+    "ear_split",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

@@ -176,6 +176,14 @@ def build_parser() -> argparse.ArgumentParser:
         "its angles above DEG degrees (default %(default)s)",
     )
     g.add_argument(
+        "--ear-split-min-angle",
+        metavar="DEG",
+        type=float,
+        default=d.ear_split_min_angle_deg,
+        help="a sharp rim corner whose closing triangle would have an angle below DEG degrees gets a "
+        "point on its bisector instead, when that makes two better triangles; 0 = off (default %(default)s)",
+    )
+    g.add_argument(
         "--interior",
         choices=("lattice", "front"),
         default=d.interior,
@@ -295,6 +303,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         relax_iterations=args.relax_iterations,
         flip_edges=args.flip_edges,
         snap_min_angle_deg=args.snap_min_angle,
+        ear_split_min_angle_deg=args.ear_split_min_angle,
         max_hole_edges=args.max_hole_edges,
         fill_outer_border=args.fill_outer_border,
         check_intersections=args.check_intersections,
@@ -325,6 +334,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--relax-iterations", str(args.relax_iterations),
         "--flip-edges" if args.flip_edges else "--no-flip-edges",
         "--snap-min-angle", repr(args.snap_min_angle),
+        "--ear-split-min-angle", repr(args.ear_split_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),
         "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",
         "--check-intersections" if args.check_intersections else "--no-check-intersections",

@@ -8,11 +8,14 @@ when the bug is fixed they pass, strict xfail turns that into a failure, and the
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from checks import fuzz_run
+
+import core
 
 FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
 
@@ -136,3 +139,15 @@ def test_front_queries_cost_no_more_than_the_occupied_cells() -> None:
     front = Front(sliver, 1.0, FillOptions())
     assert max(len(cells) for cells in front.edge_cells.values()) < 1e6
     assert 1 in front.edges_in_box(5000.0, 5000.0, 5000.5, 5000.5)
+
+
+def test_regression_seed150_a_patch_whose_ear_split_cuts_through_is_made_again_without() -> None:
+    """The point an ear split puts into a tight rim corner made the faired patch cut through the
+    faces around it, and the hole failed where it fills without the split."""
+    case = generate.make_case(150)
+    options = core.FillOptions(**case.options) if case.options else core.FillOptions()
+    with_split = core.fill_holes(case.vertices, case.triangles, options=options)
+    without = core.fill_holes(case.vertices, case.triangles, options=replace(options, ear_split_min_angle_deg=0.0))
+    statuses = [h.status for h in without.holes]
+    assert core.FILLED in statuses
+    assert [h.status for h in with_split.holes] == statuses

@@ -1,0 +1,42 @@
+"""Rules of the front beyond the thesis's three corrections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from checks import assert_disk_closing
+from holes import circle, ring_mesh
+
+import core
+from core.quality import triangle_angles
+
+
+def _spiked_rim() -> np.ndarray:
+    """A round rim with one sharp corner (44°) between a short edge and a long one."""
+    rim = circle(24)
+    rim[0] *= 1.6
+    rim[1] = rim[0] + 0.1 * (rim[1] - rim[0]) / np.linalg.norm(rim[1] - rim[0])
+    return rim
+
+
+def _angles_at_corner(options: core.FillOptions) -> tuple[core.HoleReport, float]:
+    v, f, loop = ring_mesh(_spiked_rim())
+    result = core.fill_holes(v, f, loops=[loop], options=options)
+    assert_disk_closing(result.triangles, loop)
+    at_corner = result.triangles[(result.triangles == 0).any(axis=1)]
+    return result.holes[0], float(triangle_angles(np.vstack([v, result.vertices]), at_corner).min())
+
+
+def test_a_sharp_corner_between_uneven_edges_is_split_instead_of_closed_by_a_sliver() -> None:
+    off, corner_off = _angles_at_corner(core.FillOptions(ear_split_min_angle_deg=0.0))
+    on, corner_on = _angles_at_corner(core.FillOptions())
+    assert off.fallbacks["ear_split"] == 0
+    assert corner_off < 8.0, "the situation did not arise: the test lost its point"
+    assert on.fallbacks["ear_split"] == 1
+    assert corner_on > 11.0
+    assert on.min_angle_deg > off.min_angle_deg + 2.0
+
+
+def test_the_ear_split_option_is_checked() -> None:
+    with pytest.raises(ValueError, match="ear_split_min_angle_deg"):
+        core.FillOptions(ear_split_min_angle_deg=-1.0)
