@@ -13,7 +13,14 @@ from .flips import flip_edges
 from .frame import Frame, hole_frames, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
-from .loops import boundary_halfedges, edge_neighbours, nonmanifold_edges, outer_borders, trace_loops
+from .loops import (
+    boundary_halfedges,
+    edge_neighbours,
+    nonmanifold_edges,
+    outer_borders,
+    trace_loops,
+    unique_edges,
+)
 from .options import FillOptions
 from .quality import quality_summary
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
@@ -184,6 +191,11 @@ def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarr
     return up is not None and bool(np.any((n_after @ up <= 0.0) & (n_before @ up > 0.0)))
 
 
+def _edge_keys(tris: np.ndarray, n: int) -> np.ndarray:
+    e = unique_edges(tris)
+    return e[:, 0] * n + e[:, 1]
+
+
 def _faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bool:
     """Whether every triangle faces along ``up`` (a planar frame's normal): then the patch, a disk
     whose border is the rim, projects one-to-one onto the rim's polygon and cannot cross itself."""
@@ -312,7 +324,7 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     """Whether the patch ``tris`` (global ids) crosses an old face or an earlier patch, or, with
     ``itself``, one of its own triangles. (A patch over a planar frame whose triangles all still
     face up along the frame's normal projects one-to-one onto the rim polygon, so it cannot
-    cross itself; only developed patches need that test.)"""
+    cross itself: see :func:`_faces_up`.)"""
     points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
     patch = points[tris]
     lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
@@ -404,11 +416,12 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     for attempt, frame in enumerate(frames):
         if attempt:
             report.fallbacks["frame_retries"] += 1
-        splits = report.fallbacks["ear_split"]
+        counted = dict(report.corrections), dict(report.fallbacks)
         filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces)
-        if filled is None and report.fallbacks["ear_split"] > splits:
-            # an ear split's point sits in a tight corner; without it the patch may fit
-            report.fallbacks["ear_split"] = splits
+        if filled is None and report.fallbacks["ear_split"] > counted[1]["ear_split"]:
+            # an ear split's point sits in a tight corner; without it the patch may fit (the
+            # report counts the attempt that is kept)
+            report.corrections, report.fallbacks = counted
             filled = _fill_in_frame(mesh, loop, replace(opts, ear_split_min_angle_deg=0.0), report,
                                     first_new, prior, frame, faces)
         if filled is not None or report.reason.startswith("the rim is degenerate"):
@@ -513,21 +526,30 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     relaxing = free.copy()  # the front's ear splits stay put
     relaxing[n_old_local + outcome.pinned - n_rim] = False
 
-    def settled(shape: np.ndarray, relax: bool) -> tuple[np.ndarray, np.ndarray, int]:
+    front_patch = local_tris[:n_patch]
+    flipping = opts.flip_edges and not problem  # (a patch that failed its certificate is no disk to flip)
+
+    def settled(shape: np.ndarray, relax: bool) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
         """A shape with its edges flipped for better triangles in 3D; with ``relax``, relaxed
         tangentially over the flipped connectivity and flipped once more (flips first: the
-        relaxation evens out a patch far better once the stretched diagonals are gone)."""
-        patch, count = local_tris[:n_patch], 0
-        if opts.flip_edges:
-            patch, count = flip_edges(shape, patch, n_old_local, chords_local, up=up)
+        relaxation evens out a patch far better once the stretched diagonals are gone). Returns
+        the positions, the triangles, how many edges differ from the front's and the positions
+        to use with the front's own triangles (the relaxation, over other triangles, may have
+        turned one of those over)."""
+        unflipped = shape
+        patch = front_patch
+        if flipping:
+            patch, _ = flip_edges(shape, patch, n_old_local, chords_local, up=up)
         if relax:
             shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), relaxing, opts, report, up)
-            if opts.flip_edges:
-                patch, more = flip_edges(shape, patch, n_old_local, chords_local, up=up)
-                count += more
-        return shape, patch, count
+            if flipping:
+                patch, _ = flip_edges(shape, patch, n_old_local, chords_local, up=up)
+            else:
+                unflipped = shape
+        changed = len(np.setdiff1d(_edge_keys(patch, len(shape)), _edge_keys(front_patch, len(shape))))
+        return shape, patch, changed, unflipped
 
-    shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int]]] = []
+    shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int, np.ndarray]]] = []
     if opts.fairing != "none" and len(uv_new):
         shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired, plan), True))
         if height_faired is not None:
@@ -540,20 +562,20 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     reach = STRAY_FACTOR * float(np.linalg.norm(rim3d - centre, axis=1).max())
     chosen = None
     for attempt, shape in enumerate(shapes):
-        shaped, flipped, count = shape()
-        candidate = shaped[n_old_local:]
-        if not np.all(np.isfinite(candidate)):
-            continue
-        if len(candidate) and float(np.linalg.norm(candidate - centre, axis=1).max()) > reach:
-            continue  # a vertex far out of the hole: an ill-conditioned system, not a surface
+        shaped, flipped, count, unflipped = shape()
         # the flipped connectivity first; the front's own if the flips would cut through
-        tries = [(flipped, count), (local_tris[:n_patch], 0)] if count else [(flipped, 0)]
-        for patch, flips in tries:
+        tries = [(shaped, flipped, count)] + ([(unflipped, front_patch, 0)] if count else [])
+        for shape_try, patch, flips in tries:
+            candidate = shape_try[n_old_local:]
+            if not np.all(np.isfinite(candidate)):
+                continue
+            if len(candidate) and float(np.linalg.norm(candidate - centre, axis=1).max()) > reach:
+                continue  # a vertex far out of the hole: an ill-conditioned system, not a surface
             if opts.check_intersections and (
-                    _cuts_through(mesh, prior, candidate, local_ids[patch], itself=not _faces_up(shaped, patch, up))
+                    _cuts_through(mesh, prior, candidate, local_ids[patch], itself=not _faces_up(shape_try, patch, up))
                     or _folds_over_rim(mesh, prior, faces, candidate, local_ids[patch])):
                 continue
-            chosen = shaped, patch
+            chosen = shape_try, patch
             report.fallbacks["edge_flips"] += flips
             break
         if chosen is not None:

@@ -90,6 +90,7 @@ def sum_duplicates(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int,
     """COO entries of an ``n x n`` matrix with repeated (row, col) pairs summed, sorted by row
     then column. Each entry's key and position are packed into one integer, so one plain sort
     does the work (several times faster than ``np.unique`` with its inverse)."""
+    n = int(n)
     key = rows.astype(np.int64) * n + cols
     shift = int(len(key)).bit_length()
     if len(key) == 0 or (n * n).bit_length() + shift > 62:  # (too large to pack: the slow way)

@@ -616,7 +616,7 @@ class Front:
             # the same test on the rim in space, where the ear will be
             angles = triangle_angles(self.rim3d[list(corner)], np.array([[0, 1, 2]]))[0]
             ear3d, theta3d = float(angles.min()), float(angles[1])
-            if ear3d >= floor or 0.5 * theta3d <= ear3d or theta3d > math.degrees(EAR_MAX_ANGLE):
+            if not np.all(np.isfinite(angles)) or ear3d >= floor or 0.5 * theta3d <= ear3d or theta3d > math.degrees(EAR_MAX_ANGLE):
                 return False
         vx, vy = self.xy(node)
         ax, ay = self.xy(self.prv[node])

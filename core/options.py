@@ -82,15 +82,17 @@ class FillOptions:
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new
             triangle keeps its angles above this; otherwise the next candidate is tried.
-        ear_split_min_angle_deg: a front corner below 75° is closed by one triangle (the ear)
-            unless that triangle would have an angle below this and half the corner is larger:
+        ear_split_min_angle_deg: a rim corner below 75° (in the frame and in space) is closed by
+            one triangle (the ear) unless that triangle would have an angle below this and half
+            the corner is larger:
             then a point on the corner's bisector makes two better triangles (a corner between
             a short and a long rim edge, common in scans). That point keeps its place through
             the smoothing and the relaxation. 0 always takes the ear. The report counts the
             splits (``ear_split``).
         check_intersections: test every patch in 3D against the faces around it and the patches
-            made before it; one that would cut through them falls back to a less ambitious shape
-            (height-only fairing, no relaxation, the plain lift), or the hole fails.
+            made before it; one that would cut through them is tried with the front's own
+            connectivity (no flips), then falls back to a less ambitious shape (height-only
+            fairing, no relaxation, the plain lift), or the hole fails.
         reject_invalid_patches: a patch that fails the final overlap certificate is reported as
             failed and not returned. Only the benchmark turns this off, to measure the baseline.
         max_steps_factor: the front may take at most this many steps per expected triangle.

@@ -151,3 +151,7 @@ def test_regression_seed150_a_patch_whose_ear_split_cuts_through_is_made_again_w
     statuses = [h.status for h in without.holes]
     assert core.FILLED in statuses
     assert [h.status for h in with_split.holes] == statuses
+    # the retried hole reports the attempt it kept, not both
+    for kept, plain in zip(with_split.holes, without.holes, strict=True):
+        if kept.fallbacks["ear_split"] == 0:
+            assert (kept.corrections, kept.fallbacks) == (plain.corrections, plain.fallbacks)
