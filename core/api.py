@@ -553,7 +553,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if opts.fairing != "none" and len(uv_new):
         shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired, plan), True))
         if height_faired is not None:
-            shapes.append(lambda: settled(height_faired(), False))  # type: ignore[misc]
+            shapes.append(lambda: settled(height_faired(), False))
     shapes.append(lambda: settled(positions, True))
     shapes.append(lambda: settled(positions, False))
     if lifted is not None and opts.fairing != "none":

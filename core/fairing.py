@@ -283,8 +283,7 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     separators), and hands the Schur complement on the border to its parent.
     """
     n, dim = rhs.shape
-    if plan is not None and plan.get("leaf") == leaf and np.array_equal(plan.get("rows"), rows) \
-            and np.array_equal(plan.get("cols"), cols):
+    if plan and plan["leaf"] == leaf and np.array_equal(plan["rows"], rows) and np.array_equal(plan["cols"], cols):
         nodes = plan["nodes"]  # the same entries: the same separators separate
     else:
         nodes = _dissect(rows, cols, coords, leaf)
