@@ -31,9 +31,10 @@ def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
     """Flip inner edges of a patch where that gives better-shaped triangles.
 
     ``points`` ``(n, 3)``, ``triangles`` ``(m, 3)`` the patch (consistently wound); vertices
-    ``< fixed`` are old ones (the rim, and whatever else of the mesh ``points`` holds). An edge shared by two patch triangles is flipped when the larger
-    equiangle skewness of the two drops by :data:`MIN_GAIN`, both new triangles face the way the
-    old pair did and the new pair is no more creased than the old one (or than :data:`CREASE_COSINE`).
+    ``< fixed`` are old ones (the rim, and whatever else of the mesh ``points`` holds). An edge
+    shared by two patch triangles is flipped when the larger equiangle skewness of the two drops
+    by :data:`MIN_GAIN`, both new triangles face the way the old pair did, and the new pair meets
+    at an angle no sharper than the old pair's or than :data:`CREASE_COSINE` allows.
     The new edge must not exist yet, in the patch or, between two old vertices, in ``taken``
     (pairs ``(i, j)``, ``i < j``, that the mesh around the hole already joins). Each round flips
     an independent set of edges (no triangle twice), best first. With ``up`` (the normal of the
