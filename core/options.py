@@ -165,11 +165,13 @@ class FillOptions:
 
     @classmethod
     def plain_afm(cls, **overrides: Any) -> FillOptions:
-        """The thesis's baseline: all three corrections off."""
+        """The thesis's baseline: all three corrections off, and the ear split (a front rule
+        Zhao et al.'s AFM does not have) too."""
         base = cls(
             threshold_circle=ThresholdCircle(enabled=False),
             overlap_check=OverlapCheck(enabled=False),
             boundary_guard=BoundaryGuard(enabled=False),
+            ear_split_min_angle_deg=0.0,
         )
         return replace(base, **overrides)
 
