@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .loops import unique_edges
+from .loops import vertex_neighbours
 
 #: Largest cotangent weight (that of 3°): slivers must not make the systems ill-conditioned.
 COT_MAX = 1.0 / np.tan(np.radians(3.0))
@@ -177,15 +177,21 @@ def _ranges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return np.arange(total) + offsets
 
 
+def _adjacency(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The matrix graph as adjacency lists: ``nbr[indptr[i]:indptr[i + 1]]`` are the unknowns
+    joined to unknown i by an off-diagonal entry."""
+    off = rows != cols
+    order = np.argsort(rows[off], kind="stable")
+    return np.searchsorted(rows[off][order], np.arange(n + 1)), cols[off][order]
+
+
 def _bfs_levels(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
     """Breadth-first level of every unknown over the matrix graph, from a far-out start.
 
     Components are numbered one after the other. Neighbours in the graph differ by at most one
     level, so the matrix in level order is block tridiagonal.
     """
-    order = np.argsort(rows, kind="stable")
-    c = cols[order]
-    indptr = np.searchsorted(rows[order], np.arange(n + 1))
+    indptr, c = _adjacency(rows, cols, n)
 
     def sweep(start: int, level: np.ndarray, base: int) -> tuple[int, int]:
         level[start] = base
@@ -242,10 +248,7 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
     eliminated independently and the separator last.
     """
     n = len(coords)
-    keep = rows != cols
-    order = np.argsort(rows[keep], kind="stable")
-    nbr = cols[keep][order]
-    indptr = np.searchsorted(rows[keep][order], np.arange(n + 1))
+    indptr, nbr = _adjacency(rows, cols, n)
     side = np.zeros(n, dtype=np.int8)  # 0: elsewhere, 1: first half, 2: second half
     nodes: list[tuple[np.ndarray, list[int]]] = []
 
@@ -307,10 +310,7 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     entry_node = np.minimum(owner[rows], owner[cols])
     by_node = np.argsort(entry_node, kind="stable")
     entry_bounds = np.searchsorted(entry_node[by_node], np.arange(len(nodes) + 1))
-    off = rows != cols
-    o_order = np.argsort(rows[off], kind="stable")
-    nbr = cols[off][o_order]
-    indptr = np.searchsorted(rows[off][o_order], np.arange(n + 1))
+    indptr, nbr = _adjacency(rows, cols, n)
     pos = np.empty(n, dtype=np.int64)
     updates: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     factors: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
@@ -462,12 +462,10 @@ def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarr
     within its tangent plane, so triangle shapes improve while the surface stays put. (The
     moves are small and tangential, so the normals are renewed only every few rounds.)"""
     n = len(points)
-    e = unique_edges(triangles)
-    i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
-    deg = np.bincount(i, minlength=n).astype(np.float64)
+    i, j, deg = vertex_neighbours(triangles, n)
     out = points.copy()
     for k in range(iterations):
-        centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(3)], 1) / np.maximum(deg, 1)[:, None]
+        centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(3)], 1) / deg[:, None]
         move = centroid - out
         if k % NORMAL_ROUNDS == 0:
             nrm = vertex_normals(out, triangles)

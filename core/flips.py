@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .loops import edge_twins
 from .quality import triangle_skewness
 
 #: A flip must lower the larger skewness of its two triangles by at least this much.
@@ -81,11 +82,7 @@ def _round(points: np.ndarray, tris: np.ndarray, skew: np.ndarray, dirty: np.nda
     b_all = tris[:, [1, 2, 0]].ravel()
     opposite = tris[:, [2, 0, 1]].ravel()
     owner = np.repeat(np.arange(m), 3)
-    key = np.minimum(a_all, b_all) * n + np.maximum(a_all, b_all)
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    pair = np.flatnonzero(ks[1:] == ks[:-1])
-    h1, h2 = order[pair], order[pair + 1]
+    h1, h2, ks = edge_twins(tris, n)
     # only edges next to a triangle that changed in the last round can have become worth flipping
     near = dirty[owner[h1]] | dirty[owner[h2]]
     h1, h2 = h1[near], h2[near]

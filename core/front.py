@@ -32,7 +32,7 @@ from .frame import signed_area
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
 from .lattice import Lattice, bridge
 from .lattice import build as build_lattice
-from .loops import unique_edges
+from .loops import vertex_neighbours
 from .options import FillOptions
 from .quality import triangle_angles
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
@@ -750,6 +750,12 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     return outcome
 
 
+def _doubled_areas(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Twice the signed area of each triangle over 2D ``points`` (positive: counter-clockwise)."""
+    a, b, c = points[triangles[:, 0]], points[triangles[:, 1]], points[triangles[:, 2]]
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+
+
 def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds: int,
                   pinned: np.ndarray | None = None) -> np.ndarray:
     """Even out the band between a lattice and the rim: each new point moves a little over half
@@ -761,17 +767,13 @@ def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds:
     moving[n_rim:] = True
     if pinned is not None:
         moving[pinned] = False
-    e = unique_edges(triangles)
-    i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
-    deg = np.maximum(np.bincount(i, minlength=n), 1).astype(np.float64)
+    i, j, deg = vertex_neighbours(triangles, n)
     out = points.copy()
     for _ in range(rounds):
         centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(2)], 1) / deg[:, None]
         new = out.copy()
         new[moving] += 0.6 * (centroid[moving] - out[moving])
-        a, b, c = new[triangles[:, 0]], new[triangles[:, 1]], new[triangles[:, 2]]
-        area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-        if np.any(area2 <= 0.0):
+        if np.any(_doubled_areas(new, triangles) <= 0.0):
             break
         out = new
     return out
@@ -788,8 +790,7 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:
         return "no triangles"
     p = points
     t = triangles
-    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
-    area2 = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    area2 = _doubled_areas(p, t)
     rim = p[:n_rim]
     poly2 = 2.0 * signed_area(rim)
     if np.any(area2 <= 0.0):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .loops import edge_neighbours, label_components
+from .loops import boundary_halfedges, edge_neighbours, label_components
 
 #: A lattice thinner than this (triangles per border edge; about the lattice's half-width in
 #: target lengths, for a round one) is not used: in a narrow channel most lattice triangles
@@ -98,9 +98,7 @@ def _drop_pinches(tris: np.ndarray, n_points: int) -> np.ndarray:
     for _ in range(64):
         if len(tris) == 0:
             return tris
-        e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-        key = e[:, 0] * n_points + e[:, 1]
-        border = e[~np.isin(key, e[:, 1] * n_points + e[:, 0])]
+        border = boundary_halfedges(tris)
         # a vertex on the border of a disk starts exactly one border edge
         starts = np.bincount(border[:, 0], minlength=n_points)
         bad = np.flatnonzero(starts > 1)
@@ -112,10 +110,7 @@ def _drop_pinches(tris: np.ndarray, n_points: int) -> np.ndarray:
 
 def _border_loop(tris: np.ndarray) -> np.ndarray | None:
     """The border of the triangles as one loop of point ids, or None if it is not one loop."""
-    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    n = int(tris.max()) + 1
-    key = e[:, 0] * n + e[:, 1]
-    border = e[~np.isin(key, e[:, 1] * n + e[:, 0])]
+    border = boundary_halfedges(tris)
     if len(border) < 3 or len(np.unique(border[:, 0])) != len(border):
         return None
     nxt = dict(zip(border[:, 0].tolist(), border[:, 1].tolist(), strict=True))

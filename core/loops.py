@@ -211,17 +211,35 @@ def unique_edges(triangles: np.ndarray) -> np.ndarray:
     return unique_pairs(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1))
 
 
-def edge_neighbours(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (i, j) of triangles that share an edge (each pair once per shared edge)."""
+def edge_twins(triangles: np.ndarray, n: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pairs of half-edges on one undirected edge. Half-edge ``3 t + k`` runs from corner k
+    to corner k + 1 of triangle t. Returns ``(h1, h2, keys)``: the paired half-edges and every
+    half-edge's undirected key ``min * n + max`` (``n`` by default the largest vertex id + 1),
+    sorted."""
     tri = np.asarray(triangles, dtype=np.int64)
     if len(tri) == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
-    key = e[:, 0] * (int(tri.max()) + 1) + e[:, 1]
-    owner = np.tile(np.arange(len(tri)), 3)
+        none = np.zeros(0, dtype=np.int64)
+        return none, none, none
+    a, b = tri.ravel(), tri[:, [1, 2, 0]].ravel()
+    key = np.minimum(a, b) * (int(tri.max()) + 1 if n is None else n) + np.maximum(a, b)
     order = np.argsort(key, kind="stable")
-    same = key[order][1:] == key[order][:-1]
-    return owner[order][:-1][same], owner[order][1:][same]
+    keys = key[order]
+    same = np.flatnonzero(keys[1:] == keys[:-1])
+    return order[same], order[same + 1], keys
+
+
+def edge_neighbours(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) of triangles that share an edge (each pair once per shared edge)."""
+    h1, h2, _ = edge_twins(triangles)
+    return h1 // 3, h2 // 3
+
+
+def vertex_neighbours(triangles: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every edge of ``triangles`` in both directions, ``(i, j)``, and the number of neighbours
+    of each of the ``n`` vertices (at least 1, as floats: ready to divide sums over ``i`` by)."""
+    e = unique_edges(triangles)
+    i, j = np.concatenate([e[:, 0], e[:, 1]]), np.concatenate([e[:, 1], e[:, 0]])
+    return i, j, np.maximum(np.bincount(i, minlength=n), 1).astype(np.float64)
 
 
 def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
