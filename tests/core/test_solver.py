@@ -61,3 +61,37 @@ def test_the_separator_tree_covers_every_unknown_once_and_separates_its_halves()
             side[subtree(children[0])], side[subtree(children[1])] = 0, 1
             linked = (side[rows] >= 0) & (side[cols] >= 0) & (side[rows] != side[cols])
             assert not linked.any(), f"node {k}: an entry joins its two halves past the separator"
+
+
+def test_a_kept_dissection_serves_only_a_system_with_the_same_entries() -> None:
+    rows, cols, vals, rhs, coords = _grid_system(48, 40, 2)
+    plan: dict = {}
+    first = fairing.solve_dissected(rows, cols, vals, rhs, coords, leaf=64, plan=plan)
+    assert "nodes" in plan
+    kept = plan["nodes"]
+    # the same entries, other values (the spatial solve after the height solve): plan reused
+    again = fairing.solve_dissected(rows, cols, 2.0 * vals, rhs, coords, leaf=64, plan=plan)
+    assert plan["nodes"] is kept
+    assert np.abs(again - 0.5 * first).max() < 1e-8 * np.abs(first).max()
+    # another system: the plan must not be reused for it
+    rows2, cols2, vals2, rhs2, coords2 = _grid_system(44, 42, 2, seed=1)
+    other = fairing.solve_dissected(rows2, cols2, vals2, rhs2, coords2, leaf=64, plan=plan)
+    expected = _dense(rows2, cols2, vals2, rhs2)
+    assert plan["nodes"] is not kept
+    assert np.abs(other - expected).max() < 1e-8 * np.abs(expected).max()
+
+
+def test_repeated_entries_are_summed_as_unique_would() -> None:
+    rng = np.random.default_rng(3)
+    n = 300
+    rows, cols = rng.integers(0, n, 5000), rng.integers(0, n, 5000)
+    vals = rng.normal(size=5000)
+    r, c, v = fairing.sum_duplicates(rows, cols, vals, n)
+    key, inverse = np.unique(rows * n + cols, return_inverse=True)
+    assert np.array_equal(r * n + c, key)
+    assert np.allclose(v, np.bincount(inverse, weights=vals))
+    # a size too large to pack key and position into one integer takes the other way
+    big = 2**31
+    r2, c2, v2 = fairing.sum_duplicates(rows * 1000, cols, vals, big)
+    assert np.array_equal(r2 * big + c2, np.unique(rows * 1000 * big + cols))
+    assert np.isclose(v2.sum(), vals.sum())
