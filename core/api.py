@@ -20,6 +20,7 @@ from .loops import (
     outer_borders,
     trace_loops,
     unique_edges,
+    unique_pairs,
 )
 from .options import FillOptions
 from .quality import quality_summary
@@ -116,23 +117,25 @@ def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:
     return ""
 
 
-def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> list[tuple[np.ndarray, str]]:
+def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> tuple[list[tuple[np.ndarray, str]], list[tuple[int, int]]]:
     """Split a loop that passes twice through one position (two unwelded vertices, a pinch the
     topology does not show) into loops that pass once, with a note naming the pair.
 
     Each part closes over the coincident pair: the patch's border there runs to the first of the
-    two vertices where the mesh has the second, a seam of zero width exactly like the one the
-    mesh already has between them (Merge by Distance welds both). Loops at non-manifold edges
-    (possibly open chains) are left whole: they fail with that reason.
+    two vertices where the mesh has the second, a seam of zero width until the two are merged
+    (see ``FillOptions.weld_pinches``). Loops at non-manifold edges (possibly open chains) are
+    left whole: they fail with that reason. Returns the parts and the pairs of distinct vertices
+    at exactly the same position that the parts close over.
     """
     p = mesh.v[loop]
     if len(loop) < 6 or not np.all(np.isfinite(p)) or mesh.nonmanifold_vertices.intersection(loop.tolist()):
-        return [(loop, "")]
+        return [(loop, "")], []
     edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
     scale = float(edge.mean())
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
-        return [(loop, "")]
+        return [(loop, "")], []
     keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
+    pairs: list[tuple[int, int]] = []
 
     def split(idx: np.ndarray) -> list[tuple[np.ndarray, str]] | None:
         """Parts of the loop positions ``idx``; None if a pair cannot be split apart (a slit
@@ -148,6 +151,8 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> list[tuple[np.ndarray
             va, vb = int(loop[idx[ii]]), int(loop[pos])
             note = (f"split at coincident vertices {va} and {vb}" if va != vb
                     else f"split at coincident vertices: the rim passes vertex {va} twice")
+            if va != vb and np.array_equal(mesh.v[va], mesh.v[vb]):
+                pairs.append((va, vb))
             first, second = split(idx[ii:jj]), split(np.concatenate([idx[jj:], idx[:ii]]))
             if first is None or second is None:
                 return None
@@ -156,8 +161,26 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> list[tuple[np.ndarray
 
     parts = split(np.arange(len(loop)))
     if parts is None or len(parts) == 1:
-        return [(loop, "")]
-    return [(loop[idx], note) for idx, note in parts]
+        return [(loop, "")], []
+    return [(loop[idx], note) for idx, note in parts], pairs
+
+
+def _weld_is_clean(mesh: _Mesh, pair: tuple[int, int], patches: list[np.ndarray]) -> bool:
+    """Whether merging the two vertices of ``pair`` leaves the faces around them (old ones and
+    the ``patches``' triangles) a clean fan: no face with a repeated vertex, no directed edge
+    twice, no edge with more than two faces."""
+    keep, merge = min(pair), max(pair)
+    around = [mesh.t[mesh.faces_of(np.array(pair))]] + [t[np.isin(t, pair).any(axis=1)] for t in patches]
+    tris = np.vstack(around)
+    tris = np.where(tris == merge, keep, tris)
+    if np.any((tris[:, 0] == tris[:, 1]) | (tris[:, 1] == tris[:, 2]) | (tris[:, 2] == tris[:, 0])):
+        return False
+    directed = np.vstack([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    directed = directed[(directed == keep).any(axis=1)]
+    if len(unique_pairs(directed)) < len(directed):
+        return False
+    _, counts = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
+    return bool(np.all(counts <= 2))
 
 
 def _quadric(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -631,9 +654,16 @@ def fill_holes(
     t = _as_triangles(triangles, len(v))
     mesh = _Mesh(v, t)
     given = trace_loops(t) if loops is None else _as_loops(loops, len(v))
-    split = [part for loop in given for part in _split_at_coincident(mesh, loop)]
+    split: list[tuple[np.ndarray, str]] = []
+    pinches: list[tuple[list[int], list[tuple[int, int]]]] = []  # per split loop: its parts, its pairs
+    for loop in given:
+        parts, pairs = _split_at_coincident(mesh, loop)
+        if pairs:
+            pinches.append((list(range(len(split), len(split) + len(parts))), pairs))
+        split += parts
     hole_loops = [loop for loop, _ in split]
     notes = [note for _, note in split]
+    patch_of: dict[int, np.ndarray] = {}
     new_vertices: list[np.ndarray] = []
     new_triangles: list[np.ndarray] = []
     tri_hole: list[np.ndarray] = []
@@ -668,6 +698,7 @@ def fill_holes(
                 new_triangles.append(tris)
                 prior.append((pos, tris))
                 tri_hole.append(np.full(len(tris), k, dtype=np.int64))
+                patch_of[k] = tris
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)
         if notes[k]:
@@ -675,6 +706,14 @@ def fill_holes(
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))
+    if opts.weld_pinches:
+        for part_ids, pair_list in pinches:
+            filled_parts = [k for k in part_ids if k in patch_of]
+            for pair in pair_list:
+                users = [k for k in filled_parts if np.isin(hole_loops[k], pair).any()]
+                if users and _weld_is_clean(mesh, pair, list(patch_of.values())):
+                    for k in users:
+                        reports[k].welds.append([max(pair), min(pair)])
     return FillResult(
         vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
         triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),

@@ -78,6 +78,15 @@ class FillOptions:
             the stretch of steep surfaces. The report counts the flips (``edge_flips``).
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
         fill_outer_border: also fill loops that are the outer border of an open sheet.
+        weld_pinches: a hole whose rim passes twice through one point over two distinct
+            vertices at exactly the same position (a pinched vertex some tool split in two; the
+            elephant of the benchmark has 65) is filled as two holes meeting at that point. Each
+            part's patch joins one of the two vertices where the mesh has the other, so the pair
+            must be merged for the patches to meet the mesh edge to edge. With this on, the
+            report lists such pairs (``HoleReport.welds``, ``FillResult.welds``) wherever the
+            merge leaves every edge around the point with at most two faces, and the add-on and
+            the batch runner merge them (nothing moves; the merged vertex's faces keep their
+            winding). Off: nothing is listed and a zero-width seam stays open at each pair.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new
@@ -119,6 +128,7 @@ class FillOptions:
     flip_edges: bool = True
     max_hole_edges: int = 0
     fill_outer_border: bool = False
+    weld_pinches: bool = True
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
     boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)

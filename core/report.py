@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -43,7 +44,9 @@ class HoleReport:
 
     Quality figures are over the patch's triangles in 3D: ``min_angle_deg`` the smallest angle,
     skewness the equiangle skewness (0 equilateral, 1 degenerate), ``skewed_share`` the share of
-    triangles with skewness above 0.5. They are ``None`` when nothing was filled.
+    triangles with skewness above 0.5. They are ``None`` when nothing was filled. ``welds``:
+    pairs ``[merge, keep]`` of old vertices at one position that this patch treats as one (see
+    ``FillOptions.weld_pinches``); the caller merges ``merge`` into ``keep``.
     """
 
     index: int
@@ -61,6 +64,7 @@ class HoleReport:
     mean_skewness: float | None = None
     max_skewness: float | None = None
     skewed_share: float | None = None
+    welds: list[list[int]] = field(default_factory=list)
     seconds: float = 0.0
 
     def as_dict(self, with_loop: bool = False) -> dict[str, Any]:
@@ -68,6 +72,25 @@ class HoleReport:
         if not with_loop:
             data.pop("loop")
         return data
+
+
+def weld_pairs(holes: Iterable[HoleReport]) -> np.ndarray:
+    """The ``welds`` of ``holes`` as ``(k, 2)`` pairs ``[merge, keep]``, each group of vertices
+    joined by them merged into its smallest index."""
+    parent: dict[int, int] = {}
+
+    def root(v: int) -> int:
+        while parent.get(v, v) != v:
+            v = parent[v]
+        return v
+
+    for hole in holes:
+        for a, b in hole.welds:
+            ra, rb = root(int(a)), root(int(b))
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    pairs = sorted((v, root(v)) for v in parent if root(v) != v)
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
 @dataclass
@@ -90,6 +113,13 @@ class FillResult:
     vertex_hole: np.ndarray
     holes: list[HoleReport]
     seconds: float = 0.0
+
+    @property
+    def welds(self) -> np.ndarray:
+        """``(k, 2) int64`` pairs ``[merge, keep]`` of old vertices to merge, over the filled
+        holes: every ``keep`` is itself kept, so merging them in any order gives the same mesh.
+        The triangles reference both vertices of a pair, as the mesh around each one does."""
+        return weld_pairs(h for h in self.holes if h.status == FILLED)
 
     def count(self, status: str) -> int:
         return sum(1 for h in self.holes if h.status == status)

@@ -168,6 +168,14 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: on)",
     )
     g.add_argument(
+        "--weld-pinches",
+        action=argparse.BooleanOptionalAction,
+        default=d.weld_pinches,
+        help="where a hole's rim passes twice through one point over two vertices at the same "
+        "position, fill it as two holes and merge the two vertices, so the patch is watertight "
+        "(default: on)",
+    )
+    g.add_argument(
         "--snap-min-angle",
         metavar="DEG",
         type=float,
@@ -302,6 +310,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         fairing_weights=args.fairing_weights,
         relax_iterations=args.relax_iterations,
         flip_edges=args.flip_edges,
+        weld_pinches=args.weld_pinches,
         snap_min_angle_deg=args.snap_min_angle,
         ear_split_min_angle_deg=args.ear_split_min_angle,
         max_hole_edges=args.max_hole_edges,
@@ -333,6 +342,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--fairing-weights", args.fairing_weights,
         "--relax-iterations", str(args.relax_iterations),
         "--flip-edges" if args.flip_edges else "--no-flip-edges",
+        "--weld-pinches" if args.weld_pinches else "--no-weld-pinches",
         "--snap-min-angle", repr(args.snap_min_angle),
         "--ear-split-min-angle", repr(args.ear_split_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),
@@ -565,8 +575,9 @@ def hole_is_fine(hole: dict[str, Any]) -> bool:
     return hole["status"] == "filled" or skipped_by_policy(hole)
 
 
-def totals(holes: Sequence[dict[str, Any]], seconds: float) -> dict[str, Any]:
-    """Totals over hole entries, with the field names of ``core.FillResult.totals()``."""
+def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int = 0) -> dict[str, Any]:
+    """Totals over hole entries, with the field names of ``core.FillResult.totals()``, and how
+    many pinched vertices were merged into their twins (``--weld-pinches``)."""
     filled = [h for h in holes if h["status"] == "filled"]
     n_tri = sum(h["triangles"] for h in filled)
     angles = [h["min_angle_deg"] for h in filled if h["min_angle_deg"] is not None]
@@ -587,6 +598,7 @@ def totals(holes: Sequence[dict[str, Any]], seconds: float) -> dict[str, Any]:
         "skewed_share": sum(h["triangles"] * (h["skewed_share"] or 0.0) for h in filled) / n_tri
         if n_tri
         else None,
+        "merged_vertices": merged_vertices,
         "seconds": seconds,
     }
 
@@ -608,7 +620,8 @@ def run_report(options: core.FillOptions, files: list[dict[str, Any]], seconds: 
     import bpy
 
     holes = [h for f in files for o in f["objects"] for h in o["holes"]]
-    grand = totals(holes, sum(f["totals"]["seconds"] for f in files))
+    grand = totals(holes, sum(f["totals"]["seconds"] for f in files),
+                   sum(f["totals"]["merged_vertices"] for f in files))
     grand.update(
         files=len(files),
         files_filled=sum(1 for f in files if f["status"] == FILE_FILLED),
@@ -703,6 +716,7 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
     entry["totals"] = totals(
         [h for o in entry["objects"] for h in o["holes"]],
         sum(o["totals"]["seconds"] for o in entry["objects"]),
+        sum(o["totals"]["merged_vertices"] for o in entry["objects"]),
     )
     return entry
 
@@ -727,7 +741,7 @@ def fill_one(
             )
     if not quiet:
         progress(f"  {label}: {result.summary()}")
-    return {"name": obj.name, "holes": holes, "totals": totals(holes, seconds)}
+    return {"name": obj.name, "holes": holes, "totals": totals(holes, seconds, len(result.welds))}
 
 
 def describe(entry: dict[str, Any]) -> str:

@@ -299,6 +299,7 @@ def _fail_hole(hole: core.HoleReport, reason: str) -> None:
     hole.new_vertices = 0
     hole.triangles = 0
     hole.min_angle_deg = hole.mean_skewness = hole.max_skewness = hole.skewed_share = None
+    hole.welds = []
 
 
 def write_result(
@@ -443,7 +444,26 @@ def _write_bmesh(
             edge = bm.edges.get([old[a], old[b]]) if a in old and b in old else None
             if edge is not None:
                 edge.select_set(True)
+    _weld(bm, result.welds, old)
     bm.normal_update()
+
+
+def _weld(bm: bmesh.types.BMesh, welds: np.ndarray, old: dict[int, Any]) -> None:
+    """Merge the pinched vertices the kept patches treat as one (``[merge, keep]`` pairs; the
+    engine checked that merging leaves a clean fan), so that the patches meet the mesh edge to
+    edge. Done last: the vertices after a merged one move up by one and the new ones stay at the
+    end. The merge flushes the selection over the whole mesh (an old face whose corners are all
+    selected rim vertices would become selected): what was not selected around the selected old
+    vertices (every rim vertex is in ``old``) is deselected again."""
+    if not len(welds):
+        return
+    verts = {int(i): old[int(i)] if int(i) in old else bm.verts[int(i)] for i in np.unique(welds).tolist()}
+    unselected = [e for v in old.values() if v.is_valid and v.select
+                  for ring in (v.link_faces, v.link_edges) for e in ring if not e.select]
+    bmesh.ops.weld_verts(bm, targetmap={verts[int(a)]: verts[int(b)] for a, b in welds.tolist()})
+    for elem in unselected:
+        if elem.is_valid:
+            elem.select = False
 
 
 def check_object(obj: bpy.types.Object) -> None:
@@ -525,6 +545,9 @@ def summarize(results: list[core.FillResult]) -> str:
         seconds=sum(r.seconds for r in results),
     )
     line = merged.summary()
+    welds = len(merged.welds)
+    if welds:
+        line += f"; merged {welds} pinched vertex pair{'s' if welds > 1 else ''}"
     reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)
     for reason, count in reasons.most_common(3):
         line += f"; {reason}" + (f" (x{count})" if count > 1 else "")

@@ -105,6 +105,16 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             ),
             default=True,
         ),
+        "weld_pinches": BoolProperty(
+            options=options,
+            name="Weld Pinches",
+            description=(
+                "Where a hole's rim passes twice through one point over two vertices at the same "
+                "position, fill it as two holes and merge the two vertices, so the patch is "
+                "watertight (nothing moves)"
+            ),
+            default=True,
+        ),
         "max_hole_edges": IntProperty(
             options=options,
             name="Max Hole Edges",
@@ -217,6 +227,7 @@ def to_options(settings: Any) -> core.FillOptions:
         fairing=str(s.fairing),
         fairing_weights=str(s.fairing_weights),
         flip_edges=bool(s.flip_edges),
+        weld_pinches=bool(s.weld_pinches),
         max_hole_edges=int(s.max_hole_edges),
         fill_outer_border=not s.skip_outer_border,
         interior=str(s.interior),

@@ -28,6 +28,7 @@ def draw_settings(layout: bpy.types.UILayout, settings: Any, *, redo: bool = Fal
     sub.prop(settings, "fairing_weights")
     col.prop(settings, "flip_edges")
     col = layout.column()
+    col.prop(settings, "weld_pinches")
     col.prop(settings, "max_hole_edges")
     col.prop(settings, "skip_outer_border")
     if not redo:

@@ -70,6 +70,25 @@ def grid_with_hole(name: str = "Grid", segments: int = 10) -> bpy.types.Object:
     return link_object(name, bm)
 
 
+def object_from_arrays(name: str, vertices: np.ndarray, faces: np.ndarray) -> bpy.types.Object:
+    """A mesh object with exactly these vertices (in this order) and faces."""
+    bm = bmesh.new()
+    verts = [bm.verts.new(p) for p in vertices.tolist()]
+    for face in faces.tolist():
+        bm.faces.new([verts[i] for i in face])
+    return link_object(name, bm)
+
+
+def face_positions(mesh: MeshArrays, faces: list[list[int]] | None = None) -> set[tuple]:
+    """Each face as the cycle of its corner positions, started at its smallest (winding kept)."""
+    out = set()
+    for face in mesh.faces if faces is None else faces:
+        corners = [tuple(mesh.vertices[i].tolist()) for i in face]
+        k = corners.index(min(corners))
+        out.add(tuple(corners[k:] + corners[:k]))
+    return out
+
+
 def import_obj(filename: str) -> bpy.types.Object:
     bpy.ops.wm.obj_import(filepath=str(DATA / filename))
     obj = bpy.context.selected_objects[0]

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tests.addon import meshcheck as mc
+from tests.core.meshes import pinched_grid
 
 
 def fill(**props) -> set[str]:
@@ -562,6 +563,47 @@ def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
     assert "failed: coincident rim points" in line
     assert slit_rim <= mc.boundary_edges(after.faces)
     assert slit_rim <= after.edge_selected_keys
+
+
+@pytest.mark.parametrize("weld", [True, False])
+def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addon, weld: bool) -> None:
+    """Two holes touching at a vertex that was split in two copies (one loop through both):
+    filled as two holes; with Weld Pinches the copies are merged and no seam stays open."""
+    n = 8
+    v, f, vertex, copy = pinched_grid(n)
+    # the first hole reaches round one old triangle (in grid cell units its centre is at
+    # (4/3, 8/3)), which then has all three corners on the rim: the merge's selection flush would
+    # select that old face
+    centre = v[f].mean(axis=1)[:, :2] * n
+    f = f[np.linalg.norm(centre - [[[5 / 3, 7 / 3]], [[5 / 3, 10 / 3]], [[4 / 3, 11 / 3]]], axis=2).min(axis=0) > 1e-6]
+    ear = np.flatnonzero(np.linalg.norm(v[f].mean(axis=1)[:, :2] * n - [4 / 3, 8 / 3], axis=1) < 1e-6)
+    obj = mc.object_from_arrays("Pinched", v, f)
+    before = mc.mesh_arrays(obj)
+    rim_vertices = {i for e in mc.boundary_edges(before.faces) for i in e}
+    assert len(ear) == 1 and set(f[ear[0]].tolist()) <= rim_vertices
+    mc.set_edit_mode(obj)
+
+    assert fill(weld_pinches=weld) == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    new = mc.assert_patch_sound(before, after)
+    # every original face is still there, with its corners where they were and its winding
+    assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
+    open_edges = mc.boundary_edges(after.faces)
+    line = settings().last_summary
+    assert line.startswith("2 filled, 1 skipped"), line
+    old_positions = {tuple(p) for p in before.vertices.tolist()}
+    new_vertices = len({i for face in new for i in face if tuple(after.vertices[i].tolist()) not in old_positions})
+    assert new_vertices > 0
+    if weld:
+        assert len(open_edges) == 4 * n  # the sheet's outer border, nothing else
+        assert len(after.vertices) == len(before.vertices) - 1 + new_vertices
+        assert "merged 1 pinched vertex pair" in line
+    else:
+        assert len(open_edges) == 4 * n + 4  # a zero-width seam on each side of the point
+        assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
+        assert "merged" not in line
 
 
 def test_the_scene_settings_apply_unless_the_caller_sets_an_option(addon) -> None:

@@ -33,11 +33,11 @@ EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INCOMPLETE = 0, 1, 2, 3
 HOLE_FIELDS = {
     "index", "status", "reason", "boundary_edges", "new_vertices", "triangles", "frame",
     "lattice_triangles", "corrections",
-    "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "seconds",
+    "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "welds", "seconds",
 }  # fmt: skip
 TOTAL_FIELDS = {
     "holes", "filled", "skipped", "skipped_outer_border", "failed", "new_vertices", "triangles",
-    "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "seconds",
+    "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "merged_vertices", "seconds",
 }  # fmt: skip
 
 pytestmark = pytest.mark.blender
@@ -227,13 +227,34 @@ def report_holes(report: dict) -> list[dict]:
     return [h for f in report["files"] for o in f["objects"] for h in o["holes"]]
 
 
+def merges(report: dict | None) -> dict[int, int]:
+    """The pinched vertices the run merged (``--weld-pinches``): merged index -> kept index."""
+    if report is None:
+        return {}
+    return {m: k for h in report_holes(report) if h["status"] == "filled" for m, k in h["welds"]}
+
+
 def assert_originals_kept(
-    v_in: np.ndarray, f_in: list[tuple[int, ...]], v_out: np.ndarray, f_out: list[tuple[int, ...]]
+    v_in: np.ndarray,
+    f_in: list[tuple[int, ...]],
+    v_out: np.ndarray,
+    f_out: list[tuple[int, ...]],
+    merged: dict[int, int] | None = None,
 ) -> None:
-    """Every input vertex at its index and position, every input face (same winding) in the output."""
-    assert len(v_out) >= len(v_in)
-    np.testing.assert_allclose(v_out[: len(v_in)], v_in, atol=1e-4)
-    missing = {canonical(f) for f in f_in} - {canonical(f) for f in f_out}
+    """Every input vertex at its position and in its order, every input face (same winding) in the
+    output. ``merged`` vertices are gone, their faces use the kept twin (at the same position),
+    and the vertices after them move up by one per merged vertex before them."""
+    merged = merged or {}
+    kept = np.setdiff1d(np.arange(len(v_in)), list(merged))
+    new_index = np.full(len(v_in), -1)
+    new_index[kept] = np.arange(len(kept))
+    for m, k in merged.items():
+        np.testing.assert_array_equal(v_in[m], v_in[k])
+        new_index[m] = new_index[k]
+    assert len(v_out) >= len(kept)
+    np.testing.assert_allclose(v_out[: len(kept)], v_in[kept], atol=1e-4)
+    expected = {canonical(tuple(int(new_index[i]) for i in f)) for f in f_in}
+    missing = expected - {canonical(f) for f in f_out}
     assert not missing, f"{len(missing)} original faces missing, e.g. {sorted(missing)[:3]}"
 
 
@@ -249,7 +270,9 @@ def assert_report_matches_mesh(
     assert set(t) >= TOTAL_FIELDS
     assert all(set(h) == HOLE_FIELDS for h in holes)
     assert t["holes"] == len(holes) and t["filled"] == sum(h["status"] == "filled" for h in holes)
-    assert len(v_out) - len(v_in) == t["new_vertices"] == sum(h["new_vertices"] for h in holes)
+    assert t["merged_vertices"] == len(merges(report))
+    assert len(v_out) - len(v_in) == t["new_vertices"] - t["merged_vertices"]
+    assert t["new_vertices"] == sum(h["new_vertices"] for h in holes)
     assert len(f_out) - len(f_in) == t["triangles"] == sum(h["triangles"] for h in holes)
     # Each loop is one hole of the report; the loops not filled are exactly the rims still open.
     assert boundary_edge_count(f_in) == sum(h["boundary_edges"] for h in holes)
@@ -306,9 +329,13 @@ def test_ply_round_trip_keeps_every_original_vertex_and_face(tmp_path: Path) -> 
     assert proc.returncode == report["exit_status"], proc.stderr
     v_out, f_out, props = read_ply(out)
     assert props[:3] == ["x", "y", "z"]
-    assert_originals_kept(v_in, f_in, v_out, f_out)
+    assert_originals_kept(v_in, f_in, v_out, f_out, merges(report))
     assert_report_matches_mesh(report, v_in, f_in, v_out, f_out)
     assert report["totals"]["filled"] > 0
+    # The elephant's pinched vertices (split in two by the tool that cut its holes) are merged:
+    # the patches meet the mesh edge to edge and no zero-width seam stays open.
+    assert report["totals"]["merged_vertices"] > 0
+    assert seam_edge_count(v_out, f_out) == 0
 
 
 def test_stl_round_trip_fills_the_hole(tmp_path: Path) -> None:
@@ -409,6 +436,7 @@ def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
         "target_edge_length": "--target-edge-length", "edge_length_scale": "--edge-length-scale",
         "fairing": "--fairing", "fairing_weights": "--fairing-weights",
         "relax_iterations": "--relax-iterations", "flip_edges": "--flip-edges",
+        "weld_pinches": "--weld-pinches",
         "snap_min_angle_deg": "--snap-min-angle", "ear_split_min_angle_deg": "--ear-split-min-angle",
         "max_hole_edges": "--max-hole-edges", "fill_outer_border": "--fill-outer-border",
         "check_intersections": "--check-intersections", "interior": "--interior",

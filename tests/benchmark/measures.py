@@ -285,8 +285,17 @@ def measure(
     F_out: np.ndarray,
     truth: Callable[[np.ndarray], np.ndarray] | None,
     check_intersections: bool = True,
+    welds: np.ndarray | None = None,
 ) -> dict[str, Any]:
     n, m = len(V), len(F)
+    if welds is not None and len(welds):
+        # the method merged these pairs of coincident input vertices ([merge, keep]): the input's
+        # faces and loops are read through the same merge
+        remap = np.arange(max(n, len(V_out)))
+        remap[welds[:, 0]] = welds[:, 1]
+        F, F_out = remap[F], remap[F_out]
+        loops = [remap[lp] for lp in loops]
+        border_loops = [remap[lp] for lp in border_loops]
     Vc, Fc = map_to_input(V, V_out, F_out)
     nk = len(Vc)
     in_keys = face_keys(F, nk)

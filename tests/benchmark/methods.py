@@ -5,7 +5,9 @@
 - ``V_out``, ``F_out``: the whole mesh after the fill, as the method returns it;
 - ``seconds``: wall time of the hole-filling calls only (mesh conversion excluded);
 - ``error``: empty, or why the method did not run;
-- ``notes``: method-specific remarks (e.g. CGAL's fairing flag per hole).
+- ``notes``: method-specific remarks (e.g. CGAL's fairing flag per hole);
+- ``welds`` (EAFM only): ``[merge, keep]`` pairs of coincident input vertices the patches join,
+  merged by the measures as the add-on and the batch runner merge them.
 
 Each method family runs in its own worker process (see run.py): bpy, PyMeshLab and CGAL bundle
 libraries that clash when loaded into one process, a crash or hang of one peer must not stop the
@@ -92,6 +94,7 @@ def fill_eafm(method: str, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray]
     return {
         "V_out": np.vstack([V, np.asarray(res.vertices, dtype=np.float64).reshape(-1, 3)]),
         "F_out": np.vstack([F, np.asarray(res.triangles, dtype=np.int64).reshape(-1, 3)]),
+        "welds": res.welds,  # pinched vertex pairs to merge, as the add-on and the batch runner do
         "seconds": seconds,
         "error": "",
         "notes": {"statuses": statuses, "corrections": corrections, "reasons": reasons},

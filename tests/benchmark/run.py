@@ -166,7 +166,8 @@ def main(argv: list[str] | None = None) -> int:
                             rec["seconds"] = min(rec["seconds"], again["seconds"])
                     try:
                         r = measures.measure(case.V, case.F, case.loops, case.border, out["V_out"], out["F_out"], case.truth,
-                                             check_intersections=len(out["F_out"]) - len(case.F) <= MAX_CHECKED_PATCH)
+                                             check_intersections=len(out["F_out"]) - len(case.F) <= MAX_CHECKED_PATCH,
+                                             welds=out.get("welds"))
                     except Exception as exc:  # measuring must not stop the run; say what broke
                         r = {"measure_error": f"{type(exc).__name__}: {exc}"}
                     if case.name in PICTURE_CASES and r.get("patch_triangles"):

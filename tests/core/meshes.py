@@ -49,3 +49,25 @@ def uv_sphere(n_lat: int = 24, n_lon: int = 48, radius: float = 1.0):
         f.append([south, base + (j + 1) % n_lon, base + j])
     return v, np.asarray(f, dtype=np.int64)
 
+
+
+def pinched_grid(n: int = 8):
+    """An n x n grid sheet on the unit square, gently curved, with two holes of 2 x 2 cells that
+    touch at one corner, the vertex there split in two copies at the same position (each keeps
+    the faces on its side), as tools that cut holes leave a pinched vertex. One boundary loop
+    passes that point twice, once through each copy.
+
+    Returns ``(v, f, vertex, copy)``.
+    """
+    v, f = grid(n, n, height=lambda x, y: 0.1 * np.sin(2.0 * x) * np.cos(1.5 * y))
+    h = 1.0 / n
+    c = v[f].mean(axis=1)
+    in_a = (c[:, 0] > 2 * h) & (c[:, 0] < 4 * h) & (c[:, 1] > 2 * h) & (c[:, 1] < 4 * h)
+    in_b = (c[:, 0] > 4 * h) & (c[:, 0] < 6 * h) & (c[:, 1] > 4 * h) & (c[:, 1] < 6 * h)
+    f = f[~(in_a | in_b)]
+    vertex = 4 * (n + 1) + 4
+    copy = len(v)
+    v = np.vstack([v, v[vertex]])
+    right = (f == vertex).any(axis=1) & (v[f].mean(axis=1)[:, 0] > 4 * h)
+    f[right] = np.where(f[right] == vertex, copy, f[right])
+    return v, f, vertex, copy

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from checks import fuzz_run
+from meshes import pinched_grid
 
 import core
 
@@ -153,6 +154,60 @@ def test_unwelded_duplicate_vertices_on_the_rim_are_filled_or_reported():
     f[faces[:2]] = np.where(f[faces[:2]] == a, len(v) - 1, f[faces[:2]])
     result = fill_clean(v, f)
     assert all(h.status == "filled" or h.reason for h in result.holes)
+
+
+def _merged(faces: np.ndarray, welds: np.ndarray) -> np.ndarray:
+    remap = np.arange(int(faces.max()) + 1)
+    remap[welds[:, 0]] = welds[:, 1]
+    return remap[faces]
+
+
+def test_a_vertex_split_in_two_at_a_pinch_is_listed_for_merging_and_the_merge_closes_the_holes():
+    n = 8
+    v, f, vertex, copy = pinched_grid(n)
+    assert len([lp for lp in core.trace_loops(f) if vertex in lp and copy in lp]) == 1
+
+    result = fill_clean(v, f)
+
+    holes = interior_holes(result)
+    assert len(holes) == 2 and all(h.status == "filled" for h in holes)
+    assert all(f"split at coincident vertices {vertex} and {copy}" in h.reason for h in holes)
+    assert result.welds.tolist() == [[copy, vertex]]
+    assert all(h.welds == [[copy, vertex]] for h in holes)
+    merged = _merged(np.vstack([f, result.triangles]), result.welds)
+    edges = np.vstack([merged[:, [0, 1]], merged[:, [1, 2]], merged[:, [2, 0]]])
+    assert len(np.unique(edges, axis=0)) == len(edges), "a directed edge twice: winding or duplicates"
+    assert np.all((merged != np.roll(merged, 1, axis=1)).all(axis=1)), "a face with a repeated vertex"
+    _, uses = np.unique(np.sort(edges, axis=1), axis=0, return_counts=True)
+    assert (uses == 1).sum() == 4 * n, "only the sheet's outer border stays open"
+    assert uses.max() == 2
+
+
+def test_without_weld_pinches_nothing_is_listed_and_the_seam_stays_open():
+    n = 8
+    v, f, vertex, copy = pinched_grid(n)
+
+    result = fill_clean(v, f, options=core.FillOptions(weld_pinches=False))
+
+    assert all(h.status == "filled" for h in interior_holes(result))
+    assert result.welds.shape == (0, 2)
+    every = np.vstack([f, result.triangles])
+    edges = np.sort(np.vstack([every[:, [0, 1]], every[:, [1, 2]], every[:, [2, 0]]]), axis=1)
+    _, uses = np.unique(edges, axis=0, return_counts=True)
+    # each part closes across the pair: one edge to the vertex where the mesh has one to its copy
+    assert (uses == 1).sum() == 4 * n + 4
+
+
+def test_a_merge_that_would_double_an_edge_is_not_listed():
+    from core.api import _Mesh, _weld_is_clean
+
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0]], dtype=float)
+    same_way = _Mesh(v, np.array([[0, 1, 2], [3, 1, 2]]))
+    assert not _weld_is_clean(same_way, (0, 3), [])  # both faces would be (0, 1, 2)
+    opposite = _Mesh(v, np.array([[0, 1, 2], [3, 2, 1]]))
+    assert _weld_is_clean(opposite, (0, 3), [])
+    shared = _Mesh(v, np.array([[0, 1, 3]]))
+    assert not _weld_is_clean(shared, (0, 3), [])  # the face would lose a corner
 
 
 def test_zero_area_face_on_the_rim():

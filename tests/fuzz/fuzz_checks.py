@@ -174,6 +174,36 @@ def check_intersections(v: np.ndarray, f: np.ndarray, result) -> list[str]:
             f"and {b} {all_f[b].tolist()}"]
 
 
+def check_welds(v: np.ndarray, f: np.ndarray, result) -> list[str]:
+    """The pairs the engine lists for merging are old vertices at one position, and merging them
+    leaves the faces around them (old and new) clean: no repeated corner, no half-edge twice, no
+    edge with more than two faces."""
+    welds = np.asarray(result.welds, dtype=np.int64).reshape(-1, 2)
+    if len(welds) == 0:
+        return []
+    n = len(v)
+    if welds.min() < 0 or welds.max() >= n:
+        return ["a weld names a vertex that is not an old vertex"]
+    if not np.array_equal(v[welds[:, 0]], v[welds[:, 1]]):
+        return ["a weld joins two vertices at different positions"]
+    if np.isin(welds[:, 1], welds[:, 0]).any():
+        return ["a weld keeps a vertex another weld merges"]
+    remap = np.arange(n + len(result.vertices))
+    remap[welds[:, 0]] = welds[:, 1]
+    all_f = remap[np.vstack([f, result.triangles]) if len(f) else np.asarray(result.triangles)]
+    near = all_f[np.isin(all_f, welds[:, 1]).any(axis=1)]
+    if np.any((near[:, 0] == near[:, 1]) | (near[:, 1] == near[:, 2]) | (near[:, 2] == near[:, 0])):
+        return ["after the welds a face repeats a vertex"]
+    he = halfedges(near)
+    he = he[np.isin(he, welds[:, 1]).any(axis=1)]
+    if len(np.unique(he, axis=0)) < len(he):
+        return ["after the welds a half-edge is used twice in one direction"]
+    _, counts = np.unique(np.sort(he, axis=1), axis=0, return_counts=True)
+    if counts.max() > 2:
+        return ["after the welds an edge has more than two faces"]
+    return []
+
+
 def check_fill(v: np.ndarray, f: np.ndarray, result, traced: bool = True) -> list[str]:
     return (check_reports(f, result, traced, v) + check_patches(v, f, result)
-            + check_intersections(v, f, result))
+            + check_intersections(v, f, result) + check_welds(v, f, result))
