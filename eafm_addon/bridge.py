@@ -457,6 +457,7 @@ def _weld(bm: bmesh.types.BMesh, welds: np.ndarray, old: dict[int, Any]) -> None
     vertices (every rim vertex is in ``old``) is deselected again."""
     if not len(welds):
         return
+    bm.verts.ensure_lookup_table()  # (vertices were added since the table was made)
     verts = {int(i): old[int(i)] if int(i) in old else bm.verts[int(i)] for i in np.unique(welds).tolist()}
     unselected = [e for v in old.values() if v.is_valid and v.select
                   for ring in (v.link_faces, v.link_edges) for e in ring if not e.select]
