@@ -412,17 +412,10 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, sharpest + 0.01)
 
 
-def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
-              prior: list[tuple[np.ndarray, np.ndarray]]):
-    """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
-
-    ``prior`` holds the patches already made in this call (positions, triangles): the new patch
-    must cross neither them nor the old faces. When the faired patch would (with its flipped
-    edges, then with the front's own), the less ambitious shapes are tried in turn — height-only
-    fairing, no relaxation, the plain lift — before the hole fails.
-    """
+def _frames(mesh: _Mesh, loop: np.ndarray) -> tuple[list[Frame], np.ndarray]:
+    """The frames in which the loop's rim is a simple polygon (best first), and the old faces
+    around the rim."""
     front_ids = loop[::-1]  # the patch runs against the rim's half-edges
-    rim3d = mesh.v[front_ids]
     faces = mesh.faces_of(loop)
     face_normal = mesh.face_area_vec[faces].sum(axis=0) if len(faces) else np.zeros(3)
     vnormals = np.zeros((len(loop), 3))
@@ -431,11 +424,108 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
         vnormals[k] = mesh.face_area_vec[f].sum(axis=0) if len(f) else face_normal
     if not np.all(np.isfinite(face_normal)):
         face_normal = np.zeros(3)
-    edge_faces = mesh.t[faces]
-    frames = hole_frames(rim3d, face_normal, vnormals, mesh.v[edge_faces])
+    return hole_frames(mesh.v[front_ids], face_normal, vnormals, mesh.v[mesh.t[faces]]), faces
+
+
+#: A chord that splits a hole whose rim flattens in no frame is at most this many mean rim edge
+#: lengths long (the chord becomes one edge of both patches).
+CHORD_MAX_EDGES = 2.0
+
+#: Chords looked at per hole (the shortest first, relative to how far apart their ends are along
+#: the rim), and of those, how many whose two parts both flatten are tried (each try fills up to
+#: two holes).
+CHORD_CANDIDATES = 24
+CHORD_TRIES = 6
+
+#: Holes split along a chord may be split again, this many times in all.
+CHORD_DEPTH = 2
+
+REASON_NO_FRAME = "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
+
+
+def _chords(mesh: _Mesh, loop: np.ndarray) -> list[tuple[int, int]]:
+    """Positions ``(a, b)``, ``a < b``, of rim vertex pairs that may split the loop: at least
+    three rim edges apart both ways, at most ``CHORD_MAX_EDGES`` mean rim edges apart in space,
+    not joined by an edge of the mesh already; shortest relative to their distance along the
+    rim first."""
+    p = mesh.v[loop]
+    m = len(loop)
+    if m < 6 or not np.all(np.isfinite(p)):
+        return []
+    mean_edge = float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).mean())
+    a, b = np.triu_indices(m, 3)
+    along = np.minimum(b - a, m - (b - a))
+    dist = np.linalg.norm(p[a] - p[b], axis=1)
+    ok = (along >= 3) & (dist <= CHORD_MAX_EDGES * mean_edge)
+    a, b, ratio = a[ok], b[ok], dist[ok] / along[ok]
+    out = []
+    for k in np.argsort(ratio, kind="stable").tolist():
+        va, vb = int(loop[a[k]]), int(loop[b[k]])
+        if not np.any(mesh.t[mesh.faces_of(np.array([va]))] == vb):
+            out.append((int(a[k]), int(b[k])))
+    return out
+
+
+def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
+                prior: list[tuple[np.ndarray, np.ndarray]], depth: int):
+    """Fill a loop whose rim flattens in no frame (it wraps round a bend or a limb) as two holes
+    split by a chord between two rim vertices: the first part is filled, then the second in the
+    mesh grown by the patches made so far (so it is faired against the first). Returns like :func:`_fill_one`;
+    the report counts ``chord_split`` and its quality covers both patches."""
+    tries = 0
+    for a, b in _chords(mesh, loop)[:CHORD_CANDIDATES] if depth < CHORD_DEPTH else []:
+        if tries == CHORD_TRIES:
+            break
+        first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
+        if not (_frames(mesh, first)[0] and _frames(mesh, second)[0]):
+            continue
+        tries += 1
+        counted = dict(report.corrections), dict(report.fallbacks)
+        one = _fill_one(mesh, first, opts, report, first_new, prior, depth + 1)
+        if one is not None:
+            pos1, tris1 = one
+            kind = report.frame
+            # the mesh with every patch made so far (the earlier holes' too, which are then
+            # checked as faces of the mesh)
+            grown = _Mesh(np.vstack([mesh.v, *[pos for pos, _ in prior], pos1]),
+                          np.vstack([mesh.t, *[t for _, t in prior], tris1]))
+            two = _fill_one(grown, second, opts, report, first_new + len(pos1), [], depth + 1)
+            if two is not None:
+                pos2, tris2 = two
+                tris = np.vstack([tris1, tris2])
+                ids, local = np.unique(tris, return_inverse=True)
+                points = np.vstack([grown.v, pos2])[ids]
+                quality = quality_summary(points, local.reshape(-1, 3))
+                report.min_angle_deg = quality["min_angle_deg"]
+                report.mean_skewness = quality["mean_skewness"]
+                report.max_skewness = quality["max_skewness"]
+                report.skewed_share = quality["skewed_share"]
+                report.new_vertices = len(pos1) + len(pos2)
+                report.triangles = len(tris)
+                report.frame = f"{kind}+{report.frame}"
+                report.fallbacks["chord_split"] += 1
+                note = f"split along a chord between vertices {int(loop[a])} and {int(loop[b])}"
+                report.reason = f"{report.reason}; {note}" if report.reason else note
+                return np.vstack([pos1, pos2]), tris
+        report.corrections, report.fallbacks = counted
+    report.status, report.reason = FAILED, REASON_NO_FRAME
+    report.frame = ""
+    return None
+
+
+def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
+              prior: list[tuple[np.ndarray, np.ndarray]], depth: int = 0):
+    """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
+
+    ``prior`` holds the patches already made in this call (positions, triangles): the new patch
+    must cross neither them nor the old faces. When the faired patch would (with its flipped
+    edges, then with the front's own), the less ambitious shapes are tried in turn — height-only
+    fairing, no relaxation, the plain lift — before the hole fails. A rim that flattens in no
+    frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made).
+    """
+    frames, faces = _frames(mesh, loop)
     if not frames:
-        report.status, report.reason = FAILED, "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
-        return None
+        return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
     for attempt, frame in enumerate(frames):
         if attempt:
             report.fallbacks["frame_retries"] += 1

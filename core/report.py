@@ -32,6 +32,7 @@ FALLBACK_COUNTERS = (
     "lattice_fallback",
     "edge_flips",
     "ear_split",
+    "chord_split",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

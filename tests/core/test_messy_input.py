@@ -210,6 +210,25 @@ def test_a_merge_that_would_double_an_edge_is_not_listed():
     assert not _weld_is_clean(shared, (0, 3), [])  # the face would lose a corner
 
 
+@pytest.mark.parametrize("seed", [247, 197])
+def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed, monkeypatch):
+    # fuzz cases (torus, a hole of 11 / 72 edges) whose rim is a simple polygon in no projection
+    # and in no development
+    case = generate.make_case(seed)
+    options = core.FillOptions(**case.options)
+
+    result = fill_clean(case.vertices, case.triangles, options=options)
+
+    split = [h for h in result.holes if h.fallbacks["chord_split"]]
+    assert split and all(h.status == core.FILLED and "split along a chord" in h.reason for h in split)
+    assert all(h.triangles > 0 and h.min_angle_deg is not None and "+" in h.frame for h in split)
+    monkeypatch.setattr(core.api, "CHORD_DEPTH", 0)
+    unsplit = core.fill_holes(case.vertices, case.triangles, options=options)
+    for h in split:
+        assert unsplit.holes[h.index].status == core.FAILED
+        assert unsplit.holes[h.index].reason == core.api.REASON_NO_FRAME
+
+
 def test_zero_area_face_on_the_rim():
     v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
     a, b = 4 * 11 + 5, 4 * 11 + 4  # the rim half-edge (a, b) runs along the bottom of the hole
