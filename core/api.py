@@ -441,6 +441,7 @@ CHORD_TRIES = 6
 CHORD_DEPTH = 2
 
 REASON_NO_FRAME = "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
+REASON_STUCK = "the front is stuck"
 
 
 def _chords(mesh: _Mesh, loop: np.ndarray) -> list[tuple[int, int]]:
@@ -466,6 +467,23 @@ def _chords(mesh: _Mesh, loop: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
+def _grown(mesh: _Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndarray]],
+           positions: np.ndarray, tris: np.ndarray) -> _Mesh:
+    """The mesh around ``loop`` with every patch made so far (the earlier holes' and
+    ``tris``, whose new vertices are ``positions``): all vertices, but only the faces within
+    reach of a patch over the loop (``STRAY_FACTOR`` rim radii round the rim's centre), which
+    is all the per-hole steps look at."""
+    v = np.vstack([mesh.v, *[pos for pos, _ in prior], positions])
+    t = np.vstack([mesh.t, *[t for _, t in prior], tris])
+    rim = mesh.v[loop]
+    centre = rim.mean(axis=0)
+    reach = (STRAY_FACTOR + 1.0) * float(np.linalg.norm(rim - centre, axis=1).max())
+    with np.errstate(invalid="ignore"):
+        near = (np.linalg.norm(v[t] - centre, axis=2) <= reach).any(axis=1)
+    near |= np.isin(t, loop).any(axis=1)
+    return _Mesh(v, t[near])
+
+
 def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                 prior: list[tuple[np.ndarray, np.ndarray]], depth: int):
     """Fill a loop whose rim flattens in no frame (it wraps round a bend or a limb) as two holes
@@ -473,7 +491,7 @@ def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
     mesh grown by the patches made so far (so it is faired against the first). Returns like :func:`_fill_one`;
     the report counts ``chord_split`` and its quality covers both patches."""
     tries = 0
-    for a, b in _chords(mesh, loop)[:CHORD_CANDIDATES] if depth < CHORD_DEPTH else []:
+    for a, b in _chords(mesh, loop)[:CHORD_CANDIDATES] if opts.chord_split and depth < CHORD_DEPTH else []:
         if tries == CHORD_TRIES:
             break
         first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
@@ -485,10 +503,7 @@ def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
         if one is not None:
             pos1, tris1 = one
             kind = report.frame
-            # the mesh with every patch made so far (the earlier holes' too, which are then
-            # checked as faces of the mesh)
-            grown = _Mesh(np.vstack([mesh.v, *[pos for pos, _ in prior], pos1]),
-                          np.vstack([mesh.t, *[t for _, t in prior], tris1]))
+            grown = _grown(mesh, loop, prior, pos1, tris1)
             two = _fill_one(grown, second, opts, report, first_new + len(pos1), [], depth + 1)
             if two is not None:
                 pos2, tris2 = two
@@ -521,7 +536,8 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     must cross neither them nor the old faces. When the faired patch would (with its flipped
     edges, then with the front's own), the less ambitious shapes are tried in turn — height-only
     fairing, no relaxation, the plain lift — before the hole fails. A rim that flattens in no
-    frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made).
+    frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made), and so,
+    once, is a hole where the front gets stuck in every frame.
     """
     frames, faces = _frames(mesh, loop)
     if not frames:
@@ -539,6 +555,15 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
                                     first_new, prior, frame, faces)
         if filled is not None or report.reason.startswith("the rim is degenerate"):
             return filled
+    if opts.chord_split and depth == 0 and report.reason.startswith(REASON_STUCK):
+        # two smaller holes may each leave the front room to close (split once, not again)
+        reason, kind = report.reason, report.frame
+        counted = dict(report.corrections), dict(report.fallbacks)
+        filled = _fill_split(mesh, loop, opts, report, first_new, prior, max(0, CHORD_DEPTH - 1))
+        if filled is None:
+            report.corrections, report.fallbacks = counted
+            report.status, report.reason, report.frame = FAILED, reason, kind
+        return filled
     return None
 
 

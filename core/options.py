@@ -87,6 +87,11 @@ class FillOptions:
             merge leaves every edge around the point with at most two faces, and the add-on and
             the batch runner merge them (nothing moves; the merged vertex's faces keep their
             winding). Off: nothing is listed and a zero-width seam stays open at each pair.
+        chord_split: a hole whose rim flattens in no frame (it wraps round a bend or a limb),
+            or where the front gets stuck in every frame, is split along a chord between two rim
+            vertices at most two mean rim edge lengths apart into two holes, filled one after
+            the other (the second faired against the first patch). The report counts the splits
+            (``chord_split``) and the reason names the chord. Off, such holes fail with the reason.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new
@@ -129,6 +134,7 @@ class FillOptions:
     max_hole_edges: int = 0
     fill_outer_border: bool = False
     weld_pinches: bool = True
+    chord_split: bool = True
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
     boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)
@@ -175,13 +181,14 @@ class FillOptions:
 
     @classmethod
     def plain_afm(cls, **overrides: Any) -> FillOptions:
-        """The thesis's baseline: all three corrections off, and the ear split (a front rule
-        Zhao et al.'s AFM does not have) too."""
+        """The thesis's baseline: all three corrections off, and the ear split and the chord
+        split (a front rule and a fallback Zhao et al.'s AFM does not have) too."""
         base = cls(
             threshold_circle=ThresholdCircle(enabled=False),
             overlap_check=OverlapCheck(enabled=False),
             boundary_guard=BoundaryGuard(enabled=False),
             ear_split_min_angle_deg=0.0,
+            chord_split=False,
         )
         return replace(base, **overrides)
 

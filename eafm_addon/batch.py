@@ -176,6 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: on)",
     )
     g.add_argument(
+        "--chord-split",
+        action=argparse.BooleanOptionalAction,
+        default=d.chord_split,
+        help="split a hole whose rim flattens in no frame, or where the front gets stuck, along a "
+        "short chord into two holes (default: on)",
+    )
+    g.add_argument(
         "--snap-min-angle",
         metavar="DEG",
         type=float,
@@ -311,6 +318,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         relax_iterations=args.relax_iterations,
         flip_edges=args.flip_edges,
         weld_pinches=args.weld_pinches,
+        chord_split=args.chord_split,
         snap_min_angle_deg=args.snap_min_angle,
         ear_split_min_angle_deg=args.ear_split_min_angle,
         max_hole_edges=args.max_hole_edges,
@@ -343,6 +351,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--relax-iterations", str(args.relax_iterations),
         "--flip-edges" if args.flip_edges else "--no-flip-edges",
         "--weld-pinches" if args.weld_pinches else "--no-weld-pinches",
+        "--chord-split" if args.chord_split else "--no-chord-split",
         "--snap-min-angle", repr(args.snap_min_angle),
         "--ear-split-min-angle", repr(args.ear_split_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),

@@ -237,13 +237,13 @@ def test_settings_map_onto_fill_options(addon) -> None:
     assert default == addon.core.FillOptions()  # the panel's defaults are the engine's defaults
     s.edge_length_mode, s.target_edge_length, s.edge_length_scale = "ABSOLUTE", 0.25, 0.5
     s.fairing, s.fairing_weights, s.max_hole_edges, s.skip_outer_border = "harmonic", "uniform", 40, False
-    s.interior, s.flip_edges = "front", False
+    s.interior, s.flip_edges, s.weld_pinches = "front", False, False
     s.threshold_circle, s.threshold_radius_factor, s.overlap_check = False, 0.9, False
     s.boundary_guard, s.guard_distance_factor, s.guard_enlarge_factor, s.guard_max_bisections = False, 0.2, 2.0, 5
     o = addon.eafm_addon.props.to_options(s)
     assert (o.target_edge_length, o.edge_length_scale) == (0.25, 0.5)
     assert (o.fairing, o.fairing_weights, o.max_hole_edges, o.fill_outer_border) == ("harmonic", "uniform", 40, True)
-    assert (o.interior, o.flip_edges) == ("front", False)
+    assert (o.interior, o.flip_edges, o.weld_pinches) == ("front", False, False)
     assert o.threshold_circle == addon.core.ThresholdCircle(enabled=False, radius_factor=pytest.approx(0.9))
     assert o.overlap_check == addon.core.OverlapCheck(enabled=False)
     g = o.boundary_guard

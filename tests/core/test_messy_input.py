@@ -3,6 +3,7 @@ damages the mesh. Every fill here goes through the fuzz suite's damage checks.""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -211,7 +212,7 @@ def test_a_merge_that_would_double_an_edge_is_not_listed():
 
 
 @pytest.mark.parametrize("seed", [247, 197])
-def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed, monkeypatch):
+def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed):
     # fuzz cases (torus, a hole of 11 / 72 edges) whose rim is a simple polygon in no projection
     # and in no development
     case = generate.make_case(seed)
@@ -222,11 +223,24 @@ def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed,
     split = [h for h in result.holes if h.fallbacks["chord_split"]]
     assert split and all(h.status == core.FILLED and "split along a chord" in h.reason for h in split)
     assert all(h.triangles > 0 and h.min_angle_deg is not None and "+" in h.frame for h in split)
-    monkeypatch.setattr(core.api, "CHORD_DEPTH", 0)
-    unsplit = core.fill_holes(case.vertices, case.triangles, options=options)
+    unsplit = core.fill_holes(case.vertices, case.triangles, options=replace(options, chord_split=False))
     for h in split:
         assert unsplit.holes[h.index].status == core.FAILED
         assert unsplit.holes[h.index].reason == core.api.REASON_NO_FRAME
+
+
+def test_a_hole_where_the_front_gets_stuck_is_split_along_a_chord_once():
+    # fuzz case 26 (the elephant, noisy): twelve-edge holes where the front gets stuck in every frame
+    case = generate.make_case(26)
+    options = core.FillOptions(**case.options)
+
+    result = fill_clean(case.vertices, case.triangles, options=options)
+    unsplit = core.fill_holes(case.vertices, case.triangles, options=replace(options, chord_split=False))
+
+    rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(core.api.REASON_STUCK)
+               and h.status == core.FILLED]
+    assert rescued and all(h.fallbacks["chord_split"] == 1 and "split along a chord" in h.reason for h in rescued)
+    assert all(unsplit.holes[h.index].status == core.FAILED for h in rescued)
 
 
 def test_zero_area_face_on_the_rim():
