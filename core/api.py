@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from copy import deepcopy
 from dataclasses import replace
 
 import numpy as np
@@ -16,11 +17,11 @@ from .intersect import intersecting_pairs, pair_hits
 from .loops import (
     boundary_halfedges,
     edge_neighbours,
+    label_components,
     nonmanifold_edges,
     outer_borders,
     trace_loops,
     unique_edges,
-    unique_pairs,
 )
 from .options import FillOptions
 from .quality import quality_summary
@@ -165,22 +166,23 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> tuple[list[tuple[np.n
     return [(loop[idx], note) for idx, note in parts], pairs
 
 
-def _weld_is_clean(mesh: _Mesh, pair: tuple[int, int], patches: list[np.ndarray]) -> bool:
-    """Whether merging the two vertices of ``pair`` leaves the faces around them (old ones and
-    the ``patches``' triangles) a clean fan: no face with a repeated vertex, no directed edge
-    twice, no edge with more than two faces."""
-    keep, merge = min(pair), max(pair)
-    around = [mesh.t[mesh.faces_of(np.array(pair))]] + [t[np.isin(t, pair).any(axis=1)] for t in patches]
+def _weld_is_clean(mesh: _Mesh, pairs: list[tuple[int, int]], patches: list[np.ndarray]) -> bool:
+    """Whether merging every pair (each into its group's smallest vertex) leaves the faces around
+    them (old ones and the ``patches``' triangles) clean: no face with a repeated vertex, no two
+    faces on the same three vertices (Blender's merge would delete one), no half-edge twice and
+    no edge with more than two faces."""
+    ids = np.unique(np.array(pairs, dtype=np.int64))
+    local = np.searchsorted(ids, np.array(pairs, dtype=np.int64))
+    target = ids[label_components(local[:, 0], local[:, 1], len(ids))]
+    around = [mesh.t[mesh.faces_of(ids)]] + [t[np.isin(t, ids).any(axis=1)] for t in patches]
     tris = np.vstack(around)
-    tris = np.where(tris == merge, keep, tris)
+    moved = np.isin(tris, ids)
+    tris[moved] = target[np.searchsorted(ids, tris[moved])]
     if np.any((tris[:, 0] == tris[:, 1]) | (tris[:, 1] == tris[:, 2]) | (tris[:, 2] == tris[:, 0])):
         return False
-    directed = np.vstack([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    directed = directed[(directed == keep).any(axis=1)]
-    if len(unique_pairs(directed)) < len(directed):
+    if len(np.unique(np.sort(tris, axis=1), axis=0)) < len(tris):
         return False
-    _, counts = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
-    return bool(np.all(counts <= 2))
+    return len(nonmanifold_edges(tris)) == 0
 
 
 def _quadric(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -444,87 +446,108 @@ REASON_NO_FRAME = "the rim does not flatten to a simple polygon (self-intersecti
 REASON_STUCK = "the front is stuck"
 
 
-def _chords(mesh: _Mesh, loop: np.ndarray) -> list[tuple[int, int]]:
-    """Positions ``(a, b)``, ``a < b``, of rim vertex pairs that may split the loop: at least
-    three rim edges apart both ways, at most ``CHORD_MAX_EDGES`` mean rim edges apart in space,
-    not joined by an edge of the mesh already; shortest relative to their distance along the
-    rim first."""
+def _chords(mesh: _Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[int, int]]:
+    """Up to ``CHORD_CANDIDATES`` positions ``(a, b)``, ``a < b``, of rim vertex pairs that may
+    split the loop: at least three rim edges apart both ways, at most ``CHORD_MAX_EDGES`` mean
+    rim edges apart in space, not joined by an edge of the mesh or of an earlier patch; shortest
+    relative to their distance along the rim first."""
     p = mesh.v[loop]
     m = len(loop)
     if m < 6 or not np.all(np.isfinite(p)):
         return []
-    mean_edge = float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).mean())
-    a, b = np.triu_indices(m, 3)
-    along = np.minimum(b - a, m - (b - a))
-    dist = np.linalg.norm(p[a] - p[b], axis=1)
-    ok = (along >= 3) & (dist <= CHORD_MAX_EDGES * mean_edge)
-    a, b, ratio = a[ok], b[ok], dist[ok] / along[ok]
-    out = []
-    for k in np.argsort(ratio, kind="stable").tolist():
-        va, vb = int(loop[a[k]]), int(loop[b[k]])
-        if not np.any(mesh.t[mesh.faces_of(np.array([va]))] == vb):
-            out.append((int(a[k]), int(b[k])))
+    reach = CHORD_MAX_EDGES * float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).mean())
+    found: list[np.ndarray] = []
+    for lo in range(0, m, 512):  # in blocks of rows: a long rim has few short chords
+        dist = np.linalg.norm(p[lo:lo + 512, None, :] - p[None, :, :], axis=2)
+        a, b = np.nonzero(dist <= reach)
+        a += lo
+        along = np.minimum(np.abs(b - a), m - np.abs(b - a))
+        keep = (a < b) & (along >= 3)
+        found.append(np.stack([a[keep], b[keep], dist[a[keep] - lo, b[keep]] / along[keep]], axis=1))
+    pairs = np.vstack(found)
+    pairs = pairs[np.argsort(pairs[:, 2], kind="stable")]
+    edges = [unique_edges(mesh.t[mesh.faces_of(loop)])] + [unique_edges(t) for _, t in prior]
+    taken = {(int(x), int(y)) for e in edges for x, y in e.tolist()}
+    out: list[tuple[int, int]] = []
+    for a, b, _ in pairs.tolist():
+        va, vb = int(loop[int(a)]), int(loop[int(b)])
+        if (min(va, vb), max(va, vb)) not in taken:
+            out.append((int(a), int(b)))
+            if len(out) == CHORD_CANDIDATES:
+                break
     return out
 
 
 def _grown(mesh: _Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndarray]],
            positions: np.ndarray, tris: np.ndarray) -> _Mesh:
     """The mesh around ``loop`` with every patch made so far (the earlier holes' and
-    ``tris``, whose new vertices are ``positions``): all vertices, but only the faces within
-    reach of a patch over the loop (``STRAY_FACTOR`` rim radii round the rim's centre), which
-    is all the per-hole steps look at."""
+    ``tris``, whose new vertices are ``positions``): all vertices, but only the faces whose
+    bounding box reaches the box of ``2 STRAY_FACTOR + 1`` rim radii round the rim's centre (no
+    patch over a part of the loop gets farther), which is all the per-hole steps look at."""
     v = np.vstack([mesh.v, *[pos for pos, _ in prior], positions])
     t = np.vstack([mesh.t, *[t for _, t in prior], tris])
     rim = mesh.v[loop]
     centre = rim.mean(axis=0)
-    reach = (STRAY_FACTOR + 1.0) * float(np.linalg.norm(rim - centre, axis=1).max())
+    reach = (2.0 * STRAY_FACTOR + 1.0) * float(np.linalg.norm(rim - centre, axis=1).max())
+    corners = v[t]
     with np.errstate(invalid="ignore"):
-        near = (np.linalg.norm(v[t] - centre, axis=2) <= reach).any(axis=1)
+        near = np.all((corners.min(axis=1) <= centre + reach) & (corners.max(axis=1) >= centre - reach), axis=1)
     near |= np.isin(t, loop).any(axis=1)
     return _Mesh(v, t[near])
 
 
+def _set_quality(report: HoleReport, points: np.ndarray, tris: np.ndarray) -> None:
+    quality = quality_summary(points, tris)
+    report.min_angle_deg = quality["min_angle_deg"]
+    report.mean_skewness = quality["mean_skewness"]
+    report.max_skewness = quality["max_skewness"]
+    report.skewed_share = quality["skewed_share"]
+
+
 def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                 prior: list[tuple[np.ndarray, np.ndarray]], depth: int):
-    """Fill a loop whose rim flattens in no frame (it wraps round a bend or a limb) as two holes
-    split by a chord between two rim vertices: the first part is filled, then the second in the
-    mesh grown by the patches made so far (so it is faired against the first). Returns like :func:`_fill_one`;
-    the report counts ``chord_split`` and its quality covers both patches."""
+    """Fill a loop as two holes split by a chord between two rim vertices (for a rim that
+    flattens in no frame, or a hole where the front got stuck): the first part is filled, then
+    the second in the mesh grown by the patches made so far (so it is faired against the first).
+    Returns like :func:`_fill_one`; the report counts ``chord_split`` and its figures cover both
+    patches. A failed try leaves the report as it was; if none succeeds, the hole fails with the
+    no-frame reason (the caller may restore its own)."""
     tries = 0
-    for a, b in _chords(mesh, loop)[:CHORD_CANDIDATES] if opts.chord_split and depth < CHORD_DEPTH else []:
+    for a, b in _chords(mesh, loop, prior) if opts.chord_split and depth < CHORD_DEPTH else []:
         if tries == CHORD_TRIES:
             break
         first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
         if not (_frames(mesh, first)[0] and _frames(mesh, second)[0]):
             continue
         tries += 1
-        counted = dict(report.corrections), dict(report.fallbacks)
-        one = _fill_one(mesh, first, opts, report, first_new, prior, depth + 1)
-        if one is not None:
-            pos1, tris1 = one
-            kind = report.frame
-            grown = _grown(mesh, loop, prior, pos1, tris1)
-            two = _fill_one(grown, second, opts, report, first_new + len(pos1), [], depth + 1)
-            if two is not None:
-                pos2, tris2 = two
-                tris = np.vstack([tris1, tris2])
-                ids, local = np.unique(tris, return_inverse=True)
-                points = np.vstack([grown.v, pos2])[ids]
-                quality = quality_summary(points, local.reshape(-1, 3))
-                report.min_angle_deg = quality["min_angle_deg"]
-                report.mean_skewness = quality["mean_skewness"]
-                report.max_skewness = quality["max_skewness"]
-                report.skewed_share = quality["skewed_share"]
-                report.new_vertices = len(pos1) + len(pos2)
-                report.triangles = len(tris)
-                report.frame = f"{kind}+{report.frame}"
-                report.fallbacks["chord_split"] += 1
-                note = f"split along a chord between vertices {int(loop[a])} and {int(loop[b])}"
-                report.reason = f"{report.reason}; {note}" if report.reason else note
-                return np.vstack([pos1, pos2]), tris
-        report.corrections, report.fallbacks = counted
-    report.status, report.reason = FAILED, REASON_NO_FRAME
-    report.frame = ""
+        saved = deepcopy(report.__dict__)
+        try:
+            one = _fill_one(mesh, first, opts, report, first_new, prior, depth + 1)
+            two = None
+            if one is not None:
+                pos1, tris1 = one
+                kind, reason, lattice = report.frame, report.reason, report.lattice_triangles
+                grown = _grown(mesh, loop, prior, pos1, tris1)
+                two = _fill_one(grown, second, opts, report, first_new + len(pos1), [], depth + 1)
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError):
+            two = None
+        if two is None:
+            report.__dict__.update(deepcopy(saved))
+            continue
+        pos2, tris2 = two
+        tris = np.vstack([tris1, tris2])
+        ids, local = np.unique(tris, return_inverse=True)
+        _set_quality(report, np.vstack([grown.v, pos2])[ids], local.reshape(-1, 3))
+        report.new_vertices = len(pos1) + len(pos2)
+        report.triangles = len(tris)
+        report.lattice_triangles += lattice
+        report.frame = f"{kind}+{report.frame}"
+        report.fallbacks["chord_split"] += 1
+        notes = [r for r in (reason, report.reason) if r]
+        notes.append(f"split along a chord between vertices {int(loop[a])} and {int(loop[b])}")
+        report.reason = "; ".join(dict.fromkeys(notes))
+        return np.vstack([pos1, pos2]), tris
+    report.status, report.reason, report.frame = FAILED, REASON_NO_FRAME, ""
     return None
 
 
@@ -537,11 +560,12 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     edges, then with the front's own), the less ambitious shapes are tried in turn — height-only
     fairing, no relaxation, the plain lift — before the hole fails. A rim that flattens in no
     frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made), and so,
-    once, is a hole where the front gets stuck in every frame.
+    once, is a hole where the front got stuck in a frame and no other frame filled it.
     """
     frames, faces = _frames(mesh, loop)
     if not frames:
         return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
+    stuck = False
     for attempt, frame in enumerate(frames):
         if attempt:
             report.fallbacks["frame_retries"] += 1
@@ -555,14 +579,13 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
                                     first_new, prior, frame, faces)
         if filled is not None or report.reason.startswith("the rim is degenerate"):
             return filled
-    if opts.chord_split and depth == 0 and report.reason.startswith(REASON_STUCK):
+        stuck |= report.reason.startswith(REASON_STUCK)
+    if opts.chord_split and depth == 0 and stuck:
         # two smaller holes may each leave the front room to close (split once, not again)
-        reason, kind = report.reason, report.frame
-        counted = dict(report.corrections), dict(report.fallbacks)
+        saved = deepcopy(report.__dict__)
         filled = _fill_split(mesh, loop, opts, report, first_new, prior, max(0, CHORD_DEPTH - 1))
         if filled is None:
-            report.corrections, report.fallbacks = counted
-            report.status, report.reason, report.frame = FAILED, reason, kind
+            report.__dict__.update(saved)
         return filled
     return None
 
@@ -726,16 +749,37 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         return None
     shaped, patch = chosen
     new_positions, tris = shaped[n_old_local:], local_ids[patch]
-    quality = quality_summary(shaped, patch)
-    report.min_angle_deg = quality["min_angle_deg"]
-    report.mean_skewness = quality["mean_skewness"]
-    report.max_skewness = quality["max_skewness"]
-    report.skewed_share = quality["skewed_share"]
+    _set_quality(report, shaped, patch)
     report.new_vertices = len(new_positions)
     report.triangles = len(tris)
     report.status = FILLED
     report.reason = problem and f"kept despite a failed overlap check: {problem}"
     return new_positions, tris
+
+
+def _list_welds(mesh: _Mesh, pinches: list[tuple[list[int], list[tuple[int, int]]]], hole_loops: list[np.ndarray],
+                patch_of: dict[int, np.ndarray], reports: list[HoleReport]) -> None:
+    """Put each pinched pair a filled part closes over into that part's report (``welds``),
+    for every group of coincident vertices whose merge leaves a clean mesh around it."""
+    wanted: list[tuple[tuple[int, int], list[int]]] = []
+    for part_ids, pair_list in pinches:
+        filled_parts = [k for k in part_ids if k in patch_of]
+        for pair in pair_list:
+            users = [k for k in filled_parts if np.isin(hole_loops[k], pair).any()]
+            if users:
+                wanted.append((pair, users))
+    if not wanted:
+        return
+    ends = np.array([pair for pair, _ in wanted], dtype=np.int64)
+    ids, local = np.unique(ends, return_inverse=True)
+    group = label_components(local.reshape(-1, 2)[:, 0], local.reshape(-1, 2)[:, 1], len(ids))[local.reshape(-1, 2)[:, 0]]
+    patches = list(patch_of.values())
+    for g in np.unique(group).tolist():
+        members = [wanted[i] for i in np.flatnonzero(group == g).tolist()]
+        if _weld_is_clean(mesh, [pair for pair, _ in members], patches):
+            for pair, users in members:
+                for k in users:
+                    reports[k].welds.append([max(pair), min(pair)])
 
 
 def fill_holes(
@@ -816,19 +860,16 @@ def fill_holes(
                 patch_of[k] = tris
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)
+        if report.status != FILLED:  # (figures a failed attempt may have left)
+            report.new_vertices = report.triangles = report.lattice_triangles = 0
+            report.min_angle_deg = report.mean_skewness = report.max_skewness = report.skewed_share = None
         if notes[k]:
             report.reason = f"{report.reason} ({notes[k]})" if report.reason else notes[k]
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))
     if opts.weld_pinches:
-        for part_ids, pair_list in pinches:
-            filled_parts = [k for k in part_ids if k in patch_of]
-            for pair in pair_list:
-                users = [k for k in filled_parts if np.isin(hole_loops[k], pair).any()]
-                if users and _weld_is_clean(mesh, pair, list(patch_of.values())):
-                    for k in users:
-                        reports[k].welds.append([max(pair), min(pair)])
+        _list_welds(mesh, pinches, hole_loops, patch_of, reports)
     return FillResult(
         vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
         triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .loops import label_components
+
 FILLED = "filled"
 SKIPPED = "skipped"
 FAILED = "failed"
@@ -78,20 +80,12 @@ class HoleReport:
 def weld_pairs(holes: Iterable[HoleReport]) -> np.ndarray:
     """The ``welds`` of ``holes`` as ``(k, 2)`` pairs ``[merge, keep]``, each group of vertices
     joined by them merged into its smallest index."""
-    parent: dict[int, int] = {}
-
-    def root(v: int) -> int:
-        while parent.get(v, v) != v:
-            v = parent[v]
-        return v
-
-    for hole in holes:
-        for a, b in hole.welds:
-            ra, rb = root(int(a)), root(int(b))
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-    pairs = sorted((v, root(v)) for v in parent if root(v) != v)
-    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    pairs = np.array([pair for hole in holes for pair in hole.welds], dtype=np.int64).reshape(-1, 2)
+    ids, local = np.unique(pairs, return_inverse=True)
+    local = local.reshape(-1, 2)
+    keep = ids[label_components(local[:, 0], local[:, 1], len(ids))]
+    merged = keep != ids
+    return np.stack([ids[merged], keep[merged]], axis=1)
 
 
 @dataclass

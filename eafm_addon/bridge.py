@@ -309,7 +309,10 @@ def write_result(
     loops: list[np.ndarray],
     engine_triangles: np.ndarray | None = None,
 ) -> None:
-    """Add the patch of ``result`` to ``obj``'s mesh through bmesh; original elements stay as they are.
+    """Add the patch of ``result`` to ``obj``'s mesh through bmesh; original elements stay as they
+    are, except that each pinched vertex pair in ``result.welds`` is merged into one vertex (nothing
+    moves; the faces keep their corners' positions and their winding, the merged vertex is gone and
+    the old vertices after it move up by one index).
 
     ``mesh`` needs the triangles around the rims only (``MeshArrays.near_boundary``);
     ``engine_triangles`` are the triangles the engine was given (default: ``mesh.triangles``).
@@ -357,7 +360,7 @@ def _write_bmesh(
     patch_layer = _patch_layer(bm)  # may refuse: before anything is changed
 
     # Per hole: the rim faces' corners (for UVs and colours) and their material and shading.
-    old_ids = np.unique(np.concatenate([tris[tris < n], *loops])) if loops else tris[tris < n]
+    old_ids = np.unique(np.concatenate([tris[tris < n], result.welds.ravel(), *loops]))
     old = {int(i): bm.verts[int(i)] for i in old_ids}
     chans = _channels(bm)
     width = sum(c.width for c in chans)
@@ -411,9 +414,16 @@ def _write_bmesh(
     new_verts: dict[int, Any] = {}
     for i in np.flatnonzero(keep_vert).tolist():
         new_verts[n + i] = bm.verts.new(result.vertices[i].tolist())
+    # Pinched vertices that the kept patches treat as one (the engine checked that merging them
+    # leaves a clean mesh) are merged now: after the new vertices are made (so they stay at the
+    # end; every old vertex after a merged one moves up by one) and while nothing is selected
+    # (the merge flushes the selection and rebuilds the merged vertex's edges without it).
+    alias = {int(a): int(b) for a, b in result.welds.tolist()}
+    if alias:
+        bmesh.ops.weld_verts(bm, targetmap={old[a]: old[b] for a, b in alias.items()})
 
     def vert(i: int) -> Any:
-        return old[i] if i < n else new_verts[i]
+        return old[alias.get(i, i)] if i < n else new_verts[i]
 
     for t in np.flatnonzero(keep_tri).tolist():
         ids = [int(i) for i in tris[t]]
@@ -439,32 +449,12 @@ def _write_bmesh(
             continue
         if hole.status == core.SKIPPED and hole.reason.startswith(core.REASON_OUTER_BORDER):
             continue  # an open sheet's border, left open on purpose: not a problem to point at
-        rim = [int(i) for i in hole.loop]
+        rim = [alias.get(int(i), int(i)) for i in hole.loop]
         for a, b in zip(rim, rim[1:] + rim[:1], strict=True):
             edge = bm.edges.get([old[a], old[b]]) if a in old and b in old else None
             if edge is not None:
                 edge.select_set(True)
-    _weld(bm, result.welds, old)
     bm.normal_update()
-
-
-def _weld(bm: bmesh.types.BMesh, welds: np.ndarray, old: dict[int, Any]) -> None:
-    """Merge the pinched vertices the kept patches treat as one (``[merge, keep]`` pairs; the
-    engine checked that merging leaves a clean fan), so that the patches meet the mesh edge to
-    edge. Done last: the vertices after a merged one move up by one and the new ones stay at the
-    end. The merge flushes the selection over the whole mesh (an old face whose corners are all
-    selected rim vertices would become selected): what was not selected around the selected old
-    vertices (every rim vertex is in ``old``) is deselected again."""
-    if not len(welds):
-        return
-    bm.verts.ensure_lookup_table()  # (vertices were added since the table was made)
-    verts = {int(i): old[int(i)] if int(i) in old else bm.verts[int(i)] for i in np.unique(welds).tolist()}
-    unselected = [e for v in old.values() if v.is_valid and v.select
-                  for ring in (v.link_faces, v.link_edges) for e in ring if not e.select]
-    bmesh.ops.weld_verts(bm, targetmap={verts[int(a)]: verts[int(b)] for a, b in welds.tolist()})
-    for elem in unselected:
-        if elem.is_valid:
-            elem.select = False
 
 
 def check_object(obj: bpy.types.Object) -> None:
@@ -514,7 +504,9 @@ def fill_object(
     is selected). Outer borders of open sheets follow ``options.fill_outer_border``. New faces get
     the material and smooth flag of the faces around the hole, interpolated UVs and colours, and
     the boolean face attribute ``eafm_patch``; they end up selected, together with the rims of the
-    loops that were skipped or failed. Raises :class:`FillError` for an unusable object.
+    loops that were skipped or failed. With ``options.weld_pinches`` (the default), the pinched
+    vertex pairs the patches join (``FillResult.welds``) are merged: vertex indices after a merged
+    vertex move up by one. Raises :class:`FillError` for an unusable object.
     """
     return run_fill(obj, options, selection_only=selection_only, progress=progress).result
 
@@ -546,7 +538,7 @@ def summarize(results: list[core.FillResult]) -> str:
         seconds=sum(r.seconds for r in results),
     )
     line = merged.summary()
-    welds = len(merged.welds)
+    welds = sum(len(r.welds) for r in results)  # (vertex numbers are per object)
     if welds:
         line += f"; merged {welds} pinched vertex pair{'s' if welds > 1 else ''}"
     reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)

@@ -565,10 +565,11 @@ def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
     assert slit_rim <= after.edge_selected_keys
 
 
-@pytest.mark.parametrize("weld", [True, False])
-def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addon, weld: bool) -> None:
+@pytest.mark.parametrize(("weld", "mode"), [(True, "VERT"), (True, "EDGE"), (True, "FACE"), (False, "VERT")])
+def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addon, weld: bool, mode: str) -> None:
     """Two holes touching at a vertex that was split in two copies (one loop through both):
-    filled as two holes; with Weld Pinches the copies are merged and no seam stays open."""
+    filled as two holes; with Weld Pinches the copies are merged and no seam stays open. The
+    selection afterwards is the patch, whatever the select mode."""
     n = 8
     v, f, vertex, copy = pinched_grid(n)
     # the first hole reaches round one old triangle (in grid cell units its centre is at
@@ -579,6 +580,7 @@ def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addo
     ear = np.flatnonzero(np.linalg.norm(v[f].mean(axis=1)[:, :2] * n - [4 / 3, 8 / 3], axis=1) < 1e-6)
     obj = mc.object_from_arrays("Pinched", v, f)
     before = mc.mesh_arrays(obj)
+    bpy.context.tool_settings.mesh_select_mode = tuple(m == mode for m in ("VERT", "EDGE", "FACE"))
     rim_vertices = {i for e in mc.boundary_edges(before.faces) for i in e}
     assert len(ear) == 1 and set(f[ear[0]].tolist()) <= rim_vertices
     mc.set_edit_mode(obj)
@@ -600,10 +602,26 @@ def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addo
         assert len(open_edges) == 4 * n  # the sheet's outer border, nothing else
         assert len(after.vertices) == len(before.vertices) - 1 + new_vertices
         assert "merged 1 pinched vertex pair" in line
+        # the vertex after the merged copy moved up into its place
+        np.testing.assert_array_equal(after.vertices[copy], before.vertices[copy + 1])
     else:
         assert len(open_edges) == 4 * n + 4  # a zero-width seam on each side of the point
         assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
         assert "merged" not in line
+
+
+def test_the_summary_counts_merged_pairs_per_object(addon) -> None:
+    core, bridge = addon.core, addon.eafm_addon.bridge
+
+    def result() -> object:  # one filled hole that merged vertex 5 into 3 (numbers are per object)
+        hole = core.HoleReport(index=0, status=core.FILLED, reason="", boundary_edges=6, loop=[],
+                               triangles=4, min_angle_deg=30.0, mean_skewness=0.2, max_skewness=0.2,
+                               skewed_share=0.0, welds=[[5, 3]])
+        return core.FillResult(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64),
+                               np.zeros(0, dtype=np.int64), [hole])
+
+    assert "merged 2 pinched vertex pairs" in bridge.summarize([result(), result()])
+    assert "merged 1 pinched vertex pair;" in bridge.summarize([result()]) + ";"
 
 
 def test_the_scene_settings_apply_unless_the_caller_sets_an_option(addon) -> None:

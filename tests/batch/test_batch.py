@@ -228,10 +228,24 @@ def report_holes(report: dict) -> list[dict]:
 
 
 def merges(report: dict | None) -> dict[int, int]:
-    """The pinched vertices the run merged (``--weld-pinches``): merged index -> kept index."""
+    """The pinched vertices the run merged (``--weld-pinches``): merged index -> kept index, each
+    group of vertices joined by the holes' pairs into its smallest index (one object per file)."""
     if report is None:
         return {}
-    return {m: k for h in report_holes(report) if h["status"] == "filled" for m, k in h["welds"]}
+    keep: dict[int, int] = {}
+
+    def root(i: int) -> int:
+        while keep.get(i, i) != i:
+            i = keep[i]
+        return i
+
+    for h in report_holes(report):
+        if h["status"] == "filled":
+            for a, b in h["welds"]:
+                ra, rb = root(a), root(b)
+                if ra != rb:
+                    keep[max(ra, rb)] = min(ra, rb)
+    return {i: root(i) for i in keep}
 
 
 def assert_originals_kept(

@@ -66,8 +66,10 @@ def pinched_grid(n: int = 8):
     in_b = (c[:, 0] > 4 * h) & (c[:, 0] < 6 * h) & (c[:, 1] > 4 * h) & (c[:, 1] < 6 * h)
     f = f[~(in_a | in_b)]
     vertex = 4 * (n + 1) + 4
-    copy = len(v)
-    v = np.vstack([v, v[vertex]])
     right = (f == vertex).any(axis=1) & (v[f].mean(axis=1)[:, 0] > 4 * h)
+    # the copy comes right after the vertex (the vertices after it move up by one)
+    copy = vertex + 1
+    v = np.insert(v, copy, v[vertex], axis=0)
+    f = np.where(f >= copy, f + 1, f)
     f[right] = np.where(f[right] == vertex, copy, f[right])
     return v, f, vertex, copy

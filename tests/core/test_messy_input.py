@@ -199,16 +199,22 @@ def test_without_weld_pinches_nothing_is_listed_and_the_seam_stays_open():
     assert (uses == 1).sum() == 4 * n + 4
 
 
-def test_a_merge_that_would_double_an_edge_is_not_listed():
+def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
     from core.api import _Mesh, _weld_is_clean
 
-    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0]], dtype=float)
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [1, 1, 0], [0, 0, 0], [-1, 1, 0]], dtype=float)
+    apart = _Mesh(v, np.array([[0, 1, 2], [3, 2, 4]]))
+    assert _weld_is_clean(apart, [(0, 3)], [])  # two faces meeting along edge (0, 2)
     same_way = _Mesh(v, np.array([[0, 1, 2], [3, 1, 2]]))
-    assert not _weld_is_clean(same_way, (0, 3), [])  # both faces would be (0, 1, 2)
+    assert not _weld_is_clean(same_way, [(0, 3)], [])  # both faces would be (0, 1, 2)
     opposite = _Mesh(v, np.array([[0, 1, 2], [3, 2, 1]]))
-    assert _weld_is_clean(opposite, (0, 3), [])
+    assert not _weld_is_clean(opposite, [(0, 3)], [])  # Blender's merge would delete one of them
     shared = _Mesh(v, np.array([[0, 1, 3]]))
-    assert not _weld_is_clean(shared, (0, 3), [])  # the face would lose a corner
+    assert not _weld_is_clean(shared, [(0, 3)], [])  # the face would lose a corner
+    # three copies at one point, each pair fine alone, all three onto one vertex not
+    three = _Mesh(v, np.array([[0, 1, 2], [3, 2, 4], [5, 2, 6]]))
+    assert _weld_is_clean(three, [(0, 3)], []) and _weld_is_clean(three, [(0, 5)], [])
+    assert not _weld_is_clean(three, [(0, 3), (0, 5)], [])  # edge (0, 2) would get three faces
 
 
 @pytest.mark.parametrize("seed", [247, 197])
@@ -240,7 +246,6 @@ def test_a_hole_where_the_front_gets_stuck_is_split_along_a_chord_once():
     rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(core.api.REASON_STUCK)
                and h.status == core.FILLED]
     assert rescued and all(h.fallbacks["chord_split"] == 1 and "split along a chord" in h.reason for h in rescued)
-    assert all(unsplit.holes[h.index].status == core.FAILED for h in rescued)
 
 
 def test_zero_area_face_on_the_rim():

@@ -47,6 +47,9 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
             out.append(f"hole {h.index}: {h.status} without a reason")
         if h.reason.startswith("numerical failure"):
             out.append(f"hole {h.index}: {h.reason}")
+        if h.status != "filled" and (h.new_vertices or h.triangles or h.lattice_triangles or h.welds
+                                     or h.min_angle_deg is not None or h.mean_skewness is not None):
+            out.append(f"hole {h.index}: {h.status} but its report still has a patch's figures")
     if traced:
         # every boundary half-edge in exactly one loop; a loop may be an open chain (its closing
         # pair no boundary half-edge) only at a non-manifold edge, and then it is not filled
