@@ -444,6 +444,11 @@ CHORD_DEPTH = 2
 
 REASON_NO_FRAME = "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
 REASON_STUCK = "the front is stuck"
+REASON_CUTS = "the patch would cut through the mesh"
+
+#: A hole of at most this many rim edges whose every shape would cut through the mesh is split
+#: along a chord too (two smaller patches bulge less); larger ones rarely gain and cost most.
+CHORD_CUT_EDGES = 60
 
 
 def _chords(mesh: _Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[int, int]]:
@@ -560,7 +565,8 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     edges, then with the front's own), the less ambitious shapes are tried in turn — height-only
     fairing, no relaxation, the plain lift — before the hole fails. A rim that flattens in no
     frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made), and so,
-    once, is a hole where the front got stuck in a frame and no other frame filled it.
+    once, is a hole that no frame filled where the front got stuck or (up to ``CHORD_CUT_EDGES``
+    rim edges) every shape of the patch cut through the mesh.
     """
     frames, faces = _frames(mesh, loop)
     if not frames:
@@ -579,9 +585,10 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
                                     first_new, prior, frame, faces)
         if filled is not None or report.reason.startswith("the rim is degenerate"):
             return filled
-        stuck |= report.reason.startswith(REASON_STUCK)
+        stuck |= report.reason.startswith(REASON_STUCK) or (
+            report.reason.startswith(REASON_CUTS) and len(loop) <= CHORD_CUT_EDGES)
     if opts.chord_split and depth == 0 and stuck:
-        # two smaller holes may each leave the front room to close (split once, not again)
+        # two smaller holes may each leave the front room to close, or bulge less (split once)
         saved = deepcopy(report.__dict__)
         filled = _fill_split(mesh, loop, opts, report, first_new, prior, max(0, CHORD_DEPTH - 1))
         if filled is None:

@@ -88,7 +88,8 @@ class FillOptions:
             the batch runner merge them (nothing moves; the merged vertex's faces keep their
             winding). Off: nothing is listed and a zero-width seam stays open at each pair.
         chord_split: a hole whose rim flattens in no frame (it wraps round a bend or a limb),
-            or where the front gets stuck in every frame, is split along a chord between two rim
+            where the front gets stuck, or (up to 60 rim edges) whose every patch shape would cut
+            through the mesh, is split along a chord between two rim
             vertices at most two mean rim edge lengths apart into two holes, filled one after
             the other (the second faired against the first patch). The report counts the splits
             (``chord_split``) and the reason names the chord. Off, such holes fail with the reason.

@@ -179,8 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--chord-split",
         action=argparse.BooleanOptionalAction,
         default=d.chord_split,
-        help="split a hole whose rim flattens in no frame, or where the front gets stuck, along a "
-        "short chord into two holes (default: on)",
+        help="split a hole whose rim flattens in no frame, or that the front or every patch shape "
+        "cannot close, along a short chord into two holes (default: on)",
     )
     g.add_argument(
         "--snap-min-angle",

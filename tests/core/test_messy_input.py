@@ -235,15 +235,17 @@ def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed)
         assert unsplit.holes[h.index].reason == core.api.REASON_NO_FRAME
 
 
-def test_a_hole_where_the_front_gets_stuck_is_split_along_a_chord_once():
-    # fuzz case 26 (the elephant, noisy): twelve-edge holes where the front gets stuck in every frame
-    case = generate.make_case(26)
+@pytest.mark.parametrize(("seed", "reason"), [(26, "REASON_STUCK"), (171, "REASON_CUTS")])
+def test_a_hole_the_front_or_the_shapes_cannot_close_is_split_along_a_chord_once(seed, reason):
+    # fuzz case 26 (the elephant, noisy): twelve-edge holes where the front gets stuck in every
+    # frame; case 171 (a noisy torus): a 26-edge hole whose every shape cuts through the mesh
+    case = generate.make_case(seed)
     options = core.FillOptions(**case.options)
 
     result = fill_clean(case.vertices, case.triangles, options=options)
     unsplit = core.fill_holes(case.vertices, case.triangles, options=replace(options, chord_split=False))
 
-    rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(core.api.REASON_STUCK)
+    rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(getattr(core.api, reason))
                and h.status == core.FILLED]
     assert rescued and all(h.fallbacks["chord_split"] == 1 and "split along a chord" in h.reason for h in rescued)
 
