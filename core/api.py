@@ -512,7 +512,7 @@ def _set_quality(report: HoleReport, points: np.ndarray, tris: np.ndarray) -> No
 def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                 prior: list[tuple[np.ndarray, np.ndarray]], depth: int):
     """Fill a loop as two holes split by a chord between two rim vertices (for a rim that
-    flattens in no frame, or a hole where the front got stuck): the first part is filled, then
+    flattens in no frame, or a hole no frame could fill, see :func:`_fill_one`): the first part is filled, then
     the second in the mesh grown by the patches made so far (so it is faired against the first).
     Returns like :func:`_fill_one`; the report counts ``chord_split`` and its figures cover both
     patches. A failed try leaves the report as it was; if none succeeds, the hole fails with the
@@ -571,7 +571,7 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     frames, faces = _frames(mesh, loop)
     if not frames:
         return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
-    stuck = False
+    worth_splitting = False  # the front got stuck, or a small patch cut through the mesh
     for attempt, frame in enumerate(frames):
         if attempt:
             report.fallbacks["frame_retries"] += 1
@@ -585,9 +585,9 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
                                     first_new, prior, frame, faces)
         if filled is not None or report.reason.startswith("the rim is degenerate"):
             return filled
-        stuck |= report.reason.startswith(REASON_STUCK) or (
+        worth_splitting |= report.reason.startswith(REASON_STUCK) or (
             report.reason.startswith(REASON_CUTS) and len(loop) <= CHORD_CUT_EDGES)
-    if opts.chord_split and depth == 0 and stuck:
+    if opts.chord_split and depth == 0 and worth_splitting:
         # two smaller holes may each leave the front room to close, or bulge less (split once)
         saved = deepcopy(report.__dict__)
         filled = _fill_split(mesh, loop, opts, report, first_new, prior, max(0, CHORD_DEPTH - 1))
