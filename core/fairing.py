@@ -277,21 +277,12 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
     return nodes
 
 
-def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
-                    coords: np.ndarray, leaf: int = LEAF_SIZE, plan: dict | None = None) -> np.ndarray:
-    """Solve the sparse SPD system by multifrontal elimination over a nested dissection.
-
-    Each node of the separator tree eliminates its own unknowns from a dense front that also
-    holds its *border* (the unknowns outside its subtree that it touches, all on ancestors'
-    separators), and hands the Schur complement on the border to its parent.
-    """
-    n, dim = rhs.shape
-    if plan and plan["leaf"] == leaf and np.array_equal(plan["rows"], rows) and np.array_equal(plan["cols"], cols):
-        nodes = plan["nodes"]  # the same entries: the same separators separate
-    else:
-        nodes = _dissect(rows, cols, coords, leaf)
-        if plan is not None:
-            plan.update(rows=rows, cols=cols, leaf=leaf, nodes=nodes)
+def _symbolic(rows: np.ndarray, cols: np.ndarray, nodes: list[tuple[np.ndarray, list[int]]], n: int) -> list[tuple]:
+    """What the elimination over ``nodes`` needs that depends on the entries' positions only, per
+    node: its own unknowns, its children, its border (the unknowns outside its subtree that it
+    touches, all on ancestors' separators), the front's size, the matrix entries that go to it
+    (the entries whose first-eliminated unknown it owns) with their flat places in the dense
+    front, and where each child's border sits in it."""
     owner = np.empty(n, dtype=np.int64)
     for k, (own, _) in enumerate(nodes):
         owner[own] = k
@@ -306,42 +297,64 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
         end[k] = done
     rank = np.empty(n, dtype=np.int64)
     rank[elim] = np.arange(n)
-    # every matrix entry goes to the front of whichever of its two unknowns is eliminated first
     entry_node = np.minimum(owner[rows], owner[cols])
     by_node = np.argsort(entry_node, kind="stable")
     entry_bounds = np.searchsorted(entry_node[by_node], np.arange(len(nodes) + 1))
     indptr, nbr = _adjacency(rows, cols, n)
     pos = np.empty(n, dtype=np.int64)
-    updates: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-    factors: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    borders: list[np.ndarray] = []
+    steps = []
     for k, (own, children) in enumerate(nodes):
-        # the border: what the own unknowns and the children's borders reach outside the subtree
-        touched = np.concatenate([nbr[_ranges(indptr[own], indptr[own + 1])]]
-                                 + [updates[c][2] for c in children])
+        touched = np.concatenate([nbr[_ranges(indptr[own], indptr[own + 1])]] + [borders[c] for c in children])
         r = rank[touched]
         border = np.unique(touched[(r < first[k]) | (r >= end[k])])
         front = np.concatenate([own, border])
-        size, n_own = len(front), len(own)
+        size = len(front)
         pos[front] = np.arange(size)
         idx = by_node[entry_bounds[k]:entry_bounds[k + 1]]
-        f = np.bincount(pos[rows[idx]] * size + pos[cols[idx]], weights=vals[idx],
-                        minlength=size * size).reshape(size, size)
+        steps.append((own, children, border, size, idx, pos[rows[idx]] * size + pos[cols[idx]],
+                      [pos[borders[c]] for c in children]))
+        borders.append(border)
+    return steps
+
+
+def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
+                    coords: np.ndarray, leaf: int = LEAF_SIZE, plan: dict | None = None) -> np.ndarray:
+    """Solve the sparse SPD system by multifrontal elimination over a nested dissection.
+
+    Each node of the separator tree eliminates its own unknowns from a dense front that also
+    holds its border, and hands the Schur complement on the border to its parent. ``plan``
+    keeps the dissection and the symbolic part (:func:`_symbolic`) for a system with the same
+    entries.
+    """
+    n, dim = rhs.shape
+    if plan and plan["leaf"] == leaf and np.array_equal(plan["rows"], rows) and np.array_equal(plan["cols"], cols):
+        steps = plan["steps"]  # the same entries: the same separators separate
+    else:
+        steps = _symbolic(rows, cols, _dissect(rows, cols, coords, leaf), n)
+        if plan is not None:
+            plan.update(rows=rows, cols=cols, leaf=leaf, steps=steps)
+    updates: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    factors: list[tuple[np.ndarray, np.ndarray]] = []
+    for k, (own, children, _, size, idx, flat, child_pos) in enumerate(steps):
+        n_own = len(own)
+        f = np.bincount(flat, weights=vals[idx], minlength=size * size).reshape(size, size)
         g = np.zeros((size, dim))
         g[:n_own] = rhs[own]
-        for c in children:
-            u_c, g_c, border_c = updates.pop(c)
-            p = pos[border_c]
+        for c, p in zip(children, child_pos, strict=True):
+            u_c, g_c = updates.pop(c)
             f[np.ix_(p, p)] += u_c
             g[p] += g_c
         sol = np.linalg.solve(f[:n_own, :n_own], np.hstack([f[:n_own, n_own:], g[:n_own]]))
         x_ob, z = sol[:, :size - n_own], sol[:, size - n_own:]
         f_bo = f[n_own:, :n_own]
-        updates[k] = (f[n_own:, n_own:] - f_bo @ x_ob, g[n_own:] - f_bo @ z, border)
-        factors.append((x_ob, z, border))
+        updates[k] = (f[n_own:, n_own:] - f_bo @ x_ob, g[n_own:] - f_bo @ z)
+        factors.append((x_ob, z))
     x = np.zeros((n, dim))
-    for k in range(len(nodes) - 1, -1, -1):
-        x_ob, z, border = factors[k]
-        x[nodes[k][0]] = z - x_ob @ x[border] if len(border) else z
+    for k in range(len(steps) - 1, -1, -1):
+        x_ob, z = factors[k]
+        own, border = steps[k][0], steps[k][2]
+        x[own] = z - x_ob @ x[border] if len(border) else z
     return x
 
 

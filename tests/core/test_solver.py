@@ -67,17 +67,17 @@ def test_a_kept_dissection_serves_only_a_system_with_the_same_entries() -> None:
     rows, cols, vals, rhs, coords = _grid_system(48, 40, 2)
     plan: dict = {}
     first = fairing.solve_dissected(rows, cols, vals, rhs, coords, leaf=64, plan=plan)
-    assert "nodes" in plan
-    kept = plan["nodes"]
+    assert "steps" in plan
+    kept = plan["steps"]
     # the same entries, other values (the spatial solve after the height solve): plan reused
     again = fairing.solve_dissected(rows, cols, 2.0 * vals, rhs, coords, leaf=64, plan=plan)
-    assert plan["nodes"] is kept
+    assert plan["steps"] is kept
     assert np.abs(again - 0.5 * first).max() < 1e-8 * np.abs(first).max()
     # another system: the plan must not be reused for it
     rows2, cols2, vals2, rhs2, coords2 = _grid_system(44, 42, 2, seed=1)
     other = fairing.solve_dissected(rows2, cols2, vals2, rhs2, coords2, leaf=64, plan=plan)
     expected = _dense(rows2, cols2, vals2, rhs2)
-    assert plan["nodes"] is not kept
+    assert plan["steps"] is not kept
     assert np.abs(other - expected).max() < 1e-8 * np.abs(expected).max()
 
 
