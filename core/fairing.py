@@ -231,8 +231,9 @@ def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndar
     unknowns' positions ``coords``) by block-tridiagonal elimination; large ones by nested
     dissection, whose cost grows about as n^1.5 instead of n^2.
 
-    ``plan``, an empty dict at first, keeps the dissection for the next system with the same
-    entries (the engine solves twice on one patch: for the height, then in space).
+    ``plan``, an empty dict at first, keeps the dissection and the symbolic part of the
+    elimination for the next system with the same entries (the engine solves twice on one patch:
+    for the height, then in space).
     """
     if coords is not None and len(rhs) >= DISSECTION_MIN_SIZE:
         return solve_dissected(rows, cols, vals, rhs, coords, plan=plan)
