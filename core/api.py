@@ -512,8 +512,9 @@ def _set_quality(report: HoleReport, points: np.ndarray, tris: np.ndarray) -> No
 def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                 prior: list[tuple[np.ndarray, np.ndarray]], depth: int):
     """Fill a loop as two holes split by a chord between two rim vertices (for a rim that
-    flattens in no frame, or a hole no frame could fill, see :func:`_fill_one`): the first part is filled, then
-    the second in the mesh grown by the patches made so far (so it is faired against the first).
+    flattens in no frame, or a hole no frame could fill, see :func:`_fill_one`): the first part
+    is filled, then the second in the mesh grown by the patches made so far (so it is faired
+    against the first).
     Returns like :func:`_fill_one`; the report counts ``chord_split`` and its figures cover both
     patches. A failed try leaves the report as it was; if none succeeds, the hole fails with the
     no-frame reason (the caller may restore its own)."""
@@ -777,9 +778,9 @@ def _list_welds(mesh: _Mesh, pinches: list[tuple[list[int], list[tuple[int, int]
                 wanted.append((pair, users))
     if not wanted:
         return
-    ends = np.array([pair for pair, _ in wanted], dtype=np.int64)
-    ids, local = np.unique(ends, return_inverse=True)
-    group = label_components(local.reshape(-1, 2)[:, 0], local.reshape(-1, 2)[:, 1], len(ids))[local.reshape(-1, 2)[:, 0]]
+    ids, local = np.unique(np.array([pair for pair, _ in wanted], dtype=np.int64), return_inverse=True)
+    ends = local.reshape(-1, 2)
+    group = label_components(ends[:, 0], ends[:, 1], len(ids))[ends[:, 0]]  # a label per pair
     patches = list(patch_of.values())
     for g in np.unique(group).tolist():
         members = [wanted[i] for i in np.flatnonzero(group == g).tolist()]
