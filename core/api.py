@@ -523,12 +523,13 @@ def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
         if tries == CHORD_TRIES:
             break
         first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
-        if not (_frames(mesh, first)[0] and _frames(mesh, second)[0]):
+        first_frames = _frames(mesh, first)
+        if not (first_frames[0] and _frames(mesh, second)[0]):
             continue
         tries += 1
         saved = deepcopy(report.__dict__)
         try:
-            one = _fill_one(mesh, first, opts, report, first_new, prior, depth + 1)
+            one = _fill_one(mesh, first, opts, report, first_new, prior, depth + 1, first_frames)
             two = None
             if one is not None:
                 pos1, tris1 = one
@@ -558,7 +559,8 @@ def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
 
 
 def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
-              prior: list[tuple[np.ndarray, np.ndarray]], depth: int = 0):
+              prior: list[tuple[np.ndarray, np.ndarray]], depth: int = 0,
+              frames_and_faces: tuple[list[Frame], np.ndarray] | None = None):
     """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
 
     ``prior`` holds the patches already made in this call (positions, triangles): the new patch
@@ -567,9 +569,10 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     fairing, no relaxation, the plain lift — before the hole fails. A rim that flattens in no
     frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made), and so,
     once, is a hole that no frame filled where the front got stuck or (up to ``CHORD_CUT_EDGES``
-    rim edges) every shape of the patch cut through the mesh.
+    rim edges) every shape of the patch cut through the mesh. ``frames_and_faces``: what
+    :func:`_frames` gives for the loop, if the caller has it already.
     """
-    frames, faces = _frames(mesh, loop)
+    frames, faces = frames_and_faces or _frames(mesh, loop)
     if not frames:
         return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
     worth_splitting = False  # the front got stuck, or a small patch cut through the mesh
