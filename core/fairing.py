@@ -85,86 +85,126 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
     return np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]), mass
 
 
-def sum_duplicates(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int,
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """COO entries of an ``n x n`` matrix with repeated (row, col) pairs summed, sorted by row
-    then column. Each entry's key and position are packed into one integer, so one plain sort
-    does the work (several times faster than ``np.unique`` with its inverse)."""
+def summation(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """How the COO entries at ``(rows, cols)`` of an ``n x n`` matrix sum up, sorted by row then
+    column: ``(order, starts, r, c)`` such that ``np.add.reduceat(vals[order], starts)`` are the
+    summed values at ``(r, c)``. Each entry's key and position are packed into one integer, so
+    one plain sort does the work (several times faster than ``np.unique`` with its inverse)."""
     n = int(n)
     key = rows.astype(np.int64) * n + cols
     shift = int(len(key)).bit_length()
     if len(key) == 0 or (n * n).bit_length() + shift > 62:  # (too large to pack: the slow way)
-        uniq, inverse = np.unique(key, return_inverse=True)
-        return uniq // n, uniq % n, np.bincount(inverse, weights=vals, minlength=len(uniq))
-    packed = np.sort((key << shift) | np.arange(len(key), dtype=np.int64))
-    sorted_key = packed >> shift
-    starts = np.flatnonzero(np.concatenate([[True], sorted_key[1:] != sorted_key[:-1]]))
+        order = np.argsort(key, kind="stable")
+        sorted_key = key[order]
+    else:
+        packed = np.sort((key << shift) | np.arange(len(key), dtype=np.int64))
+        sorted_key = packed >> shift
+        order = packed & ((1 << shift) - 1)
+    starts = np.flatnonzero(np.concatenate([[True], sorted_key[1:] != sorted_key[:-1]])) if len(key) else order
     uniq = sorted_key[starts]
-    return uniq // n, uniq % n, np.add.reduceat(vals[packed & ((1 << shift) - 1)], starts)
+    return order, starts, uniq // n, uniq % n
 
 
-def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    r, c, summed = sum_duplicates(rows, cols, vals, n)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    indptr[1:] = np.cumsum(np.bincount(r, minlength=n))
-    return indptr, c, summed
+def _summed(vals: np.ndarray, order: np.ndarray | None, starts: np.ndarray) -> np.ndarray:
+    """The sums of :func:`summation`; ``order`` ``None``: ``vals`` are in that order already."""
+    if not len(starts):
+        return np.zeros(0)
+    return np.add.reduceat(vals if order is None else vals[order], starts)
+
+
+def sum_duplicates(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int,
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """COO entries of an ``n x n`` matrix with repeated (row, col) pairs summed, sorted by row
+    then column (see :func:`summation`)."""
+    order, starts, r, c = summation(rows, cols, n)
+    return r, c, _summed(vals, order, starts)
+
+
+def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int) -> dict:
+    """The index work of the order-2 system for the Laplacian's edge list ``(i, j)``: it depends
+    on the mesh and the free vertices only, so a second system on the same patch reuses it.
+
+    ``K`` has the diagonal and the edges; row ``r`` of ``K`` that touches a free vertex adds
+    ``K_ra K_rb / M_r`` to entry ``(a, b)`` of the system for every two free columns ``a, b`` of
+    that row. Those products are listed here already in the order that sums them."""
+    k_rows = np.concatenate([np.arange(n), i])
+    k_cols = np.concatenate([np.arange(n), j])
+    k_order, k_starts, r, cols = summation(k_rows, k_cols, n)
+    row_of = r
+    is_free = free[cols]
+    touches = np.zeros(n, dtype=bool)  # rows that touch a free vertex
+    touches[row_of[is_free]] = True
+    fixed = np.flatnonzero(~is_free & touches[row_of])
+    sel = np.flatnonzero(is_free & touches[row_of])
+    free_idx = np.flatnonzero(free)
+    local = -np.ones(n, dtype=np.int64)
+    local[free_idx] = np.arange(len(free_idx))
+    fr, fcol = row_of[sel], local[cols[sel]]
+    counts = np.bincount(fr, minlength=n)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    # each entry e in row r paired with every entry of the same row
+    rep = counts[fr]
+    left = np.repeat(np.arange(len(fr)), rep)
+    offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
+    right = starts[fr[left]] + offs
+    # a pair of free unknowns shows up once for every row the two share: summed, the solver
+    # gets about a third of the entries
+    a_order, a_starts, a_rows, a_cols = summation(fcol[left], fcol[right], len(free_idx))
+    small = np.int32 if max(len(sel), n) < 2**31 else np.int64
+    left, right = left[a_order], right[a_order]
+    return {"k": (k_order, k_starts, row_of, cols), "fixed": fixed, "sel": sel, "fr": fr, "fcol": fcol,
+            "left": left.astype(small), "right": right.astype(small), "row": fr[left].astype(small),
+            "starts": a_starts, "rows": a_rows, "cols": a_cols, "n_free": len(free_idx)}
 
 
 def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: int, weights: str,
-           values: np.ndarray | None = None, up: np.ndarray | None = None):
+           values: np.ndarray | None = None, up: np.ndarray | None = None, plan: dict | None = None):
     """Sparse SPD system ``(rows, cols, vals)`` over the free vertices and its right-hand side.
 
     The weights come from ``points`` (3D); the fixed values are ``values`` (default: the points).
+    ``plan`` (a dict, empty at first) keeps the order-2 system's index work for the next system
+    on the same triangles and free vertices (:func:`_bilaplacian_pattern`).
     """
     n = len(points)
     values = points if values is None else values
     dim = values.shape[1]
     i, j, w, mass = laplacian(points, triangles, weights, up)
     diag = np.bincount(i, weights=w, minlength=n)
-    # K = diag - W (rows i, cols j)
-    k_rows = np.concatenate([np.arange(n), i])
-    k_cols = np.concatenate([np.arange(n), j])
-    k_vals = np.concatenate([diag, -w])
-    free_idx = np.flatnonzero(free)
-    local = -np.ones(n, dtype=np.int64)
-    local[free_idx] = np.arange(len(free_idx))
+    k_vals = np.concatenate([diag, -w])  # K = diag - W (rows i, cols j)
     if order == 1:
+        k_rows = np.concatenate([np.arange(n), i])
+        k_cols = np.concatenate([np.arange(n), j])
+        free_idx = np.flatnonzero(free)
+        local = -np.ones(n, dtype=np.int64)
+        local[free_idx] = np.arange(len(free_idx))
         keep = free[k_rows]
         r, c, v = k_rows[keep], k_cols[keep], k_vals[keep]
         fc = free[c]
         rhs = np.zeros((len(free_idx), dim))
         np.add.at(rhs, local[r[~fc]], -v[~fc, None] * values[c[~fc]])
         return local[r[fc]], local[c[fc]], v[fc], rhs
-    # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows j of K
-    indptr, cols, vals = _csr(k_rows, k_cols, k_vals, n)
-    row_of = np.repeat(np.arange(n), np.diff(indptr))
-    is_free = free[cols]
-    # rows that touch a free vertex
-    touches = np.zeros(n, dtype=bool)
-    touches[row_of[is_free]] = True
+    # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows r of K
+    cached = plan.get("pattern") if plan is not None else None
+    if cached is not None and cached[0] == n and np.array_equal(cached[1], triangles) and np.array_equal(cached[2], free):
+        pattern = cached[3]
+    else:
+        pattern = _bilaplacian_pattern(i, j, free, n)
+        if plan is not None:
+            plan["pattern"] = (n, triangles, free, pattern)
+    k_order, k_starts, row_of, cols = pattern["k"]
+    vals = _summed(k_vals, k_order, k_starts)
     # Kx_B per row (fixed part)
     fixed_part = np.zeros((n, dim))
-    fb = ~is_free & touches[row_of]
+    fb = pattern["fixed"]
     np.add.at(fixed_part, row_of[fb], vals[fb, None] * values[cols[fb]])
-    # pairs (a, b) of free columns within each touching row
-    sel = is_free & touches[row_of]
-    fr, fcol, fval = row_of[sel], local[cols[sel]], vals[sel]
-    counts = np.bincount(fr, minlength=n)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    # for each entry e in row r: pair it with every entry of the same row
-    rep = counts[fr]
-    left = np.repeat(np.arange(len(fr)), rep)
-    offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
-    right = starts[fr[left]] + offs
+    fr, fcol = pattern["fr"], pattern["fcol"]
+    fval = vals[pattern["sel"]]
     inv_mass = 1.0 / mass
-    a_rows = fcol[left]
-    a_cols = fcol[right]
-    a_vals = fval[left] * fval[right] * inv_mass[fr[left]]
-    rhs = np.zeros((len(free_idx), dim))
+    a_vals = _summed(fval[pattern["left"]] * fval[pattern["right"]] * inv_mass[pattern["row"]],
+                     None, pattern["starts"])
+    rhs = np.zeros((pattern["n_free"], dim))
     np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
-    # a pair of free unknowns shows up once for every row the two share: summed here, the
-    # solver gets about a third of the entries
-    return (*sum_duplicates(a_rows, a_cols, a_vals, len(free_idx)), rhs)
+    return pattern["rows"], pattern["cols"], a_vals, rhs
 
 
 def _ranges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -329,7 +369,8 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     entries.
     """
     n, dim = rhs.shape
-    if plan and plan["leaf"] == leaf and np.array_equal(plan["rows"], rows) and np.array_equal(plan["cols"], cols):
+    if (plan and plan.get("leaf") == leaf and (plan["rows"] is rows or np.array_equal(plan["rows"], rows))
+            and (plan["cols"] is cols or np.array_equal(plan["cols"], cols))):
         steps = plan["steps"]  # the same entries: the same separators separate
     else:
         steps = _symbolic(rows, cols, _dissect(rows, cols, coords, leaf), n)
@@ -432,7 +473,7 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
         return points.copy()
     order = 1 if mode == "harmonic" else 2
     out = points.copy()
-    rows, cols, vals, rhs = system(out, triangles, free, order, weights)
+    rows, cols, vals, rhs = system(out, triangles, free, order, weights, plan=plan)
     out[free] = solve_spd(rows, cols, vals, rhs, points[free], plan)
     return out
 
@@ -453,7 +494,7 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
     flat[:, 2] = 0.0
     order = 1 if mode == "harmonic" else 2
     rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None],
-                                   up=np.array([0.0, 0.0, 1.0]))
+                                   up=np.array([0.0, 0.0, 1.0]), plan=plan)
     h[free] = solve_spd(rows, cols, vals, rhs, frame_points[free], plan)[:, 0]
     return h
 
