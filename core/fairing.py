@@ -380,12 +380,14 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     factors: list[tuple[np.ndarray, np.ndarray]] = []
     for k, (own, children, _, size, idx, flat, child_pos) in enumerate(steps):
         n_own = len(own)
-        f = np.bincount(flat, weights=vals[idx], minlength=size * size).reshape(size, size)
+        f_flat = np.bincount(flat, weights=vals[idx], minlength=size * size)
+        f = f_flat.reshape(size, size)
         g = np.zeros((size, dim))
         g[:n_own] = rhs[own]
         for c, p in zip(children, child_pos, strict=True):
             u_c, g_c = updates.pop(c)
-            f[np.ix_(p, p)] += u_c
+            # extend-add through flat places: about twice as fast as f[np.ix_(p, p)] += u_c
+            f_flat[(p[:, None] * size + p).ravel()] += u_c.ravel()
             g[p] += g_c
         sol = np.linalg.solve(f[:n_own, :n_own], np.hstack([f[:n_own, n_own:], g[:n_own]]))
         x_ob, z = sol[:, :size - n_own], sol[:, size - n_own:]

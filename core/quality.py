@@ -19,7 +19,9 @@ def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     def angle(opposite: np.ndarray, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
         with np.errstate(invalid="ignore", divide="ignore"):
             cos = (s1 * s1 + s2 * s2 - opposite * opposite) / (2.0 * s1 * s2)
-        return np.degrees(np.arccos(np.clip(np.nan_to_num(cos, nan=1.0), -1.0, 1.0)))
+        # NaN (a zero-length side) counts as 0°; clip takes ±inf to ±1 (np.nan_to_num does the
+        # same, several times slower)
+        return np.degrees(np.arccos(np.clip(np.where(np.isnan(cos), 1.0, cos), -1.0, 1.0)))
 
     return np.stack([angle(la, lb, lc), angle(lb, lc, la), angle(lc, la, lb)], axis=1)
 
