@@ -70,12 +70,14 @@ class FillOptions:
         relax_iterations: rounds of tangential relaxation after fairing: each new vertex moves
             half-way towards its neighbours' centroid within its tangent plane. It evens out the
             triangles (the 2D layout is distorted where the surface is steep in the hole's
-            frame) without leaving the surface. 0 turns it off.
+            frame) without leaving the surface. The rounds run in blocks of ten, the edges
+            flipped after each (see ``flip_edges``). 0 turns it off.
         flip_edges: after fairing, flip the diagonal of two patch triangles wherever that makes
             them better shaped in 3D (lower equiangle skewness); no vertex moves and no rim edge
-            changes. The relaxation then runs over the flipped connectivity, and a second pass
-            of flips follows. It mends the slivers a slanted view of the rim leaves and most of
-            the stretch of steep surfaces. The report counts the flips (``edge_flips``).
+            changes. The relaxation then runs over the flipped connectivity, and another pass
+            of flips follows each block of ten relaxation rounds. It mends the slivers a slanted
+            view of the rim leaves and most of the stretch of steep surfaces. The report counts
+            the flips (``edge_flips``).
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
         fill_outer_border: also fill loops that are the outer border of an open sheet.
         weld_pinches: a hole whose rim passes twice through one point over two distinct
@@ -130,7 +132,7 @@ class FillOptions:
     edge_length_scale: float = 1.0
     fairing: str = "biharmonic"
     fairing_weights: str = "cotangent"
-    relax_iterations: int = 10
+    relax_iterations: int = 20
     flip_edges: bool = True
     max_hole_edges: int = 0
     fill_outer_border: bool = False

@@ -157,8 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         type=int,
         default=d.relax_iterations,
-        help="rounds of tangential relaxation after fairing, evening out the triangles; 0 = off "
-        "(default %(default)s)",
+        help="rounds of tangential relaxation after fairing, evening out the triangles, in blocks "
+        "of ten with the edges flipped after each; 0 = off (default %(default)s)",
     )
     g.add_argument(
         "--flip-edges",
