@@ -17,6 +17,7 @@ from .intersect import intersecting_pairs, pair_hits
 from .loops import (
     boundary_halfedges,
     edge_neighbours,
+    islands,
     label_components,
     nonmanifold_edges,
     outer_borders,
@@ -888,6 +889,10 @@ def fill_holes(
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))
+    for k, j in islands(v, t, hole_loops, border).items():
+        reports[k].reason += f" (the border of an island inside hole {j}, a separate piece of surface)"
+        note = f"an island lies inside (its border is loop {k}); the patch does not join it"
+        reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
     if opts.weld_pinches:
         _list_welds(mesh, pinches, hole_loops, patch_of, reports)
     return FillResult(

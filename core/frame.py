@@ -87,7 +87,7 @@ def is_simple_polygon(poly: np.ndarray, chunk: int = 512) -> bool:
     return True
 
 
-def _plane_basis(normal: np.ndarray) -> np.ndarray:
+def plane_basis(normal: np.ndarray) -> np.ndarray:
     n = normal / np.linalg.norm(normal)
     helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(n, helper)
@@ -166,7 +166,7 @@ def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.
     flat_but_crossing = False
     for kind, normal in candidates:
         normal = normal / np.linalg.norm(normal)
-        axes = _plane_basis(normal)
+        axes = plane_basis(normal)
         uv = centred @ axes.T
         if kind == "best_fit" and planarity < 1e-3 and not is_simple_polygon(uv):
             flat_but_crossing = True  # a flat rim that crosses itself: no frame can fix that

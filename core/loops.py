@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .frame import loop_vector_area, plane_basis
+
 
 def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
     """Half-edges ``(a, b)`` of ``triangles`` whose opposite ``(b, a)`` no face uses.
@@ -272,3 +274,52 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
     for k, part in parts.items():
         longest[part] = max(longest.get(part, 0.0), lengths[k])
     return [k in parts and lengths[k] >= BORDER_SHARE * longest[parts[k]] for k in range(len(loops))]
+
+
+def _inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Whether each 2D point lies inside the closed polygon (crossing number)."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    px, py = points[:, 0:1], points[:, 1:2]
+    straddles = (a[None, :, 1] > py) != (b[None, :, 1] > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+    return (np.count_nonzero(straddles & (px < x_cross), axis=1) % 2) == 1
+
+
+def islands(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray], border: list[bool]) -> dict[int, int]:
+    """Outer borders that ring an island: a separate connected piece of surface that lies inside
+    a hole (a scan leaves such bits of stray surface behind).
+
+    Returns ``{k: j}`` for each loop ``k`` flagged in ``border`` whose connected part is not that
+    of a hole ``j`` (a loop not flagged) and whose every vertex, seen along the normal of ``j``'s
+    rim (its vector area), falls inside ``j``'s rim polygon, no farther from the rim's centre than
+    the rim's radius. Of several such holes the smallest wins.
+    """
+    ks = [k for k, b in enumerate(border) if b and len(loops[k])]
+    holes = [j for j, b in enumerate(border) if not b and len(loops[j]) >= 3]
+    if not ks or not holes:
+        return {}
+    v = np.asarray(vertices, dtype=np.float64)
+    label = vertex_components(triangles, len(v))
+    found: dict[int, int] = {}
+    for k in ks:
+        ring = v[loops[k]]
+        best, best_radius = -1, np.inf
+        for j in holes:
+            if label[loops[j][0]] == label[loops[k][0]]:
+                continue
+            rim = v[loops[j]]
+            centre = rim.mean(axis=0)
+            radius = float(np.linalg.norm(rim - centre, axis=1).max())
+            rel = ring - centre
+            if radius >= best_radius or not np.all(np.linalg.norm(rel, axis=1) <= radius):
+                continue
+            area = loop_vector_area(rim)
+            if not np.all(np.isfinite(area)) or np.linalg.norm(area) == 0.0:
+                continue
+            axes = plane_basis(area)
+            if np.all(_inside(rel @ axes.T, (rim - centre) @ axes.T)):
+                best, best_radius = j, radius
+        if best >= 0:
+            found[k] = best
+    return found
