@@ -216,23 +216,6 @@ def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     assert not any("island" in h.reason for h in both.holes)  # beside the hole, not inside
 
 
-def test_an_island_inside_a_hole_is_named_in_both_reports():
-    # an annular hole in a gently curved sheet: the disk in its middle is a separate piece
-    v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
-    ring = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
-    result = core.fill_holes(v, ring)
-    island = [h for h in result.holes if h.status == core.SKIPPED and "island" in h.reason]
-    assert len(island) == 1
-    k = island[0].index
-    hole = [h for h in result.holes if h.status != core.SKIPPED]
-    assert len(hole) == 1
-    assert island[0].reason.startswith(core.REASON_OUTER_BORDER)  # tools matching it still do
-    assert f"island inside hole {hole[0].index}" in island[0].reason
-    assert f"an island lies inside (its border is loop {k})" in hole[0].reason
-    # the island's vertices are all inside the hole's rim, seen from above
-    rim = v[hole[0].loop][:, :2] - 0.5
-    assert np.hypot(*(v[island[0].loop][:, :2] - 0.5).T).max() < np.hypot(*rim.T).min()
-
 
 def test_a_loop_with_no_faces_around_it_is_filled_without_an_exception():
     # found in review: the fold test indexed an empty list of old faces

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from checks import fuzz_run
-from meshes import pinched_grid
+from meshes import grid, pinched_grid, remove_faces
 
 import core
 
@@ -292,8 +292,30 @@ def test_hole_with_an_island_is_reported_per_loop():
     result = core.fill_holes(v, f)
     assert len(result.holes) == 3
     island = [h for h in result.holes if h.boundary_edges == 8]
-    assert island and island[0].status == "skipped" and island[0].reason == core.REASON_OUTER_BORDER
+    assert island and island[0].status == "skipped" and island[0].reason.startswith(core.REASON_OUTER_BORDER)
+    hole = [h for h in result.holes if h.boundary_edges == 24]
+    # flat: the patch would lie on the island, and both reports say why
+    assert hole and hole[0].status == "failed" and "cut through" in hole[0].reason
+    assert f"an island lies inside (its border is loop {island[0].index})" in hole[0].reason
+    assert f"the border of an island inside hole {hole[0].index}" in island[0].reason
 
+
+def test_an_island_inside_a_curved_hole_is_named_in_both_reports():
+    # an annular hole in a gently curved sheet: the disk in its middle is a separate piece
+    v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    ring = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
+    result = core.fill_holes(v, ring)
+    island = [h for h in result.holes if h.status == core.SKIPPED and "island" in h.reason]
+    assert len(island) == 1
+    k = island[0].index
+    hole = [h for h in result.holes if h.status != core.SKIPPED]
+    assert len(hole) == 1
+    assert island[0].reason.startswith(core.REASON_OUTER_BORDER)  # tools matching it still do
+    assert f"island inside hole {hole[0].index}" in island[0].reason
+    assert f"an island lies inside (its border is loop {k})" in hole[0].reason
+    # the island's vertices are all inside the hole's rim, seen from above
+    rim = v[hole[0].loop][:, :2] - 0.5
+    assert np.hypot(*(v[island[0].loop][:, :2] - 0.5).T).max() < np.hypot(*rim.T).min()
 
 # --------------------------------------------------------------------------- shapes and limits
 def test_long_narrow_slot():
