@@ -11,7 +11,7 @@ import numpy as np
 
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .flips import flip_edges
-from .frame import Frame, hole_frames, signed_area
+from .frame import Frame, hole_frames, is_simple_polygon, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
 from .loops import (
@@ -21,6 +21,7 @@ from .loops import (
     label_components,
     nonmanifold_edges,
     outer_borders,
+    points_inside,
     trace_loops,
     unique_edges,
 )
@@ -263,12 +264,14 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
 
 
 def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
-                prior: list[tuple[np.ndarray, np.ndarray]]) -> set[tuple[int, int]]:
+                prior: list[tuple[np.ndarray, np.ndarray]], n_rim: int | None = None) -> set[tuple[int, int]]:
     """Pairs of front positions (i < j) whose rim vertices an edge already joins — an old edge
     other than the rim's own, or an edge of a patch made before (two holes sharing vertices) —
-    so the patch must not add it a second time."""
+    so the patch must not add it a second time. With ``n_rim``, the ids after the first
+    ``n_rim`` are an island's loop (along its half-edges), whose own edges are no chords either."""
     position = {int(vid): k for k, vid in enumerate(front_ids.tolist())}
-    n = len(front_ids)
+    n = len(front_ids) if n_rim is None else n_rim
+    m = len(front_ids) - n
     chords: set[tuple[int, int]] = set()
     triangles = [mesh.t[faces]] + [t[np.isin(t, front_ids).sum(axis=1) >= 2] for _, t in prior]
     for tri in np.vstack(triangles).tolist():
@@ -278,7 +281,8 @@ def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
                 continue
             # the rim's own edge (a -> b, a boundary half-edge, runs j -> i along the front);
             # a split loop's closing step across unwelded twins is no such edge
-            if (j + 1) % n == i and (a, b) in mesh.boundary:
+            if (a, b) in mesh.boundary and (
+                    (i < n and j < n and (j + 1) % n == i) or (i >= n and j >= n and j - n == (i - n + 1) % m)):
                 continue
             chords.add((min(i, j), max(i, j)))
     return chords
@@ -608,6 +612,28 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     return None
 
 
+def _fill_with_island(mesh: _Mesh, loop: np.ndarray, island: np.ndarray, opts: FillOptions, report: HoleReport,
+                      first_new: int, prior: list[tuple[np.ndarray, np.ndarray]]):
+    """Fill the band between a hole's rim and the border of an island inside it as one patch,
+    which joins the island to the surface around (``FillOptions.join_islands``): in the first
+    planar frame of the rim in which the island lies flat inside it. Returns like
+    :func:`_fill_one`; ``None`` with the report as it was if no frame does."""
+    frames, faces = _frames(mesh, loop)
+    faces = np.union1d(faces, mesh.faces_of(island))
+    saved = deepcopy(report.__dict__)
+    for frame in frames:
+        if not frame.planar:
+            continue
+        try:
+            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces, island)
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError):
+            filled = None
+        if filled is not None:
+            return filled
+        report.__dict__.update(deepcopy(saved))
+    return None
+
+
 #: Two triangles on one edge are folded onto each other when the directions from the edge to
 #: their far corners have a cosine above this (a dihedral angle below ~18°).
 FOLD_COSINE = 0.95
@@ -618,11 +644,26 @@ STRAY_FACTOR = 2.5
 
 
 def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
-                   prior: list[tuple[np.ndarray, np.ndarray]], frame: Frame, faces: np.ndarray):
-    """Fill one simple loop in one frame; ``None`` with the report saying why if it fails."""
+                   prior: list[tuple[np.ndarray, np.ndarray]], frame: Frame, faces: np.ndarray,
+                   island: np.ndarray | None = None):
+    """Fill one simple loop in one frame; ``None`` with the report saying why if it fails.
+
+    ``island``: the border loop of a piece of surface inside the hole, to join (see
+    :func:`_fill_with_island`; planar frames only, ``faces`` then include the island's)."""
     front_ids = loop[::-1]
     rim3d = mesh.v[front_ids]
     report.frame = frame.kind
+    island_uv = None
+    fixed_ids = front_ids
+    if island is not None:
+        # the island's loop runs along its faces' boundary half-edges, counter-clockwise round
+        # it; the patch runs against them, clockwise, as the front walks a lattice's border
+        island_uv = (mesh.v[island] - frame.origin) @ frame.axes.T
+        if signed_area(island_uv) <= 0.0 or not is_simple_polygon(island_uv) \
+                or not np.all(points_inside(island_uv, frame.uv)):
+            report.status, report.reason = FAILED, "the island does not lie flat inside the rim"
+            return None
+        fixed_ids = np.concatenate([front_ids, island])
     uv = frame.uv
     edges2d = np.linalg.norm(np.roll(uv, -1, axis=0) - uv, axis=1)
     perimeter = float(edges2d.sum())
@@ -635,11 +676,11 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
-    ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), loop)
-    chords = _rim_chords(mesh, front_ids, faces, prior)
+    ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), fixed_ids)
+    chords = _rim_chords(mesh, fixed_ids, faces, prior, len(loop))
     outcome = advance_front(uv, target, opts, chords,
-                            _rim_triangle_judge(mesh, front_ids, frame, ring_ids) if opts.check_intersections else None,
-                            rim3d)
+                            _rim_triangle_judge(mesh, fixed_ids, frame, ring_ids) if opts.check_intersections else None,
+                            rim3d, island_uv)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)
@@ -647,13 +688,13 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if outcome.error:
         report.status, report.reason = FAILED, outcome.error
         return None
-    problem = check_patch(outcome.points, outcome.triangles, len(loop))
+    problem = check_patch(outcome.points, outcome.triangles, len(loop), len(fixed_ids) - len(loop))
     if problem and opts.reject_invalid_patches:
         report.status, report.reason = FAILED, f"the patch failed its overlap check: {problem}"
         return None
-    n_rim = len(loop)
+    n_rim = len(fixed_ids)  # (the rim and the island: the points that stay)
     uv_new = outcome.points[n_rim:]
-    global_ids = np.concatenate([front_ids, first_new + np.arange(len(uv_new))])
+    global_ids = np.concatenate([fixed_ids, first_new + np.arange(len(uv_new))])
     tris = global_ids[outcome.triangles]
     # local system: the patch plus the old faces around the rim
     ring_faces = mesh.t[faces]
@@ -665,7 +706,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     free = np.zeros(len(local_ids), dtype=bool)
     free[n_old_local:] = True
     up = frame.normal if frame.planar else None
-    lifted = _quadric(frame, rim3d, mesh.v[ring_ids])(uv_new) if frame.planar else None
+    lifted = _quadric(frame, mesh.v[fixed_ids], mesh.v[ring_ids])(uv_new) if frame.planar else None
     plan: dict = {}  # the solver's dissection, shared by the height and the spatial fairing
     height_faired: Callable[[], np.ndarray] | None = None
     if lifted is not None:
@@ -698,7 +739,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     # the patch is the first rows of local_tris; flips must not add an edge the mesh around the
     # hole already has between two rim vertices
     n_patch = len(tris)
-    rim_local = np.searchsorted(local_ids, front_ids)
+    rim_local = np.searchsorted(local_ids, fixed_ids)
     chords_local = {(min(p, q), max(p, q)) for i, j in chords
                     for p, q in [(int(rim_local[i]), int(rim_local[j]))]}
 
@@ -852,6 +893,11 @@ def fill_holes(
     prior: list[tuple[np.ndarray, np.ndarray]] = []
     next_index = len(v)
     border = outer_borders(v, t, hole_loops) if not opts.fill_outer_border else [False] * len(hole_loops)
+    island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
+    inside: dict[int, list[int]] = {}
+    for k, j in island_in.items():
+        inside.setdefault(j, []).append(k)
+    joined: dict[int, int] = {}
     for k, loop in enumerate(hole_loops):
         t0 = time.perf_counter()
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
@@ -868,7 +914,14 @@ def fill_holes(
             report.reason = REASON_OUTER_BORDER
         else:
             try:
-                filled = _fill_one(mesh, loop, opts, report, next_index, prior)
+                filled = None
+                if opts.join_islands and len(inside.get(k, [])) == 1:
+                    filled = _fill_with_island(mesh, loop, hole_loops[inside[k][0]], opts, report, next_index, prior)
+                    if filled is not None:
+                        joined[inside[k][0]] = k
+                        report.islands = list(inside[k])
+                if filled is None:
+                    filled = _fill_one(mesh, loop, opts, report, next_index, prior)
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 filled = None
                 report.status, report.reason = FAILED, f"numerical failure: {exc}"
@@ -889,9 +942,14 @@ def fill_holes(
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))
-    for k, j in islands(v, t, hole_loops, border).items():
-        reports[k].reason += f" (the border of an island inside hole {j}, a separate piece of surface)"
-        note = f"an island lies inside (its border is loop {k}); the patch does not join it"
+    for k, j in island_in.items():
+        if k in joined:
+            reports[k].status = FILLED
+            reports[k].reason = f"the border of an island inside hole {j}, whose patch joins it to the surface around"
+            note = f"the patch joins the island inside (its border is loop {k})"
+        else:
+            reports[k].reason += f" (the border of an island inside hole {j}, a separate piece of surface)"
+            note = f"an island lies inside (its border is loop {k}); the patch does not join it"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
     if opts.weld_pinches:
         _list_welds(mesh, pinches, hole_loops, patch_of, reports)

@@ -710,16 +710,31 @@ class Front:
 def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                   forbidden: set[tuple[int, int]] | None = None,
                   rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None,
-                  rim3d: np.ndarray | None = None) -> FrontOutcome:
+                  rim3d: np.ndarray | None = None, island: np.ndarray | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
     With ``options.interior == "lattice"`` a large hole gets a lattice interior (core.lattice)
     and the front fills the band around it; if that fails, the whole hole is filled by the
     front alone (the report counts ``lattice_fallback``).
+
+    ``island`` ``(m, 2)``: a counter-clockwise polygon inside the rim whose points stay as they
+    are (the border of a piece of surface inside the hole). The front then fills the band
+    between the two, with no lattice; the outcome's points are the rim's, the island's (ids
+    ``n`` to ``n + m - 1``) and the new ones.
     """
     rim = np.asarray(rim, dtype=np.float64)
     area = abs(signed_area(rim))
+    if island is not None:
+        ring = Lattice(np.asarray(island, dtype=np.float64), np.zeros((0, 3), dtype=np.int64), np.arange(len(island)))
+        cut = bridge(rim, ring)
+        if cut is None:
+            return FrontOutcome(points=rim.copy(), triangles=np.zeros((0, 3), dtype=np.int64),
+                                counters={}, error="no clear cut joins the rim to the island inside")
+        band = max(area - abs(signed_area(ring.points)), 0.0)
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, (ring, cut[0], cut[1]), rim3d)
+        max_steps = int(options.max_steps_factor * (band / (0.433 * target * target) + len(rim) + len(island))) + 1000
+        return front.outcome(front.run(max_steps))
     expected = area / (0.433 * target * target) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner = None
@@ -779,12 +794,15 @@ def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds:
     return out
 
 
-def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:
+def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, n_island: int = 0) -> str:
     """Certificate that the 2D patch is an embedded disk bounded by the rim; "" if it is.
 
     All triangles positively oriented, total area equal to the rim polygon's, every interior edge
     shared by exactly two triangles and the border exactly the rim edges: together these rule out
     overlaps (a covering of the polygon by positive triangles with that area has degree one).
+    With ``n_island`` (the counter-clockwise island polygon that follows the rim's points, see
+    :func:`advance_front`) the patch is the band between the two: its area is the difference and
+    its border also runs round the island, clockwise.
     """
     if len(triangles) == 0:
         return "no triangles"
@@ -792,7 +810,7 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:
     t = triangles
     area2 = _doubled_areas(p, t)
     rim = p[:n_rim]
-    poly2 = 2.0 * signed_area(rim)
+    poly2 = 2.0 * (signed_area(rim) - (signed_area(p[n_rim:n_rim + n_island]) if n_island else 0.0))
     if np.any(area2 <= 0.0):
         return f"{int(np.sum(area2 <= 0.0))} triangles are inverted or degenerate"
     if abs(area2.sum() - poly2) > 1e-7 * abs(poly2):
@@ -805,7 +823,10 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int) -> str:
     rev = he[:, 1] * n + he[:, 0]
     border = he[~np.isin(key, rev)]
     rim_edges = np.stack([np.arange(n_rim), (np.arange(n_rim) + 1) % n_rim], axis=1)
-    if len(border) != n_rim or not np.array_equal(
+    if n_island:
+        ring = n_rim + np.arange(n_island)
+        rim_edges = np.vstack([rim_edges, np.stack([np.roll(ring, -1), ring], axis=1)])
+    if len(border) != len(rim_edges) or not np.array_equal(
         np.sort(border[:, 0] * n + border[:, 1]), np.sort(rim_edges[:, 0] * n + rim_edges[:, 1])
     ):
         return "the patch border is not the rim"

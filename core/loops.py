@@ -276,7 +276,7 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
     return [k in parts and lengths[k] >= BORDER_SHARE * longest[parts[k]] for k in range(len(loops))]
 
 
-def _inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+def points_inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     """Whether each 2D point lies inside the closed polygon (crossing number)."""
     a, b = polygon, np.roll(polygon, -1, axis=0)
     px, py = points[:, 0:1], points[:, 1:2]
@@ -300,26 +300,32 @@ def islands(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray]
     if not ks or not holes:
         return {}
     v = np.asarray(vertices, dtype=np.float64)
-    label = vertex_components(triangles, len(v))
+    centres = np.array([v[loops[j]].mean(axis=0) for j in holes])
+    radii = np.array([np.linalg.norm(v[loops[j]] - c, axis=1).max() for j, c in zip(holes, centres, strict=True)])
+    by_size = np.argsort(radii, kind="stable")
+    label: np.ndarray | None = None  # (only needed when a loop lies within some hole's reach)
     found: dict[int, int] = {}
     for k in ks:
         ring = v[loops[k]]
-        best, best_radius = -1, np.inf
-        for j in holes:
+        lo, hi = ring.min(axis=0), ring.max(axis=0)
+        # the holes whose rim's radius round its centre reaches every point of the loop, smallest
+        # first (their boxes first: most loops are nowhere near most holes)
+        boxed = by_size[np.all((lo >= centres[by_size] - radii[by_size, None])
+                               & (hi <= centres[by_size] + radii[by_size, None]), axis=1)]
+        for h in boxed.tolist():
+            if np.linalg.norm(ring - centres[h], axis=1).max() > radii[h]:
+                continue
+            j = holes[h]
+            if label is None:
+                label = vertex_components(triangles, len(v))
             if label[loops[j][0]] == label[loops[k][0]]:
                 continue
             rim = v[loops[j]]
-            centre = rim.mean(axis=0)
-            radius = float(np.linalg.norm(rim - centre, axis=1).max())
-            rel = ring - centre
-            if radius >= best_radius or not np.all(np.linalg.norm(rel, axis=1) <= radius):
-                continue
             area = loop_vector_area(rim)
             if not np.all(np.isfinite(area)) or np.linalg.norm(area) == 0.0:
                 continue
             axes = plane_basis(area)
-            if np.all(_inside(rel @ axes.T, (rim - centre) @ axes.T)):
-                best, best_radius = j, radius
-        if best >= 0:
-            found[k] = best
+            if np.all(points_inside((ring - centres[h]) @ axes.T, (rim - centres[h]) @ axes.T)):
+                found[k] = j
+                break
     return found

@@ -95,6 +95,14 @@ class FillOptions:
             vertices at most two mean rim edge lengths apart into two holes, filled one after
             the other (the second faired against the first patch). The report counts the splits
             (``chord_split``) and the reason names the chord. Off, such holes fail with the reason.
+        join_islands: a hole with one island inside (a separate piece of surface a scan left,
+            its border an outer border of its own, see ``core.loops.islands``) is filled as the
+            band between its rim and the island's border, so the patch joins the island to the
+            surface around; the hole's report lists the island's loop (``HoleReport.islands``),
+            whose own report says it is closed. Where the island does not lie flat inside the rim
+            in one of the rim's planar frames, or that patch fails, the hole is filled as if the
+            island were not there (the patch passes it by) and both reports say so. Off: always
+            the latter.
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new
@@ -138,6 +146,7 @@ class FillOptions:
     fill_outer_border: bool = False
     weld_pinches: bool = True
     chord_split: bool = True
+    join_islands: bool = True
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
     boundary_guard: BoundaryGuard = field(default_factory=BoundaryGuard)

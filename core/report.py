@@ -49,7 +49,10 @@ class HoleReport:
     skewness the equiangle skewness (0 equilateral, 1 degenerate), ``skewed_share`` the share of
     triangles with skewness above 0.5. They are ``None`` when nothing was filled. ``welds``:
     pairs ``[merge, keep]`` of old vertices at one position that this patch treats as one (see
-    ``FillOptions.weld_pinches``); the caller merges ``merge`` into ``keep``.
+    ``FillOptions.weld_pinches``); the caller merges ``merge`` into ``keep``. ``islands``: the
+    indices of the loops round islands inside the hole that this patch joins (see
+    ``FillOptions.join_islands``); the patch's border is then the rim and those loops, and their
+    own reports are ``filled`` with no figures of their own.
     """
 
     index: int
@@ -68,6 +71,7 @@ class HoleReport:
     max_skewness: float | None = None
     skewed_share: float | None = None
     welds: list[list[int]] = field(default_factory=list)
+    islands: list[int] = field(default_factory=list)
     seconds: float = 0.0
 
     def as_dict(self, with_loop: bool = False) -> dict[str, Any]:

@@ -183,6 +183,13 @@ def build_parser() -> argparse.ArgumentParser:
         "cannot close, along a short chord into two holes (default: on)",
     )
     g.add_argument(
+        "--join-islands",
+        action=argparse.BooleanOptionalAction,
+        default=d.join_islands,
+        help="fill a hole with a separate piece of surface inside (an island a scan left) as the "
+        "band between its rim and the island's border, joining the island (default: on)",
+    )
+    g.add_argument(
         "--snap-min-angle",
         metavar="DEG",
         type=float,
@@ -319,6 +326,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         flip_edges=args.flip_edges,
         weld_pinches=args.weld_pinches,
         chord_split=args.chord_split,
+        join_islands=args.join_islands,
         snap_min_angle_deg=args.snap_min_angle,
         ear_split_min_angle_deg=args.ear_split_min_angle,
         max_hole_edges=args.max_hole_edges,
@@ -352,6 +360,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--flip-edges" if args.flip_edges else "--no-flip-edges",
         "--weld-pinches" if args.weld_pinches else "--no-weld-pinches",
         "--chord-split" if args.chord_split else "--no-chord-split",
+        "--join-islands" if args.join_islands else "--no-join-islands",
         "--snap-min-angle", repr(args.snap_min_angle),
         "--ear-split-min-angle", repr(args.ear_split_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),

@@ -115,6 +115,16 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             ),
             default=True,
         ),
+        "join_islands": BoolProperty(
+            options=options,
+            name="Join Islands",
+            description=(
+                "Fill a hole with a separate piece of surface inside it (an island a scan left) as "
+                "the band between its rim and the island's border, joining the island to the "
+                "surface around"
+            ),
+            default=True,
+        ),
         "max_hole_edges": IntProperty(
             options=options,
             name="Max Hole Edges",
@@ -228,6 +238,7 @@ def to_options(settings: Any) -> core.FillOptions:
         fairing_weights=str(s.fairing_weights),
         flip_edges=bool(s.flip_edges),
         weld_pinches=bool(s.weld_pinches),
+        join_islands=bool(s.join_islands),
         max_hole_edges=int(s.max_hole_edges),
         fill_outer_border=not s.skip_outer_border,
         interior=str(s.interior),

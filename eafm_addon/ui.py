@@ -29,6 +29,7 @@ def draw_settings(layout: bpy.types.UILayout, settings: Any, *, redo: bool = Fal
     col.prop(settings, "flip_edges")
     col = layout.column()
     col.prop(settings, "weld_pinches")
+    col.prop(settings, "join_islands")
     col.prop(settings, "max_hole_edges")
     col.prop(settings, "skip_outer_border")
     if not redo:

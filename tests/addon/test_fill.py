@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.addon import meshcheck as mc
-from tests.core.meshes import pinched_grid
+from tests.core.meshes import grid, pinched_grid, remove_faces
 
 
 def fill(**props) -> set[str]:
@@ -609,6 +609,36 @@ def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addo
         assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
         assert "merged" not in line
 
+
+
+@pytest.mark.parametrize("join", [True, False])
+def test_an_island_inside_a_hole_is_joined_by_the_patch(addon, join: bool) -> None:
+    """An annular hole in a curved sheet, with the disk in its middle a separate piece: with
+    Join Islands the patch fills the band and joins the island; off, it passes the island by."""
+    v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    f = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
+    obj = mc.object_from_arrays("Island", v, f)
+    before = mc.mesh_arrays(obj)
+    island_rim = {e for e in mc.boundary_edges(before.faces)
+                  if np.hypot(*(before.vertices[list(e), :2] - 0.5).T).max() < 0.2}
+    assert island_rim
+    mc.set_edit_mode(obj)
+
+    assert fill(join_islands=join) == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
+    assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
+    open_edges = mc.boundary_edges(after.faces)
+    line = settings().last_summary
+    if join:
+        assert line.startswith("2 filled, 1 skipped"), line  # the hole and the island's border
+        assert len(open_edges) == 4 * 16  # the sheet's outer border, nothing else
+    else:
+        assert line.startswith("1 filled, 2 skipped"), line
+        assert island_rim <= open_edges and len(open_edges) == 4 * 16 + len(island_rim)
 
 def test_the_summary_counts_merged_pairs_per_object(addon) -> None:
     core, bridge = addon.core, addon.eafm_addon.bridge

@@ -450,7 +450,7 @@ def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
         "target_edge_length": "--target-edge-length", "edge_length_scale": "--edge-length-scale",
         "fairing": "--fairing", "fairing_weights": "--fairing-weights",
         "relax_iterations": "--relax-iterations", "flip_edges": "--flip-edges",
-        "weld_pinches": "--weld-pinches", "chord_split": "--chord-split",
+        "weld_pinches": "--weld-pinches", "chord_split": "--chord-split", "join_islands": "--join-islands",
         "snap_min_angle_deg": "--snap-min-angle", "ear_split_min_angle_deg": "--ear-split-min-angle",
         "max_hole_edges": "--max-hole-edges", "fill_outer_border": "--fill-outer-border",
         "check_intersections": "--check-intersections", "interior": "--interior",

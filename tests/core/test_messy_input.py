@@ -278,44 +278,62 @@ def test_two_holes_sharing_a_vertex_on_a_sphere():
 
 
 # --------------------------------------------------------------------------- islands
-def test_hole_with_an_island_is_not_filled_over_the_island():
+def _flat_island():
     ring = [(i, j) for i in range(2, 8) for j in range(2, 8) if not (4 <= i <= 5 and 4 <= j <= 5)]
-    v, f = remove_cells(10, 10, ring)
-    loops = core.trace_loops(f)
-    assert len(loops) == 3  # outer border, the hole's rim, the island's rim
-    fill_clean(v, f)
+    return remove_cells(10, 10, ring)
 
 
-def test_hole_with_an_island_is_reported_per_loop():
-    ring = [(i, j) for i in range(2, 8) for j in range(2, 8) if not (4 <= i <= 5 and 4 <= j <= 5)]
-    v, f = remove_cells(10, 10, ring)
-    result = core.fill_holes(v, f)
-    assert len(result.holes) == 3
-    island = [h for h in result.holes if h.boundary_edges == 8]
-    assert island and island[0].status == "skipped" and island[0].reason.startswith(core.REASON_OUTER_BORDER)
-    hole = [h for h in result.holes if h.boundary_edges == 24]
-    # flat: the patch would lie on the island, and both reports say why
-    assert hole and hole[0].status == "failed" and "cut through" in hole[0].reason
-    assert f"an island lies inside (its border is loop {island[0].index})" in hole[0].reason
-    assert f"the border of an island inside hole {hole[0].index}" in island[0].reason
-
-
-def test_an_island_inside_a_curved_hole_is_named_in_both_reports():
+def _curved_island():
     # an annular hole in a gently curved sheet: the disk in its middle is a separate piece
     v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
-    ring = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
-    result = core.fill_holes(v, ring)
-    island = [h for h in result.holes if h.status == core.SKIPPED and "island" in h.reason]
-    assert len(island) == 1
-    k = island[0].index
-    hole = [h for h in result.holes if h.status != core.SKIPPED]
-    assert len(hole) == 1
-    assert island[0].reason.startswith(core.REASON_OUTER_BORDER)  # tools matching it still do
-    assert f"island inside hole {hole[0].index}" in island[0].reason
-    assert f"an island lies inside (its border is loop {k})" in hole[0].reason
-    # the island's vertices are all inside the hole's rim, seen from above
-    rim = v[hole[0].loop][:, :2] - 0.5
-    assert np.hypot(*(v[island[0].loop][:, :2] - 0.5).T).max() < np.hypot(*rim.T).min()
+    return v, remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
+
+
+def _hole_and_island(result):
+    island = [h for h in result.holes if "the border of an island inside hole" in h.reason]
+    hole = [h for h in result.holes if "island" in h.reason and h not in island]
+    assert len(island) == 1 and len(hole) == 1
+    return hole[0], island[0]
+
+
+@pytest.mark.parametrize("make", [_flat_island, _curved_island])
+def test_a_hole_with_an_island_is_filled_as_the_band_that_joins_the_island(make):
+    v, f = make()
+    assert len(core.trace_loops(f)) == 3  # outer border, the hole's rim, the island's rim
+    result = fill_clean(v, f)  # (the checks follow the patch's border round the island too)
+    hole, island = _hole_and_island(result)
+    assert hole.status == island.status == core.FILLED
+    assert hole.islands == [island.index]
+    assert f"the patch joins the island inside (its border is loop {island.index})" in hole.reason
+    assert f"the border of an island inside hole {hole.index}" in island.reason
+    assert island.triangles == 0 and island.min_angle_deg is None  # its figures are the hole's
+    # only the sheet's outer border stays open: the island is part of the surface now
+    after = core.trace_loops(np.vstack([f, result.triangles]))
+    assert [len(lp) for lp in after] == [max(h.boundary_edges for h in result.holes)]
+    # every patch vertex lies between the island's border and the rim, seen from above
+    centre = np.array([0.5, 0.5]) if make is _curved_island else v[island.loop][:, :2].mean(axis=0)
+    r_new = np.linalg.norm(result.vertices[:, :2] - centre, axis=1)
+    assert r_new.min() > np.linalg.norm(v[island.loop][:, :2] - centre, axis=1).min()
+    assert hole.min_angle_deg > 15.0
+
+
+def test_with_join_islands_off_both_reports_name_the_island():
+    off = replace(core.FillOptions(), join_islands=False)
+    # flat: a patch over the whole hole would lie on the island; it fails, and both reports say why
+    result = fill_clean(*_flat_island(), options=off)
+    hole, island = _hole_and_island(result)
+    assert island.status == core.SKIPPED and island.reason.startswith(core.REASON_OUTER_BORDER)
+    assert hole.status == core.FAILED and "cut through" in hole.reason and hole.islands == []
+    assert f"an island lies inside (its border is loop {island.index})" in hole.reason
+    assert f"the border of an island inside hole {hole.index}" in island.reason
+    # curved: the patch passes the island by
+    v, f = _curved_island()
+    result = fill_clean(v, f, options=off)
+    hole, island = _hole_and_island(result)
+    assert hole.status == core.FILLED and island.status == core.SKIPPED
+    assert f"an island lies inside (its border is loop {island.index}); the patch does not join it" in hole.reason
+    assert len(core.trace_loops(np.vstack([f, result.triangles]))) == 2  # the island's border stays
+
 
 # --------------------------------------------------------------------------- shapes and limits
 def test_long_narrow_slot():

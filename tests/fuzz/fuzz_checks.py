@@ -113,6 +113,7 @@ def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
     if len(result.triangle_hole) != len(nt) or len(result.vertex_hole) != len(nv):
         return out + ["triangle_hole / vertex_hole lengths do not match"]
     m = n + len(nv)
+    joined = {k for h in result.holes for k in h.islands}  # island loops another hole's patch closes
     for h in result.holes:
         tris = nt[result.triangle_hole == h.index]
         if h.status != "filled":
@@ -121,7 +122,11 @@ def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
             continue
         if len(tris) != h.triangles:
             out.append(f"hole {h.index}: report says {h.triangles} triangles, result has {len(tris)}")
-        loop = np.asarray(h.loop)
+        if h.index in joined:
+            continue  # its border is checked with the patch that joins it
+        # a patch that joins an island inside the hole is bounded by the island's loop too
+        rings = [np.asarray(h.loop)] + [np.asarray(result.holes[k].loop) for k in h.islands]
+        loop = np.concatenate(rings)
         own_new = n + np.flatnonzero(result.vertex_hole == h.index)
         used = np.unique(tris)
         stray = np.setdiff1d(used, np.concatenate([loop, own_new]))
@@ -130,7 +135,7 @@ def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
         he = halfedges(tris)
         key = he[:, 0] * m + he[:, 1]
         border = np.sort(key[~np.isin(key, he[:, 1] * m + he[:, 0])])
-        rim = np.sort(np.roll(loop, -1) * m + loop)  # against the rim's half-edges
+        rim = np.sort(np.concatenate([np.roll(r, -1) * m + r for r in rings]))  # against the rim's half-edges
         if not np.array_equal(border, rim):
             out.append(f"hole {h.index}: the patch border is not its rim ({len(border)} border edges, {len(loop)} rim edges)")
     # edges and half-edges over old + new; only those a new triangle touches count
