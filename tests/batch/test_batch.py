@@ -33,7 +33,8 @@ EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INCOMPLETE = 0, 1, 2, 3
 HOLE_FIELDS = {
     "index", "status", "reason", "boundary_edges", "new_vertices", "triangles", "frame",
     "lattice_triangles", "corrections",
-    "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "welds", "seconds",
+    "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "welds", "islands",
+    "seconds",
 }  # fmt: skip
 TOTAL_FIELDS = {
     "holes", "filled", "skipped", "skipped_outer_border", "failed", "new_vertices", "triangles",
