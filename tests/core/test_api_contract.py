@@ -235,3 +235,26 @@ def test_two_sheets_meeting_at_one_vertex_keep_both_borders_open():
     result = core.fill_holes(v, f)
     assert result.holes and all(h.status == core.SKIPPED for h in result.holes), \
         [(h.boundary_edges, h.status, h.reason) for h in result.holes]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_label_components_gives_each_part_its_smallest_id(seed):
+    # random pairs, and a long chain over shuffled ids (where labels must travel far)
+    rng = np.random.default_rng(seed)
+    n = 3000
+    a, b = rng.integers(0, n, 2000), rng.integers(0, n, 2000)
+    chain = rng.permutation(n)
+    a, b = np.concatenate([a, chain[:1000]]), np.concatenate([b, chain[1:1001]])
+    parent = list(range(n))  # plain union-find as the reference
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for x, y in zip(a.tolist(), b.tolist(), strict=True):
+        rx, ry = root(x), root(y)
+        parent[max(rx, ry)] = min(rx, ry)
+    expected = np.array([root(i) for i in range(n)])
+    smallest = {int(r): int(np.flatnonzero(expected == r).min()) for r in np.unique(expected)}
+    assert np.array_equal(core.loops.label_components(a, b, n), [smallest[int(r)] for r in expected])
