@@ -273,7 +273,10 @@ def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
     n = len(front_ids) if n_rim is None else n_rim
     m = len(front_ids) - n
     chords: set[tuple[int, int]] = set()
-    triangles = [mesh.t[faces]] + [t[np.isin(t, front_ids).sum(axis=1) >= 2] for _, t in prior]
+    triangles = [mesh.t[faces]]
+    if prior:  # (all earlier patches in one test: one per patch costs holes^2 calls on a scan)
+        earlier = np.vstack([t for _, t in prior])
+        triangles.append(earlier[np.isin(earlier, front_ids).sum(axis=1) >= 2])
     for tri in np.vstack(triangles).tolist():
         for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
             i, j = position.get(a), position.get(b)
