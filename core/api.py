@@ -168,15 +168,15 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> tuple[list[tuple[np.n
     return [(loop[idx], note) for idx, note in parts], pairs
 
 
-def _weld_is_clean(mesh: _Mesh, pairs: list[tuple[int, int]], patches: list[np.ndarray]) -> bool:
+def _weld_is_clean(mesh: _Mesh, pairs: list[tuple[int, int]], patches: np.ndarray) -> bool:
     """Whether merging every pair (each into its group's smallest vertex) leaves the faces around
-    them (old ones and the ``patches``' triangles) clean: no face with a repeated vertex, no two
-    faces on the same three vertices (Blender's merge would delete one), no half-edge twice and
-    no edge with more than two faces."""
+    them (old ones and the triangles of the ``patches``, stacked) clean: no face with a repeated
+    vertex, no two faces on the same three vertices (Blender's merge would delete one), no
+    half-edge twice and no edge with more than two faces."""
     ids = np.unique(np.array(pairs, dtype=np.int64))
     local = np.searchsorted(ids, np.array(pairs, dtype=np.int64))
     target = ids[label_components(local[:, 0], local[:, 1], len(ids))]
-    around = [mesh.t[mesh.faces_of(ids)]] + [t[np.isin(t, ids).any(axis=1)] for t in patches]
+    around = [mesh.t[mesh.faces_of(ids)], patches[np.isin(patches, ids).any(axis=1)]]
     tris = np.vstack(around)
     moved = np.isin(tris, ids)
     tris[moved] = target[np.searchsorted(ids, tris[moved])]
@@ -838,7 +838,7 @@ def _list_welds(mesh: _Mesh, pinches: list[tuple[list[int], list[tuple[int, int]
     ids, local = np.unique(np.array([pair for pair, _ in wanted], dtype=np.int64), return_inverse=True)
     ends = local.reshape(-1, 2)
     group = label_components(ends[:, 0], ends[:, 1], len(ids))[ends[:, 0]]  # a label per pair
-    patches = list(patch_of.values())
+    patches = np.vstack(list(patch_of.values()))
     for g in np.unique(group).tolist():
         members = [wanted[i] for i in np.flatnonzero(group == g).tolist()]
         if _weld_is_clean(mesh, [pair for pair, _ in members], patches):

@@ -202,19 +202,21 @@ def test_without_weld_pinches_nothing_is_listed_and_the_seam_stays_open():
 def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
     from core.api import _Mesh, _weld_is_clean
 
+    none = np.zeros((0, 3), dtype=np.int64)  # no patches
+
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [1, 1, 0], [0, 0, 0], [-1, 1, 0]], dtype=float)
     apart = _Mesh(v, np.array([[0, 1, 2], [3, 2, 4]]))
-    assert _weld_is_clean(apart, [(0, 3)], [])  # two faces meeting along edge (0, 2)
+    assert _weld_is_clean(apart, [(0, 3)], none)  # two faces meeting along edge (0, 2)
     same_way = _Mesh(v, np.array([[0, 1, 2], [3, 1, 2]]))
-    assert not _weld_is_clean(same_way, [(0, 3)], [])  # both faces would be (0, 1, 2)
+    assert not _weld_is_clean(same_way, [(0, 3)], none)  # both faces would be (0, 1, 2)
     opposite = _Mesh(v, np.array([[0, 1, 2], [3, 2, 1]]))
-    assert not _weld_is_clean(opposite, [(0, 3)], [])  # Blender's merge would delete one of them
+    assert not _weld_is_clean(opposite, [(0, 3)], none)  # Blender's merge would delete one of them
     shared = _Mesh(v, np.array([[0, 1, 3]]))
-    assert not _weld_is_clean(shared, [(0, 3)], [])  # the face would lose a corner
+    assert not _weld_is_clean(shared, [(0, 3)], none)  # the face would lose a corner
     # three copies at one point, each pair fine alone, all three onto one vertex not
     three = _Mesh(v, np.array([[0, 1, 2], [3, 2, 4], [5, 2, 6]]))
-    assert _weld_is_clean(three, [(0, 3)], []) and _weld_is_clean(three, [(0, 5)], [])
-    assert not _weld_is_clean(three, [(0, 3), (0, 5)], [])  # edge (0, 2) would get three faces
+    assert _weld_is_clean(three, [(0, 3)], none) and _weld_is_clean(three, [(0, 5)], none)
+    assert not _weld_is_clean(three, [(0, 3), (0, 5)], none)  # edge (0, 2) would get three faces
 
 
 @pytest.mark.parametrize("seed", [247, 197])
