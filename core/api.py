@@ -89,6 +89,17 @@ class _Mesh:
         bad = nonmanifold_edges(triangles)
         self.nonmanifold_vertices = set(bad.ravel().tolist())
 
+    _boxes: tuple[np.ndarray, np.ndarray] | None = None
+
+    def face_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each face's bounding box ``(lo, hi)``, ``(m, 3)`` each (computed once: each hole's
+        intersection test looks only at the faces whose box meets the patch's)."""
+        if self._boxes is None:
+            with np.errstate(invalid="ignore"):
+                corners = self.v[self.t]
+                self._boxes = corners.min(axis=1), corners.max(axis=1)
+        return self._boxes
+
     def faces_of(self, vertex_ids: np.ndarray) -> np.ndarray:
         parts = [self.vf_faces[self.vf_ptr[i]:self.vf_ptr[i + 1]] for i in vertex_ids.tolist()]
         return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.int64)
@@ -368,10 +379,14 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     patch = points[tris]
     lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
     pad = 1e-9 * float(np.abs(hi - lo).max() + 1.0)
-    others = np.vstack([mesh.t] + [t for _, t in prior]) if prior else mesh.t
-    corners = points[others]
-    near = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
-    nearby = others[near]
+    f_lo, f_hi = mesh.face_boxes()
+    near = np.all((f_lo <= hi + pad) & (f_hi >= lo - pad), axis=1)
+    nearby = mesh.t[near]
+    if prior:
+        earlier = np.vstack([t for _, t in prior])
+        corners = points[earlier]
+        close = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
+        nearby = np.vstack([nearby, earlier[close]])
     if len(nearby) == 0 and not itself:
         return False
     everything = np.vstack([tris, nearby])
