@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable, Sequence
 from copy import deepcopy
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -631,25 +632,32 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
 
 
 def _fill_with_island(mesh: _Mesh, loop: np.ndarray, island: np.ndarray, opts: FillOptions, report: HoleReport,
-                      first_new: int, prior: list[tuple[np.ndarray, np.ndarray]]):
+                      first_new: int, prior: list[tuple[np.ndarray, np.ndarray]]) -> tuple[Any, str]:
     """Fill the band between a hole's rim and the border of an island inside it as one patch,
     which joins the island to the surface around (``FillOptions.join_islands``): in the first
-    planar frame of the rim in which the island lies flat inside it. Returns like
-    :func:`_fill_one`; ``None`` with the report as it was if no frame does."""
-    frames, faces = _frames(mesh, loop)
-    faces = np.union1d(faces, mesh.faces_of(island))
+    planar frame of the rim in which the island lies flat inside it and on the surface round the
+    hole. Returns what :func:`_fill_one` does and ``""``, or ``None`` with the report as it was
+    and why the last frame failed."""
     saved = deepcopy(report.__dict__)
-    for frame in frames:
-        if not frame.planar:
-            continue
-        try:
+    why = "the rim flattens in no plane"
+    try:
+        frames, faces = _frames(mesh, loop)
+        faces = np.union1d(faces, mesh.faces_of(island))
+        for frame in (f for f in frames if f.planar):
             filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces, island)
-        except (np.linalg.LinAlgError, FloatingPointError, ValueError):
-            filled = None
-        if filled is not None:
-            return filled
-        report.__dict__.update(deepcopy(saved))
-    return None
+            if filled is not None:
+                return filled, ""
+            why = report.reason
+            report.__dict__.update(deepcopy(saved))
+    except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+        why = f"numerical failure: {exc}"
+    report.__dict__.update(deepcopy(saved))
+    return None, why
+
+
+#: An island is joined only if its border lies within this many mean rim edge lengths of the
+#: least-squares quadric through the rim and the ring round it (along the frame's normal).
+ISLAND_OFFSET = 2.0
 
 
 #: Two triangles on one edge are folded onto each other when the directions from the edge to
@@ -680,6 +688,14 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         if signed_area(island_uv) <= 0.0 or not is_simple_polygon(island_uv) \
                 or not np.all(points_inside(island_uv, frame.uv)):
             report.status, report.reason = FAILED, "the island does not lie flat inside the rim"
+            return None
+        # ... and on the surface the rim and the ring round it suggest (their quadric), not
+        # above or below it: a separate part there is no island of this surface
+        ring = np.setdiff1d(np.unique(mesh.t[mesh.faces_of(loop)]), loop)
+        off = (mesh.v[island] - _quadric(frame, rim3d, mesh.v[ring])(island_uv)) @ frame.normal
+        mean_edge = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).mean())
+        if not np.all(np.abs(off) <= ISLAND_OFFSET * mean_edge):
+            report.status, report.reason = FAILED, "the island lies off the surface round the hole"
             return None
         fixed_ids = np.concatenate([front_ids, island])
     uv = frame.uv
@@ -916,6 +932,7 @@ def fill_holes(
     for k, j in island_in.items():
         inside.setdefault(j, []).append(k)
     joined: dict[int, int] = {}
+    not_joined: dict[int, str] = {}  # hole -> why its island could not be joined
     for k, loop in enumerate(hole_loops):
         t0 = time.perf_counter()
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
@@ -933,8 +950,9 @@ def fill_holes(
         else:
             try:
                 filled = None
-                if opts.join_islands and len(inside.get(k, [])) == 1:
-                    filled = _fill_with_island(mesh, loop, hole_loops[inside[k][0]], opts, report, next_index, prior)
+                if opts.join_islands and len(inside.get(k, [])) == 1 and not _rim_problem(mesh, hole_loops[inside[k][0]]):
+                    filled, not_joined[k] = _fill_with_island(mesh, loop, hole_loops[inside[k][0]], opts, report,
+                                                              next_index, prior)
                     if filled is not None:
                         joined[inside[k][0]] = k
                         report.islands = list(inside[k])
@@ -967,7 +985,11 @@ def fill_holes(
             note = f"the patch joins the island inside (its border is loop {k})"
         else:
             reports[k].reason += f" (the border of an island inside hole {j}, a separate piece of surface)"
-            note = f"an island lies inside (its border is loop {k}); the patch does not join it"
+            note = f"an island lies inside (its border is loop {k})"
+            if reports[j].status == FILLED:
+                note += "; the patch does not join it"
+            if not_joined.get(j):
+                note += f" (joining it failed: {not_joined[j]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
     if opts.weld_pinches:
         _list_welds(mesh, pinches, hole_loops, patch_of, reports)
@@ -987,7 +1009,8 @@ def interpolate_new_values(
     """Values for the new vertices, interpolated harmonically from the rim.
 
     ``triangles`` are the mesh's faces as passed to :func:`fill_holes` (the patch alone is read
-    from ``result``). ``values`` is ``(n, d)`` per old vertex (only rim vertices are read; others may be NaN), e.g.
+    from ``result``). ``values`` is ``(n, d)`` per old vertex (only the old vertices the
+    patches use are read: the rims, and the borders of joined islands; others may be NaN), e.g.
     UV coordinates or colours. Cotangent weights of the filled 3D patch make the interpolation
     reproduce values that vary linearly over the surface (exactly where no triangle is obtuse:
     negative weights are clamped at zero). Returns ``(k, d)``.

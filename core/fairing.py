@@ -190,7 +190,7 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     else:
         pattern = _bilaplacian_pattern(i, j, free, n)
         if plan is not None:
-            plan["pattern"] = (n, triangles, free, pattern)
+            plan["pattern"] = (n, triangles.copy(), free.copy(), pattern)  # (copies: callers may reuse theirs)
     k_order, k_starts, row_of, cols = pattern["k"]
     vals = _summed(k_vals, k_order, k_starts)
     # Kx_B per row (fixed part)
@@ -469,7 +469,8 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
     relaxed result was measured to drift further from the true surface.
 
     ``triangles`` must hold the patch and every old face around its rim (the rim's full star),
-    so that the Laplacian at the rim vertices is complete. ``plan``: see :func:`solve_spd`.
+    so that the Laplacian at the rim vertices is complete. ``plan``: see :func:`system` and
+    :func:`solve_spd`.
     """
     if mode == "none" or not free.any():
         return points.copy()
@@ -487,7 +488,7 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
     Only the height h along the frame's normal is solved for; the vertices keep the positions
     the front gave them in the plane, so fairing cannot spoil the triangles' shapes. The weights
     come from the (u, v) layout, where the front's triangles are well shaped. ``plan``: see
-    :func:`solve_spd`.
+    :func:`system` and :func:`solve_spd`.
     """
     h = frame_points[:, 2].copy()
     if mode == "none" or not free.any():

@@ -98,6 +98,9 @@ class Front:
     rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None
     inner: tuple[Lattice, int, int] | None = None
     rim3d: np.ndarray | None = None
+    #: points that are old vertices (the rim's and an island's that follow them; see
+    #: :func:`advance_front`): ``rim_triangle_ok`` judges a triangle with two of them. 0: the rim's.
+    fixed: int = 0
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
 
@@ -353,7 +356,7 @@ class Front:
             return False
         if self.rim_triangle_ok is not None:
             vid = self.node_point[node]
-            n_rim = len(self.rim)
+            n_rim = self.fixed or len(self.rim)
             for k in range(len(ids) - 1):
                 tri = (vid, ids[k], ids[k + 1])
                 if sum(0 <= i < n_rim for i in tri) < 2:
@@ -732,7 +735,8 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
             return FrontOutcome(points=rim.copy(), triangles=np.zeros((0, 3), dtype=np.int64),
                                 counters={}, error="no clear cut joins the rim to the island inside")
         band = max(area - abs(signed_area(ring.points)), 0.0)
-        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, (ring, cut[0], cut[1]), rim3d)
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, (ring, cut[0], cut[1]), rim3d,
+                      fixed=len(rim) + len(island))
         max_steps = int(options.max_steps_factor * (band / (0.433 * target * target) + len(rim) + len(island))) + 1000
         return front.outcome(front.run(max_steps))
     expected = area / (0.433 * target * target) + len(rim)

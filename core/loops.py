@@ -292,14 +292,19 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
     return [k in parts and lengths[k] >= BORDER_SHARE * longest[parts[k]] for k in range(len(loops))]
 
 
-def points_inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Whether each 2D point lies inside the closed polygon (crossing number)."""
+def points_inside(points: np.ndarray, polygon: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
+    """Whether each 2D point lies inside the closed polygon (crossing number; in blocks of
+    points, so that a block's points x edges stay under ``chunk``)."""
     a, b = polygon, np.roll(polygon, -1, axis=0)
-    px, py = points[:, 0:1], points[:, 1:2]
-    straddles = (a[None, :, 1] > py) != (b[None, :, 1] > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_cross = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
-    return (np.count_nonzero(straddles & (px < x_cross), axis=1) % 2) == 1
+    step = max(1, chunk // max(len(polygon), 1))
+    inside = np.zeros(len(points), dtype=bool)
+    for start in range(0, len(points), step):
+        px, py = points[start:start + step, 0:1], points[start:start + step, 1:2]
+        straddles = (a[None, :, 1] > py) != (b[None, :, 1] > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_cross = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+        inside[start:start + step] = (np.count_nonzero(straddles & (px < x_cross), axis=1) % 2) == 1
+    return inside
 
 
 def islands(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray], border: list[bool]) -> dict[int, int]:

@@ -395,6 +395,11 @@ def _write_bmesh(
         h = int(tri_hole[t])
         if result.holes[h].status == core.FILLED and bm.faces.get([old[int(i)] for i in tris[t]]) is not None:
             _fail_hole(result.holes[h], "the closing triangle already exists as a face")
+            for k in result.holes[h].islands:  # the islands its patch would have joined stay open
+                island = result.holes[k]
+                island.status = core.SKIPPED
+                island.reason = f"{core.REASON_OUTER_BORDER} (the border of an island inside hole {h}, whose patch failed)"
+            result.holes[h].islands = []
     keep_hole = np.array([h.status == core.FILLED for h in result.holes], dtype=bool)
     keep_tri = keep_hole[tri_hole] if len(tri_hole) else np.zeros(0, dtype=bool)
     keep_vert = keep_hole[vert_hole] if len(vert_hole) else np.zeros(0, dtype=bool)

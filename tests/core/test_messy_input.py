@@ -313,10 +313,23 @@ def test_a_hole_with_an_island_is_filled_as_the_band_that_joins_the_island(make)
     after = core.trace_loops(np.vstack([f, result.triangles]))
     assert [len(lp) for lp in after] == [max(h.boundary_edges for h in result.holes)]
     # every patch vertex lies between the island's border and the rim, seen from above
-    centre = np.array([0.5, 0.5]) if make is _curved_island else v[island.loop][:, :2].mean(axis=0)
-    r_new = np.linalg.norm(result.vertices[:, :2] - centre, axis=1)
-    assert r_new.min() > np.linalg.norm(v[island.loop][:, :2] - centre, axis=1).min()
+    new_xy = result.vertices[:, :2]
+    assert np.all(core.loops.points_inside(new_xy, v[hole.loop][:, :2]))
+    assert not np.any(core.loops.points_inside(new_xy, v[island.loop][:, :2]))
     assert hole.min_angle_deg > 15.0
+
+
+@pytest.mark.parametrize("lift", [0.2, -0.25])
+def test_a_piece_above_or_below_the_hole_is_not_joined(lift):
+    # the same annular hole, its middle piece moved off the surface: no wall is built to it
+    v, f = _curved_island()
+    piece = np.unique(f[np.hypot(*(v[f].mean(axis=1)[:, :2] - 0.5).T) < 0.15])
+    v = v.copy()
+    v[piece, 2] += lift
+    result = fill_clean(v, f)
+    hole, island = _hole_and_island(result)
+    assert hole.islands == [] and island.status == core.SKIPPED
+    assert "joining it failed: the island lies off the surface round the hole" in hole.reason
 
 
 def test_with_join_islands_off_both_reports_name_the_island():

@@ -8,8 +8,9 @@ import pytest
 from core import fairing
 
 
-def _grid_system(nx: int, ny: int, order: int, seed: int = 0):
-    """The fairing system of a jittered grid patch with its outer two rings fixed."""
+def _grid_patch(nx: int, ny: int, seed: int = 0):
+    """A jittered, curved grid patch: points, triangles, and free vertices (all but the outer
+    two rings)."""
     rng = np.random.default_rng(seed)
     x, y = np.meshgrid(np.arange(nx, dtype=float), np.arange(ny, dtype=float))
     pts = np.column_stack([x.ravel(), y.ravel(), np.zeros(nx * ny)]) + rng.uniform(-0.2, 0.2, (nx * ny, 3)) * [1, 1, 0]
@@ -19,7 +20,12 @@ def _grid_system(nx: int, ny: int, order: int, seed: int = 0):
     tris = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
     free = np.zeros((ny, nx), dtype=bool)
     free[2:-2, 2:-2] = True
-    free = free.ravel()
+    return pts, tris, free.ravel()
+
+
+def _grid_system(nx: int, ny: int, order: int, seed: int = 0):
+    """The fairing system of a jittered grid patch with its outer two rings fixed."""
+    pts, tris, free = _grid_patch(nx, ny, seed)
     rows, cols, vals, rhs = fairing.system(pts, tris, free, order, "cotangent")
     return rows, cols, vals, rhs, pts[free]
 
@@ -95,3 +101,20 @@ def test_repeated_entries_are_summed_as_unique_would() -> None:
     r2, c2, v2 = fairing.sum_duplicates(rows * 1000, cols, vals, big)
     assert np.array_equal(r2 * big + c2, np.unique(rows * 1000 * big + cols))
     assert np.isclose(v2.sum(), vals.sum())
+
+
+def test_a_second_system_on_the_same_patch_reuses_the_index_work_and_matches_a_fresh_one():
+    pts, tris, free = _grid_patch(20, 18)
+    plan: dict = {}
+    first = fairing.system(pts, tris, free, 2, "cotangent", plan=plan)
+    moved = pts + 0.05 * np.sin(pts[:, [1, 2, 0]] * 7.0)  # other weights, same pattern
+    again = fairing.system(moved, tris, free, 2, "cotangent", plan=plan)
+    fresh = fairing.system(moved, tris, free, 2, "cotangent")
+    assert again[0] is first[0]  # the pattern was reused ...
+    for a, b in zip(again, fresh, strict=True):
+        assert np.array_equal(a, b)  # ... and gives exactly what a fresh build does
+    other = free.copy()
+    other[np.flatnonzero(free)[0]] = False  # another set of free vertices: built anew
+    changed = fairing.system(moved, tris, other, 2, "cotangent", plan=plan)
+    for a, b in zip(changed, fairing.system(moved, tris, other, 2, "cotangent"), strict=True):
+        assert np.array_equal(a, b)
