@@ -71,7 +71,9 @@ class FillOptions:
             half-way towards its neighbours' centroid within its tangent plane. It evens out the
             triangles (the 2D layout is distorted where the surface is steep in the hole's
             frame) without leaving the surface. The rounds run in blocks of ten, the edges
-            flipped after each (see ``flip_edges``). 0 turns it off.
+            flipped after each (see ``flip_edges``); a block that would turn a triangle over
+            is dropped, and the report counts the dropped blocks (``relaxation_skipped``).
+            0 turns it off.
         flip_edges: after fairing, flip the diagonal of two patch triangles wherever that makes
             them better shaped in 3D (lower equiangle skewness); no vertex moves and no rim edge
             changes. The relaxation then runs over the flipped connectivity, and another pass

@@ -755,7 +755,7 @@ def fill_one(
     for h in holes:
         if not quiet and h["status"] != "filled":
             progress(
-                f"  {label}: hole {h['index'] + 1} ({h['boundary_edges']} edges) {h['status']}: {h['reason']}"
+                f"  {label}: hole {h['index']} ({h['boundary_edges']} edges) {h['status']}: {h['reason']}"
             )
     if not quiet:
         progress(f"  {label}: {result.summary()}")

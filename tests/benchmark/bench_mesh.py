@@ -153,6 +153,46 @@ def trace_loops(F: np.ndarray) -> tuple[list[np.ndarray], int]:
     return loops, len(pinched)
 
 
+def pinched_walks(F: np.ndarray, loops: list[np.ndarray]) -> list[np.ndarray]:
+    """The boundary half-edges no simple loop of ``loops`` covers (those through pinched
+    vertices), as simple loops: each closed walk cut where it passes a vertex again. The pieces
+    share their pinched vertices."""
+    bhe = boundary_halfedges(F)
+    covered = {(int(a), int(b)) for lp in loops for a, b in zip(lp.tolist(), np.roll(lp, -1).tolist(), strict=True)}
+    out_edges: dict[int, list[int]] = {}
+    for a, b in bhe.tolist():
+        if (a, b) not in covered:
+            out_edges.setdefault(a, []).append(b)
+    walks: list[np.ndarray] = []
+    for start in sorted(out_edges):
+        while out_edges[start]:
+            walk, cur = [start], out_edges[start].pop()
+            while cur != start and out_edges.get(cur):
+                walk.append(cur)
+                cur = out_edges[cur].pop()
+            walks += _simple_pieces(walk)
+    return walks
+
+
+def _simple_pieces(walk: list[int]) -> list[np.ndarray]:
+    """A closed walk cut into simple loops at the vertices it passes more than once."""
+    pieces: list[np.ndarray] = []
+    stack: list[int] = []
+    at: dict[int, int] = {}
+    for v in walk + [walk[0]]:
+        if v in at:
+            k = at[v]
+            piece = stack[k:]
+            for u in piece:
+                del at[u]
+            del stack[k:]
+            if len(piece) >= 3:
+                pieces.append(np.asarray(piece, dtype=np.int64))
+        at[v] = len(stack)
+        stack.append(v)
+    return pieces
+
+
 def loop_length(V: np.ndarray, loop: np.ndarray) -> float:
     p = V[loop]
     return float(np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1).sum())

@@ -275,14 +275,18 @@ def scan_cases(quick: bool) -> list[Case]:
         if has_border:
             # each connected part of a sheet has one outer border, its longest loop: the
             # sheet's own and those of the small islands a range scan leaves (capping an
-            # island is no fix of a hole)
+            # island is no fix of a hole). The loops through pinched vertices are no case holes,
+            # but they compete for the longest all the same: else the longest hole of a part
+            # whose border is pinched would be taken for its border
             part = _vertex_parts(F, len(V))
+            walks = bm.pinched_walks(F, loops)
+            candidates = loops + walks
             longest: dict[int, int] = {}
-            for k, lp in enumerate(loops):
+            for k, lp in enumerate(candidates):
                 p = int(part[lp[0]])
-                if p not in longest or bm.loop_length(V, lp) > bm.loop_length(V, loops[longest[p]]):
+                if p not in longest or bm.loop_length(V, lp) > bm.loop_length(V, candidates[longest[p]]):
                     longest[p] = k
-            border = [loops[k] for k in sorted(longest.values())]
+            border = [candidates[k] for k in sorted(longest.values())]
             loops = [lp for k, lp in enumerate(loops) if k not in longest.values()]
         note = f"{len(V)} vertices, {len(loops)} holes, {len(border)} outer borders left open" + (f", {pinched} pinched rim vertices (their loops left out)" if pinched else "")
         out.append(Case(name, "scan", "real", V, F, loops, border, None, default_policy=has_border, note=note))

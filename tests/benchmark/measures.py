@@ -275,6 +275,40 @@ def patch_samples(P: np.ndarray, T: np.ndarray) -> np.ndarray:
     return np.concatenate([tri.mean(axis=1), mids.reshape(-1, 3), tri.reshape(-1, 3)])
 
 
+def patch_holes(PT: np.ndarray, loops: list[np.ndarray], nk: int) -> np.ndarray:
+    """For each patch triangle the index of the loop whose patch it belongs to (-1: none): the
+    patch triangles joined by shared edges into pieces, each loop taking the pieces on its rim
+    edges. Lets measures compare methods on the holes both closed."""
+    t = len(PT)
+    owner = np.full(t, -1, dtype=np.int64)
+    if t == 0:
+        return owner
+    e = np.sort(np.stack([PT[:, [0, 1]], PT[:, [1, 2]], PT[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+    key = e[:, 0] * nk + e[:, 1]
+    tri = np.repeat(np.arange(t), 3)
+    order = np.argsort(key, kind="stable")
+    ks, ts = key[order], tri[order]
+    same = ks[1:] == ks[:-1]
+    a, b = ts[:-1][same], ts[1:][same]
+    # connected pieces by repeated min-label propagation over the shared edges
+    label = np.arange(t)
+    while True:
+        low = np.minimum(label[a], label[b])
+        new = label.copy()
+        np.minimum.at(new, a, low)
+        np.minimum.at(new, b, low)
+        new = new[new]
+        if np.array_equal(new, label):
+            break
+        label = new
+    for k, lp in enumerate(loops):
+        r = np.sort(np.stack([lp, np.roll(lp, -1)], axis=1), axis=1)
+        hit = np.isin(key, r[:, 0] * nk + r[:, 1])
+        pieces = np.unique(label[tri[hit]])
+        owner[np.isin(label, pieces) & (owner < 0)] = k
+    return owner
+
+
 # --------------------------------------------------------------------------------------- the record
 def measure(
     V: np.ndarray,
@@ -352,6 +386,8 @@ def measure(
         share_skewed=float((sk > 0.5).mean()),
         edge_ratio=float(np.linalg.norm(Vc[pe[:, 0]] - Vc[pe[:, 1]], axis=1).mean() / rim_len),
         skew=sk,
+        tri_hole=patch_holes(PT, loops, nk),
+        closed_loops=np.array([all(c == 2 for c in edges_used(lp)) for lp in loops], dtype=bool),
     )
     if check_intersections:
         rec["intersecting"] = intersecting_patch_triangles(Vc, Fc, patch)

@@ -164,8 +164,19 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
     pairs = [(rs["eafm"], rs["cgal"]) for rs in by_case.values() if "eafm" in rs and "cgal" in rs and _ok(rs["eafm"]) and _ok(rs["cgal"])
              and rs["eafm"].get("mean_skew") is not None and rs["cgal"].get("mean_skew") is not None]
     if pairs:
-        win = sum(1 for e, c in pairs if e["mean_skew"] < c["mean_skew"] and e["share_skewed"] <= c["share_skewed"])
-        floors.append(f"{'PASS' if win == len(pairs) else 'FAIL'} — patch quality better than CGAL (lower mean skewness and no larger share > 0.5) on {win}/{len(pairs)} cases.")
+        win, same, losses = 0, 0, []
+        for e, c in pairs:
+            se, sc = _common_skew(e, c), _common_skew(c, e)
+            if len(se) == 0 or len(sc) == 0:
+                continue
+            if len(se) == len(sc) and np.allclose(np.sort(se), np.sort(sc), atol=1e-9):
+                same += 1  # the same triangles: holes with no room for a new point
+            elif se.mean() < sc.mean() and (se > 0.5).mean() <= (sc > 0.5).mean():
+                win += 1
+            else:
+                losses.append(f"{e['case']} (mean skew {se.mean():.3f} vs {sc.mean():.3f}, share > 0.5 {(se > 0.5).mean():.3f} vs {(sc > 0.5).mean():.3f})")
+        floors.append(f"{'PASS' if not losses else 'FAIL'} — patch quality better than CGAL (lower mean skewness and no larger share > 0.5, on the holes both closed) on {win}/{win + same + len(losses)} cases"
+                      + (f", the same triangles on {same}" if same else "") + (": behind on " + "; ".join(losses) if losses else "") + ".")
         dev = [(e, c) for e, c in pairs if "dev_rms" in e and "dev_rms" in c]
         if dev:
             ok = sum(1 for e, c in dev if e["dev_rms"] <= c["dev_rms"] * 1.0 + 1e-12)
@@ -180,6 +191,14 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
         win = sum(1 for e, a in fr if e["mean_skew"] <= a["mean_skew"] and e.get("intersecting", 0) <= a.get("intersecting", 0) and e["closed"] >= a["closed"])
         floors.append(f"{'PASS' if win == len(fr) else 'FAIL'} — EAFM ahead of plain AFM (skewness, overlaps, holes closed) on {win}/{len(fr)} thesis-hole cases.")
     return floors, behind
+
+
+def _common_skew(r: dict, other: dict) -> np.ndarray:
+    """Skewness of ``r``'s patch triangles on the holes that both ``r`` and ``other`` closed."""
+    if "tri_hole" not in r or "closed_loops" not in other:
+        return np.asarray(r["skew"])
+    both = np.nonzero(np.asarray(r["closed_loops"]) & np.asarray(other["closed_loops"]))[0]
+    return np.asarray(r["skew"])[np.isin(r["tri_hole"], both)]
 
 
 # ---------------------------------------------------------------------------------------------- plots
@@ -383,5 +402,5 @@ def write_all(out_dir: Path, records: list[dict], pictures: dict[str, Any], meta
         L.append(_table(["method"] + [h for _, h in CASE_COLS], [_case_row(r) for r in rs]))
         L.append("")
     (out_dir / "RESULTS.md").write_text("\n".join(L) + "\n", encoding="utf-8")
-    slim = [{k: v for k, v in r.items() if k != "skew"} for r in records]
+    slim = [{k: (v.tolist() if k == "closed_loops" else v) for k, v in r.items() if k not in ("skew", "tri_hole")} for r in records]
     (out_dir / "results.json").write_text(json.dumps({"meta": meta, "records": slim}, indent=1, default=str), encoding="utf-8")

@@ -40,6 +40,7 @@ def test_measures_on_a_hand_filled_hole() -> None:
     assert r["closed"] == 1 and r["kept"] == 1.0 and r["border_open"] is True
     assert r["nonmanifold"] == 0 and r["miswound"] == 0 and r["intersecting"] == 0
     assert r["patch_triangles"] == len(hole) and r["new_vertices"] == 1
+    assert r["closed_loops"].tolist() == [True] and (r["tri_hole"] == 0).all()
     # the same fan wound the wrong way is counted as mis-wound
     bad = measures.measure(Vh, Fh, [hole], border, np.vstack([Vh, centre]), np.vstack([Fh, fan[:, ::-1]]), None)
     assert bad["miswound"] > 0
@@ -59,3 +60,33 @@ def test_point_triangle_distance() -> None:
     X = np.array([[0.2, 0.2, 0.5], [2.0, 0.0, 0.0], [-1.0, -1.0, 0.0]])
     d = measures.point_triangle_distance(X, V, F)
     assert np.allclose(d, [0.5, 1.0, np.sqrt(2)])
+
+
+def test_patch_triangles_are_told_apart_by_hole() -> None:
+    V, F = grid(14)
+    cen = V[F].mean(axis=1)
+    remove = ((np.abs(cen[:, 0] - 0.3) < 0.12) | (np.abs(cen[:, 0] - 0.7) < 0.12)) & (np.abs(cen[:, 1] - 0.5) < 0.12)
+    Vh, Fh = bm.remove_faces_clean(V, F, remove)
+    loops, _ = bm.trace_loops(Fh)
+    holes = sorted([lp for lp in loops if len(lp) < 20], key=lambda lp: Vh[lp, 0].mean())
+    assert len(holes) == 2
+    # fill only the right hole, with a fan
+    k = len(Vh)
+    right = holes[1]
+    fan = np.stack([np.roll(right, -1), right, np.full(len(right), k)], axis=1)
+    r = measures.measure(Vh, Fh, holes, [], np.vstack([Vh, Vh[right].mean(axis=0)]), np.vstack([Fh, fan]), None)
+    assert r["closed_loops"].tolist() == [False, True]
+    assert r["tri_hole"].tolist() == [1] * len(right)
+
+
+def test_a_border_through_a_pinched_vertex_is_cut_into_simple_loops() -> None:
+    # two squares of two triangles each that share one corner: the boundary visits it twice
+    V = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 1, 0], [2, 2, 0], [1, 2, 0]], dtype=float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [2, 4, 5], [2, 5, 6]])
+    loops, pinched = bm.trace_loops(F)
+    assert loops == [] and pinched == 1
+    walks = bm.pinched_walks(F, loops)
+    assert sorted(len(w) for w in walks) == [4, 4] and all(len(set(w.tolist())) == len(w) for w in walks)
+    assert np.isclose(sum(bm.loop_length(V, w) for w in walks), 8.0)  # it competes as the border
+    edges = {(int(a), int(b)) for w in walks for a, b in zip(w, np.roll(w, -1), strict=True)}
+    assert edges == {(int(a), int(b)) for a, b in bm.boundary_halfedges(F)}
