@@ -15,6 +15,7 @@ from .flips import flip_edges
 from .frame import Frame, hole_frames, is_simple_polygon, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
+from .lattice import segments_meet
 from .loops import (
     boundary_halfedges,
     edge_neighbours,
@@ -276,14 +277,21 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
 
 
 def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
-                prior: list[tuple[np.ndarray, np.ndarray]], n_rim: int | None = None) -> set[tuple[int, int]]:
+                prior: list[tuple[np.ndarray, np.ndarray]], n_rim: int | None = None,
+                island_sizes: list[int] | None = None) -> set[tuple[int, int]]:
     """Pairs of front positions (i < j) whose rim vertices an edge already joins — an old edge
     other than the rim's own, or an edge of a patch made before (two holes sharing vertices) —
     so the patch must not add it a second time. With ``n_rim``, the ids after the first
-    ``n_rim`` are an island's loop (along its half-edges), whose own edges are no chords either."""
+    ``n_rim`` are islands' loops of ``island_sizes`` (each along its half-edges), whose own
+    edges are no chords either."""
     position = {int(vid): k for k, vid in enumerate(front_ids.tolist())}
     n = len(front_ids) if n_rim is None else n_rim
-    m = len(front_ids) - n
+    # the next position along its own loop, for each position
+    after = [(k + 1) % n for k in range(n)]
+    start = n
+    for size in island_sizes or ([len(front_ids) - n] if len(front_ids) > n else []):
+        after += [start + (q + 1) % size for q in range(size)]
+        start += size
     chords: set[tuple[int, int]] = set()
     triangles = [mesh.t[faces]]
     if prior:  # (all earlier patches in one test: one per patch costs holes^2 calls on a scan)
@@ -296,8 +304,7 @@ def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
                 continue
             # the rim's own edge (a -> b, a boundary half-edge, runs j -> i along the front);
             # a split loop's closing step across unwelded twins is no such edge
-            if (a, b) in mesh.boundary and (
-                    (i < n and j < n and (j + 1) % n == i) or (i >= n and j >= n and j - n == (i - n + 1) % m)):
+            if (a, b) in mesh.boundary and (after[j] == i if j < n else after[i] == j):
                 continue
             chords.add((min(i, j), max(i, j)))
     return chords
@@ -631,33 +638,76 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     return None
 
 
-def _fill_with_island(mesh: _Mesh, loop: np.ndarray, island: np.ndarray, opts: FillOptions, report: HoleReport,
-                      first_new: int, prior: list[tuple[np.ndarray, np.ndarray]]) -> tuple[Any, str]:
-    """Fill the band between a hole's rim and the border of an island inside it as one patch,
-    which joins the island to the surface around (``FillOptions.join_islands``): in the first
-    planar frame of the rim in which the island lies flat inside it and on the surface round the
-    hole. Returns what :func:`_fill_one` does and ``""``, or ``None`` with the report as it was
-    and why the last frame failed."""
-    saved = deepcopy(report.__dict__)
-    why = "the rim flattens in no plane"
-    try:
-        frames, faces = _frames(mesh, loop)
-        faces = np.union1d(faces, mesh.faces_of(island))
-        for frame in (f for f in frames if f.planar):
-            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces, island)
-            if filled is not None:
-                return filled, ""
-            why = report.reason
-            report.__dict__.update(deepcopy(saved))
-    except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
-        why = f"numerical failure: {exc}"
-    report.__dict__.update(deepcopy(saved))
-    return None, why
-
-
 #: An island is joined only if its border lies within this many mean rim edge lengths of the
 #: least-squares quadric through the rim and the ring round it (along the frame's normal).
 ISLAND_OFFSET = 2.0
+
+
+def _fill_with_islands(mesh: _Mesh, loop: np.ndarray, islands: dict[int, np.ndarray], opts: FillOptions,
+                       report: HoleReport, first_new: int, prior: list[tuple[np.ndarray, np.ndarray]],
+                       ) -> tuple[Any, list[int], dict[int, str]]:
+    """Fill the region between a hole's rim and the borders of the islands inside it (loop
+    index -> loop) as one patch, which joins the islands to the surface around
+    (``FillOptions.join_islands``): in the first planar frame of the rim in which some islands
+    lie flat inside it, apart from each other and on the surface round the hole; those are
+    joined, the others are passed by. Returns what :func:`_fill_one` does, the joined islands
+    and why each island that is not joined could not be (the last frame's reasons); with no
+    patch the report is as it was."""
+    saved = deepcopy(report.__dict__)
+    why = dict.fromkeys(islands, "the rim flattens in no plane")
+    try:
+        frames, faces = _frames(mesh, loop)
+        for frame in (f for f in frames if f.planar):
+            problems = _island_problems(mesh, loop, islands, frame)
+            fitting = {k: isl for k, isl in islands.items() if not problems[k]}
+            if not fitting:
+                why = problems
+                continue
+            with_islands = np.union1d(faces, mesh.faces_of(np.concatenate(list(fitting.values()))))
+            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, with_islands,
+                                    list(fitting.values()))
+            if filled is not None:
+                return filled, list(fitting), {k: p for k, p in problems.items() if p}
+            why = {k: problems[k] or report.reason for k in islands}
+            report.__dict__.update(deepcopy(saved))
+    except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+        why = dict.fromkeys(islands, f"numerical failure: {exc}")
+    report.__dict__.update(deepcopy(saved))
+    return None, [], why
+
+
+def _island_problems(mesh: _Mesh, loop: np.ndarray, islands: dict[int, np.ndarray], frame: Frame) -> dict[int, str]:
+    """Why each island (loop index -> loop) cannot be joined in this planar frame ("" if it
+    can): it must lie flat inside the rim, on the surface the rim and the ring round it
+    suggest (their quadric; a separate part above or below is no island of this surface) and
+    apart from the other islands as the frame sees them."""
+    rim3d = mesh.v[loop[::-1]]
+    ring = np.setdiff1d(np.unique(mesh.t[mesh.faces_of(loop)]), loop)
+    surface = _quadric(frame, rim3d, mesh.v[ring])
+    mean_edge = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).mean())
+    uv = {k: (mesh.v[isl] - frame.origin) @ frame.axes.T for k, isl in islands.items()}
+    out: dict[int, str] = {}
+    for k, isl in islands.items():
+        # the island's loop runs along its faces' boundary half-edges, counter-clockwise round
+        # it; the patch runs against them, clockwise, as the front walks a lattice's border
+        if signed_area(uv[k]) <= 0.0 or not is_simple_polygon(uv[k]) or not np.all(points_inside(uv[k], frame.uv)):
+            out[k] = "the island does not lie flat inside the rim"
+        elif not np.all(np.abs((mesh.v[isl] - surface(uv[k])) @ frame.normal) <= ISLAND_OFFSET * mean_edge):
+            out[k] = "the island lies off the surface round the hole"
+        elif any(j != k and not _apart(uv[k], uv[j]) for j in islands):
+            out[k] = "the island overlaps another one as seen from the hole's plane"
+        else:
+            out[k] = ""
+    return out
+
+
+def _apart(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two simple polygons neither cross nor contain one another."""
+    if np.any(points_inside(a, b)) or np.any(points_inside(b, a)):
+        return False
+    if len(a) * len(b) > 1 << 22:
+        return False  # (too large to test pairwise: not joined)
+    return not np.any(segments_meet(a[:, None], np.roll(a, -1, axis=0)[:, None], b[None], np.roll(b, -1, axis=0)[None]))
 
 
 #: Two triangles on one edge are folded onto each other when the directions from the edge to
@@ -671,33 +721,18 @@ STRAY_FACTOR = 2.5
 
 def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                    prior: list[tuple[np.ndarray, np.ndarray]], frame: Frame, faces: np.ndarray,
-                   island: np.ndarray | None = None):
+                   islands: list[np.ndarray] | None = None):
     """Fill one simple loop in one frame; ``None`` with the report saying why if it fails.
 
-    ``island``: the border loop of a piece of surface inside the hole, to join (see
-    :func:`_fill_with_island`; planar frames only, ``faces`` then include the island's)."""
+    ``islands``: the border loops of pieces of surface inside the hole, to join, as
+    :func:`_island_problems` admits them (see :func:`_fill_with_islands`; planar frames only,
+    ``faces`` then include the islands')."""
     front_ids = loop[::-1]
     rim3d = mesh.v[front_ids]
     report.frame = frame.kind
-    island_uv = None
-    fixed_ids = front_ids
-    if island is not None:
-        # the island's loop runs along its faces' boundary half-edges, counter-clockwise round
-        # it; the patch runs against them, clockwise, as the front walks a lattice's border
-        island_uv = (mesh.v[island] - frame.origin) @ frame.axes.T
-        if signed_area(island_uv) <= 0.0 or not is_simple_polygon(island_uv) \
-                or not np.all(points_inside(island_uv, frame.uv)):
-            report.status, report.reason = FAILED, "the island does not lie flat inside the rim"
-            return None
-        # ... and on the surface the rim and the ring round it suggest (their quadric), not
-        # above or below it: a separate part there is no island of this surface
-        ring = np.setdiff1d(np.unique(mesh.t[mesh.faces_of(loop)]), loop)
-        off = (mesh.v[island] - _quadric(frame, rim3d, mesh.v[ring])(island_uv)) @ frame.normal
-        mean_edge = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).mean())
-        if not np.all(np.abs(off) <= ISLAND_OFFSET * mean_edge):
-            report.status, report.reason = FAILED, "the island lies off the surface round the hole"
-            return None
-        fixed_ids = np.concatenate([front_ids, island])
+    islands = islands or []
+    islands_uv = [(mesh.v[isl] - frame.origin) @ frame.axes.T for isl in islands]
+    fixed_ids = np.concatenate([front_ids, *islands])
     uv = frame.uv
     edges2d = np.linalg.norm(np.roll(uv, -1, axis=0) - uv, axis=1)
     perimeter = float(edges2d.sum())
@@ -711,10 +746,10 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
     ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), fixed_ids)
-    chords = _rim_chords(mesh, fixed_ids, faces, prior, len(loop))
+    chords = _rim_chords(mesh, fixed_ids, faces, prior, len(loop), [len(isl) for isl in islands])
     outcome = advance_front(uv, target, opts, chords,
                             _rim_triangle_judge(mesh, fixed_ids, frame, ring_ids) if opts.check_intersections else None,
-                            rim3d, island_uv)
+                            rim3d, islands_uv)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)
@@ -722,11 +757,11 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if outcome.error:
         report.status, report.reason = FAILED, outcome.error
         return None
-    problem = check_patch(outcome.points, outcome.triangles, len(loop), len(fixed_ids) - len(loop))
+    problem = check_patch(outcome.points, outcome.triangles, len(loop), [len(isl) for isl in islands])
     if problem and opts.reject_invalid_patches:
         report.status, report.reason = FAILED, f"the patch failed its overlap check: {problem}"
         return None
-    n_rim = len(fixed_ids)  # (the rim and the island: the points that stay)
+    n_rim = len(fixed_ids)  # (the rim and the islands: the points that stay)
     uv_new = outcome.points[n_rim:]
     global_ids = np.concatenate([fixed_ids, first_new + np.arange(len(uv_new))])
     tris = global_ids[outcome.triangles]
@@ -932,7 +967,7 @@ def fill_holes(
     for k, j in island_in.items():
         inside.setdefault(j, []).append(k)
     joined: dict[int, int] = {}
-    not_joined: dict[int, str] = {}  # hole -> why its island could not be joined
+    not_joined: dict[int, str] = {}  # island -> why it could not be joined
     for k, loop in enumerate(hole_loops):
         t0 = time.perf_counter()
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
@@ -950,12 +985,13 @@ def fill_holes(
         else:
             try:
                 filled = None
-                if opts.join_islands and len(inside.get(k, [])) == 1 and not _rim_problem(mesh, hole_loops[inside[k][0]]):
-                    filled, not_joined[k] = _fill_with_island(mesh, loop, hole_loops[inside[k][0]], opts, report,
-                                                              next_index, prior)
+                candidates = {j: hole_loops[j] for j in inside.get(k, []) if not _rim_problem(mesh, hole_loops[j])}
+                if opts.join_islands and candidates:
+                    filled, taken, why = _fill_with_islands(mesh, loop, candidates, opts, report, next_index, prior)
+                    not_joined.update(why)
                     if filled is not None:
-                        joined[inside[k][0]] = k
-                        report.islands = list(inside[k])
+                        joined.update(dict.fromkeys(taken, k))
+                        report.islands = taken
                 if filled is None:
                     filled = _fill_one(mesh, loop, opts, report, next_index, prior)
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
@@ -988,8 +1024,8 @@ def fill_holes(
             note = f"an island lies inside (its border is loop {k})"
             if reports[j].status == FILLED:
                 note += "; the patch does not join it"
-            if not_joined.get(j):
-                note += f" (joining it failed: {not_joined[j]})"
+            if not_joined.get(k):
+                note += f" (joining it failed: {not_joined[k]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
     if opts.weld_pinches:
         _list_welds(mesh, pinches, hole_loops, patch_of, reports)

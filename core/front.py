@@ -96,9 +96,11 @@ class Front:
     options: FillOptions
     forbidden: set[tuple[int, int]] = field(default_factory=set)
     rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None
-    inner: tuple[Lattice, int, int] | None = None
+    #: loops inside the rim, each spliced into the front along a cut from rim point r0 to its
+    #: border point l0: a lattice interior, or the borders of islands (``(loop, r0, l0)``)
+    inner: list[tuple[Lattice, int, int]] = field(default_factory=list)
     rim3d: np.ndarray | None = None
-    #: points that are old vertices (the rim's and an island's that follow them; see
+    #: points that are old vertices (the rim's and the islands' that follow them; see
     #: :func:`advance_front`): ``rim_triangle_ok`` judges a triangle with two of them. 0: the rim's.
     fixed: int = 0
     px: list[float] = field(default_factory=list)
@@ -139,8 +141,8 @@ class Front:
             self.nxt[i] = (i + 1) % n
             self.prv[i] = (i - 1) % n
         self.loop_size[loop_id] = n
-        if self.inner is not None:
-            self._splice_lattice(loop_id, *self.inner)
+        for lattice, r0, l0 in self.inner:
+            self._splice_lattice(loop_id, lattice, r0, l0)
         for i in range(len(self.node_point)):
             self._set_edge(i)
         for i in range(len(self.node_point)):
@@ -150,8 +152,8 @@ class Front:
         """Make the band between the rim and a lattice interior the front's one loop: its
         triangles are taken as they are, and the loop runs around the rim from r0, along the cut
         to the lattice border point l0, around the border the other way (the band lies outside
-        it) and back along the cut. r0 and l0 stand on the loop twice, like a split's point."""
-        n = len(self.rim)
+        it) and back along the cut. r0 and l0 stand on the loop twice, like a split's point.
+        Several loops are spliced at different rim points, one after the other."""
         base = len(self.px)
         for x, y in lattice.points.tolist():
             self.px.append(float(x))
@@ -162,12 +164,11 @@ class Front:
         nodes = [self._add_node(r0, loop_id)]  # r0 again, on the way out along the cut
         nodes += [self._add_node(p, loop_id) for p in walk]
         nodes.append(self._add_node(walk[0], loop_id))  # l0 again, on the way back
-        before = (r0 - 1) % n
-        chain = [before] + nodes + [r0]
+        chain = [self.prv[r0]] + nodes + [r0]
         for s, t in zip(chain, chain[1:], strict=False):
             self.nxt[s] = t
             self.prv[t] = s
-        self.loop_size[loop_id] = n + len(nodes)
+        self.loop_size[loop_id] += len(nodes)
 
     # ----------------------------------------------------------------- bookkeeping
     def _new_loop_id(self) -> int:
@@ -713,7 +714,7 @@ class Front:
 def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                   forbidden: set[tuple[int, int]] | None = None,
                   rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None,
-                  rim3d: np.ndarray | None = None, island: np.ndarray | None = None) -> FrontOutcome:
+                  rim3d: np.ndarray | None = None, islands: list[np.ndarray] | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
@@ -721,34 +722,41 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     and the front fills the band around it; if that fails, the whole hole is filled by the
     front alone (the report counts ``lattice_fallback``).
 
-    ``island`` ``(m, 2)``: a counter-clockwise polygon inside the rim whose points stay as they
-    are (the border of a piece of surface inside the hole). The front then fills the band
-    between the two, with no lattice; the outcome's points are the rim's, the island's (ids
-    ``n`` to ``n + m - 1``) and the new ones.
+    ``islands``: counter-clockwise polygons ``(m, 2)`` inside the rim, apart from each other,
+    whose points stay as they are (the borders of pieces of surface inside the hole). The front
+    then fills the region between the rim and them, with no lattice, each joined to the rim by
+    its own cut; the outcome's points are the rim's, each island's in turn and the new ones.
     """
     rim = np.asarray(rim, dtype=np.float64)
     area = abs(signed_area(rim))
-    if island is not None:
-        ring = Lattice(np.asarray(island, dtype=np.float64), np.zeros((0, 3), dtype=np.int64), np.arange(len(island)))
-        cut = bridge(rim, ring)
-        if cut is None:
-            return FrontOutcome(points=rim.copy(), triangles=np.zeros((0, 3), dtype=np.int64),
-                                counters={}, error="no clear cut joins the rim to the island inside")
-        band = max(area - abs(signed_area(ring.points)), 0.0)
-        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, (ring, cut[0], cut[1]), rim3d,
-                      fixed=len(rim) + len(island))
-        max_steps = int(options.max_steps_factor * (band / (0.433 * target * target) + len(rim) + len(island))) + 1000
+    if islands:
+        rings = [Lattice(np.asarray(isl, dtype=np.float64), np.zeros((0, 3), dtype=np.int64), np.arange(len(isl)))
+                 for isl in islands]
+        splices: list[tuple[Lattice, int, int]] = []
+        cuts: list[tuple[np.ndarray, np.ndarray]] = []
+        for k, ring in enumerate(rings):
+            others = [r.points for j, r in enumerate(rings) if j != k]
+            cut = bridge(rim, ring, others, cuts, {r0 for _, r0, _ in splices})
+            if cut is None:
+                return FrontOutcome(points=rim.copy(), triangles=np.zeros((0, 3), dtype=np.int64), counters={},
+                                    error="no clear cut joins the rim to " + ("the island" if len(rings) == 1 else f"island {k + 1}") + " inside")
+            splices.append((ring, cut[0], cut[1]))
+            cuts.append((rim[cut[0]], ring.points[cut[1]]))
+        n_fixed = len(rim) + sum(len(isl) for isl in islands)
+        band = max(area - sum(abs(signed_area(r.points)) for r in rings), 0.0)
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, splices, rim3d, fixed=n_fixed)
+        max_steps = int(options.max_steps_factor * (band / (0.433 * target * target) + n_fixed)) + 1000
         return front.outcome(front.run(max_steps))
     expected = area / (0.433 * target * target) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
-    inner = None
+    inner: tuple[Lattice, int, int] | None = None
     if options.interior == "lattice":
         lattice = build_lattice(rim, target, options.lattice_margin, options.lattice_min_triangles)
         cut = bridge(rim, lattice) if lattice is not None else None
         if lattice is not None and cut is not None:
             inner = (lattice, cut[0], cut[1])
     if inner is not None:
-        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, inner, rim3d)
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, [inner], rim3d)
         # the band is narrow: a front that needs many more steps than it has triangles to make
         # is going round in deferrals, and the whole-hole front is the quicker way out
         lat = inner[0]
@@ -798,15 +806,15 @@ def smooth_layout(points: np.ndarray, triangles: np.ndarray, n_rim: int, rounds:
     return out
 
 
-def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, n_island: int = 0) -> str:
+def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, islands: list[int] | None = None) -> str:
     """Certificate that the 2D patch is an embedded disk bounded by the rim; "" if it is.
 
     All triangles positively oriented, total area equal to the rim polygon's, every interior edge
     shared by exactly two triangles and the border exactly the rim edges: together these rule out
     overlaps (a covering of the polygon by positive triangles with that area has degree one).
-    With ``n_island`` (the counter-clockwise island polygon that follows the rim's points, see
-    :func:`advance_front`) the patch is the band between the two: its area is the difference and
-    its border also runs round the island, clockwise.
+    With ``islands`` (the sizes of the counter-clockwise island polygons whose points follow the
+    rim's, see :func:`advance_front`) the patch is the region between the rim and them: its area
+    is the difference and its border also runs round each island, clockwise.
     """
     if len(triangles) == 0:
         return "no triangles"
@@ -814,7 +822,9 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, n_island:
     t = triangles
     area2 = _doubled_areas(p, t)
     rim = p[:n_rim]
-    poly2 = 2.0 * (signed_area(rim) - (signed_area(p[n_rim:n_rim + n_island]) if n_island else 0.0))
+    starts = n_rim + np.cumsum([0] + list(islands or []))
+    rings = [np.arange(a, b) for a, b in zip(starts[:-1], starts[1:], strict=True)]
+    poly2 = 2.0 * (signed_area(rim) - sum(signed_area(p[ring]) for ring in rings))
     if np.any(area2 <= 0.0):
         return f"{int(np.sum(area2 <= 0.0))} triangles are inverted or degenerate"
     if abs(area2.sum() - poly2) > 1e-7 * abs(poly2):
@@ -827,8 +837,7 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, n_island:
     rev = he[:, 1] * n + he[:, 0]
     border = he[~np.isin(key, rev)]
     rim_edges = np.stack([np.arange(n_rim), (np.arange(n_rim) + 1) % n_rim], axis=1)
-    if n_island:
-        ring = n_rim + np.arange(n_island)
+    for ring in rings:
         rim_edges = np.vstack([rim_edges, np.stack([np.roll(ring, -1), ring], axis=1)])
     if len(border) != len(rim_edges) or not np.array_equal(
         np.sort(border[:, 0] * n + border[:, 1]), np.sort(rim_edges[:, 0] * n + rim_edges[:, 1])

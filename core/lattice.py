@@ -170,19 +170,26 @@ def build(rim: np.ndarray, spacing: float, margin: float, min_triangles: int) ->
     return Lattice(points=grid_pts[used], triangles=t, border=border)
 
 
-def _crossing(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Whether segment p-q meets each segment a[i]-b[i] (touching counts)."""
+def segments_meet(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether segments p-q and a-b meet (touching counts), elementwise over broadcast ``(..., 2)``
+    arrays. Collinear segments meet only where they overlap."""
     def orient(u, v, w):
         return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
     d1, d2 = orient(a, b, p), orient(a, b, q)
     d3, d4 = orient(p, q, a), orient(p, q, b)
-    return (d1 * d2 <= 0.0) & (d3 * d4 <= 0.0)
+    boxes = np.all((np.minimum(p, q) <= np.maximum(a, b)) & (np.minimum(a, b) <= np.maximum(p, q)), axis=-1)
+    return (d1 * d2 <= 0.0) & (d3 * d4 <= 0.0) & boxes
 
 
-def bridge(rim: np.ndarray, lattice: Lattice) -> tuple[int, int] | None:
+def bridge(rim: np.ndarray, lattice: Lattice, others: list[np.ndarray] | None = None,
+           cuts: list[tuple[np.ndarray, np.ndarray]] | None = None, taken: set[int] | None = None,
+           ) -> tuple[int, int] | None:
     """A rim point and a lattice border point (an index into ``lattice.border``) whose segment
     crosses neither the rim nor the lattice: the cut that turns the band between them into one
-    loop for the front. Short ones first; None if none of the nearest few is clear."""
+    loop for the front. Short ones first; None if none of the nearest few is clear.
+
+    With several loops inside one rim (islands): the cut must also miss the ``others`` (closed
+    polygons) and the earlier ``cuts`` (segments), and start at a rim point not ``taken`` by one."""
     border_pts = lattice.points[lattice.border]
     n, k = len(rim), len(border_pts)
     # the three nearest rim points of each border point (in chunks: both may be long)
@@ -198,15 +205,22 @@ def bridge(rim: np.ndarray, lattice: Lattice) -> tuple[int, int] | None:
     cand = np.concatenate(pairs)[np.argsort(np.concatenate(dists), kind="stable")[:64]]
     rim_a, rim_b = rim, np.roll(rim, -1, axis=0)
     lat_a, lat_b = border_pts, np.roll(border_pts, -1, axis=0)
+    walls = [(poly, np.roll(poly, -1, axis=0)) for poly in others or []]
+    if cuts:
+        walls.append((np.array([a for a, _ in cuts]), np.array([b for _, b in cuts])))
     for li, ri in cand.tolist():
+        if taken and ri in taken:
+            continue
         p, q = rim[ri], border_pts[li]
+        if any(segments_meet(p, q, a, b).any() for a, b in walls):
+            continue
         rim_ok = np.ones(n, dtype=bool)
         rim_ok[[ri, (ri - 1) % n]] = False  # the rim edges at ri
         lat_ok = np.ones(k, dtype=bool)
         lat_ok[[li, (li - 1) % k]] = False
-        if _crossing(p, q, rim_a[rim_ok], rim_b[rim_ok]).any():
+        if segments_meet(p, q, rim_a[rim_ok], rim_b[rim_ok]).any():
             continue
-        if _crossing(p, q, lat_a[lat_ok], lat_b[lat_ok]).any():
+        if segments_meet(p, q, lat_a[lat_ok], lat_b[lat_ok]).any():
             continue
         mid = 0.5 * (p + q)
         if _inside(border_pts, np.array([mid[0]]), float(mid[1]))[0]:

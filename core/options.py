@@ -97,15 +97,16 @@ class FillOptions:
             vertices at most two mean rim edge lengths apart into two holes, filled one after
             the other (the second faired against the first patch). The report counts the splits
             (``chord_split``) and the reason names the chord. Off, such holes fail with the reason.
-        join_islands: a hole with exactly one island inside (a separate piece of surface a scan
-            left, its border an outer border of its own, see ``core.loops.islands``) is filled as
-            the band between its rim and the island's border, so the patch joins the island to
-            the surface around; the hole's report lists the island's loop
-            (``HoleReport.islands``), whose own report says it is closed. The island's border
-            must lie flat inside the rim in one of the rim's planar frames and within two mean
-            rim edge lengths of the quadric through the rim and its ring (not a separate part
-            above or below the hole). Otherwise, or if that patch fails, the hole is filled as
-            if the island were not there, and both reports say so. Off: always the latter. With
+        join_islands: a hole with islands inside (separate pieces of surface a scan left, each
+            border an outer border of its own, see ``core.loops.islands``) is filled as the
+            region between its rim and the islands' borders, each joined to the rim by a cut of
+            its own, so the patch joins the islands to the surface around; the hole's report
+            lists the islands' loops (``HoleReport.islands``), whose own reports say they are
+            closed. An island's border must lie flat inside the rim in one of the rim's planar
+            frames, apart from the other islands there, and within two mean rim edge lengths of
+            the quadric through the rim and its ring (not a separate part above or below the
+            hole). The islands that do not are passed by, as are all if that patch fails, and
+            both reports say so. Off: no island is joined. With
             ``fill_outer_border`` no island is detected (its border is capped like any other).
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.

@@ -186,8 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--join-islands",
         action=argparse.BooleanOptionalAction,
         default=d.join_islands,
-        help="fill a hole with a separate piece of surface inside (an island a scan left) as the "
-        "band between its rim and the island's border, joining the island (default: on)",
+        help="fill a hole with separate pieces of surface inside (islands a scan left) as the "
+        "region between its rim and the islands' borders, joining the islands (default: on)",
     )
     g.add_argument(
         "--snap-min-angle",

@@ -119,8 +119,8 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             options=options,
             name="Join Islands",
             description=(
-                "Fill a hole with a separate piece of surface inside it (an island a scan left) as "
-                "the band between its rim and the island's border, joining the island to the "
+                "Fill a hole with separate pieces of surface inside it (islands a scan left) as "
+                "the region between its rim and the islands' borders, joining the islands to the "
                 "surface around"
             ),
             default=True,

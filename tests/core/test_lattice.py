@@ -63,7 +63,7 @@ def test_a_band_the_front_cannot_fill_falls_back_to_the_front_over_the_whole_hol
     run = front.Front.run
 
     def fail_in_the_band(self: front.Front, max_steps: int) -> str:
-        return "the band is stuck (forced by the test)" if self.inner is not None else run(self, max_steps)
+        return "the band is stuck (forced by the test)" if self.inner else run(self, max_steps)
 
     monkeypatch.setattr(front.Front, "run", fail_in_the_band)
     v, f, loop = ring_mesh(circle(150))

@@ -332,6 +332,52 @@ def test_a_piece_above_or_below_the_hole_is_not_joined(lift):
     assert "joining it failed: the island lies off the surface round the hole" in hole.reason
 
 
+def _two_islands():
+    # an oblong hole in a gently curved sheet round two disks, each a separate piece
+    v, f = grid(24, 12, height=lambda x, y: 0.15 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    near = lambda x, y: np.minimum(np.hypot(x - 0.3, y - 0.5), np.hypot(x - 0.7, y - 0.5))  # noqa: E731
+    inside = lambda x, y, z: (near(x, y) > 0.11) & (np.abs(x - 0.5) < 0.38) & (np.abs(y - 0.5) < 0.28)  # noqa: E731
+    return v, remove_faces(v, f, inside)
+
+
+def test_a_hole_with_two_islands_joins_both():
+    v, f = _two_islands()
+    assert len(core.trace_loops(f)) == 4  # outer border, the hole's rim, two islands' rims
+    result = fill_clean(v, f)
+    islands = [h for h in result.holes if "the border of an island inside hole" in h.reason]
+    (hole,) = [h for h in result.holes if h.islands]
+    assert len(islands) == 2 and sorted(hole.islands) == sorted(h.index for h in islands)
+    assert hole.status == core.FILLED and all(h.status == core.FILLED for h in islands)
+    for h in islands:
+        assert f"the patch joins the island inside (its border is loop {h.index})" in hole.reason
+    (outer,) = [h for h in result.holes if h.reason == core.REASON_OUTER_BORDER]
+    after = core.trace_loops(np.vstack([f, result.triangles]))
+    assert [lp.tolist() for lp in after] == [outer.loop]  # only the sheet's border stays open
+    new_xy = result.vertices[:, :2]
+    assert np.all(core.loops.points_inside(new_xy, v[hole.loop][:, :2]))
+    for h in islands:
+        assert not np.any(core.loops.points_inside(new_xy, v[h.loop][:, :2]))
+    assert hole.min_angle_deg > 15.0
+
+
+def test_of_two_islands_the_one_off_the_surface_is_passed_by():
+    v, f = _two_islands()
+    v = v.copy()
+    right = np.unique(f[np.hypot(*(v[f].mean(axis=1)[:, :2] - [0.7, 0.5]).T) <= 0.11])  # the right disk
+    v[right, 2] += 0.3  # now a separate part above the hole
+    result = fill_clean(v, f)
+    islands = [h for h in result.holes if "the border of an island inside hole" in h.reason]
+    (hole,) = [h for h in result.holes if h.islands]
+    (lifted,) = [h for h in islands if np.isin(h.loop, right).all()]
+    (joined,) = [h for h in islands if h is not lifted]
+    assert hole.status == core.FILLED and hole.islands == [joined.index] and joined.status == core.FILLED
+    assert lifted.status == core.SKIPPED
+    assert (f"an island lies inside (its border is loop {lifted.index}); the patch does not join it "
+            "(joining it failed: the island lies off the surface round the hole)") in hole.reason
+    # the patch passes the lifted disk by: its border stays open, and so does the sheet's
+    assert len(core.trace_loops(np.vstack([f, result.triangles]))) == 2
+
+
 def test_with_join_islands_off_both_reports_name_the_island():
     off = replace(core.FillOptions(), join_islands=False)
     # flat: a patch over the whole hole would lie on the island; it fails, and both reports say why
