@@ -640,6 +640,28 @@ def test_an_island_inside_a_hole_is_joined_by_the_patch(addon, join: bool) -> No
         assert line.startswith("1 filled, 2 skipped"), line
         assert island_rim <= open_edges and len(open_edges) == 4 * 16 + len(island_rim)
 
+def test_two_islands_inside_one_hole_are_both_joined(addon) -> None:
+    """An oblong hole round two disks, each a separate piece: one patch joins both."""
+    v, f = grid(24, 12, height=lambda x, y: 0.15 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    c = v[f].mean(axis=1)
+    near = np.minimum(np.hypot(c[:, 0] - 0.3, c[:, 1] - 0.5), np.hypot(c[:, 0] - 0.7, c[:, 1] - 0.5))
+    f = f[~((near > 0.11) & (np.abs(c[:, 0] - 0.5) < 0.38) & (np.abs(c[:, 1] - 0.5) < 0.28))]
+    obj = mc.object_from_arrays("Islands", v, f)
+    before = mc.mesh_arrays(obj)
+    assert len(mc.boundary_edges(before.faces)) > 2 * (24 + 12)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
+    line = settings().last_summary
+    assert line.startswith("3 filled, 1 skipped"), line  # the hole and the two islands' borders
+    assert len(mc.boundary_edges(after.faces)) == 2 * (24 + 12)  # the sheet's outer border, nothing else
+
+
 def test_the_summary_counts_merged_pairs_per_object(addon) -> None:
     core, bridge = addon.core, addon.eafm_addon.bridge
 
