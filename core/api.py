@@ -648,39 +648,41 @@ def _fill_with_islands(mesh: _Mesh, loop: np.ndarray, islands: dict[int, np.ndar
                        ) -> tuple[Any, list[int], dict[int, str]]:
     """Fill the region between a hole's rim and the borders of the islands inside it (loop
     index -> loop) as one patch, which joins the islands to the surface around
-    (``FillOptions.join_islands``): in the first planar frame of the rim in which some islands
-    lie flat inside it, apart from each other and on the surface round the hole; those are
-    joined, the others are passed by. Returns what :func:`_fill_one` does, the joined islands
-    and why each island that is not joined could not be (the last frame's reasons); with no
-    patch the report is as it was."""
+    (``FillOptions.join_islands``). The islands that fit (:func:`_island_problems`) share one of
+    the rim's planar frames; the frames in which most fit are tried first. Returns what
+    :func:`_fill_one` does, the joined islands and why each other island is not joined (why the
+    last patch with it failed, else why it fits in no frame); with no patch the report is as it
+    was."""
     saved = deepcopy(report.__dict__)
-    why = dict.fromkeys(islands, "the rim flattens in no plane")
+    misfit = dict.fromkeys(islands, "the rim flattens in no plane")
+    failed: dict[int, str] = {}  # island -> why the last patch with it failed
     try:
         frames, faces = _frames(mesh, loop)
-        for frame in (f for f in frames if f.planar):
-            problems = _island_problems(mesh, loop, islands, frame)
-            fitting = {k: isl for k, isl in islands.items() if not problems[k]}
+        planar = [(f, _island_problems(mesh, loop, islands, f)) for f in frames if f.planar]
+        planar.sort(key=lambda fp: -sum(not p for p in fp[1].values()))  # (stable: ties keep the order)
+        for frame, problems in planar:
+            fitting = [k for k in islands if not problems[k]]
+            misfit.update({k: p for k, p in problems.items() if p})
             if not fitting:
-                why = problems
                 continue
-            with_islands = np.union1d(faces, mesh.faces_of(np.concatenate(list(fitting.values()))))
-            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, with_islands,
-                                    list(fitting.values()))
+            chosen = [islands[k] for k in fitting]
+            with_islands = np.union1d(faces, mesh.faces_of(np.concatenate(chosen)))
+            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, with_islands, chosen)
             if filled is not None:
-                return filled, list(fitting), {k: p for k, p in problems.items() if p}
-            why = {k: problems[k] or report.reason for k in islands}
+                return filled, fitting, {k: p for k, p in problems.items() if p}
+            failed.update(dict.fromkeys(fitting, report.reason))
             report.__dict__.update(deepcopy(saved))
     except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
-        why = dict.fromkeys(islands, f"numerical failure: {exc}")
+        failed.update(dict.fromkeys(islands, f"numerical failure: {exc}"))
     report.__dict__.update(deepcopy(saved))
-    return None, [], why
+    return None, [], {k: failed.get(k) or misfit[k] for k in islands}
 
 
 def _island_problems(mesh: _Mesh, loop: np.ndarray, islands: dict[int, np.ndarray], frame: Frame) -> dict[int, str]:
     """Why each island (loop index -> loop) cannot be joined in this planar frame ("" if it
     can): it must lie flat inside the rim, on the surface the rim and the ring round it
     suggest (their quadric; a separate part above or below is no island of this surface) and
-    apart from the other islands as the frame sees them."""
+    apart from the other islands that pass these tests, as the frame sees them."""
     rim3d = mesh.v[loop[::-1]]
     ring = np.setdiff1d(np.unique(mesh.t[mesh.faces_of(loop)]), loop)
     surface = _quadric(frame, rim3d, mesh.v[ring])
@@ -694,20 +696,26 @@ def _island_problems(mesh: _Mesh, loop: np.ndarray, islands: dict[int, np.ndarra
             out[k] = "the island does not lie flat inside the rim"
         elif not np.all(np.abs((mesh.v[isl] - surface(uv[k])) @ frame.normal) <= ISLAND_OFFSET * mean_edge):
             out[k] = "the island lies off the surface round the hole"
-        elif any(j != k and not _apart(uv[k], uv[j]) for j in islands):
-            out[k] = "the island overlaps another one as seen from the hole's plane"
         else:
             out[k] = ""
+    keys = [k for k in islands if not out[k]]  # (one passed by may lie over another: no matter)
+    for x, k in enumerate(keys):
+        for j in keys[x + 1:]:
+            if not _apart(uv[k], uv[j]):
+                for q in (k, j):
+                    out[q] = out[q] or "the island overlaps another one as seen from the hole's plane"
     return out
 
 
-def _apart(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two simple polygons neither cross nor contain one another."""
+def _apart(a: np.ndarray, b: np.ndarray, chunk: int = 1 << 20) -> bool:
+    """Whether two simple polygons neither cross nor contain one another (edges tested in
+    blocks of ``a``'s, so that a block's edge pairs stay under ``chunk``)."""
     if np.any(points_inside(a, b)) or np.any(points_inside(b, a)):
         return False
-    if len(a) * len(b) > 1 << 22:
-        return False  # (too large to test pairwise: not joined)
-    return not np.any(segments_meet(a[:, None], np.roll(a, -1, axis=0)[:, None], b[None], np.roll(b, -1, axis=0)[None]))
+    a_end, b0, b1 = np.roll(a, -1, axis=0), b[None], np.roll(b, -1, axis=0)[None]
+    step = max(1, chunk // len(b))
+    return not any(np.any(segments_meet(a[s:s + step, None], a_end[s:s + step, None], b0, b1))
+                   for s in range(0, len(a), step))
 
 
 #: Two triangles on one edge are folded onto each other when the directions from the edge to

@@ -158,7 +158,7 @@ class Front:
         for x, y in lattice.points.tolist():
             self.px.append(float(x))
             self.py.append(float(y))
-        self.lattice_triangles = lattice.triangles.astype(np.int64) + base
+        self.lattice_triangles = np.vstack([self.lattice_triangles, lattice.triangles.astype(np.int64) + base])
         border = lattice.border
         walk = [base + int(border[(l0 - k) % len(border)]) for k in range(len(border))]
         nodes = [self._add_node(r0, loop_id)]  # r0 again, on the way out along the cut
@@ -739,7 +739,8 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
             cut = bridge(rim, ring, others, cuts, {r0 for _, r0, _ in splices})
             if cut is None:
                 return FrontOutcome(points=rim.copy(), triangles=np.zeros((0, 3), dtype=np.int64), counters={},
-                                    error="no clear cut joins the rim to " + ("the island" if len(rings) == 1 else f"island {k + 1}") + " inside")
+                                    error="no clear cut joins the rim to the island inside" if len(rings) == 1
+                                    else f"no clear cut joins the rim to one of the {len(rings)} islands inside")
             splices.append((ring, cut[0], cut[1]))
             cuts.append((rim[cut[0]], ring.points[cut[1]]))
         n_fixed = len(rim) + sum(len(isl) for isl in islands)

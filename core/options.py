@@ -105,9 +105,10 @@ class FillOptions:
             closed. An island's border must lie flat inside the rim in one of the rim's planar
             frames, apart from the other islands there, and within two mean rim edge lengths of
             the quadric through the rim and its ring (not a separate part above or below the
-            hole). The islands that do not are passed by, as are all if that patch fails, and
-            both reports say so. Off: no island is joined. With
-            ``fill_outer_border`` no island is detected (its border is capped like any other).
+            hole); the islands that fit share one frame. The others are passed by, as are all
+            if no patch joins those that fit, and both reports say so. Off: no island is
+            joined. With ``fill_outer_border`` no island is detected (its border is capped like
+            any other).
         threshold_circle, overlap_check, boundary_guard: the three EAFM corrections. With all
             three disabled the engine is plain AFM (Zhao et al. 2007), the thesis's baseline.
         snap_min_angle_deg: a correction connects to an existing active point only if every new

@@ -395,8 +395,8 @@ def _write_bmesh(
         h = int(tri_hole[t])
         if result.holes[h].status == core.FILLED and bm.faces.get([old[int(i)] for i in tris[t]]) is not None:
             _fail_hole(result.holes[h], "the closing triangle already exists as a face")
-            for k in result.holes[h].islands:  # the islands its patch would have joined stay open
-                island = result.holes[k]
+            for j in result.holes[h].islands:  # the islands its patch would have joined stay open
+                island = result.holes[j]
                 island.status = core.SKIPPED
                 island.reason = f"{core.REASON_OUTER_BORDER} (the border of an island inside hole {h}, whose patch failed)"
             result.holes[h].islands = []

@@ -164,10 +164,11 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
     pairs = [(rs["eafm"], rs["cgal"]) for rs in by_case.values() if "eafm" in rs and "cgal" in rs and _ok(rs["eafm"]) and _ok(rs["cgal"])
              and rs["eafm"].get("mean_skew") is not None and rs["cgal"].get("mean_skew") is not None]
     if pairs:
-        win, same, losses = 0, 0, []
+        win, same, losses, apart = 0, 0, [], []
         for e, c in pairs:
             se, sc = _common_skew(e, c), _common_skew(c, e)
             if len(se) == 0 or len(sc) == 0:
+                apart.append(e["case"])  # no hole closed by both
                 continue
             if len(se) == len(sc) and np.allclose(np.sort(se), np.sort(sc), atol=1e-9):
                 same += 1  # the same triangles: holes with no room for a new point
@@ -176,7 +177,8 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
             else:
                 losses.append(f"{e['case']} (mean skew {se.mean():.3f} vs {sc.mean():.3f}, share > 0.5 {(se > 0.5).mean():.3f} vs {(sc > 0.5).mean():.3f})")
         floors.append(f"{'PASS' if not losses else 'FAIL'} — patch quality better than CGAL (lower mean skewness and no larger share > 0.5, on the holes both closed) on {win}/{win + same + len(losses)} cases"
-                      + (f", the same triangles on {same}" if same else "") + (": behind on " + "; ".join(losses) if losses else "") + ".")
+                      + (f", the same triangles on {same}" if same else "") + (": behind on " + "; ".join(losses) if losses else "")
+                      + (f"; no hole closed by both on {', '.join(apart)}" if apart else "") + ".")
         dev = [(e, c) for e, c in pairs if "dev_rms" in e and "dev_rms" in c]
         if dev:
             ok = sum(1 for e, c in dev if e["dev_rms"] <= c["dev_rms"] * 1.0 + 1e-12)

@@ -87,6 +87,6 @@ def test_a_border_through_a_pinched_vertex_is_cut_into_simple_loops() -> None:
     assert loops == [] and pinched == 1
     walks = bm.pinched_walks(F, loops)
     assert sorted(len(w) for w in walks) == [4, 4] and all(len(set(w.tolist())) == len(w) for w in walks)
-    assert np.isclose(sum(bm.loop_length(V, w) for w in walks), 8.0)  # it competes as the border
+    assert np.isclose(sum(bm.loop_length(V, w) for w in walks), 8.0)  # (each piece competes on its own)
     edges = {(int(a), int(b)) for w in walks for a, b in zip(w, np.roll(w, -1), strict=True)}
     assert edges == {(int(a), int(b)) for a, b in bm.boundary_halfedges(F)}

@@ -360,6 +360,24 @@ def test_a_hole_with_two_islands_joins_both():
     assert hole.min_angle_deg > 15.0
 
 
+def test_when_no_patch_joins_the_islands_the_hole_passes_them_by(monkeypatch):
+    real = core.front.bridge
+
+    def no_second_cut(rim, lattice, others=None, cuts=None, taken=None):
+        return None if cuts else real(rim, lattice, others, cuts, taken)
+
+    monkeypatch.setattr(core.front, "bridge", no_second_cut)  # the cut to the second island fails
+    v, f = _two_islands()
+    result = fill_clean(v, f)
+    islands = [h for h in result.holes if "the border of an island inside hole" in h.reason]
+    (hole,) = [h for h in result.holes if "an island lies inside" in h.reason]
+    assert hole.islands == [] and len(islands) == 2 and all(h.status == core.SKIPPED for h in islands)
+    for h in islands:  # each says why the patch that would have joined it failed
+        assert (f"an island lies inside (its border is loop {h.index})" + ("; the patch does not join it" if hole.status == core.FILLED else "")
+                + " (joining it failed: no clear cut joins the rim to one of the 2 islands inside)") in hole.reason
+    assert len(core.trace_loops(np.vstack([f, result.triangles]))) == 3  # both islands' borders stay open
+
+
 def test_of_two_islands_the_one_off_the_surface_is_passed_by():
     v, f = _two_islands()
     v = v.copy()
