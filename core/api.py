@@ -12,7 +12,7 @@ import numpy as np
 
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .flips import flip_edges
-from .frame import Frame, hole_frames, is_simple_polygon, signed_area
+from .frame import Frame, Frames, hole_frames, is_simple_polygon, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
 from .lattice import segments_meet
@@ -451,19 +451,23 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, sharpest + 0.01)
 
 
-def _frames(mesh: _Mesh, loop: np.ndarray) -> tuple[list[Frame], np.ndarray]:
-    """The frames in which the loop's rim is a simple polygon (best first), and the old faces
-    around the rim."""
+def _frames(mesh: _Mesh, loop: np.ndarray) -> tuple[Frames, np.ndarray]:
+    """The frames in which the loop's rim is a simple polygon (best first, made as they are
+    asked for), and the old faces around the rim."""
     front_ids = loop[::-1]  # the patch runs against the rim's half-edges
     faces = mesh.faces_of(loop)
     face_normal = mesh.face_area_vec[faces].sum(axis=0) if len(faces) else np.zeros(3)
-    vnormals = np.zeros((len(loop), 3))
-    for k, vid in enumerate(front_ids.tolist()):
-        f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
-        vnormals[k] = mesh.face_area_vec[f].sum(axis=0) if len(f) else face_normal
+
+    def vertex_normals(fallback: np.ndarray = face_normal) -> np.ndarray:  # (only a developed frame needs them)
+        out = np.zeros((len(loop), 3))
+        for k, vid in enumerate(front_ids.tolist()):
+            f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
+            out[k] = mesh.face_area_vec[f].sum(axis=0) if len(f) else fallback
+        return out
+
     if not np.all(np.isfinite(face_normal)):
         face_normal = np.zeros(3)
-    return hole_frames(mesh.v[front_ids], face_normal, vnormals, mesh.v[mesh.t[faces]]), faces
+    return hole_frames(mesh.v[front_ids], face_normal, vertex_normals, mesh.v[mesh.t[faces]]), faces
 
 
 #: A chord that splits a hole whose rim flattens in no frame is at most this many mean rim edge
@@ -597,7 +601,7 @@ def _fill_split(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
 
 def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
               prior: list[tuple[np.ndarray, np.ndarray]], depth: int = 0,
-              frames_and_faces: tuple[list[Frame], np.ndarray] | None = None):
+              frames_and_faces: tuple[Frames, np.ndarray] | None = None):
     """Fill one simple loop. Returns (new positions (k,3), triangles in global ids) or None.
 
     ``prior`` holds the patches already made in this call (positions, triangles): the new patch

@@ -11,6 +11,7 @@ rim vertex's own tangent plane, which keeps the polygon simple for caps, saddles
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,18 +129,67 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     return np.concatenate([[np.zeros(2)], np.cumsum(steps, axis=0)[:-1]])
 
 
-def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray,
-                rim_faces: np.ndarray | None = None) -> list[Frame]:
+class Frames:
+    """A sequence of frames made only as far as they are asked for: most holes fill in their
+    first frame, and testing every candidate plane costs more than the rest of a small hole's
+    fill (measured: a fifth of the elephant's 106 holes)."""
+
+    def __init__(self, made: Iterator[Frame]) -> None:
+        self._made = made
+        self._frames: list[Frame] = []
+        self._done = False
+
+    def _make(self, count: int) -> None:
+        while not self._done and len(self._frames) < count:
+            try:
+                self._frames.append(next(self._made))
+            except StopIteration:
+                self._done = True
+
+    def __iter__(self) -> Iterator[Frame]:
+        k = 0
+        while True:
+            self._make(k + 1)
+            if k >= len(self._frames):
+                return
+            yield self._frames[k]
+            k += 1
+
+    def __getitem__(self, k: int) -> Frame:
+        if k < 0:
+            self._make(1 << 30)
+        else:
+            self._make(k + 1)
+        return self._frames[k]
+
+    def __len__(self) -> int:
+        self._make(1 << 30)
+        return len(self._frames)
+
+    def __bool__(self) -> bool:
+        self._make(1)
+        return bool(self._frames)
+
+
+def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray | Callable[[], np.ndarray],
+                rim_faces: np.ndarray | None = None) -> Frames:
     """The frames for a hole whose front (the rim taken against its half-edges) is ``points``,
-    best first: the engine tries the next when a patch made in one fails.
+    best first: the engine tries the next when a patch made in one fails. They are made as they
+    are asked for (:class:`Frames`).
 
     ``face_normal`` is the area-weighted mean normal of the rim faces (zero if unknown),
-    ``vertex_normals`` the rim vertices' normals, used only to develop a rim. ``rim_faces``
+    ``vertex_normals`` the rim vertices' normals (or a function that gives them), used only to
+    develop a rim. ``rim_faces``
     ``(f, 3, 3)`` are the corner positions of the old faces around the rim: a plane in which
     more than a tenth of them appear flipped does not see the surroundings as a height field (a hole around
     a hemisphere, say) and is passed over. Planes within a degree of an earlier one are left out.
     Empty when no frame shows the rim as a simple polygon.
     """
+    return Frames(_make_frames(points, face_normal, vertex_normals, rim_faces))
+
+
+def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray | Callable[[], np.ndarray],
+                 rim_faces: np.ndarray | None) -> Iterator[Frame]:
     frames: list[Frame] = []
     origin = points.mean(axis=0)
     planarity = 0.0
@@ -178,10 +228,12 @@ def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.
             continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
             frames.append(Frame(kind, uv, origin, axes, normal))
+            yield frames[-1]
+    if callable(vertex_normals):
+        vertex_normals = vertex_normals()
     has_normals = np.all(np.isfinite(vertex_normals)) and np.all(np.linalg.norm(vertex_normals, axis=1) > 0.0)
     if len(points) >= 3 and has_normals and not flat_but_crossing:
         uv = develop_polygon(points, vertex_normals)
         uv -= uv.mean(axis=0)
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
-            frames.append(Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3)))
-    return frames
+            yield Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3))
