@@ -40,3 +40,24 @@ def test_a_sharp_corner_between_uneven_edges_is_split_instead_of_closed_by_a_sli
 def test_the_ear_split_option_is_checked() -> None:
     with pytest.raises(ValueError, match="ear_split_min_angle_deg"):
         core.FillOptions(ear_split_min_angle_deg=-1.0)
+
+
+def test_frames_are_made_only_as_far_as_they_are_asked_for() -> None:
+    # a flat round rim: its first frame (the vector area's plane) is the one a fill uses
+    rim = np.column_stack([circle(16), np.zeros(16)])
+    calls = []
+
+    def normals() -> np.ndarray:
+        calls.append(1)
+        return np.tile([0.0, 0.0, 1.0], (len(rim), 1))
+
+    frames = core.frame.hole_frames(rim, np.array([0.0, 0.0, 1.0]), normals)
+    assert frames and frames[0].kind == "vector_area"
+    assert calls == []  # the rim normals are for a developed frame, which nobody asked for yet
+    kinds = [f.kind for f in frames]  # asking for all of them makes the rest
+    assert kinds[0] == "vector_area" and kinds[-1] == "developed" and calls == [1]
+    assert len(frames) == len(kinds) and frames[-1].kind == "developed"
+    # the same frames as made all at once (a fresh sequence, read in one go)
+    again = list(core.frame.hole_frames(rim, np.array([0.0, 0.0, 1.0]), normals))
+    assert [f.kind for f in again] == kinds
+    assert all(np.array_equal(a.uv, b.uv) for a, b in zip(again, frames, strict=True))
