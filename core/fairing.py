@@ -260,9 +260,11 @@ def _bfs_levels(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
 
 
 #: Unknowns below which a system is solved by block-tridiagonal elimination in one piece, and
-#: the size of the nested dissection's leaves above it.
+#: the size of the nested dissection's leaves above it (measured on the bi-harmonic systems of
+#: 500-, 1,000- and 2,000-edge holes: leaves of 96 to 128 unknowns are the fastest, 256 take
+#: 10-25 % longer, 1,024 three times as long).
 DISSECTION_MIN_SIZE = 4000
-LEAF_SIZE = 256
+LEAF_SIZE = 128
 
 
 def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
