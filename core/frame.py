@@ -131,8 +131,8 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
 
 class Frames:
     """A sequence of frames made only as far as they are asked for: most holes fill in their
-    first frame, and testing every candidate plane costs more than the rest of a small hole's
-    fill (measured: a fifth of the elephant's 106 holes)."""
+    first frame, and testing every candidate plane up front took a fifth of the fill time of
+    the elephant's 106 small holes in the profiler (about a tenth outside it)."""
 
     def __init__(self, made: Iterator[Frame]) -> None:
         self._made = made
@@ -179,11 +179,11 @@ def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.
 
     ``face_normal`` is the area-weighted mean normal of the rim faces (zero if unknown),
     ``vertex_normals`` the rim vertices' normals (or a function that gives them), used only to
-    develop a rim. ``rim_faces``
-    ``(f, 3, 3)`` are the corner positions of the old faces around the rim: a plane in which
-    more than a tenth of them appear flipped does not see the surroundings as a height field (a hole around
-    a hemisphere, say) and is passed over. Planes within a degree of an earlier one are left out.
-    Empty when no frame shows the rim as a simple polygon.
+    develop a rim. ``rim_faces`` ``(f, 3, 3)`` are the corner positions of the old faces around
+    the rim: a plane in which more than a tenth of them appear flipped does not see the
+    surroundings as a height field (a hole around a hemisphere, say) and is passed over. Planes
+    within a degree of an earlier one are left out. Empty when no frame shows the rim as a simple
+    polygon.
     """
     return Frames(_make_frames(points, face_normal, vertex_normals, rim_faces))
 
