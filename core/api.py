@@ -839,16 +839,19 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         relaxation, over other triangles, may have turned one of those over)."""
         unflipped = shape
         patch = front_patch
+        flips = 0
         if flipping:
-            patch, _ = flip_edges(shape, patch, n_old_local, chords_local, up=up)
+            patch, flips = flip_edges(shape, patch, n_old_local, chords_local, up=up)
         left = opts.relax_iterations if relax else 0
+        moves = bool(relaxing.any())  # (a small hole's patch may have no new vertex to move)
         while left > 0:
             block = min(left, RELAX_BLOCK)
             left -= block
-            shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), relaxing, block, report, up)
-            if flipping:
-                patch, _ = flip_edges(shape, patch, n_old_local, chords_local, up=up)
-            else:
+            if moves:
+                shape = _relaxed(shape, np.vstack([patch, local_tris[n_patch:]]), relaxing, block, report, up)
+            if flipping and (moves or flips):  # (the same shape and triangles flip no further)
+                patch, flips = flip_edges(shape, patch, n_old_local, chords_local, up=up)
+            elif not flipping:
                 unflipped = shape
         changed = len(np.setdiff1d(_edge_keys(patch, len(shape)), _edge_keys(front_patch, len(shape))))
         return shape, patch, changed, unflipped

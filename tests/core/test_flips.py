@@ -74,3 +74,29 @@ def test_flips_mend_the_stretched_triangles_of_a_steep_saddle() -> None:
     assert_disk_closing(patch_of(on, 0), loop)
     again = core.fill_holes(v, f, loops=[loop])
     assert np.array_equal(again.triangles, on.triangles) and np.array_equal(again.vertices, on.vertices)
+
+
+def test_a_patch_with_no_new_vertex_is_flipped_once_and_not_relaxed(monkeypatch) -> None:
+    calls = {"relax": 0, "flip": 0}
+    relax, flip = core.api.relax_tangentially, core.api.flip_edges
+
+    def counting_relax(*args, **kwargs):
+        calls["relax"] += 1
+        return relax(*args, **kwargs)
+
+    def counting_flip(*args, **kwargs):
+        calls["flip"] += 1
+        return flip(*args, **kwargs)
+
+    monkeypatch.setattr(core.api, "relax_tangentially", counting_relax)
+    monkeypatch.setattr(core.api, "flip_edges", counting_flip)
+    for n, new_vertices in ((6, False), (40, True)):
+        calls.update(relax=0, flip=0)
+        v, f, loop = ring_mesh(circle(n))
+        result = core.fill_holes(v, f, loops=[loop])
+        assert result.holes[0].status == core.FILLED
+        assert (len(result.vertices) > 0) == new_vertices
+        if new_vertices:  # two blocks of relaxation, each followed by flips
+            assert calls["relax"] >= 2 and calls["flip"] >= 3
+        else:  # nothing can move: one pass of flips (again only after a pass that flipped an edge)
+            assert calls["relax"] == 0 and calls["flip"] == 1
