@@ -90,3 +90,36 @@ def test_a_border_through_a_pinched_vertex_is_cut_into_simple_loops() -> None:
     assert np.isclose(sum(bm.loop_length(V, w) for w in walks), 8.0)  # (each piece competes on its own)
     edges = {(int(a), int(b)) for w in walks for a, b in zip(w, np.roll(w, -1), strict=True)}
     assert edges == {(int(a), int(b)) for a, b in bm.boundary_halfedges(F)}
+
+
+def _record(case: str, method: str, skew: list[float], tri_hole: list[int], closed: list[bool]) -> dict:
+    sk = np.asarray(skew)
+    return {"case": case, "method": method, "group": "scan", "holes": len(closed), "closed": int(sum(closed)),
+            "kept": 1.0, "nonmanifold": 0, "miswound": 0, "intersecting": 0, "min_angle": 30.0, "seconds": 0.1,
+            "mean_skew": float(sk.mean()), "share_skewed": float((sk > 0.5).mean()), "skew": sk,
+            "tri_hole": np.asarray(tri_hole), "closed_loops": np.asarray(closed), "boundary_edges": 10}
+
+
+def test_quality_is_compared_on_the_holes_both_closed() -> None:
+    import report
+
+    records = [
+        # better on the common hole 0, though not over all triangles: CGAL's extra fill of
+        # hole 1 (well shaped) does not count
+        _record("a", "eafm", [0.35, 0.35], [0, 0], [True, False]),
+        _record("a", "cgal", [0.4, 0.1, 0.1, 0.1], [0, 1, 1, 1], [True, True]),
+        # the same triangles on the common hole, whatever CGAL adds elsewhere
+        _record("b", "eafm", [0.4], [0], [True, False]),
+        _record("b", "cgal", [0.4, 0.1], [0, 1], [True, True]),
+        # no hole closed by both
+        _record("c", "eafm", [0.1], [0], [True, False]),
+        _record("c", "cgal", [0.9], [1], [False, True]),
+    ]
+    floors, _ = report.verdicts(records)
+    (line,) = [f for f in floors if "patch quality better than CGAL" in f]
+    assert line.startswith("PASS") and "on 1/2 cases, the same triangles on 1" in line
+    assert "no hole closed by both on c" in line
+    # worse on the common hole: the floor fails and names the case
+    records[0] = _record("a", "eafm", [0.5, 0.5], [0, 0], [True, False])
+    (line,) = [f for f in report.verdicts(records)[0] if "patch quality better than CGAL" in f]
+    assert line.startswith("FAIL") and "behind on a (mean skew 0.500 vs 0.400" in line
