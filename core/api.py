@@ -19,6 +19,7 @@ from .lattice import segments_meet
 from .loops import (
     boundary_halfedges,
     edge_neighbours,
+    faces_at,
     islands,
     label_components,
     nonmanifold_edges,
@@ -26,6 +27,7 @@ from .loops import (
     points_inside,
     trace_loops,
     unique_edges,
+    vertex_faces,
 )
 from .options import FillOptions
 from .quality import quality_summary
@@ -75,17 +77,12 @@ class _Mesh:
         self.v = vertices
         self.t = triangles
         n = len(vertices)
+        self.vf_ptr, self.vf_faces = vertex_faces(triangles, n)
         if len(triangles):
-            flat = triangles.ravel()
-            order = np.argsort(flat, kind="stable")
-            self.vf_faces = order // 3
-            self.vf_ptr = np.searchsorted(flat[order], np.arange(n + 1))
             with np.errstate(invalid="ignore", over="ignore"):
                 p = vertices[triangles]
                 self.face_area_vec = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
         else:
-            self.vf_faces = np.zeros(0, dtype=np.int64)
-            self.vf_ptr = np.zeros(n + 1, dtype=np.int64)
             self.face_area_vec = np.zeros((0, 3))
         self.boundary = {(int(a), int(b)) for a, b in boundary_halfedges(triangles).tolist()}
         bad = nonmanifold_edges(triangles)
@@ -103,8 +100,7 @@ class _Mesh:
         return self._boxes
 
     def faces_of(self, vertex_ids: np.ndarray) -> np.ndarray:
-        parts = [self.vf_faces[self.vf_ptr[i]:self.vf_ptr[i + 1]] for i in vertex_ids.tolist()]
-        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.int64)
+        return faces_at(self.vf_ptr, self.vf_faces, vertex_ids)
 
 
 def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:

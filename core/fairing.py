@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .loops import vertex_neighbours
+from .loops import ranges, vertex_neighbours
 
 #: Largest cotangent weight (that of 3°): slivers must not make the systems ill-conditioned.
 COT_MAX = 1.0 / np.tan(np.radians(3.0))
@@ -112,14 +112,6 @@ def _summed(vals: np.ndarray, order: np.ndarray | None, starts: np.ndarray) -> n
     return np.add.reduceat(vals if order is None else vals[order], starts)
 
 
-def sum_duplicates(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int,
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """COO entries of an ``n x n`` matrix with repeated (row, col) pairs summed, sorted by row
-    then column (see :func:`summation`)."""
-    order, starts, r, c = summation(rows, cols, n)
-    return r, c, _summed(vals, order, starts)
-
-
 def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int) -> dict:
     """The index work of the order-2 system for the Laplacian's edge list ``(i, j)``: it depends
     on the mesh and the free vertices only, so a second system on the same patch reuses it.
@@ -207,16 +199,6 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     return pattern["rows"], pattern["cols"], a_vals, rhs
 
 
-def _ranges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """Concatenation of ``arange(s, e)`` for each pair, vectorised."""
-    lens = ends - starts
-    total = int(lens.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    offsets = np.repeat(starts - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens)
-    return np.arange(total) + offsets
-
-
 def _adjacency(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The matrix graph as adjacency lists: ``nbr[indptr[i]:indptr[i + 1]]`` are the unknowns
     joined to unknown i by an off-diagonal entry."""
@@ -238,7 +220,7 @@ def _bfs_levels(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
         frontier = np.array([start])
         depth, last = base, start
         while True:
-            nb = np.unique(c[_ranges(indptr[frontier], indptr[frontier + 1])])
+            nb = np.unique(c[ranges(indptr[frontier], indptr[frontier + 1])])
             nb = nb[level[nb] < 0]
             if nb.size == 0:
                 return depth, last
@@ -307,7 +289,7 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
                 starts, ends = indptr[a], indptr[a + 1]
                 src = np.repeat(np.arange(len(a)), ends - starts)
                 touches = np.zeros(len(a), dtype=bool)
-                touches[src[side[nbr[_ranges(starts, ends)]] == 2]] = True
+                touches[src[side[nbr[ranges(starts, ends)]] == 2]] = True
                 side[verts] = 0
                 if not touches.all():
                     children = [split(part) for part in (a[~touches], verts[~first]) if len(part)]
@@ -348,7 +330,7 @@ def _symbolic(rows: np.ndarray, cols: np.ndarray, nodes: list[tuple[np.ndarray, 
     borders: list[np.ndarray] = []
     steps = []
     for k, (own, children) in enumerate(nodes):
-        touched = np.concatenate([nbr[_ranges(indptr[own], indptr[own + 1])]] + [borders[c] for c in children])
+        touched = np.concatenate([nbr[ranges(indptr[own], indptr[own + 1])]] + [borders[c] for c in children])
         r = rank[touched]
         border = np.unique(touched[(r < first[k]) | (r >= end[k])])
         front = np.concatenate([own, border])

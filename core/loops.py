@@ -249,6 +249,31 @@ def vertex_neighbours(triangles: np.ndarray, n: int) -> tuple[np.ndarray, np.nda
     return i, j, np.maximum(np.bincount(i, minlength=n), 1).astype(np.float64)
 
 
+def ranges(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, e)`` for each pair, vectorised."""
+    lens = ends - starts
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.repeat(starts - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens)
+    return np.arange(total) + offsets
+
+
+def vertex_faces(triangles: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The faces at each of the ``n`` vertices, from one sort of the corners: ``(ptr, faces)``
+    with the faces at vertex ``v`` in ``faces[ptr[v]:ptr[v + 1]]`` (see :func:`faces_at`)."""
+    corners = np.asarray(triangles, dtype=np.int64).ravel()
+    by_vertex = np.argsort(corners, kind="stable")
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(corners, minlength=n))]).astype(np.int64)
+    return ptr, by_vertex // 3
+
+
+def faces_at(ptr: np.ndarray, faces: np.ndarray, vertex_ids: np.ndarray) -> np.ndarray:
+    """The sorted faces with a corner on any of ``vertex_ids`` (``ptr, faces``: :func:`vertex_faces`)."""
+    ids = np.asarray(vertex_ids, dtype=np.int64)
+    return np.unique(faces[ranges(ptr[ids], ptr[ids + 1])])
+
+
 def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
     """A label per vertex: vertices joined by triangle edges share the smallest id among them."""
     tri = np.asarray(triangles, dtype=np.int64)
@@ -266,16 +291,8 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
     v = np.asarray(vertices, dtype=np.float64)
     tri = np.asarray(triangles, dtype=np.int64)
     # the faces at each vertex, sorted once (a test per loop over all faces would cost loops x faces)
-    corners = tri.ravel()
-    by_vertex = np.argsort(corners, kind="stable")
-    ptr = np.concatenate([[0], np.cumsum(np.bincount(corners, minlength=len(v)))])
-
-    def faces_at(loop: np.ndarray) -> np.ndarray:
-        starts, counts = ptr[loop], ptr[loop + 1] - ptr[loop]
-        offsets = np.repeat(starts - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-        return np.unique(by_vertex[offsets + np.arange(int(counts.sum()))] // 3)
-
-    flagged = [len(loop) >= 3 and is_outer_border(v, tri, loop, faces_at(loop)) for loop in loops]
+    ptr, faces = vertex_faces(tri, len(v))
+    flagged = [len(loop) >= 3 and is_outer_border(v, tri, loop, faces_at(ptr, faces, loop)) for loop in loops]
     if sum(flagged) <= 1:
         return flagged
     label = vertex_components(triangles, len(v))

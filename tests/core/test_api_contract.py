@@ -216,7 +216,6 @@ def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     assert not any("island" in h.reason for h in both.holes)  # beside the hole, not inside
 
 
-
 def test_a_loop_with_no_faces_around_it_is_filled_without_an_exception():
     # found in review: the fold test indexed an empty list of old faces
     v = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [5, 5, 0], [6, 5, 0], [5, 6, 0]])

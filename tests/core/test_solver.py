@@ -87,18 +87,23 @@ def test_a_kept_dissection_serves_only_a_system_with_the_same_entries() -> None:
     assert np.abs(other - expected).max() < 1e-8 * np.abs(expected).max()
 
 
+def _sum_duplicates(rows, cols, vals, n):
+    order, starts, r, c = fairing.summation(rows, cols, n)
+    return r, c, fairing._summed(vals, order, starts)
+
+
 def test_repeated_entries_are_summed_as_unique_would() -> None:
     rng = np.random.default_rng(3)
     n = 300
     rows, cols = rng.integers(0, n, 5000), rng.integers(0, n, 5000)
     vals = rng.normal(size=5000)
-    r, c, v = fairing.sum_duplicates(rows, cols, vals, n)
+    r, c, v = _sum_duplicates(rows, cols, vals, n)
     key, inverse = np.unique(rows * n + cols, return_inverse=True)
     assert np.array_equal(r * n + c, key)
     assert np.allclose(v, np.bincount(inverse, weights=vals))
     # a size too large to pack key and position into one integer takes the other way
     big = 2**31
-    r2, c2, v2 = fairing.sum_duplicates(rows * 1000, cols, vals, big)
+    r2, c2, v2 = _sum_duplicates(rows * 1000, cols, vals, big)
     assert np.array_equal(r2 * big + c2, np.unique(rows * 1000 * big + cols))
     assert np.isclose(v2.sum(), vals.sum())
 
