@@ -11,6 +11,7 @@ Typical use::
 """
 
 from .api import fill_holes, interpolate_new_values
+from .cancel import Cancelled
 from .loops import boundary_halfedges, is_outer_border, nonmanifold_edges, trace_loops
 from .options import BoundaryGuard, FillOptions, OverlapCheck, ThresholdCircle
 from .quality import equiangle_skewness, quality_summary, triangle_angles
@@ -22,6 +23,7 @@ __all__ = [
     "REASON_OUTER_BORDER",
     "SKIPPED",
     "BoundaryGuard",
+    "Cancelled",
     "FillOptions",
     "FillResult",
     "HoleReport",

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .cancel import checkpoint, watching
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .flips import flip_edges
 from .frame import Frame, Frames, hole_frames, is_simple_polygon, signed_area
@@ -366,6 +367,7 @@ def _relaxed(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, it
     """Tangential relaxation, unless it would turn a triangle over."""
     if not iterations or not np.all(np.isfinite(positions)):
         return positions
+    checkpoint()
     relaxed = relax_tangentially(positions, local_tris, free, iterations)
     if _flips(positions, relaxed, local_tris[free[local_tris].any(axis=1)], up):
         report.fallbacks["relaxation_skipped"] += 1
@@ -765,10 +767,12 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if outcome.error:
         report.status, report.reason = FAILED, outcome.error
         return None
+    checkpoint()
     problem = check_patch(outcome.points, outcome.triangles, len(loop), [len(isl) for isl in islands])
     if problem and opts.reject_invalid_patches:
         report.status, report.reason = FAILED, f"the patch failed its overlap check: {problem}"
         return None
+    checkpoint()
     n_rim = len(fixed_ids)  # (the rim and the islands: the points that stay)
     uv_new = outcome.points[n_rim:]
     global_ids = np.concatenate([fixed_ids, first_new + np.arange(len(uv_new))])
@@ -874,6 +878,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
                 continue
             if len(candidate) and float(np.linalg.norm(candidate - centre, axis=1).max()) > reach:
                 continue  # a vertex far out of the hole: an ill-conditioned system, not a surface
+            checkpoint()
             if opts.check_intersections and (
                     _cuts_through(mesh, prior, candidate, local_ids[patch], itself=not _faces_up(shape_try, patch, up))
                     or _folds_over_rim(mesh, prior, faces, candidate, local_ids[patch])):
@@ -930,6 +935,7 @@ def fill_holes(
     loops: Sequence[Sequence[int] | np.ndarray] | None = None,
     options: FillOptions | None = None,
     progress: Progress | None = None,
+    cancel: Callable[[], bool] | None = None,
 ) -> FillResult:
     """Fill holes of a triangle mesh with the EAFM advancing front.
 
@@ -943,12 +949,21 @@ def fill_holes(
             connected part: see :func:`core.loops.outer_borders`).
         options: see :class:`core.options.FillOptions`.
         progress: called as ``progress(holes_done, holes_total)`` after each hole.
+        cancel: asked (no arguments) between holes and at checkpoints inside each; once it
+            returns ``True`` the fill stops and raises :class:`core.Cancelled`, returning nothing
+            (see :mod:`core.cancel`). It may be called from the thread the fill runs in.
 
     Returns:
         A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
         non-finite rims, holes too large, ...) never raise: the hole's report says why it was
         skipped or failed. Arrays of the wrong shape or dtype raise ``ValueError``.
     """
+    with watching(cancel):
+        return _fill_holes(vertices, triangles, loops, options, progress)
+
+
+def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Sequence[int] | np.ndarray] | None,
+                options: FillOptions | None, progress: Progress | None) -> FillResult:
     start = time.perf_counter()
     opts = options or FillOptions()
     v = _as_vertices(vertices)
@@ -980,6 +995,7 @@ def fill_holes(
     joined: dict[int, int] = {}
     not_joined: dict[int, str] = {}  # island -> why it could not be joined
     for k, loop in enumerate(hole_loops):
+        checkpoint()
         t0 = time.perf_counter()
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
         reports.append(report)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .cancel import checkpoint
 from .loops import ranges, vertex_neighbours
 
 #: Largest cotangent weight (that of 3°): slivers must not make the systems ill-conditioned.
@@ -123,6 +124,7 @@ def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int)
     k_cols = np.concatenate([np.arange(n), j])
     k_order, k_starts, r, cols = summation(k_rows, k_cols, n)
     row_of = r
+    checkpoint()
     is_free = free[cols]
     touches = np.zeros(n, dtype=bool)  # rows that touch a free vertex
     touches[row_of[is_free]] = True
@@ -139,9 +141,11 @@ def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int)
     left = np.repeat(np.arange(len(fr)), rep)
     offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
     right = starts[fr[left]] + offs
+    checkpoint()
     # a pair of free unknowns shows up once for every row the two share: summed, the solver
     # gets about a third of the entries
     a_order, a_starts, a_rows, a_cols = summation(fcol[left], fcol[right], len(free_idx))
+    checkpoint()
     small = np.int32 if max(len(sel), n) < 2**31 else np.int64
     left, right = left[a_order], right[a_order]
     return {"k": (k_order, k_starts, row_of, cols), "fixed": fixed, "sel": sel, "fr": fr, "fcol": fcol,
@@ -177,6 +181,7 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
         return local[r[fc]], local[c[fc]], v[fc], rhs
     # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows r of K
     cached = plan.get("pattern") if plan is not None else None
+    checkpoint()
     if cached is not None and cached[0] == n and np.array_equal(cached[1], triangles) and np.array_equal(cached[2], free):
         pattern = cached[3]
     else:
@@ -259,6 +264,7 @@ def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndar
     elimination for the next system with the same entries (the engine solves twice on one patch:
     for the height, then in space).
     """
+    checkpoint()
     if coords is not None and len(rhs) >= DISSECTION_MIN_SIZE:
         return solve_dissected(rows, cols, vals, rhs, coords, plan=plan)
     return solve_block_tridiagonal(rows, cols, vals, rhs)
@@ -279,6 +285,7 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
 
     def split(verts: np.ndarray) -> int:
         if len(verts) > leaf:
+            checkpoint()
             x = coords[verts] - coords[verts].mean(axis=0)
             axis = np.linalg.eigh(x.T @ x)[1][:, -1]
             t = x @ axis
@@ -330,6 +337,7 @@ def _symbolic(rows: np.ndarray, cols: np.ndarray, nodes: list[tuple[np.ndarray, 
     borders: list[np.ndarray] = []
     steps = []
     for k, (own, children) in enumerate(nodes):
+        checkpoint()
         touched = np.concatenate([nbr[ranges(indptr[own], indptr[own + 1])]] + [borders[c] for c in children])
         r = rank[touched]
         border = np.unique(touched[(r < first[k]) | (r >= end[k])])
@@ -357,12 +365,15 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
             and (plan["cols"] is cols or np.array_equal(plan["cols"], cols))):
         steps = plan["steps"]  # the same entries: the same separators separate
     else:
+        checkpoint()
         steps = _symbolic(rows, cols, _dissect(rows, cols, coords, leaf), n)
+        checkpoint()
         if plan is not None:
             plan.update(rows=rows, cols=cols, leaf=leaf, steps=steps)
     updates: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     factors: list[tuple[np.ndarray, np.ndarray]] = []
     for k, (own, children, _, size, idx, flat, child_pos) in enumerate(steps):
+        checkpoint()
         n_own = len(own)
         f_flat = np.bincount(flat, weights=vals[idx], minlength=size * size)
         f = f_flat.reshape(size, size)
@@ -510,6 +521,7 @@ def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarr
         centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(3)], 1) / deg[:, None]
         move = centroid - out
         if k % NORMAL_ROUNDS == 0:
+            checkpoint()
             nrm = vertex_normals(out, triangles)
         move -= (move * nrm).sum(axis=1, keepdims=True) * nrm
         out[free] += step * move[free]

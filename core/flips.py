@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .cancel import checkpoint
 from .loops import edge_twins
 from .quality import triangle_skewness
 
@@ -50,6 +51,7 @@ def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
     dirty = np.ones(len(tris), dtype=bool)  # ... and those of them that changed last round
     total = 0
     for _ in range(rounds):
+        checkpoint()
         if len(region) < 2:
             break
         t1, t2, new1, new2 = _round(points, tris[region], skew[region], dirty, fixed, taken_keys, up)

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import corrections
+from .cancel import checkpoint
 from .frame import signed_area
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
 from .lattice import Lattice, bridge
@@ -39,6 +40,9 @@ from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 
 EAR_MAX_ANGLE = math.radians(75.0)
 BISECTOR_MAX_ANGLE = math.radians(135.0)
+
+#: Front steps between two checks whether the caller cancelled the fill (:mod:`core.cancel`).
+CHECK_EVERY = 32
 
 #: Smallest front angle a move may leave behind (a loop about to close is exempt: its last
 #: points meet).
@@ -675,6 +679,8 @@ class Front:
         steps = 0
         while self.loop_size:
             steps += 1
+            if not steps % CHECK_EVERY:
+                checkpoint()
             if steps > max_steps:
                 return f"the front did not close within {max_steps} steps"
             if not self.heap:
@@ -752,7 +758,9 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner: tuple[Lattice, int, int] | None = None
     if options.interior == "lattice":
+        checkpoint()
         lattice = build_lattice(rim, target, options.lattice_margin, options.lattice_min_triangles)
+        checkpoint()
         cut = bridge(rim, lattice) if lattice is not None else None
         if lattice is not None and cut is not None:
             inner = (lattice, cut[0], cut[1])
