@@ -10,6 +10,7 @@ from their selection state.
 
 from __future__ import annotations
 
+import threading
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -470,6 +471,54 @@ def check_object(obj: bpy.types.Object) -> None:
     _check_patch_attribute(me)
 
 
+@dataclass
+class PreparedFill:
+    """One object read for filling (:func:`prepare_fill`): what :func:`compute_fill` needs, as arrays."""
+
+    obj: bpy.types.Object
+    whole: MeshArrays  # every face: the engine checks that no patch cuts through one
+    near: MeshArrays  # the faces near the boundary: loops were traced on them, the writing uses them
+    loops: list[np.ndarray]
+    run: FillRun
+
+
+def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> PreparedFill:
+    """Read ``obj`` and choose the loops to fill (main thread; :class:`FillError` if unusable)."""
+    check_object(obj)
+    whole = read_mesh(obj)
+    # Loops are traced on the faces near the boundary (tracing a big scan in full costs seconds);
+    # the engine gets every face, since it checks that a patch cuts through none of them.
+    near = whole.near_boundary()
+    loops, run = choose_loops(near, selection_only=selection_only)
+    return PreparedFill(obj, whole, near, loops, run)
+
+
+def compute_fill(
+    prepared: PreparedFill,
+    options: core.FillOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    cancel: Callable[[], bool] | None = None,
+) -> core.FillResult | None:
+    """The engine's result for a prepared object (``None``: no loop to fill). Touches arrays only,
+    never Blender, so it may run in a worker thread. Raises :class:`core.Cancelled` once
+    ``cancel`` returns true."""
+    if not prepared.loops:
+        return None
+    # core's annotation says Sequence[Sequence[int]]; it takes int arrays as they are.
+    return core.fill_holes(
+        prepared.whole.vertices, prepared.whole.triangles, loops=cast("list[Sequence[int]]", prepared.loops),
+        options=options, progress=progress, cancel=cancel,
+    )
+
+
+def apply_fill(prepared: PreparedFill, result: core.FillResult | None) -> FillRun:
+    """Write ``result`` into the prepared object (main thread) and return the run's account."""
+    if result is not None:
+        write_result(prepared.obj, prepared.near, result, prepared.loops, engine_triangles=prepared.whole.triangles)
+        prepared.run.result = result
+    return prepared.run
+
+
 def run_fill(
     obj: bpy.types.Object,
     options: core.FillOptions | None = None,
@@ -478,21 +527,75 @@ def run_fill(
     progress: Callable[[int, int], None] | None = None,
 ) -> FillRun:
     """Fill the holes of mesh object ``obj`` (see :func:`fill_object`) and say how loops were chosen."""
-    check_object(obj)
-    whole = read_mesh(obj)
-    # Loops are traced on the faces near the boundary (tracing a big scan in full costs seconds);
-    # the engine gets every face, since it checks that a patch cuts through none of them.
-    near = whole.near_boundary()
-    loops, run = choose_loops(near, selection_only=selection_only)
-    if not loops:
-        return run
-    # core's annotation says Sequence[Sequence[int]]; it takes int arrays as they are.
-    result = core.fill_holes(
-        whole.vertices, whole.triangles, loops=cast("list[Sequence[int]]", loops), options=options, progress=progress
-    )
-    write_result(obj, near, result, loops, engine_triangles=whole.triangles)
-    run.result = result
-    return run
+    prepared = prepare_fill(obj, selection_only=selection_only)
+    return apply_fill(prepared, compute_fill(prepared, options, progress))
+
+
+class FillJob:
+    """A fill of several prepared objects computed in a worker thread, so that Blender stays live
+    and the user can cancel it (the operator's modal run).
+
+    :meth:`start` begins; ``holes_done`` / ``holes_total`` tell how far it is; :meth:`cancel`
+    asks it to stop (it does within a fraction of a second on holes of a few hundred edges);
+    once :attr:`done`, :meth:`finish` writes every object's patch in the calling (main) thread
+    and returns the runs, or returns ``None`` if it was cancelled, with no object changed. An
+    exception in the worker is raised again by :meth:`finish`, with nothing written either.
+    """
+
+    def __init__(self, prepared: list[PreparedFill], options: core.FillOptions | None = None) -> None:
+        self.prepared = prepared
+        self.options = options
+        self.holes_total = sum(len(p.loops) for p in prepared)
+        self.holes_done = 0
+        self._results: list[core.FillResult | None] = []
+        self._error: BaseException | None = None
+        self._cancelled = threading.Event()
+        self._thread = threading.Thread(target=self._work, name="eafm-fill", daemon=True)
+
+    def start(self) -> FillJob:
+        self._thread.start()
+        return self
+
+    def _work(self) -> None:
+        try:
+            before = 0
+            for prepared in self.prepared:
+
+                def progress(done: int, total: int, before: int = before) -> None:
+                    self.holes_done = before + done
+
+                self._results.append(compute_fill(prepared, self.options, progress, self._cancelled.is_set))
+                before += len(prepared.loops)
+        except core.Cancelled:
+            pass
+        except BaseException as exc:  # handed to the main thread by finish()
+            self._error = exc
+
+    def cancel(self) -> None:
+        self._cancelled.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancelled.is_set()
+
+    @property
+    def done(self) -> bool:
+        return not self._thread.is_alive()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Wait for the worker; whether it is done."""
+        self._thread.join(timeout)
+        return self.done
+
+    def finish(self) -> list[FillRun] | None:
+        """Write the results (after :attr:`done`); ``None`` if cancelled, nothing written."""
+        if not self.done:
+            raise RuntimeError("FillJob.finish called while the fill is still running")
+        if self._error is not None:
+            raise self._error
+        if self.cancelled:
+            return None
+        return [apply_fill(p, r) for p, r in zip(self.prepared, self._results, strict=True)]
 
 
 def fill_object(

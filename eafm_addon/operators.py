@@ -1,4 +1,8 @@
-"""The Fill Holes (EAFM) operator: Edit Mode, every mesh in the mode, one undo step, one report line."""
+"""The Fill Holes (EAFM) operator: Edit Mode, every mesh in the mode, one undo step, one report line.
+
+Run from the user interface, the fill computes in a worker thread (:class:`bridge.FillJob`) and
+Esc cancels it; from scripts and in background mode it runs at once (``execute``).
+"""
 
 from __future__ import annotations  # no property annotations in this module's classes
 
@@ -15,8 +19,12 @@ else:
     OperatorReturnItems = str
 
 
+#: Seconds between two looks at a fill running in the background (progress, Esc, done).
+TIMER_STEP = 0.1
+
+
 class MESH_OT_eafm_fill_holes(bpy.types.Operator):
-    """Fill the holes touched by the selection (every hole if nothing is selected) with an EAFM patch"""
+    """Fill the holes touched by the selection (every hole if nothing is selected) with an EAFM patch; Esc cancels"""
 
     bl_idname = "mesh.eafm_fill_holes"
     bl_label = "Fill Holes (EAFM)"
@@ -35,6 +43,93 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
         return True
 
     def execute(self, context: bpy.types.Context) -> set[OperatorReturnItems]:
+        begun = self._begin(context)
+        if begun is None:
+            return {"CANCELLED"}
+        prepared, options = begun
+        wm = context.window_manager
+        if wm is not None:
+            wm.progress_begin(0, 1000)
+        try:
+            results = []
+            for number, item in enumerate(prepared):
+
+                def progress(done: int, total: int, number: int = number) -> None:
+                    if wm is not None:
+                        share = (number + (done / total if total else 1.0)) / len(prepared)
+                        wm.progress_update(int(1000 * share))
+
+                results.append(bridge.compute_fill(item, options, progress))
+            # every object computed before any is written: a failure leaves all of them alone
+            runs = [bridge.apply_fill(item, result) for item, result in zip(prepared, results, strict=True)]
+        except Exception as exc:
+            self._report_error(exc)
+            return {"CANCELLED"}
+        finally:
+            if wm is not None:
+                wm.progress_end()
+        return self._conclude(context, runs)
+
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[OperatorReturnItems]:
+        """Interactive use: the fill runs in a worker thread while Blender stays live; Esc cancels
+        it and leaves the mesh as it was. Without a window (background, scripts) it runs at once."""
+        wm = context.window_manager
+        if bpy.app.background or context.window is None or wm is None:
+            return self.execute(context)
+        begun = self._begin(context)
+        if begun is None:
+            return {"CANCELLED"}
+        prepared, options = begun
+        if not any(item.loops for item in prepared):
+            return self._conclude(context, [item.run for item in prepared])
+        self._job = bridge.FillJob(prepared, options).start()
+        wm.modal_handler_add(self)
+        self._timer = wm.event_timer_add(TIMER_STEP, window=context.window)
+        wm.progress_begin(0, 1000)
+        self._show_status(context)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context: bpy.types.Context, event: bpy.types.Event) -> set[OperatorReturnItems]:
+        job = self._job
+        if event.type == "ESC" and event.value == "PRESS":
+            job.cancel()
+        if event.type != "TIMER" or not job.done:
+            if event.type == "TIMER":
+                self._show_status(context)
+            return {"RUNNING_MODAL"}  # (every other event waits: the mesh must not change meanwhile)
+        self._end_modal(context)
+        try:
+            runs = job.finish()
+        except Exception as exc:
+            self._report_error(exc)
+            return {"CANCELLED"}
+        if runs is None:
+            message = "cancelled; the mesh is unchanged"
+            props.scene_settings(context).last_summary = message
+            self.report({"WARNING"}, f"Fill Holes (EAFM): {message}")
+            return {"CANCELLED"}
+        return self._conclude(context, runs)
+
+    def _show_status(self, context: bpy.types.Context) -> None:
+        job = self._job
+        wm = context.window_manager
+        if wm is not None and job.holes_total:
+            wm.progress_update(int(1000 * job.holes_done / job.holes_total))
+        if context.workspace is not None:
+            context.workspace.status_text_set(
+                f"Fill Holes (EAFM): {job.holes_done} of {job.holes_total} holes done — Esc to cancel"
+            )
+
+    def _end_modal(self, context: bpy.types.Context) -> None:
+        wm = context.window_manager
+        if wm is not None:
+            wm.event_timer_remove(self._timer)
+            wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def _begin(self, context: bpy.types.Context) -> tuple[list[bridge.PreparedFill], Any] | None:
+        """Settings and every object read, or ``None`` after an error report (nothing changed)."""
         settings = props.scene_settings(context)
         # Start from the scene's settings (the sidebar), except for options the caller set; the
         # redo panel then re-runs with every option set.
@@ -43,16 +138,30 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
             options = props.to_options(self)
         except ValueError as exc:
             self.report({"ERROR"}, f"Fill Holes (EAFM): invalid settings: {exc}")
-            return {"CANCELLED"}
+            return None
         objects = [ob for ob in context.objects_in_mode_unique_data if ob.type == "MESH"]
         if not objects:
             self.report({"ERROR"}, "Fill Holes (EAFM): no mesh object in Edit Mode")
-            return {"CANCELLED"}
+            return None
+        try:  # refuse before filling any, so that no object is left half done
+            for ob in objects:
+                bridge.check_object(ob)
+            prepared = [bridge.prepare_fill(ob, selection_only=True) for ob in objects]
+        except Exception as exc:
+            self._report_error(exc)
+            return None
+        return prepared, options
 
-        runs = self._fill_all(context, objects, options)
-        if runs is None:
-            return {"CANCELLED"}
+    def _report_error(self, exc: Exception) -> None:
+        if isinstance(exc, bridge.FillError):
+            self.report({"ERROR"}, f"Fill Holes (EAFM): {exc}")
+        else:  # a bug: keep Blender usable, leave the details in the console
+            traceback.print_exception(exc)
+            self.report({"ERROR"}, f"Fill Holes (EAFM) failed: {type(exc).__name__}: {exc} (see the console)")
 
+    def _conclude(self, context: bpy.types.Context, runs: list[bridge.FillRun]) -> set[OperatorReturnItems]:
+        """Remember the settings, show the correction counts and report one line."""
+        settings = props.scene_settings(context)
         # Remember what was used, so the sidebar shows the last settings.
         for name in props.SETTING_NAMES:
             if getattr(settings, name) != getattr(self, name):
@@ -69,47 +178,12 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
             self.report({"WARNING"}, f"Fill Holes (EAFM): {message}")
             return {"CANCELLED"}
         line = bridge.summarize(results)
-        if len(objects) > 1:
-            line = f"{len(objects)} objects: {line}"
+        if len(runs) > 1:
+            line = f"{len(runs)} objects: {line}"
         settings.last_summary = line
         filled = sum(r.filled for r in results)
         self.report({"INFO"} if filled else {"WARNING"}, f"Fill Holes (EAFM): {line}")
         return {"FINISHED"}
-
-    def _fill_all(
-        self, context: bpy.types.Context, objects: list[bpy.types.Object], options: Any
-    ) -> list[bridge.FillRun] | None:
-        """Fill every object; ``None`` (after an error report) if one of them failed."""
-        wm = context.window_manager
-        runs: list[bridge.FillRun] = []
-        try:  # refuse before filling any, so that no object is left half done
-            for ob in objects:
-                bridge.check_object(ob)
-        except bridge.FillError as exc:
-            self.report({"ERROR"}, f"Fill Holes (EAFM): {exc}")
-            return None
-        if wm is not None:
-            wm.progress_begin(0, 1000)
-        try:
-            for number, ob in enumerate(objects):
-
-                def progress(done: int, total: int, number: int = number) -> None:
-                    if wm is not None:
-                        share = (number + (done / total if total else 1.0)) / len(objects)
-                        wm.progress_update(int(1000 * share))
-
-                runs.append(bridge.run_fill(ob, options, selection_only=True, progress=progress))
-        except bridge.FillError as exc:
-            self.report({"ERROR"}, f"Fill Holes (EAFM): {exc}")
-            return None
-        except Exception as exc:  # a bug: keep Blender usable, leave the details in the console
-            traceback.print_exc()
-            self.report({"ERROR"}, f"Fill Holes (EAFM) failed: {type(exc).__name__}: {exc} (see the console)")
-            return None
-        finally:
-            if wm is not None:
-                wm.progress_end()
-        return runs
 
     def draw(self, context: bpy.types.Context) -> None:
         from . import ui

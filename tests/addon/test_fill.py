@@ -742,15 +742,15 @@ def test_a_100k_face_scan_with_100_holes_in_one_operator_call_with_progress(addo
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
     assert len(mc.connected_face_sets([list(f) for f in before.faces])) == 1
     calls: list[tuple[int, int]] = []
-    run_fill = addon.eafm_addon.bridge.run_fill
+    compute_fill = addon.eafm_addon.bridge.compute_fill
 
-    def watched(*args, progress=None, **kwargs):
+    def watched(prepared, options=None, progress=None, cancel=None):
         def report(done: int, total: int) -> None:
             calls.append((done, total))
             progress(done, total)
-        return run_fill(*args, progress=report, **kwargs)
+        return compute_fill(prepared, options, report, cancel)
 
-    monkeypatch.setattr(addon.eafm_addon.bridge, "run_fill", watched)
+    monkeypatch.setattr(addon.eafm_addon.bridge, "compute_fill", watched)
     mc.set_edit_mode(obj)
 
     assert fill() == {"FINISHED"}
@@ -764,3 +764,79 @@ def test_a_100k_face_scan_with_100_holes_in_one_operator_call_with_progress(addo
     mc.assert_patch_sound(before, after)
     assert mc.boundary_edges(after.faces) == set()
     assert settings().last_summary.startswith(f"{holes} filled")
+
+
+# --- the fill in a worker thread (the operator's interactive run) -------------------------------
+
+
+def _big_hole_grid(name: str = "Big"):
+    """A 140 x 140 grid with a round hole of about 270 rim edges: a fill of a few tenths of a second."""
+    v, f = grid(140, 140)
+    return mc.object_from_arrays(name, v, remove_faces(v, f, lambda x, y, z: (x - 0.5) ** 2 + (y - 0.5) ** 2 < 0.3**2))
+
+
+def test_a_fill_job_gives_the_same_patch_as_the_direct_fill(addon) -> None:
+    bridge = addon.eafm_addon.bridge
+    direct, threaded = _big_hole_grid("Direct"), _big_hole_grid("Threaded")
+    before = mc.mesh_arrays(threaded)
+    snap = mc.snapshot(threaded)
+    bridge.fill_object(direct)
+    job = bridge.FillJob([bridge.prepare_fill(threaded)]).start()
+    assert job.wait(120.0)
+    assert job.holes_done == job.holes_total == 2  # (the grid's border is a loop too, left open)
+    runs = job.finish()
+    assert runs is not None and runs[0].result.filled == 1
+    mc.assert_originals_untouched(snap, threaded)
+    after = mc.assert_patch_sound(before, mc.mesh_arrays(threaded))
+    assert len(after) > 1000
+    np.testing.assert_array_equal(mc.mesh_arrays(threaded).vertices, mc.mesh_arrays(direct).vertices)
+
+
+def test_a_cancelled_fill_job_writes_nothing(addon) -> None:
+    bridge = addon.eafm_addon.bridge
+    obj = _big_hole_grid()
+    snap = mc.snapshot(obj)
+    job = bridge.FillJob([bridge.prepare_fill(obj)])
+    job.cancel()  # before it starts: the engine stops at its first check
+    job.start()
+    assert job.wait(120.0)
+    assert job.finish() is None
+    mid = _big_hole_grid("Mid")
+    mid_snap = mc.snapshot(mid)
+    job = bridge.FillJob([bridge.prepare_fill(mid)]).start()
+    assert not job.wait(0.05)  # (the big hole takes about half a second)
+    job.cancel()
+    assert job.wait(120.0)
+    assert job.holes_done < job.holes_total  # it stopped inside the big hole
+    assert job.finish() is None
+    for o, s in ((obj, snap), (mid, mid_snap)):
+        after = mc.assert_originals_untouched(s, o)
+        assert after.counts == s.counts
+
+
+def test_an_error_in_the_worker_is_raised_by_finish_and_nothing_is_written(addon, monkeypatch) -> None:
+    bridge = addon.eafm_addon.bridge
+    obj = mc.sphere_with_cap_hole()
+    snap = mc.snapshot(obj)
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("a bug in the engine")
+
+    monkeypatch.setattr(bridge.core, "fill_holes", broken)
+    job = bridge.FillJob([bridge.prepare_fill(obj)]).start()
+    assert job.wait(60.0)
+    with pytest.raises(ZeroDivisionError, match="a bug in the engine"):
+        job.finish()
+    assert mc.assert_originals_untouched(snap, obj).counts == snap.counts
+
+
+def test_invoking_the_operator_without_a_window_fills_at_once(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    before = mc.mesh_arrays(obj)
+    mc.set_edit_mode(obj)
+
+    assert bpy.ops.mesh.eafm_fill_holes("INVOKE_DEFAULT") == {"FINISHED"}
+
+    mc.object_mode()
+    mc.assert_patch_sound(before, mc.mesh_arrays(obj))
+    assert settings().last_summary.startswith("1 filled")
