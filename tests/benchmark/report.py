@@ -181,8 +181,9 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
                       + (f"; no hole closed by both on {', '.join(apart)}" if apart else "") + ".")
         dev = [(e, c) for e, c in pairs if "dev_rms" in e and "dev_rms" in c]
         if dev:
-            ok = sum(1 for e, c in dev if e["dev_rms"] <= c["dev_rms"] * 1.0 + 1e-12)
-            floors.append(f"{'PASS' if ok == len(dev) else 'FAIL'} — deviation from the true surface no worse than CGAL's C1 fairing on {ok}/{len(dev)} ground-truth cases.")
+            worse = [(e, c) for e, c in dev if e["dev_rms"] > c["dev_rms"] + 1e-12]
+            floors.append(f"{'PASS' if not worse else 'FAIL'} — deviation from the true surface no worse than CGAL's C1 fairing on {len(dev) - len(worse)}/{len(dev)} ground-truth cases"
+                          + (": behind on " + "; ".join(f"{e['case']} ({e['dev_rms']:.4f} vs {c['dev_rms']:.4f})" for e, c in worse) if worse else "") + ".")
     eall = [r for r in records if r["method"] == "eafm" and _ok(r) and r.get("min_angle") is not None]
     low = [r for r in eall if r["min_angle"] < 10 and (r.get("rim_min_angle") is None or r["rim_min_angle"] >= 20)]
     floors.append(f"{'PASS' if not low else 'FAIL'} — EAFM smallest angle ≥ 10° in {len(eall) - len(low)}/{len(eall)} cases"
@@ -314,6 +315,25 @@ def plot_patches(path: Path, case: str, pic: dict[str, Any], method_order: list[
 
 
 # ----------------------------------------------------------------------------------------------- write
+def _scaling_deviation(scal: list[dict], order: list[str]) -> list[str]:
+    """The scaling series is one hole on one surface, meshed ever finer: its deviation in surface
+    units (not rim edge lengths) shows whether a method converges or was lucky at one density."""
+    sizes = sorted({r["boundary_edges"] for r in scal})
+    rows = []
+    for m in order:
+        got = {r["boundary_edges"]: r["dev_rms"] * r["rim_edge"] for r in scal
+               if r["method"] == m and _ok(r) and r.get("dev_rms") is not None and r.get("rim_edge")}
+        if got:
+            rows.append([LABEL[m]] + [f"{1000 * got[b]:.1f}" if b in got else "–" for b in sizes])
+    if not rows:
+        return []
+    return ["### Deviation over the scaling series, in surface units\n",
+            "The same hole on Franke's F1 at every rim density: RMS deviation from the true surface in units of 10⁻³ "
+            "(the surface spans the unit square), not over the rim edge length. A method whose figure keeps its value as the "
+            "mesh gets finer converges; a low figure at one density alone is a discretisation that happened to land near the truth.\n",
+            _table(["method"] + [f"{b} edges" for b in sizes], rows), ""]
+
+
 def write_all(out_dir: Path, records: list[dict], pictures: dict[str, Any], meta: dict[str, Any]) -> None:
     order = [m for m in methods.METHODS if any(r["method"] == m for r in records)]
     plot_histograms(out_dir / "skewness_histograms.png", [r for r in records if r["group"] != "scaling"], order)
@@ -357,6 +377,7 @@ def write_all(out_dir: Path, records: list[dict], pictures: dict[str, Any], meta
         sl = ", ".join(f"{LABEL[m]} {v:.2f}" for m, v in slopes.items() if v is not None)
         L.append(f"Fitted log–log slope of time against boundary edges (holes of 100+ edges): {sl}. (A patch at rim density has ~n² triangles for n rim edges, so slope 2 against boundary edges is linear in the patch size.)\n")
         L.append("![time against boundary edges](time_vs_boundary_edges.png)\n")
+        L += _scaling_deviation(scal, order)
     L.append("## Floors of the engine issue, as measured\n")
     L += [f"- {x}" for x in floors]
     L.append("")

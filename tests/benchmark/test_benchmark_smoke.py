@@ -123,3 +123,20 @@ def test_quality_is_compared_on_the_holes_both_closed() -> None:
     records[0] = _record("a", "eafm", [0.5, 0.5], [0, 0], [True, False])
     (line,) = [f for f in report.verdicts(records)[0] if "patch quality better than CGAL" in f]
     assert line.startswith("FAIL") and "behind on a (mean skew 0.500 vs 0.400" in line
+
+
+def test_deviation_floor_names_the_cases_behind_and_the_scaling_table_is_in_surface_units() -> None:
+    import report
+
+    records = []
+    for case, dev_e, dev_c in (("a", 0.2, 0.3), ("b", 0.5, 0.4)):
+        for method, dev in (("eafm", dev_e), ("cgal", dev_c)):
+            records.append(_record(case, method, [0.2], [0], [True]) | {"dev_rms": dev})
+    (line,) = [f for f in report.verdicts(records)[0] if "deviation from the true surface" in f]
+    assert line.startswith("FAIL") and "on 1/2 ground-truth cases: behind on b (0.5000 vs 0.4000)" in line
+    # one hole, two densities: RMS over the rim edge times the rim edge, in 10^-3
+    scal = [_record("s", m, [0.2], [0], [True]) | {"group": "scaling", "boundary_edges": b, "dev_rms": d, "rim_edge": h}
+            for m, b, d, h in (("eafm", 50, 0.6, 0.05), ("eafm", 100, 1.0, 0.025), ("cgal", 50, 0.4, 0.05))]
+    text = "\n".join(report._scaling_deviation(scal, ["eafm", "cgal"]))
+    assert "| EAFM (all corrections) | 30.0 | 25.0 |" in text
+    assert "| CGAL refine + fair (C1) | 20.0 | – |" in text
