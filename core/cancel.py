@@ -3,8 +3,9 @@
 :func:`core.fill_holes` takes ``cancel``, a function without arguments that returns ``True`` once
 the caller wants the fill to stop. The engine asks it between holes and at checkpoints inside
 the long steps of one hole (every few dozen front steps, every front of the sparse solver,
-every relaxation block), so that even a hole of thousands of edges stops within a fraction of a
-second. It then raises :class:`Cancelled` and returns nothing: the caller's mesh is as it was.
+every relaxation block): measured, at most 0.08 s between two checks on a 500-edge hole and
+2.6 s on a 2,000-edge one (one vectorised sort). It then raises :class:`Cancelled` and returns
+nothing: the caller's mesh is as it was.
 
 The check lives in a context variable, so a fill running in a worker thread sees its own
 ``cancel`` and no other's.

@@ -519,6 +519,23 @@ def apply_fill(prepared: PreparedFill, result: core.FillResult | None) -> FillRu
     return prepared.run
 
 
+def check_unchanged(prepared: PreparedFill) -> None:
+    """Raise :class:`FillError` unless the object's mesh is still the one :func:`prepare_fill` read
+    (same mode, positions and faces): a fill computed in the background must not be written into
+    a mesh edited meanwhile (in another window, say)."""
+    obj = prepared.obj
+    try:
+        alive = obj.name in bpy.data.objects and obj.data is not None
+    except ReferenceError:  # (the object was deleted)
+        alive = False
+    if not alive:
+        raise FillError("an object was deleted while its holes were being filled; nothing was written")
+    now = read_mesh(obj) if obj.mode in {"EDIT", "OBJECT"} else None
+    if now is None or not (np.array_equal(now.vertices, prepared.whole.vertices, equal_nan=True)
+                           and np.array_equal(now.triangles, prepared.whole.triangles)):
+        raise FillError(f"{obj.name!r} changed while its holes were being filled; nothing was written, run the fill again")
+
+
 def run_fill(
     obj: bpy.types.Object,
     options: core.FillOptions | None = None,
@@ -535,18 +552,19 @@ class FillJob:
     """A fill of several prepared objects computed in a worker thread, so that Blender stays live
     and the user can cancel it (the operator's modal run).
 
-    :meth:`start` begins; ``holes_done`` / ``holes_total`` tell how far it is; :meth:`cancel`
-    asks it to stop (it does within a fraction of a second on holes of a few hundred edges);
-    once :attr:`done`, :meth:`finish` writes every object's patch in the calling (main) thread
-    and returns the runs, or returns ``None`` if it was cancelled, with no object changed. An
-    exception in the worker is raised again by :meth:`finish`, with nothing written either.
+    :meth:`start` begins; ``holes_done`` / ``holes_total`` tell how far it is (``progress`` the
+    share, 0 to 1); :meth:`cancel` asks it to stop (within about 0.1 s on holes of a few hundred
+    edges, a few seconds on thousands); once :attr:`done`, :meth:`finish` checks that no object
+    changed meanwhile and writes every object's patch in the calling (main) thread, returning the
+    runs, or returns ``None`` if it was cancelled, with no object changed. An exception in the
+    worker, or an object changed meanwhile, is raised by :meth:`finish` with nothing written.
     """
 
     def __init__(self, prepared: list[PreparedFill], options: core.FillOptions | None = None) -> None:
         self.prepared = prepared
         self.options = options
-        self.holes_total = sum(len(p.loops) for p in prepared)
-        self.holes_done = 0
+        # per object: holes done and the engine's count (it splits a rim pinched at a point in two)
+        self._counts = [[0, len(p.loops)] for p in prepared]
         self._results: list[core.FillResult | None] = []
         self._error: BaseException | None = None
         self._cancelled = threading.Event()
@@ -558,18 +576,30 @@ class FillJob:
 
     def _work(self) -> None:
         try:
-            before = 0
-            for prepared in self.prepared:
+            for number, prepared in enumerate(self.prepared):
 
-                def progress(done: int, total: int, before: int = before) -> None:
-                    self.holes_done = before + done
+                def progress(done: int, total: int, number: int = number) -> None:
+                    self._counts[number] = [done, total]
 
                 self._results.append(compute_fill(prepared, self.options, progress, self._cancelled.is_set))
-                before += len(prepared.loops)
         except core.Cancelled:
             pass
         except BaseException as exc:  # handed to the main thread by finish()
             self._error = exc
+
+    @property
+    def holes_done(self) -> int:
+        return sum(done for done, _ in self._counts)
+
+    @property
+    def holes_total(self) -> int:
+        return sum(total for _, total in self._counts)
+
+    @property
+    def progress(self) -> float:
+        """Share of the work done, 0 to 1 (each object weighs the same)."""
+        shares = [done / total if total else 1.0 for done, total in self._counts]
+        return sum(shares) / len(shares) if shares else 1.0
 
     def cancel(self) -> None:
         self._cancelled.set()
@@ -580,22 +610,32 @@ class FillJob:
 
     @property
     def done(self) -> bool:
-        return not self._thread.is_alive()
+        """Whether the worker has ended (false before :meth:`start`)."""
+        return self._thread.ident is not None and not self._thread.is_alive()
 
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker; whether it is done."""
-        self._thread.join(timeout)
+        if self._thread.ident is not None:
+            self._thread.join(timeout)
         return self.done
 
-    def finish(self) -> list[FillRun] | None:
-        """Write the results (after :attr:`done`); ``None`` if cancelled, nothing written."""
+    def results(self) -> list[tuple[PreparedFill, core.FillResult | None]] | None:
+        """Each object with its result, to write (after :attr:`done`; every object checked
+        unchanged); ``None`` if cancelled."""
         if not self.done:
-            raise RuntimeError("FillJob.finish called while the fill is still running")
+            raise RuntimeError("FillJob results asked for before the fill has run to its end")
         if self._error is not None:
             raise self._error
         if self.cancelled:
             return None
-        return [apply_fill(p, r) for p, r in zip(self.prepared, self._results, strict=True)]
+        for prepared in self.prepared:  # every object checked before any is written
+            check_unchanged(prepared)
+        return list(zip(self.prepared, self._results, strict=True))
+
+    def finish(self) -> list[FillRun] | None:
+        """Write the results (after :attr:`done`); ``None`` if cancelled, nothing written."""
+        pairs = self.results()
+        return None if pairs is None else [apply_fill(p, r) for p, r in pairs]
 
 
 def fill_object(

@@ -1,7 +1,8 @@
 """The Fill Holes (EAFM) operator: Edit Mode, every mesh in the mode, one undo step, one report line.
 
-Run from the user interface, the fill computes in a worker thread (:class:`bridge.FillJob`) and
-Esc cancels it; from scripts and in background mode it runs at once (``execute``).
+Invoked from the user interface, the fill computes in a worker thread (:class:`bridge.FillJob`)
+and Esc cancels it; executed (scripts' default, ``EXEC_DEFAULT``) or in background mode it runs
+at once.
 """
 
 from __future__ import annotations  # no property annotations in this module's classes
@@ -60,19 +61,17 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
                         wm.progress_update(int(1000 * share))
 
                 results.append(bridge.compute_fill(item, options, progress))
-            # every object computed before any is written: a failure leaves all of them alone
-            runs = [bridge.apply_fill(item, result) for item, result in zip(prepared, results, strict=True)]
-        except Exception as exc:
+        except Exception as exc:  # (every object is computed before any is written)
             self._report_error(exc)
             return {"CANCELLED"}
         finally:
             if wm is not None:
                 wm.progress_end()
-        return self._conclude(context, runs)
+        return self._write(context, list(zip(prepared, results, strict=True)))
 
     def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[OperatorReturnItems]:
         """Interactive use: the fill runs in a worker thread while Blender stays live; Esc cancels
-        it and leaves the mesh as it was. Without a window (background, scripts) it runs at once."""
+        it and leaves the mesh as it was. Without a window (background mode) it runs at once."""
         wm = context.window_manager
         if bpy.app.background or context.window is None or wm is None:
             return self.execute(context)
@@ -99,22 +98,44 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
             return {"RUNNING_MODAL"}  # (every other event waits: the mesh must not change meanwhile)
         self._end_modal(context)
         try:
-            runs = job.finish()
+            pairs = job.results()
         except Exception as exc:
             self._report_error(exc)
             return {"CANCELLED"}
-        if runs is None:
+        if pairs is None:
             message = "cancelled; the mesh is unchanged"
             props.scene_settings(context).last_summary = message
             self.report({"WARNING"}, f"Fill Holes (EAFM): {message}")
             return {"CANCELLED"}
+        return self._write(context, pairs)
+
+    def cancel(self, context: bpy.types.Context) -> None:
+        """Blender ends the modal run itself (a file loaded, the window closed): stop the worker
+        and tidy up; nothing is written."""
+        job = getattr(self, "_job", None)
+        if job is not None:
+            job.cancel()
+            self._end_modal(context)
+            job.wait(1.0)
+
+    def _write(self, context: bpy.types.Context,
+               pairs: list[tuple[bridge.PreparedFill, Any]]) -> set[OperatorReturnItems]:
+        """Write every object's result, then conclude; if a write fails, what was written before
+        it stays (and gets its undo step: FINISHED) and the error is reported."""
+        runs: list[bridge.FillRun] = []
+        try:
+            for item, result in pairs:
+                runs.append(bridge.apply_fill(item, result))
+        except Exception as exc:
+            self._report_error(exc)
+            return {"FINISHED"} if runs else {"CANCELLED"}
         return self._conclude(context, runs)
 
     def _show_status(self, context: bpy.types.Context) -> None:
         job = self._job
         wm = context.window_manager
-        if wm is not None and job.holes_total:
-            wm.progress_update(int(1000 * job.holes_done / job.holes_total))
+        if wm is not None:
+            wm.progress_update(int(1000 * job.progress))
         if context.workspace is not None:
             context.workspace.status_text_set(
                 f"Fill Holes (EAFM): {job.holes_done} of {job.holes_total} holes done — Esc to cancel"

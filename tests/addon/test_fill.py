@@ -840,3 +840,35 @@ def test_invoking_the_operator_without_a_window_fills_at_once(addon) -> None:
     mc.object_mode()
     mc.assert_patch_sound(before, mc.mesh_arrays(obj))
     assert settings().last_summary.startswith("1 filled")
+
+
+def test_a_fill_job_counts_the_engine_s_holes_and_refuses_to_finish_early(addon) -> None:
+    """A rim pinched at a split vertex is one loop that the engine fills as two holes: the job
+    counts the engine's holes, so its progress ends at exactly 1."""
+    bridge = addon.eafm_addon.bridge
+    v, f, _, _ = pinched_grid(8)
+    obj = mc.object_from_arrays("Pinched", v, f)
+    prepared = bridge.prepare_fill(obj)
+    job = bridge.FillJob([prepared])
+    assert not job.done
+    with pytest.raises(RuntimeError, match="before the fill has run to its end"):
+        job.finish()
+    job.start()
+    assert job.wait(60.0)
+    assert job.holes_total == len(prepared.loops) + 1  # (the pinched loop in two)
+    assert job.holes_done == job.holes_total and job.progress == 1.0
+    runs = job.finish()
+    assert runs is not None and runs[0].result.filled == 2
+
+
+def test_a_fill_job_writes_nothing_into_a_mesh_edited_meanwhile(addon) -> None:
+    bridge = addon.eafm_addon.bridge
+    first, second = mc.sphere_with_cap_hole("First"), mc.sphere_with_cap_hole("Second")
+    job = bridge.FillJob([bridge.prepare_fill(first), bridge.prepare_fill(second)]).start()
+    assert job.wait(60.0)
+    second.data.vertices[0].co.z += 0.01  # same counts, one vertex moved
+    snaps = {o.name: mc.snapshot(o) for o in (first, second)}
+    with pytest.raises(bridge.FillError, match="'Second' changed while its holes were being filled; nothing was written"):
+        job.finish()
+    for o in (first, second):  # the check comes before any write: the first object too is as it was
+        assert mc.assert_originals_untouched(snaps[o.name], o).counts == snaps[o.name].counts
