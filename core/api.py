@@ -987,7 +987,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     reports: list[HoleReport] = []
     prior: list[tuple[np.ndarray, np.ndarray]] = []
     next_index = len(v)
-    border = outer_borders(v, t, hole_loops) if not opts.fill_outer_border else [False] * len(hole_loops)
+    border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else None)
+              if not opts.fill_outer_border else [False] * len(hole_loops))
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
     inside: dict[int, list[int]] = {}
     for k, j in island_in.items():

@@ -59,9 +59,12 @@ def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
     bhe = boundary_halfedges(tri)
     if len(bhe) == 0:
         return []
-    # Next half-edge inside each face, to walk the fan around a vertex.
+    # Next half-edge inside each face, to walk the fan around a vertex. The walk only turns
+    # round boundary vertices, so the faces at them are all it needs (a big scan has few).
+    on_boundary = np.zeros(int(tri.max()) + 1, dtype=bool)
+    on_boundary[bhe.ravel()] = True
     face_next: dict[tuple[int, int], int] = {}
-    for a, b, c in tri.tolist():
+    for a, b, c in tri[on_boundary[tri].any(axis=1)].tolist():
         face_next[(a, b)] = c
         face_next[(b, c)] = a
         face_next[(c, a)] = b
@@ -282,31 +285,48 @@ def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
     return label_components(a, b, n)
 
 
-def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray]) -> list[bool]:
+def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray],
+                  all_loops: list[np.ndarray] | None = None) -> list[bool]:
     """Which of ``loops`` are outer borders of open sheets: of the loops that
     :func:`is_outer_border` flags, in each connected part of the mesh the longest and those at
     least ``BORDER_SHARE`` as long (a border pinched into pieces, two sheets meeting at a
     vertex). A sheet has one outer border; a small hole whose rim faces are flipped or folded
-    (scan noise) can wind the wrong way too, and is a hole all the same."""
+    (scan noise) can wind the wrong way too, and is a hole all the same.
+
+    The longest is sought among every boundary loop of the mesh, ``all_loops`` (traced here if
+    ``None`` and needed), not among ``loops`` alone: a small hole asked for on its own (the one
+    hole selected in Blender) is no border for being the only loop asked for."""
     v = np.asarray(vertices, dtype=np.float64)
     tri = np.asarray(triangles, dtype=np.int64)
     # the faces at each vertex, sorted once (a test per loop over all faces would cost loops x faces)
     ptr, faces = vertex_faces(tri, len(v))
-    flagged = [len(loop) >= 3 and is_outer_border(v, tri, loop, faces_at(ptr, faces, loop)) for loop in loops]
-    if sum(flagged) <= 1:
+
+    def flag(loop: np.ndarray) -> bool:
+        return len(loop) >= 3 and is_outer_border(v, tri, loop, faces_at(ptr, faces, loop))
+
+    def length(loop: np.ndarray) -> float:
+        p = v[loop]
+        return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+
+    flagged = [flag(loop) for loop in loops]
+    if not any(flagged):
         return flagged
     label = vertex_components(triangles, len(v))
-    lengths: dict[int, float] = {}
-    parts: dict[int, int] = {}
-    for k, loop in enumerate(loops):
-        if flagged[k]:
-            p = v[loop]
-            lengths[k] = float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
-            parts[k] = int(label[loop[0]])
+    # the mesh's other loops: those not made of the loops asked for (which may be one of them,
+    # or pieces of one split at coincident points); a loop that only touches one at a pinched
+    # vertex is another
+    asked = np.zeros(len(v), dtype=bool)
+    for loop in loops:
+        asked[loop] = True
+    others = [loop for loop in (trace_loops(tri) if all_loops is None else all_loops)
+              if len(loop) and not asked[loop].all()]
     longest: dict[int, float] = {}
-    for k, part in parts.items():
-        longest[part] = max(longest.get(part, 0.0), lengths[k])
-    return [k in parts and lengths[k] >= BORDER_SHARE * longest[parts[k]] for k in range(len(loops))]
+    for loop, is_flagged in [*zip(loops, flagged, strict=True), *((lp, flag(lp)) for lp in others)]:
+        if is_flagged:
+            part = int(label[loop[0]])
+            longest[part] = max(longest.get(part, 0.0), length(loop))
+    return [flagged[k] and length(loop) >= BORDER_SHARE * longest[int(label[loop[0]])]
+            for k, loop in enumerate(loops)]
 
 
 def points_inside(points: np.ndarray, polygon: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:

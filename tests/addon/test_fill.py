@@ -97,6 +97,36 @@ def test_only_the_hole_touched_by_the_selection_is_filled(addon) -> None:
     assert mc.boundary_edges(after.faces) == rims - side
 
 
+def test_a_small_hole_that_winds_like_a_border_is_filled_when_selected_alone(addon) -> None:
+    """On the terrain, small holes whose rim faces are folded wind like an outer border; selected
+    on its own, such a hole is still filled, and the terrain's border stays open."""
+    obj = mc.import_obj("polygon_mesh.obj")
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    faces = np.array(before.faces)
+    loops = addon.core.trace_loops(faces)
+    flagged = [lp for lp in loops if addon.core.is_outer_border(before.vertices, faces, lp)]
+    border = max(loops, key=len)
+    small = [lp for lp in flagged if len(lp) < len(border)]
+    filled_alone = [lp for lp in small if addon.core.fill_holes(before.vertices, faces, loops=[lp]).filled]
+    assert filled_alone, "some small hole winding like a border fills on its own"
+    hole = filled_alone[0]
+    mc.set_edit_mode(obj)
+    bm = bmesh.from_edit_mesh(obj.data)
+    bm.verts.ensure_lookup_table()
+    bm.edges.get([bm.verts[int(hole[0])], bm.verts[int(hole[1])]]).select_set(True)
+    bmesh.update_edit_mesh(obj.data)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    hole_edges = {(min(a, b), max(a, b)) for a, b in zip(hole.tolist(), np.roll(hole, -1).tolist(), strict=True)}
+    assert mc.boundary_edges(after.faces) == mc.boundary_edges(before.faces) - hole_edges
+    assert settings().last_summary.startswith("1 filled, 0 skipped")
+
+
 def test_nothing_selected_fills_every_hole(addon) -> None:
     obj = mc.sphere_with_three_holes()
     before = mc.mesh_arrays(obj)

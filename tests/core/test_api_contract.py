@@ -206,6 +206,13 @@ def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     assert len(skipped) == 1 and skipped[0].reason == core.REASON_OUTER_BORDER
     assert skipped[0].boundary_edges == max(h.boundary_edges for h in result.holes)
     assert result.filled >= 10
+    # each of the small holes that wind like borders asked for alone (one hole selected in
+    # Blender) is still a hole, and the border asked for alone is still the border
+    loops = core.trace_loops(f)
+    for lp, is_flagged in zip(loops, flagged, strict=True):
+        alone = core.fill_holes(v, f, loops=[lp]).holes[0]
+        is_border = len(lp) == max(len(q) for q in loops)
+        assert (alone.reason == core.REASON_OUTER_BORDER) == is_border, (len(lp), is_flagged, alone.reason)
     # a small separate sheet beside a holed one keeps its own border open
     v1, f1 = _hole_in_grid()
     island = remove_faces(v1, f1, lambda x, y, z: (x > 0.3) | (y > 0.3))
