@@ -13,7 +13,7 @@ import numpy as np
 from .cancel import checkpoint, watching
 from .fairing import fair, fair_height, relax_tangentially, solve_spd, system
 from .flips import flip_edges
-from .frame import Frame, Frames, hole_frames, is_simple_polygon, signed_area
+from .frame import Frame, Frames, circle_frame, flat_and_crossing, hole_frames, is_simple_polygon, signed_area
 from .front import advance_front, check_patch
 from .intersect import intersecting_pairs, pair_hits
 from .lattice import segments_meet
@@ -611,6 +611,36 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     rim edges) every shape of the patch cut through the mesh. ``frames_and_faces``: what
     :func:`_frames` gives for the loop, if the caller has it already.
     """
+    filled = _fill_framed(mesh, loop, opts, report, first_new, prior, depth, frames_and_faces)
+    if filled is None and depth == 0 and opts.circle_frame and report.reason.startswith(CIRCLE_REASONS):
+        # the last resort: the rim laid out on a circle (a convex polygon, so the front always
+        # has one); the hole keeps its reason if that patch fails too
+        saved = deepcopy(report.__dict__)
+        points = mesh.v[loop[::-1]]
+        if np.all(np.isfinite(points)) and not flat_and_crossing(points):  # (crossing in space: no disk fits)
+            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, circle_frame(points),
+                                    (frames_and_faces or _frames(mesh, loop))[1])
+        if filled is not None and (report.min_angle_deg or 0.0) < CIRCLE_MIN_ANGLE_DEG:
+            filled = None  # a rim folded onto itself: a degenerate cap is no better than the hole
+        if filled is None:
+            report.__dict__.update(saved)
+        else:
+            report.fallbacks["circle_frame"] += 1
+    return filled
+
+
+#: The failures after which a hole is tried once more in a circle frame (:func:`_fill_one`).
+CIRCLE_REASONS = (REASON_NO_FRAME, REASON_STUCK, REASON_CUTS)
+
+#: A circle frame's patch is kept only if no triangle has an angle below this (in 3D): the
+#: frames before it refuse degenerate rims on their own, the circle shows every rim as round.
+CIRCLE_MIN_ANGLE_DEG = 1.0
+
+
+def _fill_framed(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
+                 prior: list[tuple[np.ndarray, np.ndarray]], depth: int,
+                 frames_and_faces: tuple[Frames, np.ndarray] | None):
+    """:func:`_fill_one` without its last resort: the hole's frames in turn, then chord splits."""
     frames, faces = frames_and_faces or _frames(mesh, loop)
     if not frames:
         return _fill_split(mesh, loop, opts, report, first_new, prior, depth)

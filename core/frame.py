@@ -25,10 +25,10 @@ FLIPPED_FACE_SHARE = 0.1
 class Frame:
     """Rim polygon in 2D and how it was obtained.
 
-    ``kind`` is ``"vector_area"``, ``"face_normals"``, ``"best_fit"``, ``"principal"``, ``"axis"``
-    or ``"developed"``.
-    For the three planar kinds ``origin``, ``axes`` (rows u, v) and ``normal`` map the plane back
-    to 3D; a developed frame has no such map (the patch is lifted by fairing alone).
+    ``kind`` is ``"vector_area"``, ``"face_normals"``, ``"best_fit"``, ``"principal"``, ``"axis"``,
+    ``"developed"`` or ``"circle"`` (:func:`circle_frame`).
+    For the planar kinds ``origin``, ``axes`` (rows u, v) and ``normal`` map the plane back to
+    3D; a developed or circle frame has no such map (the patch is lifted by fairing alone).
     """
 
     kind: str
@@ -39,7 +39,7 @@ class Frame:
 
     @property
     def planar(self) -> bool:
-        return self.kind != "developed"
+        return self.kind not in ("developed", "circle")
 
 
 def signed_area(poly: np.ndarray) -> float:
@@ -127,6 +127,32 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     weights = length / length.sum()
     steps -= weights[:, None] * gap[None, :]
     return np.concatenate([[np.zeros(2)], np.cumsum(steps, axis=0)[:-1]])
+
+
+#: A rim whose smallest extent across its least-squares plane is below this share of its largest
+#: is flat: if it crosses itself in that plane, it crosses itself in space, and no frame helps.
+FLAT_PLANARITY = 1e-3
+
+
+def flat_and_crossing(points: np.ndarray) -> bool:
+    """Whether the closed polyline ``points`` is flat and crosses itself in its plane."""
+    centred = points - points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+    if sv[0] <= 0.0 or sv[2] / sv[0] >= FLAT_PLANARITY:
+        return False
+    return not is_simple_polygon(centred @ vt[:2].T)
+
+
+def circle_frame(points: np.ndarray) -> Frame:
+    """The last resort for a rim no other frame shows as a simple polygon: the closed 3D
+    polyline ``points`` laid out counter-clockwise on a circle of its own length, each edge an
+    arc of its own length. A convex polygon, so simple whatever the rim's shape; like a developed
+    frame it has no map back to 3D (the patch is lifted by fairing alone)."""
+    length = np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+    total = float(length.sum())
+    angle = 2.0 * np.pi * np.concatenate([[0.0], np.cumsum(length)[:-1]]) / total
+    uv = total / (2.0 * np.pi) * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    return Frame("circle", uv, points.mean(axis=0), np.zeros((2, 3)), np.zeros(3))
 
 
 class Frames:
@@ -218,7 +244,7 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
         normal = normal / np.linalg.norm(normal)
         axes = plane_basis(normal)
         uv = centred @ axes.T
-        if kind == "best_fit" and planarity < 1e-3 and not is_simple_polygon(uv):
+        if kind == "best_fit" and planarity < FLAT_PLANARITY and not is_simple_polygon(uv):
             flat_but_crossing = True  # a flat rim that crosses itself: no frame can fix that
         if rim_faces is not None and len(rim_faces):
             e1, e2 = rim_faces[:, 1] - rim_faces[:, 0], rim_faces[:, 2] - rim_faces[:, 0]

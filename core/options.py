@@ -97,6 +97,12 @@ class FillOptions:
             vertices at most two mean rim edge lengths apart into two holes, filled one after
             the other (the second faired against the first patch). The report counts the splits
             (``chord_split``) and the reason names the chord. Off, such holes fail with the reason.
+        circle_frame: the last resort for a hole that neither its frames nor a chord split could
+            fill (its rim flattens in no frame, the front got stuck, or every patch would cut
+            through the mesh): its rim laid out on a circle of its length, each edge an arc of
+            its own length, is filled and the patch lifted by fairing alone, then checked like
+            any other. The report counts it (``circle_frame``) and names the frame
+            ``"circle"``. Off, such holes fail with their reason.
         join_islands: a hole with islands inside (separate pieces of surface a scan left, each
             border an outer border of its own, see ``core.loops.islands``) is filled as the
             region between its rim and the islands' borders, each joined to the rim by a cut of
@@ -152,6 +158,7 @@ class FillOptions:
     fill_outer_border: bool = False
     weld_pinches: bool = True
     chord_split: bool = True
+    circle_frame: bool = True
     join_islands: bool = True
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
     overlap_check: OverlapCheck = field(default_factory=OverlapCheck)
@@ -199,14 +206,15 @@ class FillOptions:
 
     @classmethod
     def plain_afm(cls, **overrides: Any) -> FillOptions:
-        """The thesis's baseline: all three corrections off, and the ear split and the chord
-        split (a front rule and a fallback Zhao et al.'s AFM does not have) too."""
+        """The thesis's baseline: all three corrections off, and the ear split, the chord split
+        and the circle frame (a front rule and two fallbacks Zhao et al.'s AFM does not have) too."""
         base = cls(
             threshold_circle=ThresholdCircle(enabled=False),
             overlap_check=OverlapCheck(enabled=False),
             boundary_guard=BoundaryGuard(enabled=False),
             ear_split_min_angle_deg=0.0,
             chord_split=False,
+            circle_frame=False,
         )
         return replace(base, **overrides)
 

@@ -35,6 +35,7 @@ FALLBACK_COUNTERS = (
     "edge_flips",
     "ear_split",
     "chord_split",
+    "circle_frame",
 )
 
 #: Reason given for loops left open by the outer-border policy (tools may match on it).

@@ -183,6 +183,13 @@ def build_parser() -> argparse.ArgumentParser:
         "cannot close, along a short chord into two holes (default: on)",
     )
     g.add_argument(
+        "--circle-frame",
+        action=argparse.BooleanOptionalAction,
+        default=d.circle_frame,
+        help="as a last resort for a hole nothing else fills, lay its rim out on a circle and fill "
+        "that, the patch lifted by fairing and checked like any other (default: on)",
+    )
+    g.add_argument(
         "--join-islands",
         action=argparse.BooleanOptionalAction,
         default=d.join_islands,
@@ -326,6 +333,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         flip_edges=args.flip_edges,
         weld_pinches=args.weld_pinches,
         chord_split=args.chord_split,
+        circle_frame=args.circle_frame,
         join_islands=args.join_islands,
         snap_min_angle_deg=args.snap_min_angle,
         ear_split_min_angle_deg=args.ear_split_min_angle,
@@ -360,6 +368,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--flip-edges" if args.flip_edges else "--no-flip-edges",
         "--weld-pinches" if args.weld_pinches else "--no-weld-pinches",
         "--chord-split" if args.chord_split else "--no-chord-split",
+        "--circle-frame" if args.circle_frame else "--no-circle-frame",
         "--join-islands" if args.join_islands else "--no-join-islands",
         "--snap-min-angle", repr(args.snap_min_angle),
         "--ear-split-min-angle", repr(args.ear_split_min_angle),

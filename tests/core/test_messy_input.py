@@ -231,10 +231,44 @@ def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed)
     split = [h for h in result.holes if h.fallbacks["chord_split"]]
     assert split and all(h.status == core.FILLED and "split along a chord" in h.reason for h in split)
     assert all(h.triangles > 0 and h.min_angle_deg is not None and "+" in h.frame for h in split)
-    unsplit = core.fill_holes(case.vertices, case.triangles, options=replace(options, chord_split=False))
+    unsplit = core.fill_holes(case.vertices, case.triangles,
+                              options=replace(options, chord_split=False, circle_frame=False))
     for h in split:
         assert unsplit.holes[h.index].status == core.FAILED
         assert unsplit.holes[h.index].reason == core.api.REASON_NO_FRAME
+
+
+@pytest.mark.parametrize(("seed", "reason"), [(164, "REASON_NO_FRAME"), (38, "REASON_CUTS")])
+def test_a_hole_nothing_else_fills_is_filled_in_a_circle_frame(seed, reason):
+    # fuzz cases on coarse tori (19 and 29 rim edges): no frame shows the rim as a simple polygon
+    # and no chord split helps / every patch in every frame would cut through the mesh; laid out
+    # on a circle, the rim gets a patch that is clean in 3D
+    case = generate.make_case(seed)
+    options = core.FillOptions(**case.options)
+
+    result = fill_clean(case.vertices, case.triangles, options=options)
+
+    circled = [h for h in result.holes if h.fallbacks["circle_frame"]]
+    assert circled and all(h.status == core.FILLED and h.frame == "circle" for h in circled)
+    assert all(h.new_vertices > 0 and h.min_angle_deg >= core.api.CIRCLE_MIN_ANGLE_DEG for h in circled)
+    without = core.fill_holes(case.vertices, case.triangles, options=replace(options, circle_frame=False))
+    for h in circled:
+        assert without.holes[h.index].status == core.FAILED
+        assert without.holes[h.index].reason.startswith(getattr(core.api, reason))
+
+
+def test_a_rim_folded_onto_itself_gets_no_circle_patch(monkeypatch):
+    """A noisy 3-edge hole folded flat in 3D (fuzz seed 23, sphere): the circle shows it as a
+    round triangle, but its one possible patch is a sliver with a 0° angle, so it is refused."""
+    case = generate.make_case(23)
+    options = core.FillOptions(**case.options)
+    hole = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
+    assert hole.boundary_edges == 3 and hole.status == core.FAILED
+    assert hole.reason == core.api.REASON_NO_FRAME and hole.fallbacks["circle_frame"] == 0
+    monkeypatch.setattr(core.api, "CIRCLE_MIN_ANGLE_DEG", -1.0)  # the guard off: the sliver
+    sliver = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
+    assert sliver.status == core.FILLED and sliver.fallbacks["circle_frame"] == 1
+    assert sliver.min_angle_deg < 0.5
 
 
 @pytest.mark.parametrize(("seed", "reason"), [(26, "REASON_STUCK"), (171, "REASON_CUTS")])
@@ -245,7 +279,8 @@ def test_a_hole_the_front_or_the_shapes_cannot_close_is_split_along_a_chord_once
     options = core.FillOptions(**case.options)
 
     result = fill_clean(case.vertices, case.triangles, options=options)
-    unsplit = core.fill_holes(case.vertices, case.triangles, options=replace(options, chord_split=False))
+    unsplit = core.fill_holes(case.vertices, case.triangles,
+                              options=replace(options, chord_split=False, circle_frame=False))
 
     rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(getattr(core.api, reason))
                and h.status == core.FILLED]
