@@ -608,18 +608,26 @@ def _fill_one(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRepo
     fairing, no relaxation, the plain lift — before the hole fails. A rim that flattens in no
     frame is split along a chord (:func:`_fill_split`; ``depth`` counts the splits made), and so,
     once, is a hole that no frame filled where the front got stuck or (up to ``CHORD_CUT_EDGES``
-    rim edges) every shape of the patch cut through the mesh. ``frames_and_faces``: what
-    :func:`_frames` gives for the loop, if the caller has it already.
+    rim edges) every shape of the patch cut through the mesh. A hole still open after all that
+    (its last reason one of ``CIRCLE_REASONS``) is tried once more in a circle frame
+    (:func:`core.frame.circle_frame`; top level only, not a flat rim that crosses itself), whose
+    patch is kept if no triangle has an angle below ``CIRCLE_MIN_ANGLE_DEG``; otherwise the hole
+    keeps the reason it had. ``frames_and_faces``: what :func:`_frames` gives for the loop, if
+    the caller has it already.
     """
+    frames_and_faces = frames_and_faces or _frames(mesh, loop)  # (lazy: frames are made as asked for)
     filled = _fill_framed(mesh, loop, opts, report, first_new, prior, depth, frames_and_faces)
     if filled is None and depth == 0 and opts.circle_frame and report.reason.startswith(CIRCLE_REASONS):
         # the last resort: the rim laid out on a circle (a convex polygon, so the front always
-        # has one); the hole keeps its reason if that patch fails too
+        # has one)
         saved = deepcopy(report.__dict__)
         points = mesh.v[loop[::-1]]
         if np.all(np.isfinite(points)) and not flat_and_crossing(points):  # (crossing in space: no disk fits)
-            filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, circle_frame(points),
-                                    (frames_and_faces or _frames(mesh, loop))[1])
+            try:
+                filled = _fill_in_frame(mesh, loop, opts, report, first_new, prior, circle_frame(points),
+                                        frames_and_faces[1])
+            except (np.linalg.LinAlgError, FloatingPointError, ValueError):
+                filled = None
         if filled is not None and (report.min_angle_deg or 0.0) < CIRCLE_MIN_ANGLE_DEG:
             filled = None  # a rim folded onto itself: a degenerate cap is no better than the hole
         if filled is None:
@@ -639,9 +647,9 @@ CIRCLE_MIN_ANGLE_DEG = 1.0
 
 def _fill_framed(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                  prior: list[tuple[np.ndarray, np.ndarray]], depth: int,
-                 frames_and_faces: tuple[Frames, np.ndarray] | None):
+                 frames_and_faces: tuple[Frames, np.ndarray]):
     """:func:`_fill_one` without its last resort: the hole's frames in turn, then chord splits."""
-    frames, faces = frames_and_faces or _frames(mesh, loop)
+    frames, faces = frames_and_faces
     if not frames:
         return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
     worth_splitting = False  # the front got stuck, or a small patch cut through the mesh
@@ -1017,7 +1025,11 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     reports: list[HoleReport] = []
     prior: list[tuple[np.ndarray, np.ndarray]] = []
     next_index = len(v)
-    border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else None)
+    def mesh_loops() -> list[np.ndarray]:
+        """The mesh's own loops, split as the loops asked for are (for the outer-border test)."""
+        return [part for lp in trace_loops(t) for part, _ in _split_at_coincident(mesh, lp)[0]]
+
+    border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else mesh_loops)
               if not opts.fill_outer_border else [False] * len(hole_loops))
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
     inside: dict[int, list[int]] = {}

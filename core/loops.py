@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .frame import loop_vector_area, plane_basis
@@ -286,16 +288,17 @@ def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
 
 
 def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray],
-                  all_loops: list[np.ndarray] | None = None) -> list[bool]:
+                  all_loops: list[np.ndarray] | Callable[[], list[np.ndarray]] | None = None) -> list[bool]:
     """Which of ``loops`` are outer borders of open sheets: of the loops that
     :func:`is_outer_border` flags, in each connected part of the mesh the longest and those at
     least ``BORDER_SHARE`` as long (a border pinched into pieces, two sheets meeting at a
     vertex). A sheet has one outer border; a small hole whose rim faces are flipped or folded
     (scan noise) can wind the wrong way too, and is a hole all the same.
 
-    The longest is sought among every boundary loop of the mesh, ``all_loops`` (traced here if
-    ``None`` and needed), not among ``loops`` alone: a small hole asked for on its own (the one
-    hole selected in Blender) is no border for being the only loop asked for."""
+    The longest is sought among every boundary loop of the mesh, ``all_loops`` (or a function
+    that gives them, asked only if needed; traced here if ``None``), not among ``loops`` alone:
+    a small hole asked for on its own (the one hole selected in Blender) is no border for being
+    the only loop asked for."""
     v = np.asarray(vertices, dtype=np.float64)
     tri = np.asarray(triangles, dtype=np.int64)
     # the faces at each vertex, sorted once (a test per loop over all faces would cost loops x faces)
@@ -311,21 +314,27 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
     flagged = [flag(loop) for loop in loops]
     if not any(flagged):
         return flagged
-    label = vertex_components(triangles, len(v))
+    lengths = [length(loop) for loop in loops]
     # the mesh's other loops: those not made of the loops asked for (which may be one of them,
-    # or pieces of one split at coincident points); a loop that only touches one at a pinched
-    # vertex is another
+    # or pieces of one split at coincident points; a loop that only touches one at a pinched
+    # vertex is another). Only one longer than every flagged loop asked for over BORDER_SHARE
+    # can change a decision.
     asked = np.zeros(len(v), dtype=bool)
     for loop in loops:
         asked[loop] = True
-    others = [loop for loop in (trace_loops(tri) if all_loops is None else all_loops)
-              if len(loop) and not asked[loop].all()]
+    reach = min(lg for lg, f in zip(lengths, flagged, strict=True) if f) / BORDER_SHARE
+    found = trace_loops(tri) if all_loops is None else all_loops() if callable(all_loops) else all_loops
+    others = [lp for lp in found if len(lp) >= 3 and not asked[lp].all() and length(lp) > reach]
+    others = [lp for lp in others if flag(lp)]
+    if sum(flagged) == 1 and not others:
+        return flagged
+    label = vertex_components(triangles, len(v))
     longest: dict[int, float] = {}
-    for loop, is_flagged in [*zip(loops, flagged, strict=True), *((lp, flag(lp)) for lp in others)]:
+    for loop, lg, is_flagged in [*zip(loops, lengths, flagged, strict=True), *((lp, length(lp), True) for lp in others)]:
         if is_flagged:
             part = int(label[loop[0]])
-            longest[part] = max(longest.get(part, 0.0), length(loop))
-    return [flagged[k] and length(loop) >= BORDER_SHARE * longest[int(label[loop[0]])]
+            longest[part] = max(longest.get(part, 0.0), lg)
+    return [flagged[k] and lengths[k] >= BORDER_SHARE * longest[int(label[loop[0]])]
             for k, loop in enumerate(loops)]
 
 

@@ -101,8 +101,10 @@ class FillOptions:
             fill (its rim flattens in no frame, the front got stuck, or every patch would cut
             through the mesh): its rim laid out on a circle of its length, each edge an arc of
             its own length, is filled and the patch lifted by fairing alone, then checked like
-            any other. The report counts it (``circle_frame``) and names the frame
-            ``"circle"``. Off, such holes fail with their reason.
+            any other and kept only if no triangle has an angle below 1° (a rim folded onto
+            itself gets no sliver cap); a flat rim that crosses itself is not tried. The report
+            counts it (``circle_frame``) and names the frame ``"circle"``. Off, or when that
+            patch is refused too, such holes fail with their reason.
         join_islands: a hole with islands inside (separate pieces of surface a scan left, each
             border an outer border of its own, see ``core.loops.islands``) is filled as the
             region between its rim and the islands' borders, each joined to the rim by a cut of

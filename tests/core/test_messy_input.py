@@ -257,6 +257,24 @@ def test_a_hole_nothing_else_fills_is_filled_in_a_circle_frame(seed, reason):
         assert without.holes[h.index].reason.startswith(getattr(core.api, reason))
 
 
+def test_a_numerical_failure_in_the_circle_frame_leaves_the_hole_s_own_reason(monkeypatch):
+    case = generate.make_case(164)
+    options = core.FillOptions(**case.options)
+    without = core.fill_holes(case.vertices, case.triangles, options=replace(options, circle_frame=False))
+    fill_in_frame = core.api._fill_in_frame
+
+    def failing(mesh, loop, opts, report, first_new, prior, frame, faces, islands=None):
+        if frame.kind == "circle":
+            report.fallbacks["merged"] += 99  # (changes the circle attempt would leave behind)
+            raise np.linalg.LinAlgError("singular")
+        return fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces, islands)
+
+    monkeypatch.setattr(core.api, "_fill_in_frame", failing)
+    result = core.fill_holes(case.vertices, case.triangles, options=options)
+    for got, expected in zip(result.holes, without.holes, strict=True):
+        assert (got.status, got.reason, got.fallbacks) == (expected.status, expected.reason, expected.fallbacks)
+
+
 def test_a_rim_folded_onto_itself_gets_no_circle_patch(monkeypatch):
     """A noisy 3-edge hole folded flat in 3D (fuzz seed 23, sphere): the circle shows it as a
     round triangle, but its one possible patch is a sliver with a 0° angle, so it is refused."""
