@@ -1025,6 +1025,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     reports: list[HoleReport] = []
     prior: list[tuple[np.ndarray, np.ndarray]] = []
     next_index = len(v)
+
     def mesh_loops() -> list[np.ndarray]:
         """The mesh's own loops, split as the loops asked for are (for the outer-border test)."""
         return [part for lp in trace_loops(t) for part, _ in _split_at_coincident(mesh, lp)[0]]
