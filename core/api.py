@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from copy import deepcopy
@@ -423,8 +424,9 @@ def _edge_folds(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces: np.ndarray,
                     new_positions: np.ndarray, tris: np.ndarray) -> bool:
     """Whether a patch triangle folds back over the old face across a rim edge more sharply
-    than the surface around the rim creases anywhere (and than ~18°): a fold that is no
-    continuation of the surface, though it cuts through nothing."""
+    than ~18° and than half the sharpest crease of the surface around the rim (as dihedral
+    angles): a fold that is no continuation of the surface, though it cuts through nothing. (At
+    a knife edge whose own faces meet at 8°, a patch may fold to 4°, not flat onto them.)"""
     if len(faces) == 0 or len(tris) == 0:
         return False
     points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
@@ -446,7 +448,10 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     if not hit.any():
         return False
     folds = _edge_folds(points, tris[owner_new[hit]], old[owner_old[order][pos[hit]]])
-    return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, sharpest + 0.01)
+    # as angles: the patch may fold as sharply as half the sharpest crease of the old surface
+    # (a cosine margin would let nothing through next to a crease of a few degrees)
+    allowed = math.cos(0.5 * math.acos(min(max(sharpest, -1.0), 1.0)))
+    return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, allowed)
 
 
 def _frames(mesh: _Mesh, loop: np.ndarray) -> tuple[Frames, np.ndarray]:

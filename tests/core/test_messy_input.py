@@ -589,3 +589,35 @@ def test_a_patch_folding_back_over_the_face_across_its_rim_is_caught_unless_the_
     back_over_edge_12 = np.array([[0.12, 0.12, 0.03]])
     assert _folds_over_rim(mesh, [], faces, back_over_edge_12, np.array([[2, 1, 3]]))
     assert not _folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]))
+
+
+def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():
+    """The CGAL shark: one 80-edge hole's rim runs along a fin of near-zero thickness, whose own
+    faces meet at 8°. A patch there folded two triangles flat onto the old slivers across the
+    rim (normals opposite) while the fold test allowed any fold next to so sharp a crease; now a
+    patch may fold at most half as sharply as the surface's sharpest crease, and that hole
+    fails with the reason instead."""
+    v, f = generate.read_obj(Path(__file__).resolve().parents[1] / "data" / "mech-holes-shark.obj")
+    result = fill_clean(v, f)
+    assert result.filled >= 3
+    allv = np.vstack([v, result.vertices])
+    patch, old = result.triangles, f
+
+    def normals(t):
+        n = np.cross(allv[t[:, 1]] - allv[t[:, 0]], allv[t[:, 2]] - allv[t[:, 0]])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    # patch and old triangles on one rim edge
+    def keys(t):
+        e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+        return e[:, 0] * len(allv) + e[:, 1], np.tile(np.arange(len(t)), 3)
+
+    kp, ip = keys(patch)
+    ko, io = keys(old)
+    order = np.argsort(ko)
+    pos = np.clip(np.searchsorted(ko[order], kp), 0, len(ko) - 1)
+    on_rim = ko[order][pos] == kp
+    dots = np.einsum("ij,ij->i", normals(patch[ip[on_rim]]), normals(old[io[order][pos[on_rim]]]))
+    assert on_rim.sum() > 100 and dots.min() > -0.95
+    failed = [h for h in result.holes if h.status == core.FAILED]
+    assert all(h.reason.startswith(core.api.REASON_CUTS) for h in failed)
