@@ -521,8 +521,9 @@ def apply_fill(prepared: PreparedFill, result: core.FillResult | None) -> FillRu
 
 def check_unchanged(prepared: PreparedFill) -> None:
     """Raise :class:`FillError` unless the object's mesh is still the one :func:`prepare_fill` read
-    (same mode, positions and faces): a fill computed in the background must not be written into
-    a mesh edited meanwhile (in another window, say)."""
+    (the object still there, in Edit or Object Mode, with the same positions and faces): a fill
+    computed in the background must not be written into a mesh edited meanwhile (in another
+    window, say)."""
     obj = prepared.obj
     try:
         alive = obj.name in bpy.data.objects and obj.data is not None
