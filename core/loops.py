@@ -324,16 +324,15 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
         asked[loop] = True
     reach = min(lg for lg, f in zip(lengths, flagged, strict=True) if f) / BORDER_SHARE
     found = trace_loops(tri) if all_loops is None else all_loops() if callable(all_loops) else all_loops
-    others = [lp for lp in found if len(lp) >= 3 and not asked[lp].all() and length(lp) > reach]
-    others = [lp for lp in others if flag(lp)]
+    others = [(lp, lg) for lp in found if len(lp) >= 3 and not asked[lp].all()
+              for lg in [length(lp)] if lg > reach and flag(lp)]
     if sum(flagged) == 1 and not others:
         return flagged
     label = vertex_components(triangles, len(v))
     longest: dict[int, float] = {}
-    for loop, lg, is_flagged in [*zip(loops, lengths, flagged, strict=True), *((lp, length(lp), True) for lp in others)]:
-        if is_flagged:
-            part = int(label[loop[0]])
-            longest[part] = max(longest.get(part, 0.0), lg)
+    for loop, lg in [*((lp, lg) for lp, lg, f in zip(loops, lengths, flagged, strict=True) if f), *others]:
+        part = int(label[loop[0]])
+        longest[part] = max(longest.get(part, 0.0), lg)
     return [flagged[k] and lengths[k] >= BORDER_SHARE * longest[int(label[loop[0]])]
             for k, loop in enumerate(loops)]
 

@@ -102,6 +102,14 @@ def set_edit_mode(obj: bpy.types.Object, select: str = "DESELECT") -> None:
     bpy.ops.mesh.select_all(action=select)
 
 
+def select_edge(obj: bpy.types.Object, a: int, b: int) -> None:
+    """Select the edge between vertices ``a`` and ``b`` of ``obj``, in Edit Mode."""
+    bm = bmesh.from_edit_mesh(obj.data)
+    bm.verts.ensure_lookup_table()
+    bm.edges.get([bm.verts[a], bm.verts[b]]).select_set(True)
+    bmesh.update_edit_mesh(obj.data)
+
+
 def object_mode() -> None:
     if bpy.context.object is not None and bpy.context.object.mode != "OBJECT":
         bpy.ops.object.mode_set(mode="OBJECT")

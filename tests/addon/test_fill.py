@@ -82,11 +82,7 @@ def test_only_the_hole_touched_by_the_selection_is_filled(addon) -> None:
     side = {e for e in rims if before.vertices[list(e), 0].min() > 0.5 and np.abs(before.vertices[list(e), 2]).max() < 0.5}
     assert 0 < len(side) < len(rims)
     mc.set_edit_mode(obj)
-    bm = bmesh.from_edit_mesh(obj.data)
-    bm.verts.ensure_lookup_table()
-    a, b = next(iter(side))
-    bm.edges.get([bm.verts[a], bm.verts[b]]).select_set(True)  # one rim edge of the side hole
-    bmesh.update_edit_mesh(obj.data)
+    mc.select_edge(obj, *next(iter(side)))  # one rim edge of the side hole
 
     assert fill() == {"FINISHED"}
 
@@ -111,10 +107,7 @@ def test_a_small_hole_that_winds_like_a_border_is_filled_when_selected_alone(add
     assert filled_alone, "some small hole winding like a border fills on its own"
     hole = filled_alone[0]
     mc.set_edit_mode(obj)
-    bm = bmesh.from_edit_mesh(obj.data)
-    bm.verts.ensure_lookup_table()
-    bm.edges.get([bm.verts[int(hole[0])], bm.verts[int(hole[1])]]).select_set(True)
-    bmesh.update_edit_mesh(obj.data)
+    mc.select_edge(obj, int(hole[0]), int(hole[1]))
 
     assert fill() == {"FINISHED"}
 
