@@ -34,6 +34,7 @@ from .loops import (
 from .options import FillOptions
 from .quality import quality_summary
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
+from .sizing import rim_sizes
 
 Progress = Callable[[int, int], object]
 
@@ -798,11 +799,16 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
+    sizes = None
+    if opts.sizing == "rim" and opts.target_edge_length <= 0.0:
+        # the rim's local lengths, in the same proportion to the target as its mean edge
+        scale = target / float(edges2d.mean())
+        sizes = [rim_sizes(uv) * scale] + [rim_sizes(isl) * scale for isl in islands_uv]
     ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), fixed_ids)
     chords = _rim_chords(mesh, fixed_ids, faces, prior, len(loop), [len(isl) for isl in islands])
     outcome = advance_front(uv, target, opts, chords,
                             _rim_triangle_judge(mesh, fixed_ids, frame, ring_ids) if opts.check_intersections else None,
-                            rim3d, islands_uv)
+                            rim3d, islands_uv, sizes)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)

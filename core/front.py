@@ -8,7 +8,7 @@ touches itself and splits). Each step takes the node with the smallest interior 
 - θ > 135°: two new points on the trisectors, three triangles.
 
 New points sit at the local step length (the mean of the two front edges at v, drawn towards the
-target length). Before a new point is used, the baseline merge rule and the three EAFM corrections
+target length there, which may vary over the hole: core.sizing). Before a new point is used, the baseline merge rule and the three EAFM corrections
 (core.corrections) may replace it with an existing active point. Every candidate is tested; a node
 with no valid move is deferred, and when a whole pass commits nothing the best valid ear is cut,
 so the front always terminates. All geometry is on plain floats: this loop runs per triangle.
@@ -37,6 +37,7 @@ from .loops import vertex_neighbours
 from .options import FillOptions
 from .quality import triangle_angles
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
+from .sizing import SizeField
 
 EAR_MAX_ANGLE = math.radians(75.0)
 BISECTOR_MAX_ANGLE = math.radians(135.0)
@@ -61,6 +62,11 @@ SPLIT_MIN_SHARE = 2.0 / 3.0
 #: Steps the front may take per expected triangle of the band around a lattice interior
 #: before it gives up on the band (measured: a band that closes needs fewer than 2).
 BAND_STEPS_FACTOR = 4.0
+
+#: A hole gets a lattice interior only if its rim's target lengths (:mod:`core.sizing`) vary by
+#: at most this factor: the lattice has one spacing, and the band round it is too narrow to grade
+#: a patch between a dense and a coarse stretch of rim.
+LATTICE_MAX_SIZE_RATIO = 1.5
 
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
@@ -107,8 +113,12 @@ class Front:
     #: points that are old vertices (the rim's and the islands' that follow them; see
     #: :func:`advance_front`): ``rim_triangle_ok`` judges a triangle with two of them. 0: the rim's.
     fixed: int = 0
+    #: target edge length over the hole (:mod:`core.sizing`); None: ``target`` everywhere
+    sizes: SizeField | None = None
     px: list[float] = field(default_factory=list)
     py: list[float] = field(default_factory=list)
+    #: target edge length at each point
+    psize: list[float] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.node_point: list[int] = []
@@ -139,6 +149,7 @@ class Front:
         for x, y in self.rim.tolist():
             self.px.append(float(x))
             self.py.append(float(y))
+        self.psize += self._sizes_at(self.rim)
         for i in range(n):
             self._add_node(i, loop_id)
         for i in range(n):
@@ -162,6 +173,11 @@ class Front:
         for x, y in lattice.points.tolist():
             self.px.append(float(x))
             self.py.append(float(y))
+        # (only the border's points become front nodes and need their own lengths)
+        sizes = np.full(len(lattice.points), self.target)
+        if self.sizes is not None:
+            sizes[lattice.border] = self.sizes.many(lattice.points[lattice.border])
+        self.psize += sizes.tolist()
         self.lattice_triangles = np.vstack([self.lattice_triangles, lattice.triangles.astype(np.int64) + base])
         border = lattice.border
         walk = [base + int(border[(l0 - k) % len(border)]) for k in range(len(border))]
@@ -182,9 +198,15 @@ class Front:
     def _key(self, x: float, y: float) -> tuple[int, int]:
         return (math.floor(x * self.inv_cell), math.floor(y * self.inv_cell))
 
+    def _sizes_at(self, points: np.ndarray) -> list[float]:
+        if self.sizes is None:
+            return [self.target] * len(points)
+        return self.sizes.many(points).tolist()
+
     def _add_point(self, x: float, y: float) -> int:
         self.px.append(x)
         self.py.append(y)
+        self.psize.append(self.target if self.sizes is None else self.sizes.at(x, y))
         return len(self.px) - 1
 
     def _add_node(self, point: int, loop_id: int) -> int:
@@ -298,7 +320,8 @@ class Front:
 
     # ----------------------------------------------------------------- candidates
     def step_length(self, node: int) -> float:
-        """Distance of new points from ``node``: mostly the target, a quarter the local front.
+        """Distance of new points from ``node``: mostly the target length at its point (the
+        hole's size field, :mod:`core.sizing`), a quarter the local front.
 
         Leaning on the local front edges alone (Zhao's rule) lets the density drift: the front
         shrinks as it moves inward, its edges get shorter and so do the next steps (measured: a
@@ -309,7 +332,7 @@ class Front:
         ax, ay = self.xy(self.prv[node])
         bx, by = self.xy(self.nxt[node])
         mean = 0.5 * (math.hypot(ax - vx, ay - vy) + math.hypot(bx - vx, by - vy))
-        target = STEP_FACTOR * self.target
+        target = STEP_FACTOR * self.psize[self.node_point[node]]
         d = 0.25 * mean + 0.75 * target
         return min(max(d, 0.5 * target), 2.0 * target)
 
@@ -720,8 +743,14 @@ class Front:
 def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                   forbidden: set[tuple[int, int]] | None = None,
                   rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None,
-                  rim3d: np.ndarray | None = None, islands: list[np.ndarray] | None = None) -> FrontOutcome:
+                  rim3d: np.ndarray | None = None, islands: list[np.ndarray] | None = None,
+                  sizes: list[np.ndarray] | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
+
+    ``sizes``: the target edge length at each point of the rim and of each island in turn (see
+    :mod:`core.sizing`), blended inward; None: ``target`` everywhere. A large hole gets a
+    lattice interior only if those lengths vary by at most ``LATTICE_MAX_SIZE_RATIO`` (the
+    lattice has one spacing).
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
     With ``options.interior == "lattice"`` a large hole gets a lattice interior (core.lattice)
@@ -735,6 +764,13 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     """
     rim = np.asarray(rim, dtype=np.float64)
     area = abs(signed_area(rim))
+    field_ = None
+    if sizes is not None:
+        field_ = SizeField(np.vstack([rim, *(islands or [])]), np.concatenate(sizes))
+        # steps are counted against the triangles the lengths ask for, not the mean's
+        target_count = 1.0 / math.sqrt(float(np.mean(field_.sizes ** -2.0)))
+    else:
+        target_count = target
     if islands:
         rings = [Lattice(np.asarray(isl, dtype=np.float64), np.zeros((0, 3), dtype=np.int64), np.arange(len(isl)))
                  for isl in islands]
@@ -751,13 +787,14 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
             cuts.append((rim[cut[0]], ring.points[cut[1]]))
         n_fixed = len(rim) + sum(len(isl) for isl in islands)
         band = max(area - sum(abs(signed_area(r.points)) for r in rings), 0.0)
-        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, splices, rim3d, fixed=n_fixed)
-        max_steps = int(options.max_steps_factor * (band / (0.433 * target * target) + n_fixed)) + 1000
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, splices, rim3d, fixed=n_fixed,
+                      sizes=field_)
+        max_steps = int(options.max_steps_factor * (band / (0.433 * target_count ** 2) + n_fixed)) + 1000
         return front.outcome(front.run(max_steps))
-    expected = area / (0.433 * target * target) + len(rim)
+    expected = area / (0.433 * target_count ** 2) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner: tuple[Lattice, int, int] | None = None
-    if options.interior == "lattice":
+    if options.interior == "lattice" and (field_ is None or field_.ratio <= LATTICE_MAX_SIZE_RATIO):
         checkpoint()
         lattice = build_lattice(rim, target, options.lattice_margin, options.lattice_min_triangles)
         checkpoint()
@@ -765,7 +802,7 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
         if lattice is not None and cut is not None:
             inner = (lattice, cut[0], cut[1])
     if inner is not None:
-        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, [inner], rim3d)
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, [inner], rim3d, sizes=field_)
         # the band is narrow: a front that needs many more steps than it has triangles to make
         # is going round in deferrals, and the whole-hole front is the quicker way out
         lat = inner[0]
@@ -778,7 +815,7 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
             outcome.points = smooth_layout(outcome.points, outcome.triangles, len(rim),
                                            options.lattice_smoothing, outcome.pinned)
             return outcome
-    front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, rim3d=rim3d)
+    front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, rim3d=rim3d, sizes=field_)
     error = front.run(max_steps)
     outcome = front.outcome(error)
     if inner is not None:

@@ -12,6 +12,7 @@ from typing import Any
 FAIRING_MODES = ("none", "harmonic", "biharmonic")
 FAIRING_WEIGHTS = ("cotangent", "uniform")
 INTERIORS = ("lattice", "front")
+SIZINGS = ("rim", "uniform")
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,12 @@ class FillOptions:
     Attributes:
         target_edge_length: absolute edge length of the patch; 0 takes it from each hole's rim.
         edge_length_scale: factor on the target edge length (below 1 gives a denser patch).
+        sizing: how the target edge length taken from the rim varies over the hole (with
+            ``target_edge_length`` 0): ``"rim"`` follows the rim's local edge lengths, so a hole
+            whose rim runs from a dense part of the mesh to a coarse one gets a patch graded
+            the same way (each rim point takes the mean of its two edges, smoothed along the
+            rim; inside, the inverse-distance-weighted mean of those; see core.sizing);
+            ``"uniform"``: the rim's mean edge length everywhere.
         fairing: ``"none"`` (the lifted patch as is), ``"harmonic"`` (membrane, flattens) or
             ``"biharmonic"`` (thin plate, tangent-continuous with the surrounding surface).
         fairing_weights: ``"cotangent"`` (clamped at zero; keeps the shape of flat regions) or
@@ -152,6 +159,7 @@ class FillOptions:
 
     target_edge_length: float = 0.0
     edge_length_scale: float = 1.0
+    sizing: str = "rim"
     fairing: str = "biharmonic"
     fairing_weights: str = "cotangent"
     relax_iterations: int = 20
@@ -182,6 +190,8 @@ class FillOptions:
             raise ValueError(
                 f"fairing_weights must be one of {FAIRING_WEIGHTS}, got {self.fairing_weights!r}"
             )
+        if self.sizing not in SIZINGS:
+            raise ValueError(f"sizing must be one of {SIZINGS}, got {self.sizing!r}")
         if self.interior not in INTERIORS:
             raise ValueError(f"interior must be one of {INTERIORS}, got {self.interior!r}")
         if not self.lattice_margin >= 0.6:

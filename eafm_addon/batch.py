@@ -140,6 +140,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="factor on the target edge length, below 1 gives a denser patch (default %(default)s)",
     )
     g.add_argument(
+        "--sizing",
+        choices=("rim", "uniform"),
+        default=d.sizing,
+        help="with the length from the rim: rim follows the rim's local edge lengths (a patch graded "
+        "like the mesh around it), uniform takes the rim's mean over the whole hole (default %(default)s)",
+    )
+    g.add_argument(
         "--fairing",
         choices=("biharmonic", "harmonic", "none"),
         default=d.fairing,
@@ -327,6 +334,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
     return core.FillOptions(
         target_edge_length=args.target_edge_length,
         edge_length_scale=args.edge_length_scale,
+        sizing=args.sizing,
         fairing=args.fairing,
         fairing_weights=args.fairing_weights,
         relax_iterations=args.relax_iterations,
@@ -362,6 +370,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
     flags = [
         "--target-edge-length", repr(args.target_edge_length),
         "--edge-length-scale", repr(args.edge_length_scale),
+        "--sizing", args.sizing,
         "--fairing", args.fairing,
         "--fairing-weights", args.fairing_weights,
         "--relax-iterations", str(args.relax_iterations),

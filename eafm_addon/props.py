@@ -34,7 +34,13 @@ _INTERIOR_ITEMS = [
     ("front", "Advancing Front", "The advancing front fills the whole hole, as the EAFM thesis describes"),
 ]
 _EDGE_LENGTH_ITEMS = [
-    ("AUTO", "From Rim", "Use each hole's mean rim edge length, so the patch is as dense as its surroundings"),
+    (
+        "AUTO",
+        "From Rim",
+        "Follow the rim's local edge lengths, so the patch is as dense as the mesh next to it, "
+        "graded where the rim runs from a dense part to a coarse one",
+    ),
+    ("MEAN", "Rim Mean", "Use each hole's mean rim edge length over the whole patch"),
     ("ABSOLUTE", "Absolute", "Use the same edge length, in object units, for every hole"),
 ]
 
@@ -234,6 +240,7 @@ def to_options(settings: Any) -> core.FillOptions:
     return core.FillOptions(
         target_edge_length=_real(s.target_edge_length) if s.edge_length_mode == "ABSOLUTE" else 0.0,
         edge_length_scale=_real(s.edge_length_scale),
+        sizing="rim" if s.edge_length_mode == "AUTO" else "uniform",
         fairing=str(s.fairing),
         fairing_weights=str(s.fairing_weights),
         flip_edges=bool(s.flip_edges),

@@ -272,8 +272,12 @@ def test_settings_map_onto_fill_options(addon) -> None:
     g = o.boundary_guard
     assert (g.enabled, g.max_bisections) == (False, 5)
     assert (g.distance_factor, g.enlarge_factor) == (pytest.approx(0.2), pytest.approx(2.0))
+    assert o.sizing == "uniform"  # (an absolute length is one length)
+    s.edge_length_mode = "MEAN"
+    assert (addon.eafm_addon.props.to_options(s).target_edge_length, addon.eafm_addon.props.to_options(s).sizing) == (0.0, "uniform")
     s.edge_length_mode = "AUTO"
-    assert addon.eafm_addon.props.to_options(s).target_edge_length == 0.0
+    o = addon.eafm_addon.props.to_options(s)
+    assert (o.target_edge_length, o.sizing) == (0.0, "rim")
 
 
 def test_operator_writes_its_settings_back_to_the_scene(addon) -> None:

@@ -423,7 +423,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
 
     proc = run_batch(
         src, out, "--report", rep, "--fairing", "harmonic", "--fairing-weights", "uniform",
-        "--target-edge-length", "0.5", "--edge-length-scale", "0.8", "--fill-outer-border",
+        "--target-edge-length", "0.5", "--edge-length-scale", "0.8", "--sizing", "uniform", "--fill-outer-border",
         "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-overlap-check",
         "--no-boundary-guard", "--boundary-distance-factor", "0.3", "--boundary-enlarge-factor", "1.5",
         "--boundary-max-bisections", "5", "--max-hole-edges", "40", "--relax-iterations", "3",
@@ -434,7 +434,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
     assert proc.returncode == EXIT_OK, proc.stderr
     report = json.loads(rep.read_text())
     expected = core.FillOptions(
-        target_edge_length=0.5, edge_length_scale=0.8, fairing="harmonic", fairing_weights="uniform",
+        target_edge_length=0.5, edge_length_scale=0.8, sizing="uniform", fairing="harmonic", fairing_weights="uniform",
         max_hole_edges=40, fill_outer_border=True, relax_iterations=3, snap_min_angle_deg=20.0,
         check_intersections=False, interior="front", lattice_margin=1.5, lattice_min_triangles=50,
         lattice_smoothing=2,
@@ -449,7 +449,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
 def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
     flags = {
         "target_edge_length": "--target-edge-length", "edge_length_scale": "--edge-length-scale",
-        "fairing": "--fairing", "fairing_weights": "--fairing-weights",
+        "sizing": "--sizing", "fairing": "--fairing", "fairing_weights": "--fairing-weights",
         "relax_iterations": "--relax-iterations", "flip_edges": "--flip-edges",
         "weld_pinches": "--weld-pinches", "chord_split": "--chord-split", "circle_frame": "--circle-frame",
         "join_islands": "--join-islands",

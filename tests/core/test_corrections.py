@@ -89,6 +89,10 @@ RIMS = [circle(n, noise=0.15, seed=n) for n in (24, 40, 60, 80)] + [
 
 
 def _skinny_triangles(options: core.FillOptions) -> int:
+    # one edge length over each hole, as in the thesis: a patch graded to the rim
+    # (sizing="rim", core.sizing) meets the front's narrow places with shorter steps and makes
+    # the situation this correction is for less often
+    options = replace(options, sizing="uniform")
     skinny = 0
     for rim in RIMS:
         for scale in (1.0, 0.6):

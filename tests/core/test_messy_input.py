@@ -242,9 +242,10 @@ def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed)
 def test_a_hole_nothing_else_fills_is_filled_in_a_circle_frame(seed, reason):
     # fuzz cases on coarse tori (19 and 29 rim edges): no frame shows the rim as a simple polygon
     # and no chord split helps / every patch in every frame would cut through the mesh; laid out
-    # on a circle, the rim gets a patch that is clean in 3D
+    # on a circle, the rim gets a patch that is clean in 3D. (With one edge length over the
+    # hole: graded to the rim, the patch of seed 38 fits in a developed frame already.)
     case = generate.make_case(seed)
-    options = core.FillOptions(**case.options)
+    options = core.FillOptions(**case.options, sizing="uniform")
 
     result = fill_clean(case.vertices, case.triangles, options=options)
 
