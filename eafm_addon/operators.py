@@ -128,6 +128,10 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
                 runs.append(bridge.apply_fill(item, result))
         except Exception as exc:
             self._report_error(exc)
+            if runs:  # say what was written all the same (Ctrl+Z takes it back)
+                self._conclude(context, runs)
+                names = ", ".join(item.obj.name for item, _ in pairs[:len(runs)])
+                self.report({"WARNING"}, f"Fill Holes (EAFM): only {names} filled before the error")
             return {"FINISHED"} if runs else {"CANCELLED"}
         return self._conclude(context, runs)
 

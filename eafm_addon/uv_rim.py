@@ -26,7 +26,9 @@ def _similarity(p: np.ndarray, q: np.ndarray, mirror: bool) -> np.ndarray:
     pm = (m[:2, :2] @ p.T).T
     zp = complex(*(pm[1] - pm[0]))
     zq = complex(*(q[1] - q[0]))
-    a = zq / zp if abs(zp) > 1e-12 else 1.0 + 0j
+    # (a collapsed UV edge on either side, e.g. of a face added after unwrapping, says nothing of
+    # rotation or scale: a shift alone, which also keeps the map invertible)
+    a = zq / zp if abs(zp) > 1e-12 and abs(zq) > 1e-12 else 1.0 + 0j
     rot = np.array([[a.real, -a.imag], [a.imag, a.real]])
     out = np.eye(3)
     out[:2, :2] = rot @ m[:2, :2]

@@ -189,6 +189,28 @@ def test_quads_and_ngons_around_the_hole_stay_as_they_are(addon) -> None:
     assert len(mc.boundary_edges(after.faces)) == 4 * 10
 
 
+def test_rim_faces_with_collapsed_uvs_still_get_a_patch_with_finite_uvs(addon) -> None:
+    # faces added after unwrapping have all their UVs at one point; two of them on the rim
+    bm = mc.uv_sphere_bmesh()
+    mc.delete_faces(bm, lambda c: c.z > 0.8)
+    layer = bm.loops.layers.uv.active
+    for face in [f for f in bm.faces if any(e.is_boundary for e in f.edges)][:2]:
+        for corner in face.loops:
+            corner[layer].uv = (0.0, 0.0)
+    obj = mc.link_object("Collapsed", bm)
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert mc.boundary_edges(after.faces) == set()
+    assert np.all(np.isfinite(mc.corner_uvs(obj)))
+
+
 def test_uv_mapped_bunny_gets_uvs_inside_the_rim_range_without_flips(addon) -> None:
     obj = mc.import_obj("bunny10k_textured.obj")
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
@@ -429,6 +451,35 @@ def test_every_mesh_in_edit_mode_is_filled(addon) -> None:
         mc.assert_patch_sound(before, after)
         assert mc.boundary_edges(after.faces) == set()
     assert settings().last_summary.startswith("2 objects: 2 filled")
+
+
+def test_a_write_failing_after_another_object_s_keeps_and_reports_what_was_written(addon, monkeypatch) -> None:
+    first = mc.sphere_with_cap_hole("A")
+    second = mc.sphere_with_cap_hole("B")
+    second.location.x = 3.0
+    snap_b = mc.snapshot(second)
+    for o in (first, second):
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = first
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="DESELECT")
+    real = addon.eafm_addon.bridge.apply_fill
+
+    def failing_on_b(item, result):
+        if item.obj.name == "B":
+            raise addon.eafm_addon.bridge.FillError("B could not be written")
+        return real(item, result)
+
+    monkeypatch.setattr(addon.eafm_addon.bridge, "apply_fill", failing_on_b)
+
+    with pytest.raises(RuntimeError, match="B could not be written"):  # (an error report, from Python)
+        fill()
+
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert mc.boundary_edges(mc.mesh_arrays(first).faces) == set()
+    after_b = mc.assert_originals_untouched(snap_b, second)
+    assert after_b.counts == snap_b.counts
+    assert settings().last_summary.startswith("1 filled")  # the sidebar shows what was written
 
 
 def test_one_undo_step_removes_the_whole_fill(addon) -> None:
