@@ -115,8 +115,13 @@ def read_mesh(obj: bpy.types.Object) -> MeshArrays:
     n, e, f = len(me.vertices), len(me.edges), len(me.polygons)
     tris = me.loop_triangles
     t = len(tris)
+    positions = me.vertices
+    keys = me.shape_keys.key_blocks if me.shape_keys is not None else []
+    if obj.mode == "EDIT" and 0 <= obj.active_shape_key_index < len(keys):
+        # Edit Mode shows (and edits) the active shape key: fill the shape the user sees
+        positions = keys[obj.active_shape_key_index].data
     return MeshArrays(
-        vertices=_foreach(me.vertices, "co", n, np.float32, 3).astype(np.float64),
+        vertices=_foreach(positions, "co", n, np.float32, 3).astype(np.float64),
         triangles=_foreach(tris, "vertices", t, np.int32, 3).astype(np.int64),
         triangle_corners=_foreach(tris, "loops", t, np.int32, 3).astype(np.int64),
         triangle_face=_foreach(tris, "polygon_index", t, np.int32).astype(np.int64),
@@ -420,6 +425,7 @@ def _write_bmesh(
     new_verts: dict[int, Any] = {}
     for i in np.flatnonzero(keep_vert).tolist():
         new_verts[n + i] = bm.verts.new(result.vertices[i].tolist())
+    _write_shape_keys(bm, mesh, result, engine_triangles, old, new_verts)
     # Pinched vertices that the kept patches treat as one (the engine checked that merging them
     # leaves a clean mesh) are merged now: after the new vertices are made (so they stay at the
     # end; every old vertex after a merged one moves up by one) and while nothing is selected
@@ -461,6 +467,26 @@ def _write_bmesh(
             if edge is not None:
                 edge.select_set(True)
     bm.normal_update()
+
+
+def _write_shape_keys(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResult,
+                      engine_triangles: np.ndarray, old: dict[int, Any], new_verts: dict[int, Any]) -> None:
+    """Give the new vertices a place in every shape key: the patch (made on the shape being
+    filled, the vertices' ``co``) moved by each key's offset from that shape, interpolated
+    from the rim like a UV. (A new vertex's key would otherwise sit at the origin.)"""
+    layers = list(bm.verts.layers.shape.values())
+    if not layers or not new_verts:
+        return
+    n = len(mesh.vertices)
+    offsets = np.zeros((n, 3 * len(layers)))
+    for i, v in old.items():
+        co = np.array(v.co)
+        for k, layer in enumerate(layers):
+            offsets[i, 3 * k:3 * k + 3] = np.array(v[layer]) - co
+    moved = core.interpolate_new_values(mesh.vertices, engine_triangles, result, offsets)
+    for vid, v in new_verts.items():
+        for k, layer in enumerate(layers):
+            v[layer] = (result.vertices[vid - n] + moved[vid - n, 3 * k:3 * k + 3]).tolist()
 
 
 def check_object(obj: bpy.types.Object) -> None:

@@ -482,6 +482,36 @@ def test_a_write_failing_after_another_object_s_keeps_and_reports_what_was_writt
     assert settings().last_summary.startswith("1 filled")  # the sidebar shows what was written
 
 
+@pytest.mark.parametrize("active", [0, 1])
+def test_every_shape_key_gets_the_patch(addon, active: int) -> None:
+    # a sphere whose key "Up" is the sphere 1.5 times as large; Edit Mode shows the active key
+    obj = mc.sphere_with_cap_hole()
+    obj.shape_key_add(name="Basis")
+    up = obj.shape_key_add(name="Up")
+    for point in up.data:
+        point.co = point.co * 1.5
+    obj.active_shape_key_index = active
+    n = len(obj.data.vertices)
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    mc.assert_originals_untouched(snap, obj)
+    keys = obj.data.shape_keys.key_blocks
+    radius = {}
+    for name in ("Basis", "Up"):
+        co = np.array([p.co[:] for p in keys[name].data])
+        assert len(co) > n
+        radius[name] = np.linalg.norm(co[n:], axis=1)
+    # the shape filled is the one shown: its patch lies on its sphere; the other key's patch
+    # follows its rim (offsets interpolated), not the origin
+    filled, other = ("Up", "Basis") if active else ("Basis", "Up")
+    assert np.abs(radius[filled] - (1.5 if active else 1.0)).max() < 0.01
+    assert np.abs(radius[other] - (1.0 if active else 1.5)).max() < 0.1
+
+
 def test_one_undo_step_removes_the_whole_fill(addon) -> None:
     obj = mc.sphere_with_cap_hole()
     snap = mc.snapshot(obj)
