@@ -804,6 +804,15 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         # the rim's local lengths, in the same proportion to the target as its mean edge
         scale = target / float(edges2d.mean())
         sizes = [rim_sizes(uv) * scale] + [rim_sizes(isl) * scale for isl in islands_uv]
+    # the triangles the hole asks for, before any are made (a length far too short for the hole
+    # would run out of memory, not fail)
+    lengths = np.concatenate(sizes) if sizes else np.array([target])
+    expected = abs(area) * float(np.mean(lengths ** -2.0)) / 0.433
+    if opts.max_patch_triangles and expected > opts.max_patch_triangles:
+        report.status, report.reason = FAILED, (
+            f"the patch would have about {expected:,.0f} triangles, more than the limit of "
+            f"{opts.max_patch_triangles:,} (a longer edge length makes fewer)")
+        return None
     ring_ids = np.setdiff1d(np.unique(mesh.t[faces]), fixed_ids)
     chords = _rim_chords(mesh, fixed_ids, faces, prior, len(loop), [len(isl) for isl in islands])
     outcome = advance_front(uv, target, opts, chords,

@@ -12,6 +12,11 @@ from typing import Any
 FAIRING_MODES = ("none", "harmonic", "biharmonic")
 FAIRING_WEIGHTS = ("cotangent", "uniform")
 INTERIORS = ("lattice", "front")
+
+#: Upper bounds of the options (far above any useful value; see ``FillOptions.__post_init__``).
+MAX_FACTOR = 10.0
+MAX_BISECTIONS = 64
+MAX_ROUNDS = 1000
 SIZINGS = ("rim", "uniform")
 
 
@@ -88,6 +93,11 @@ class FillOptions:
             view of the rim leaves and most of the stretch of steep surfaces. The report counts
             the flips (``edge_flips``).
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
+        max_patch_triangles: a hole whose patch would have more triangles than this (estimated
+            from its area and the target lengths before any is made) fails with the reason; 0
+            means no limit. The default, two million, is about a round 3,600-edge hole at rim
+            density (a 2,000-edge one takes ~30 s); a much shorter target edge length than the
+            hole's would otherwise run out of memory.
         fill_outer_border: also fill loops that are the outer border of an open sheet.
         weld_pinches: a hole whose rim passes twice through one point over two distinct
             vertices at exactly the same position (a pinched vertex some tool split in two; the
@@ -165,6 +175,7 @@ class FillOptions:
     relax_iterations: int = 20
     flip_edges: bool = True
     max_hole_edges: int = 0
+    max_patch_triangles: int = 2_000_000
     fill_outer_border: bool = False
     weld_pinches: bool = True
     chord_split: bool = True
@@ -206,15 +217,21 @@ class FillOptions:
             raise ValueError("relax_iterations must be >= 0")
         if not self.edge_length_scale > 0.0:
             raise ValueError("edge_length_scale must be > 0")
+        if self.max_patch_triangles < 0:
+            raise ValueError("max_patch_triangles must be >= 0 (0 = no limit)")
         if self.max_hole_edges < 0:
             raise ValueError("max_hole_edges must be >= 0 (0 = no limit)")
-        if not self.threshold_circle.radius_factor > 0.0:
-            raise ValueError("threshold_circle.radius_factor must be > 0")
+        # (upper bounds: a factor far beyond any sensible one makes every front step search the
+        # whole hole, or runs out of memory)
+        if not 0.0 < self.threshold_circle.radius_factor <= MAX_FACTOR:
+            raise ValueError(f"threshold_circle.radius_factor must be > 0 and <= {MAX_FACTOR:g}")
         guard = self.boundary_guard
-        if not (guard.distance_factor > 0.0 and guard.enlarge_factor >= 1.0):
-            raise ValueError("boundary_guard needs distance_factor > 0 and enlarge_factor >= 1")
-        if guard.max_bisections < 0:
-            raise ValueError("boundary_guard.max_bisections must be >= 0")
+        if not (0.0 < guard.distance_factor <= MAX_FACTOR and 1.0 <= guard.enlarge_factor <= MAX_FACTOR):
+            raise ValueError(f"boundary_guard needs 0 < distance_factor <= {MAX_FACTOR:g} and 1 <= enlarge_factor <= {MAX_FACTOR:g}")
+        if not 0 <= guard.max_bisections <= MAX_BISECTIONS:
+            raise ValueError(f"boundary_guard.max_bisections must be between 0 and {MAX_BISECTIONS}")
+        if self.lattice_smoothing > MAX_ROUNDS or self.relax_iterations > MAX_ROUNDS:
+            raise ValueError(f"lattice_smoothing and relax_iterations must be <= {MAX_ROUNDS}")
 
     @classmethod
     def plain_afm(cls, **overrides: Any) -> FillOptions:

@@ -256,6 +256,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip holes with more rim edges than N; 0 = no limit (default %(default)s)",
     )
     g.add_argument(
+        "--max-patch-triangles",
+        metavar="N",
+        type=int,
+        default=d.max_patch_triangles,
+        help="fail a hole whose patch would have more than N triangles (estimated first); 0 = no "
+        "limit (default %(default)s)",
+    )
+    g.add_argument(
         "--check-intersections",
         action=argparse.BooleanOptionalAction,
         default=d.check_intersections,
@@ -346,6 +354,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         snap_min_angle_deg=args.snap_min_angle,
         ear_split_min_angle_deg=args.ear_split_min_angle,
         max_hole_edges=args.max_hole_edges,
+        max_patch_triangles=args.max_patch_triangles,
         fill_outer_border=args.fill_outer_border,
         check_intersections=args.check_intersections,
         interior=args.interior,
@@ -382,6 +391,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--snap-min-angle", repr(args.snap_min_angle),
         "--ear-split-min-angle", repr(args.ear_split_min_angle),
         "--max-hole-edges", str(args.max_hole_edges),
+        "--max-patch-triangles", str(args.max_patch_triangles),
         "--fill-outer-border" if args.fill_outer_border else "--no-fill-outer-border",
         "--check-intersections" if args.check_intersections else "--no-check-intersections",
         "--interior", args.interior,

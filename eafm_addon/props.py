@@ -167,6 +167,7 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             ),
             default=0.6,
             min=0.01,
+            max=10.0,
             soft_min=0.2,
             soft_max=1.5,
         ),
@@ -198,6 +199,7 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             ),
             default=0.35,
             min=0.001,
+            max=10.0,
             soft_min=0.05,
             soft_max=1.0,
         ),
@@ -207,6 +209,7 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             description="Factor on the threshold radius when the guard looks for a front point to connect to",
             default=1.6,
             min=1.0,
+            max=10.0,
             soft_max=4.0,
         ),
         "guard_max_bisections": IntProperty(

@@ -48,6 +48,27 @@ def test_options_are_validated():
         core.FillOptions(fairing="cubic")
     with pytest.raises(ValueError, match="edge_length_scale"):
         core.FillOptions(edge_length_scale=0.0)
+    # factors far beyond any use would make every front step search the whole hole
+    with pytest.raises(ValueError, match="radius_factor"):
+        core.FillOptions(threshold_circle=core.ThresholdCircle(radius_factor=1e30))
+    with pytest.raises(ValueError, match="enlarge_factor"):
+        core.FillOptions(boundary_guard=core.BoundaryGuard(enlarge_factor=float("inf")))
+    with pytest.raises(ValueError, match="lattice_smoothing"):
+        core.FillOptions(lattice_smoothing=10**6)
+    with pytest.raises(ValueError, match="max_patch_triangles"):
+        core.FillOptions(max_patch_triangles=-1)
+
+
+def test_a_patch_too_large_for_memory_fails_before_it_is_made():
+    v, f, loop = ring_mesh(circle(40))
+    result = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=1e-5))
+    hole = result.holes[0]
+    assert hole.status == core.FAILED and "more than the limit of 2,000,000" in hole.reason
+    assert len(result.triangles) == 0 and len(result.vertices) == 0
+    # the limit is the option's: a tighter one refuses the hole at its own rim density
+    small = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(max_patch_triangles=100))
+    assert small.holes[0].status == core.FAILED and "limit of 100 " in small.holes[0].reason
+    assert core.fill_holes(v, f, loops=[loop]).holes[0].status == core.FILLED
 
 
 def _report_for(rim_xy, mutate=None):
