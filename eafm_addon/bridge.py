@@ -426,6 +426,7 @@ def _write_bmesh(
     for i in np.flatnonzero(keep_vert).tolist():
         new_verts[n + i] = bm.verts.new(result.vertices[i].tolist())
     _write_shape_keys(bm, mesh, result, engine_triangles, old, new_verts)
+    _write_vertex_groups(bm, mesh, result, engine_triangles, old, new_verts)
     # Pinched vertices that the kept patches treat as one (the engine checked that merging them
     # leaves a clean mesh) are merged now: after the new vertices are made (so they stay at the
     # end; every old vertex after a merged one moves up by one) and while nothing is selected
@@ -487,6 +488,30 @@ def _write_shape_keys(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.Fill
     for vid, v in new_verts.items():
         for k, layer in enumerate(layers):
             v[layer] = (result.vertices[vid - n] + moved[vid - n, 3 * k:3 * k + 3]).tolist()
+
+
+def _write_vertex_groups(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResult,
+                         engine_triangles: np.ndarray, old: dict[int, Any], new_verts: dict[int, Any]) -> None:
+    """Weight the new vertices in every vertex group the rim is in, interpolated from the rim
+    like a UV, so a patch on a rigged mesh deforms with the bones around it."""
+    layer = bm.verts.layers.deform.active
+    if layer is None or not new_verts:
+        return
+    groups = sorted({g for v in old.values() for g in v[layer].keys()})
+    if not groups:
+        return
+    column = {g: k for k, g in enumerate(groups)}
+    n = len(mesh.vertices)
+    weights = np.zeros((n, len(groups)))
+    for i, v in old.items():
+        for g, w in v[layer].items():
+            weights[i, column[g]] = w
+    new = np.clip(core.interpolate_new_values(mesh.vertices, engine_triangles, result, weights), 0.0, 1.0)
+    for vid, v in new_verts.items():
+        deform = v[layer]
+        for g, k in column.items():
+            if new[vid - n, k] > 1e-6:  # (a group the vertex is not in has no entry)
+                deform[g] = float(new[vid - n, k])
 
 
 def check_object(obj: bpy.types.Object) -> None:

@@ -512,6 +512,33 @@ def test_every_shape_key_gets_the_patch(addon, active: int) -> None:
     assert np.abs(radius[other] - (1.0 if active else 1.5)).max() < 0.1
 
 
+def test_new_vertices_get_vertex_group_weights_from_the_rim(addon) -> None:
+    # a weight that grows along x ("Right") and a group the rim is not in ("Far")
+    obj = mc.sphere_with_cap_hole()
+    right, far = obj.vertex_groups.new(name="Right"), obj.vertex_groups.new(name="Far")
+    co = np.array([v.co[:] for v in obj.data.vertices])
+    for i, (x, _, z) in enumerate(co.tolist()):
+        right.add([i], 0.5 + 0.5 * x, "REPLACE")
+        if z < -0.5:
+            far.add([i], 1.0, "REPLACE")
+    n = len(co)
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    mc.assert_originals_untouched(snap, obj)
+    verts = obj.data.vertices
+    assert len(verts) > n
+    for v in list(verts)[n:]:
+        weights = {obj.vertex_groups[g.group].name: g.weight for g in v.groups}
+        assert "Far" not in weights
+        assert weights["Right"] == pytest.approx(0.5 + 0.5 * v.co.x, abs=0.05)
+    for i in (0, n // 2):  # the old vertices keep theirs
+        assert right.weight(i) == pytest.approx(0.5 + 0.5 * co[i, 0], abs=1e-6)
+
+
 def test_one_undo_step_removes_the_whole_fill(addon) -> None:
     obj = mc.sphere_with_cap_hole()
     snap = mc.snapshot(obj)
