@@ -749,6 +749,15 @@ def summarize(results: list[core.FillResult]) -> str:
     return line
 
 
+def left_alone(runs: list[FillRun]) -> str:
+    """The report line's part on loops not handed to the engine because they touch hidden
+    geometry ("" if none; the loops the selection left out are the user's choice)."""
+    hidden = sum(r.loops_hidden for r in runs)
+    if not hidden:
+        return ""
+    return f"; {hidden} hole{'s' if hidden > 1 else ''} next to hidden geometry left alone (unhide to fill)"
+
+
 def nothing_to_fill_message(runs: list[FillRun]) -> str:
     """Why no loop was handed to the engine (for a WARNING report)."""
     found = sum(r.loops_found for r in runs)

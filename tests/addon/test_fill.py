@@ -399,6 +399,7 @@ def test_hidden_geometry_is_left_alone(addon) -> None:
     obj.data.polygons.foreach_get("hide", hide)
     assert hide.sum() == len(hidden) and not hide[len(before.faces):].any()
     assert settings().last_summary.startswith("2 filled")
+    assert "1 hole next to hidden geometry left alone" in settings().last_summary  # (not silently)
 
 
 def test_colour_attributes_are_interpolated_into_the_patch(addon) -> None:
