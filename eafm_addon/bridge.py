@@ -220,13 +220,19 @@ def _empty_result() -> core.FillResult:
 
 @dataclass
 class _Channel:
-    """One interpolated per-vertex value on the rim: a UV map or a colour attribute."""
+    """One interpolated per-vertex value on the rim: a UV map, a colour attribute or free custom
+    normals (a float vector attribute ``custom_normal``, kept of unit length)."""
 
     layer: Any  # the bmesh layer
     on_corners: bool  # corner (loop) domain: the rim face's corner value; else the vertex value
-    width: int  # 2 for UVs, 4 for colours
+    width: int  # 2 for UVs, 4 for colours, 3 for normals
     is_uv: bool
     offset: int = 0  # columns [offset, offset + width) of the stacked value matrix
+    unit: bool = False  # normalised after interpolation (a direction)
+
+
+#: The attribute that holds free custom normals (Blender 4.1 and newer) when it is a float vector.
+CUSTOM_NORMAL = "custom_normal"
 
 
 def _channels(bm: bmesh.types.BMesh) -> list[_Channel]:
@@ -239,6 +245,12 @@ def _channels(bm: bmesh.types.BMesh) -> list[_Channel]:
     for coll in (bm.verts.layers.float_color, bm.verts.layers.color):
         for layer in coll.values():
             chans.append(_Channel(layer, False, 4, False))
+    # free custom normals: a zero vector would be no normal at all (other float vectors are
+    # generic attributes, zero on new elements)
+    for on_corners, coll in ((True, bm.loops.layers.float_vector), (False, bm.verts.layers.float_vector)):
+        layer = coll.get(CUSTOM_NORMAL)
+        if layer is not None:
+            chans.append(_Channel(layer, on_corners, 3, False, unit=True))
     offset = 0
     for chan in chans:
         chan.offset = offset
@@ -415,6 +427,11 @@ def _write_bmesh(
         if width and k
         else np.zeros((k, width))
     )
+    for chan in chans:
+        if chan.unit:
+            cols = slice(chan.offset, chan.offset + chan.width)
+            length = np.linalg.norm(new_values[:, cols], axis=1, keepdims=True)
+            new_values[:, cols] /= np.maximum(length, 1e-12)
 
     # Selection: clear what is selected now (only those elements, not a sweep over the mesh).
     for seq, flags in ((bm.faces, mesh.face_selected), (bm.edges, mesh.edge_selected),

@@ -513,6 +513,26 @@ def test_every_shape_key_gets_the_patch(addon, active: int) -> None:
     assert np.abs(radius[other] - (1.0 if active else 1.5)).max() < 0.1
 
 
+def test_free_custom_normals_of_new_corners_are_unit_vectors_from_the_rim(addon) -> None:
+    obj = mc.sphere_with_cap_hole()
+    me = obj.data
+    normals = me.attributes.new("custom_normal", "FLOAT_VECTOR", "CORNER")
+    tilted = np.array([0.0, 0.6, 0.8])
+    normals.data.foreach_set("vector", np.tile(tilted, len(me.loops)).astype(np.float32))
+    me.update()
+    corners = len(me.loops)
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    mc.assert_originals_untouched(snap, obj)
+    values = mc.attribute_array(obj.data.attributes["custom_normal"])
+    assert len(values) > corners
+    assert np.allclose(values[corners:], tilted, atol=1e-5)  # (not the zero vector: no normal at all)
+
+
 def test_new_vertices_get_vertex_group_weights_from_the_rim(addon) -> None:
     # a weight that grows along x ("Right") and a group the rim is not in ("Far")
     obj = mc.sphere_with_cap_hole()
