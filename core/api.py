@@ -90,6 +90,20 @@ class _Mesh:
         self.boundary = {(int(a), int(b)) for a, b in boundary_halfedges(triangles).tolist()}
         bad = nonmanifold_edges(triangles)
         self.nonmanifold_vertices = set(bad.ravel().tolist())
+        # of those, the ends of edges with just two faces that run it the same way (a face
+        # wound against its neighbour, no fin): a different fix for the user
+        self.miswound_vertices: set[int] = set()
+        if len(bad):
+            he = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+            m = int(he.max()) + 1
+            directed, d_counts = np.unique(he[:, 0] * m + he[:, 1], return_counts=True)
+            und = np.sort(he, axis=1)
+            undirected, u_counts = np.unique(und[:, 0] * m + und[:, 1], return_counts=True)
+            twice = directed[d_counts == 2]
+            a, b = twice // m, twice % m
+            pair = np.minimum(a, b) * m + np.maximum(a, b)
+            only_two = u_counts[np.searchsorted(undirected, pair)] == 2
+            self.miswound_vertices = set(a[only_two].tolist()) | set(b[only_two].tolist())
 
     _boxes: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -128,6 +142,10 @@ def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:
         return f"coincident rim points (vertex {int(loop[k])} lies on another rim vertex)"
     touching = [int(x) for x in loop.tolist() if x in mesh.nonmanifold_vertices]
     if touching:
+        miswound = [x for x in touching if x in mesh.miswound_vertices]
+        if miswound:
+            return (f"faces at the rim are wound against their neighbours (vertex {miswound[0]}); "
+                    "recalculating the normals may fix it")
         return f"non-manifold edge at the rim (vertex {touching[0]})"
     return ""
 

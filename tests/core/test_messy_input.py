@@ -92,6 +92,20 @@ def test_non_manifold_edge_at_the_rim_fails_with_a_reason_and_other_holes_fill()
     assert any(h.status == "filled" and h.boundary_edges == 4 for h in holes)
 
 
+def test_a_rim_face_wound_against_its_neighbours_is_named_as_such():
+    v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
+    rim = core.trace_loops(f)
+    hole = min(rim, key=len)
+    at = np.flatnonzero(np.isin(f, hole).any(axis=1))[0]  # a face on the hole's rim
+    f = f.copy()
+    f[at] = f[at, ::-1]  # turned over: its edges now run the same way as its neighbours'
+    result = fill_clean(v, f)
+    reasons = [h.reason for h in result.holes if h.status == core.FAILED]
+    assert reasons and all("wound against their neighbours" in r and "recalculating the normals" in r
+                           for r in reasons)
+    assert not any("non-manifold" in r for r in reasons)
+
+
 CHORD_BUG = ("BUG chord: the patch connects two rim vertices that are already joined by an edge of the mesh "
              "(a face glued into the hole, or a hole wrapping round a thin part): the new triangles reuse that "
              "edge, giving an edge with 3-4 faces and a half-edge used twice")
