@@ -865,6 +865,8 @@ def main(argv: Sequence[str]) -> int:
         args.jobs = 1
     if args.report:
         try:
+            if Path(args.report).is_dir():
+                raise BatchError(f"{args.report}: is a folder; give the report a file name", EXIT_BAD_INPUT)
             _check_writable(Path(args.report))
         except BatchError as exc:
             print(f"batch.py: error: --report {exc}", file=sys.stderr)

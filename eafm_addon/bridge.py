@@ -115,11 +115,11 @@ def read_mesh(obj: bpy.types.Object) -> MeshArrays:
     n, e, f = len(me.vertices), len(me.edges), len(me.polygons)
     tris = me.loop_triangles
     t = len(tris)
-    positions = me.vertices
-    keys = me.shape_keys.key_blocks if me.shape_keys is not None else []
-    if obj.mode == "EDIT" and 0 <= obj.active_shape_key_index < len(keys):
+    positions: Any = me.vertices
+    active = int(obj.active_shape_key_index or 0)
+    if obj.mode == "EDIT" and me.shape_keys is not None and 0 <= active < len(me.shape_keys.key_blocks):
         # Edit Mode shows (and edits) the active shape key: fill the shape the user sees
-        positions = keys[obj.active_shape_key_index].data
+        positions = me.shape_keys.key_blocks[active].data
     return MeshArrays(
         vertices=_foreach(positions, "co", n, np.float32, 3).astype(np.float64),
         triangles=_foreach(tris, "vertices", t, np.int32, 3).astype(np.int64),

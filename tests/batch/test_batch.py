@@ -655,6 +655,19 @@ def test_unwritable_output_is_refused_before_any_work(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["blocker", "scan.obj"]
 
 
+def test_a_report_path_that_is_a_folder_is_refused_before_any_work(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+    folder = tmp_path / "reports"
+    folder.mkdir()
+
+    proc = run_batch(src, tmp_path / "filled.obj", "--report", folder)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "is a folder" in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["reports", "scan.obj"]  # (no output written)
+    assert list(folder.iterdir()) == []
+
+
 def test_unsupported_output_extension_is_refused(tmp_path: Path) -> None:
     src = _octa(tmp_path / "scan.obj")
 
