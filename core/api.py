@@ -821,7 +821,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if opts.sizing == "rim" and opts.target_edge_length <= 0.0:
         # the rim's local lengths, in the same proportion to the target as its mean edge
         scale = target / float(edges2d.mean())
-        sizes = [rim_sizes(uv) * scale] + [rim_sizes(isl) * scale for isl in islands_uv]
+        sizes = [rim_sizes(uv) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
     # the triangles the hole asks for, before any are made (a length far too short for the hole
     # would run out of memory, not fail)
     lengths = np.concatenate(sizes) if sizes else np.array([target])

@@ -35,12 +35,15 @@ def widths(polygon: np.ndarray) -> np.ndarray:
     return out
 
 
-def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING) -> np.ndarray:
+def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = True) -> np.ndarray:
     """Length at each point of the closed ``polygon`` ``(n, 2)``: the mean of its two edges, at
     most the region's width there (:func:`widths`: a narrow channel gets triangles that fit
-    across it), smoothed ``rounds`` times along the loop."""
+    across it), smoothed ``rounds`` times along the loop. ``inside`` False: the region lies
+    outside the polygon (an island's border), whose own width says nothing of it."""
     edges = np.linalg.norm(np.roll(polygon, -1, axis=0) - polygon, axis=1)  # edge k: k -> k+1
-    sizes = np.minimum(0.5 * (edges + np.roll(edges, 1)), widths(polygon))
+    sizes = 0.5 * (edges + np.roll(edges, 1))
+    if inside:
+        sizes = np.minimum(sizes, widths(polygon))
     for _ in range(rounds):
         sizes = 0.25 * np.roll(sizes, 1) + 0.5 * sizes + 0.25 * np.roll(sizes, -1)
     return sizes

@@ -84,6 +84,8 @@ def test_a_narrow_channel_caps_the_length_at_its_width():
     assert sizes.max() < 0.35  # about the width (the corners, whose far side is farther, a little more)
     edges = np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1)
     assert edges.max() > 0.45
+    # an island's border: the hole lies outside it, its own width caps nothing
+    assert rim_sizes(rim, inside=False).max() > 0.4
 
 
 def test_the_field_interpolates_between_border_lengths():
