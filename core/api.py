@@ -34,7 +34,7 @@ from .loops import (
 from .options import FillOptions
 from .quality import quality_summary
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
-from .sizing import rim_sizes
+from .sizing import SizeField, rim_sizes
 
 Progress = Callable[[int, int], object]
 
@@ -791,6 +791,30 @@ FOLD_COSINE = 0.95
 STRAY_FACTOR = 2.5
 
 
+def _expected_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
+                        sizes: list[np.ndarray] | None) -> float:
+    """About how many triangles the patch of the region inside ``rim`` and outside ``islands``
+    (2D) will have: its area over an equilateral triangle's at the target length, the lengths
+    (:mod:`core.sizing`) read at sample points inside the region (the rim's alone where none
+    falls inside a thin region)."""
+    band = abs(signed_area(rim)) - sum(abs(signed_area(isl)) for isl in islands)
+    if sizes is None:
+        return max(band, 0.0) / (0.433 * target * target)
+    lo, hi = rim.min(axis=0), rim.max(axis=0)
+    grid = np.stack(np.meshgrid(*(np.linspace(lo[d], hi[d], EXPECTED_SAMPLES + 2)[1:-1] for d in range(2))), -1)
+    samples = grid.reshape(-1, 2)
+    keep = points_inside(samples, rim)
+    for isl in islands:
+        keep &= ~points_inside(samples, isl)
+    lengths = (SizeField([rim, *islands], sizes).many(samples[keep]) if keep.any()
+               else np.concatenate(sizes))
+    return max(band, 0.0) * float(np.mean(lengths ** -2.0)) / 0.433
+
+
+#: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.
+EXPECTED_SAMPLES = 24
+
+
 def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                    prior: list[tuple[np.ndarray, np.ndarray]], frame: Frame, faces: np.ndarray,
                    islands: list[np.ndarray] | None = None):
@@ -821,11 +845,10 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if opts.sizing == "rim" and opts.target_edge_length <= 0.0:
         # the rim's local lengths, in the same proportion to the target as its mean edge
         scale = target / float(edges2d.mean())
-        sizes = [rim_sizes(uv) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
+        sizes = [rim_sizes(uv, space=rim3d) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
     # the triangles the hole asks for, before any are made (a length far too short for the hole
     # would run out of memory, not fail)
-    lengths = np.concatenate(sizes) if sizes else np.array([target])
-    expected = abs(area) * float(np.mean(lengths ** -2.0)) / 0.433
+    expected = _expected_triangles(uv, islands_uv, target, sizes)
     if opts.max_patch_triangles and expected > opts.max_patch_triangles:
         report.status, report.reason = FAILED, (
             f"the patch would have about {expected:,.0f} triangles, more than the limit of "

@@ -197,6 +197,24 @@ class Frames:
         return bool(self._frames)
 
 
+#: A plane that shows a rim corner sharper than ``SQUASHED_2D`` where the rim in space turns by
+#: less (its corner wider than ``SQUASHED_3D``) sees the rim edge-on there: a steep stretch
+#: folded flat, where the front's ear over that "corner" is a sliver in space (a 50-edge hole on
+#: Franke's F1: a 5° corner in the plane of the rim faces' normal, 107° or more in space, made a
+#: 6° triangle). Such planes are tried after the others.
+SQUASHED_2D = math.radians(15.0)
+SQUASHED_3D = math.radians(60.0)
+
+
+def _corner_angles(points: np.ndarray) -> np.ndarray:
+    """The angle (0 to pi, unsigned) between the two rim edges at each point of a closed loop,
+    in 2D or 3D."""
+    a = np.roll(points, 1, axis=0) - points
+    b = np.roll(points, -1, axis=0) - points
+    cos = (a * b).sum(axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300)
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
 def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray | Callable[[], np.ndarray],
                 rim_faces: np.ndarray | None = None) -> Frames:
     """The frames for a hole whose front (the rim taken against its half-edges) is ``points``,
@@ -240,6 +258,8 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
     except np.linalg.LinAlgError:  # pragma: no cover - SVD of finite data converges
         pass
     flat_but_crossing = False
+    corners3d = _corner_angles(points)
+    squashed: list[Frame] = []
     for kind, normal in candidates:
         normal = normal / np.linalg.norm(normal)
         axes = plane_basis(normal)
@@ -253,8 +273,15 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
         if any(f.normal @ normal > math.cos(math.radians(1.0)) for f in frames):
             continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
-            frames.append(Frame(kind, uv, origin, axes, normal))
-            yield frames[-1]
+            frame = Frame(kind, uv, origin, axes, normal)
+            if np.any((_corner_angles(uv) < SQUASHED_2D) & (corners3d > SQUASHED_3D)):
+                squashed.append(frame)  # tried after the planes that see the rim as it is
+                continue
+            frames.append(frame)
+            yield frame
+    for frame in squashed:
+        frames.append(frame)
+        yield frame
     if callable(vertex_normals):
         vertex_normals = vertex_normals()
     has_normals = np.all(np.isfinite(vertex_normals)) and np.all(np.linalg.norm(vertex_normals, axis=1) > 0.0)

@@ -63,10 +63,29 @@ SPLIT_MIN_SHARE = 2.0 / 3.0
 #: before it gives up on the band (measured: a band that closes needs fewer than 2).
 BAND_STEPS_FACTOR = 4.0
 
-#: A hole gets a lattice interior only if its rim's target lengths (:mod:`core.sizing`) vary by
-#: at most this factor: the lattice has one spacing, and the band round it is too narrow to grade
-#: a patch between a dense and a coarse stretch of rim.
+#: When the front alone fills a hole with room for a lattice. The lattice has one spacing and is
+#: equilateral in the plane. So a hole whose rim's target lengths (:mod:`core.sizing`) vary by
+#: more than ``LATTICE_MAX_SIZE_RATIO`` (graded: a 90-edge circle graded 6:1 got a smallest angle
+#: of 34° from the front, 20° with a lattice), or that the plane sees at a slant (the rim longer
+#: in space than in the plane by more than ``LATTICE_MAX_SLANT``: the lifted lattice stretches;
+#: mean skewness from the front against a lattice, measured: face scan's 227-edge hole, slant
+#: 1.22, 0.23 / 0.36; scaling holes, slant 1.52, 0.19 / 0.27; but a sphere cap, slant 1.06, 0.13
+#: / 0.08 and a saddle, 1.01, 0.11 / 0.04) is filled by the front alone, unless it asks for
+#: at least ``FRONT_ALONE_MAX_TRIANGLES``: there the front alone takes seconds (the 500-edge
+#: scaling hole: 2.3 s against 1.1 s). A graded hole's lattice then keeps its margin times the
+#: ratio (at most ``GRADED_MARGIN_FACTOR``) from the rim (a 500-edge circle graded 3:1: 1.4 s
+#: and smallest angle 33°, against 3.3 s with the front alone).
 LATTICE_MAX_SIZE_RATIO = 1.5
+LATTICE_MAX_SLANT = 1.15
+FRONT_ALONE_MAX_TRIANGLES = 10_000
+GRADED_MARGIN_FACTOR = 3.0
+
+
+def _slant(rim: np.ndarray, rim3d: np.ndarray) -> float:
+    """How much longer the rim is in space than in the plane (1: seen square on)."""
+    flat = float(np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1).sum())
+    space = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).sum())
+    return space / flat if flat > 0.0 else 1.0
 
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
@@ -748,9 +767,9 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``sizes``: the target edge length at each point of the rim and of each island in turn (see
-    :mod:`core.sizing`), blended inward; None: ``target`` everywhere. A large hole gets a
-    lattice interior only if those lengths vary by at most ``LATTICE_MAX_SIZE_RATIO`` (the
-    lattice has one spacing).
+    :mod:`core.sizing`), blended inward; None: ``target`` everywhere. Where those lengths vary
+    by more than ``LATTICE_MAX_SIZE_RATIO``, only a large hole gets a lattice, farther from the
+    rim.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
     With ``options.interior == "lattice"`` a large hole gets a lattice interior (core.lattice)
@@ -766,9 +785,9 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     area = abs(signed_area(rim))
     field_ = None
     if sizes is not None:
-        field_ = SizeField(np.vstack([rim, *(islands or [])]), np.concatenate(sizes))
+        field_ = SizeField([rim, *(islands or [])], sizes)
         # steps are counted against the triangles the lengths ask for, not the mean's
-        target_count = 1.0 / math.sqrt(float(np.mean(field_.sizes ** -2.0)))
+        target_count = 1.0 / math.sqrt(float(np.mean(np.concatenate(sizes) ** -2.0)))
     else:
         target_count = target
     if islands:
@@ -794,9 +813,14 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     expected = area / (0.433 * target_count ** 2) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner: tuple[Lattice, int, int] | None = None
-    if options.interior == "lattice" and (field_ is None or field_.ratio <= LATTICE_MAX_SIZE_RATIO):
+    graded = field_ is not None and field_.ratio > LATTICE_MAX_SIZE_RATIO
+    slanted = rim3d is not None and _slant(rim, rim3d) > LATTICE_MAX_SLANT
+    if options.interior == "lattice" and (not (graded or slanted) or expected >= FRONT_ALONE_MAX_TRIANGLES):
         checkpoint()
-        lattice = build_lattice(rim, target, options.lattice_margin, options.lattice_min_triangles)
+        # a graded rim gets a wider band round the lattice, room to grade from its lengths to
+        # the lattice's one spacing
+        margin = options.lattice_margin * (min(field_.ratio, GRADED_MARGIN_FACTOR) if graded and field_ else 1.0)
+        lattice = build_lattice(rim, target, margin, options.lattice_min_triangles)
         checkpoint()
         cut = bridge(rim, lattice) if lattice is not None else None
         if lattice is not None and cut is not None:

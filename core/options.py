@@ -95,7 +95,7 @@ class FillOptions:
         max_hole_edges: holes with more rim edges than this are skipped; 0 means no limit.
         max_patch_triangles: a hole whose patch would have more triangles than this (estimated
             from its area and the target lengths before any is made) fails with the reason; 0
-            means no limit. The default, two million, is about a round 3,600-edge hole at rim
+            means no limit. The default, two million, is about a round 3,300-edge hole at rim
             density (a 2,000-edge one takes ~30 s); a much shorter target edge length than the
             hole's would otherwise run out of memory.
         fill_outer_border: also fill loops that are the outer border of an open sheet.

@@ -1,72 +1,126 @@
 """The patch's target edge length at each point of a hole (``FillOptions.sizing``).
 
-``"rim"`` follows the rim: each rim point takes the mean length of its two rim edges, smoothed
-along the loop, and a point inside the hole takes the inverse-distance-weighted mean of the rim
-points' lengths (weights 1/d²). Next to the rim that is the nearest rim stretch's length, so a
-rim that runs from a dense part of the mesh to a coarse one gets a patch graded the same way;
-deep inside it tends to the rim's mean. ``"uniform"`` gives every point the mean rim edge (one
-length for the whole hole).
+``"rim"`` follows the rim: each rim point takes the mean length of its two rim edges (at most
+the hole's width there), smoothed along the loop, and a point inside the hole takes the mean of
+the rim points' lengths weighted by the rim length each stands for over the squared distance.
+Next to the rim that is the nearest rim stretch's length, so a rim that runs from a dense part of
+the mesh to a coarse one gets a patch graded the same way; deep inside it tends to the rim's
+length-weighted mean. ``"uniform"`` gives every point the mean rim edge (one length for the
+whole hole).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .cancel import checkpoint
+from .loops import ranges
+
 #: Rounds of [1/4, 1/2, 1/4] smoothing of the rim points' lengths along the loop: a jagged rim's
 #: alternating short and long edges are one density, not two.
 RIM_SMOOTHING = 32
 
 
-def widths(polygon: np.ndarray) -> np.ndarray:
-    """How far each point of the closed ``polygon`` ``(n, 2)`` lies from the far side of the
-    region: the distance to the nearest other point that is no neighbour along the rim, i.e.
-    whose way round the rim is over twice as long as the straight line (inf if none)."""
+def _edges(polygon: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(np.roll(polygon, -1, axis=0) - polygon, axis=1)  # edge k: k -> k+1
+
+
+def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = None) -> np.ndarray:
+    """How far each point of the closed counter-clockwise ``polygon`` ``(n, 2)`` lies from the far
+    side of the region inside it, looked for within ``reach`` (per point; inf beyond): the
+    distance to the nearest other point that is no neighbour along the rim (its way round the
+    rim is over twice as long as the straight line) and that the point sees across the region
+    (the line between them leaves each into the region, not across the mesh outside). Points
+    are found through a grid of cells as large as the largest reach, so the cost grows with the
+    number of points, not its square. ``space``: the points where they really are (3D, in
+    the same order), to measure the distances in: a slanted view of a steep rim shows spikes
+    that are not narrow at all (the grid in the plane still finds every candidate, since no
+    distance in the plane exceeds the one in space)."""
     n = len(polygon)
-    edges = np.linalg.norm(np.roll(polygon, -1, axis=0) - polygon, axis=1)
+    space = polygon if space is None else np.asarray(space, dtype=np.float64)
+    out = np.full(n, np.inf)
+    if n < 4:
+        return out
+    edges = _edges(space)
     at = np.concatenate([[0.0], np.cumsum(edges)[:-1]])  # arc length at each point
     perimeter = float(edges.sum())
-    out = np.full(n, np.inf)
-    for s in range(0, n, 256):  # (n x n in blocks)
-        d = np.linalg.norm(polygon[s:s + 256, None, :] - polygon[None, :, :], axis=2)
-        arc = np.abs(at[s:s + 256, None] - at[None, :])
-        arc = np.minimum(arc, perimeter - arc)
-        d[arc <= 2.0 * d] = np.inf
-        out[s:s + 256] = d.min(axis=1)
+    tangent = np.roll(polygon, -1, axis=0) - np.roll(polygon, 1, axis=0)
+    inward = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)  # left of the rim: the region
+    cell = float(np.max(reach))
+    if not cell > 0.0 or not np.isfinite(cell):
+        return out
+    key = np.floor((polygon - polygon.min(axis=0)) / cell).astype(np.int64)
+    cols = int(key[:, 1].max()) + 3
+    flat = (key[:, 0] + 1) * cols + (key[:, 1] + 1)
+    order = np.argsort(flat, kind="stable")
+    sorted_flat = flat[order]
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            checkpoint()
+            target = flat + di * cols + dj
+            lo = np.searchsorted(sorted_flat, target, side="left")
+            hi = np.searchsorted(sorted_flat, target, side="right")
+            i = np.repeat(np.arange(n), hi - lo)
+            j = order[ranges(lo, hi)]
+            d_vec = polygon[j] - polygon[i]
+            d = np.linalg.norm(space[j] - space[i], axis=1)
+            arc = np.abs(at[i] - at[j])
+            arc = np.minimum(arc, perimeter - arc)
+            across = ((arc > 2.0 * d) & (d < reach[i])
+                      & ((d_vec * inward[i]).sum(axis=1) > 0.0) & ((d_vec * inward[j]).sum(axis=1) < 0.0))
+            np.minimum.at(out, i[across], d[across])
     return out
 
 
-def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = True) -> np.ndarray:
+def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = True,
+              space: np.ndarray | None = None) -> np.ndarray:
     """Length at each point of the closed ``polygon`` ``(n, 2)``: the mean of its two edges, at
-    most the region's width there (:func:`widths`: a narrow channel gets triangles that fit
-    across it), smoothed ``rounds`` times along the loop. ``inside`` False: the region lies
-    outside the polygon (an island's border), whose own width says nothing of it."""
-    edges = np.linalg.norm(np.roll(polygon, -1, axis=0) - polygon, axis=1)  # edge k: k -> k+1
+    most the region's width there (:func:`widths`, measured in ``space`` if given: a narrow
+    channel gets triangles that fit across it), smoothed ``rounds`` times along the loop.
+    ``inside`` False: the region lies outside the polygon (an island's border), whose own width
+    says nothing of it."""
+    edges = _edges(polygon)
     sizes = 0.5 * (edges + np.roll(edges, 1))
     if inside:
-        sizes = np.minimum(sizes, widths(polygon))
+        # (the width in space, on the lengths' scale in the plane)
+        scale = 1.0 if space is None else float(edges.sum() / max(_edges(np.asarray(space)).sum(), 1e-300))
+        sizes = np.minimum(sizes, scale * widths(polygon, sizes / scale, space))
     for _ in range(rounds):
         sizes = 0.25 * np.roll(sizes, 1) + 0.5 * sizes + 0.25 * np.roll(sizes, -1)
     return sizes
 
 
-#: The field interpolates between at most this many of the border's points (evenly spaced
-#: along it): the lengths are smooth over several edges already, and every new point of the
-#: front asks the field once.
+#: The field interpolates between at most about this many of the border's points (evenly spaced
+#: along each loop, at least ``MIN_SUPPORT`` of each): the lengths are smooth over several edges
+#: already, and every new point of the front asks the field once.
 MAX_SUPPORT = 128
+MIN_SUPPORT = 8
 
 
 class SizeField:
-    """Target edge length anywhere in a hole, from lengths at points on its border."""
+    """Target edge length anywhere in a hole, from lengths at points on its border loops."""
 
-    def __init__(self, points: np.ndarray, sizes: np.ndarray) -> None:
-        points = np.asarray(points, dtype=np.float64)
-        sizes = np.asarray(sizes, dtype=np.float64)
-        every = -(-len(points) // MAX_SUPPORT)
-        self.points = points[::every]
-        self.sizes = sizes[::every]
-        self.mean = float(sizes.mean())
+    def __init__(self, loops: list[np.ndarray], sizes: list[np.ndarray]) -> None:
+        total = sum(len(p) for p in loops)
+        points, values, weights = [], [], []
+        for polygon, size in zip(loops, sizes, strict=True):
+            polygon = np.asarray(polygon, dtype=np.float64)
+            size = np.asarray(size, dtype=np.float64)
+            edges = _edges(polygon)
+            share = 0.5 * (edges + np.roll(edges, 1))  # the rim length each point stands for
+            keep = max(min(len(polygon), MIN_SUPPORT), round(MAX_SUPPORT * len(polygon) / max(total, 1)))
+            every = max(1, -(-len(polygon) // keep))
+            starts = np.arange(0, len(polygon), every)
+            points.append(polygon[starts])
+            values.append(size[starts])
+            weights.append(np.add.reduceat(share, starts))  # a kept point stands for its stretch
+        self.points = np.vstack(points)
+        self.sizes = np.concatenate(values)
+        self.weights = np.concatenate(weights)
+        every_size = np.concatenate([np.asarray(s, dtype=np.float64) for s in sizes])
+        self.mean = float(every_size.mean())
         #: largest over smallest length on the border
-        self.ratio = float(sizes.max() / sizes.min())
+        self.ratio = float(every_size.max() / every_size.min())
         #: every length the same (to rounding): no interpolation needed
         self.uniform = self.ratio <= 1.0 + 1e-9
         # a point on the border gets its own length (not a division by zero)
@@ -76,7 +130,7 @@ class SizeField:
         if self.uniform:
             return self.mean
         d2 = (self.points[:, 0] - x) ** 2 + (self.points[:, 1] - y) ** 2
-        w = 1.0 / (d2 + self._eps)
+        w = self.weights / (d2 + self._eps)
         return float(w @ self.sizes / w.sum())
 
     def many(self, points: np.ndarray) -> np.ndarray:
@@ -88,6 +142,6 @@ class SizeField:
         for s in range(0, len(points), 512):  # (m x n distances in blocks)
             p = points[s:s + 512]
             d2 = ((p[:, None, :] - self.points[None, :, :]) ** 2).sum(axis=2)
-            w = 1.0 / (d2 + self._eps)
+            w = self.weights / (d2 + self._eps)
             out[s:s + 512] = (w @ self.sizes) / w.sum(axis=1)
         return out

@@ -475,6 +475,8 @@ def test_a_write_failing_after_another_object_s_keeps_and_reports_what_was_writt
 
     with pytest.raises(RuntimeError, match="B could not be written"):  # (an error report, from Python)
         fill()
+    # (the warning that names what was written is reported after the error, which Python sees
+    # first; the summary shows the same)
 
     bpy.ops.object.mode_set(mode="OBJECT")
     assert mc.boundary_edges(mc.mesh_arrays(first).faces) == set()
@@ -513,14 +515,16 @@ def test_every_shape_key_gets_the_patch(addon, active: int) -> None:
     assert np.abs(radius[other] - (1.0 if active else 1.5)).max() < 0.1
 
 
-def test_free_custom_normals_of_new_corners_are_unit_vectors_from_the_rim(addon) -> None:
+@pytest.mark.parametrize("domain", ["CORNER", "POINT", "FACE"])
+def test_free_custom_normals_of_new_elements_are_unit_vectors_from_the_rim(addon, domain: str) -> None:
     obj = mc.sphere_with_cap_hole()
     me = obj.data
-    normals = me.attributes.new("custom_normal", "FLOAT_VECTOR", "CORNER")
+    normals = me.attributes.new("custom_normal", "FLOAT_VECTOR", domain)
     tilted = np.array([0.0, 0.6, 0.8])
-    normals.data.foreach_set("vector", np.tile(tilted, len(me.loops)).astype(np.float32))
+    count = {"CORNER": len(me.loops), "POINT": len(me.vertices), "FACE": len(me.polygons)}[domain]
+    normals.data.foreach_set("vector", np.tile(tilted, count).astype(np.float32))
     me.update()
-    corners = len(me.loops)
+    corners = count
     snap = mc.snapshot(obj)
     mc.set_edit_mode(obj)
 

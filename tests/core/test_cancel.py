@@ -36,14 +36,15 @@ def test_a_cancel_that_is_true_at_once_stops_before_the_first_hole():
 
 def test_cancel_is_asked_inside_the_long_steps_of_one_hole_and_stops_there():
     v, f = _big_hole()
-    baseline = core.fill_holes(v, f)
+    lattice = core.FillOptions(lattice_min_triangles=200)  # (the lattice's steps too)
+    baseline = core.fill_holes(v, f, options=lattice)
     callers: list[str] = []
 
     def never() -> bool:
         callers.append(traceback.extract_stack()[-3].name)  # (-1: here, -2: checkpoint)
         return False
 
-    watched = core.fill_holes(v, f, cancel=never)
+    watched = core.fill_holes(v, f, cancel=never, options=lattice)
     # a cancel that never fires changes nothing
     np.testing.assert_array_equal(watched.vertices, baseline.vertices)
     np.testing.assert_array_equal(watched.triangles, baseline.triangles)
@@ -54,10 +55,11 @@ def test_cancel_is_asked_inside_the_long_steps_of_one_hole_and_stops_there():
     for stop_at in (2, len(callers) // 2, len(callers)):
         calls = []
         with pytest.raises(core.Cancelled):
-            core.fill_holes(v, f, cancel=lambda: calls.append(1) or len(calls) >= stop_at)  # noqa: B023
+            core.fill_holes(v, f, cancel=lambda: calls.append(1) or len(calls) >= stop_at,  # noqa: B023
+                            options=lattice)
         assert len(calls) == stop_at
     # the engine holds no state from a cancelled fill
-    again = core.fill_holes(v, f)
+    again = core.fill_holes(v, f, options=lattice)
     np.testing.assert_array_equal(again.vertices, baseline.vertices)
 
 

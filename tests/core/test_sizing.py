@@ -6,7 +6,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from holes import ring_mesh, slot
+from holes import resample, ring_mesh, slot
+from meshes import grid, remove_faces
 
 import core
 from core.sizing import SizeField, rim_sizes, widths
@@ -70,11 +71,30 @@ def test_rim_sizes_are_the_edges_smoothed_along_the_rim_and_keep_their_mean():
 def test_widths_measure_across_the_region():
     # a 4 x 0.3 slot: every point on a long side is 0.3 from the other side
     rim = slot(4.0, 0.3, 0.1)
-    w = widths(rim)
+    w = widths(rim, np.full(len(rim), 0.5))
     inner = (rim[:, 0] > 0.2) & (rim[:, 0] < 3.8)  # (the long sides, away from the ends)
     assert np.allclose(w[inner], 0.3, atol=1e-9)
+    # only within each point's reach: farther widths change no length
+    assert np.isinf(widths(rim, np.full(len(rim), 0.2))).all()
     # a circle's points see the far side, not their neighbours
-    assert widths(graded_circle(squeeze=0.0)).min() > 1.0
+    circle = graded_circle(squeeze=0.0)
+    assert np.isinf(widths(circle, np.full(len(circle), 2.5))).all()  # (a round region has no narrow part)
+
+
+def test_widths_do_not_look_across_the_mesh_outside_the_hole():
+    # two square lobes joined by a corridor; between the lobes' facing sides, above and below
+    # the corridor, lies a 0.08 wide strip of mesh: not a narrow part of the hole
+    outline = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.45], [1.08, 0.45], [1.08, 0.0], [2.08, 0.0],
+                        [2.08, 1.0], [1.08, 1.0], [1.08, 0.55], [1.0, 0.55], [1.0, 1.0], [0.0, 1.0]])
+    rim = resample(outline, 0.2)
+    facing = (np.abs(rim[:, 0] - 1.0) < 1e-9) | (np.abs(rim[:, 0] - 1.08) < 1e-9)
+    away = facing & ((rim[:, 1] < 0.3) | (rim[:, 1] > 0.7))  # the sides facing across the strip
+    assert away.sum() >= 4
+    w = widths(rim, np.full(len(rim), 0.3))
+    assert np.isinf(w[away]).all()  # (the strip's 0.08 lies across the mesh, not the hole)
+    # the corridor's ends see each other across it (0.1)
+    corridor = facing & (np.abs(np.abs(rim[:, 1] - 0.5) - 0.05) < 1e-9)
+    assert np.allclose(w[corridor], 0.1)
 
 
 def test_a_narrow_channel_caps_the_length_at_its_width():
@@ -90,17 +110,60 @@ def test_a_narrow_channel_caps_the_length_at_its_width():
 
 def test_the_field_interpolates_between_border_lengths():
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    field = SizeField(square, np.array([1.0, 1.0, 3.0, 3.0]))
+    field = SizeField([square], [np.array([1.0, 1.0, 3.0, 3.0])])
     assert not field.uniform and field.ratio == pytest.approx(3.0)
     assert field.at(0.0, 0.0) == pytest.approx(1.0, rel=1e-6)  # on a border point: its own
     assert field.at(0.5, 0.5) == pytest.approx(2.0)  # the middle: the mean
     assert field.at(0.5, 0.1) < 1.5 < 2.5 < field.at(0.5, 0.9)
     many = field.many(np.array([[0.5, 0.5], [0.5, 0.1]]))
     assert many == pytest.approx([field.at(0.5, 0.5), field.at(0.5, 0.1)])
-    flat = SizeField(square, np.full(4, 2.0))
+    flat = SizeField([square], [np.full(4, 2.0)])
     assert flat.uniform and flat.at(0.3, 0.7) == 2.0
+
+
+def test_the_field_weights_each_border_point_by_the_rim_it_stands_for():
+    # a circle crowded on one side: the centre takes the length-weighted mean, not the mean over
+    # points (which the crowded side would outvote)
+    rim = graded_circle()
+    sizes = rim_sizes(rim)
+    field = SizeField([rim], [sizes])
+    share = np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1)
+    weighted = float((sizes * share).sum() / share.sum())
+    assert field.at(0.0, 0.0) == pytest.approx(weighted, rel=0.02)
+    assert field.at(0.0, 0.0) > 1.1 * sizes.mean()
+
+
+def test_a_small_island_keeps_its_length_in_a_large_hole():
+    rim = graded_circle(1001, squeeze=0.0) * 10.0  # 1,001 points: the field keeps a subsample
+    island = graded_circle(6, squeeze=0.0) * 0.5
+    field = SizeField([rim, island[::-1]], [np.full(len(rim), 0.063), np.full(6, 0.5)])
+    assert field.at(*island[0]) == pytest.approx(0.5, rel=1e-3)
 
 
 def test_sizing_is_checked():
     with pytest.raises(ValueError, match="sizing"):
         core.FillOptions(sizing="graded")
+
+
+def _annulus():
+    # an annular hole in a gently curved sheet: the disk in its middle is an island
+    v, f = grid(24, 24, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    return v, remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.3) < 0.06)
+
+
+@pytest.mark.parametrize("case", ["graded", "annulus"])
+def test_the_patch_size_estimate_is_close_to_the_patch(case):
+    # the limit is read against an estimate made before the patch: within about half of it
+    if case == "graded":
+        v, f, loop = ring_mesh(graded_circle())
+        loops = [loop]
+    else:
+        v, f = _annulus()
+        loops = None
+    made = core.fill_holes(v, f, loops=loops)
+    (hole,) = [h for h in made.holes if h.triangles]
+    assert hole.status == core.FILLED and (case == "graded" or hole.islands)
+    roomy = core.fill_holes(v, f, loops=loops, options=core.FillOptions(max_patch_triangles=int(1.5 * hole.triangles)))
+    assert roomy.holes[hole.index].status == core.FILLED
+    tight = core.fill_holes(v, f, loops=loops, options=core.FillOptions(max_patch_triangles=int(0.6 * hole.triangles)))
+    assert tight.holes[hole.index].status == core.FAILED and "more than the limit" in tight.holes[hole.index].reason
