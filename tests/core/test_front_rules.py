@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from checks import assert_disk_closing
@@ -61,3 +63,16 @@ def test_frames_are_made_only_as_far_as_they_are_asked_for() -> None:
     again = list(core.frame.hole_frames(rim, np.array([0.0, 0.0, 1.0]), normals))
     assert [f.kind for f in again] == kinds
     assert all(np.array_equal(a.uv, b.uv) for a, b in zip(again, frames, strict=True))
+
+
+def test_a_plane_that_folds_a_steep_stretch_into_a_sharp_corner_is_tried_last(monkeypatch):
+    # a 50-edge hole on Franke's F1 (tests/core/data, made by the benchmark's scaling case): the
+    # plane of the rim faces' normals shows a 5° corner where the rim turns by 107° or more in
+    # space; an ear over that "corner" is a 6° sliver in space
+    data = np.load(Path(__file__).parent / "data" / "franke_f1_50_edges.npz")
+    v, f, loop = data["vertices"], data["triangles"], data["loop"]
+    hole = core.fill_holes(v, f, loops=[loop]).holes[0]
+    assert hole.status == core.FILLED and hole.min_angle_deg > 20.0
+    monkeypatch.setattr(core.frame, "SQUASHED_2D", 0.0)  # every plane in its first order
+    folded = core.fill_holes(v, f, loops=[loop]).holes[0]
+    assert folded.min_angle_deg < 10.0

@@ -87,3 +87,15 @@ def test_no_lattice_when_none_survives_even_with_no_minimum() -> None:
     assert lattice.build(thin, 1.0, 1.7, 0) is None
     outcome = front.advance_front(thin, 1.0, core.FillOptions(lattice_min_triangles=0))
     assert outcome.error == "" and outcome.lattice_triangles == 0
+
+
+def test_a_hole_seen_at_a_slant_is_filled_by_the_front_alone(monkeypatch) -> None:
+    # a rim on a steep wave: the lattice, equilateral in the plane, would stretch when lifted
+    v, f, loop = ring_mesh(circle(150), lambda x, y: 0.8 * np.sin(3.0 * x))
+    hole = core.fill_holes(v, f, loops=[loop]).holes[0]
+    monkeypatch.setattr(front, "LATTICE_MAX_SLANT", float("inf"))
+    forced = core.fill_holes(v, f, loops=[loop]).holes[0]
+    assert hole.status == forced.status == core.FILLED
+    assert hole.lattice_triangles == 0 and forced.lattice_triangles > 0
+    assert hole.mean_skewness < 0.8 * forced.mean_skewness and hole.skewed_share < forced.skewed_share
+    # a gentle saddle, seen square on, keeps its lattice (test above)
