@@ -8,10 +8,10 @@ touches itself and splits). Each step takes the node with the smallest interior 
 - θ > 135°: two new points on the trisectors, three triangles.
 
 New points sit at the local step length (the mean of the two front edges at v, drawn towards the
-target length there, which may vary over the hole: core.sizing). Before a new point is used, the baseline merge rule and the three EAFM corrections
-(core.corrections) may replace it with an existing active point. Every candidate is tested; a node
-with no valid move is deferred, and when a whole pass commits nothing the best valid ear is cut,
-so the front always terminates. All geometry is on plain floats: this loop runs per triangle.
+target length there, which may vary over the hole: core.sizing). Before a new point is used, the
+baseline merge rule and the three EAFM corrections (core.corrections) may replace it with an
+existing active point. Every candidate is tested; a node with no valid move is deferred, and
+when a whole pass commits nothing the best valid ear is cut, so the front always terminates. All geometry is on plain floats: this loop runs per triangle.
 
 For a large hole the front may instead start around a ready-made lattice interior
 (core.lattice): its loop then runs along the rim, across one cut to the lattice's border and
@@ -86,6 +86,7 @@ def _slant(rim: np.ndarray, rim3d: np.ndarray) -> float:
     flat = float(np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1).sum())
     space = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).sum())
     return space / flat if flat > 0.0 else 1.0
+
 
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")

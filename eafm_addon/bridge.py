@@ -231,7 +231,8 @@ class _Channel:
     unit: bool = False  # normalised after interpolation (a direction)
 
 
-#: The attribute that holds free custom normals (Blender 4.1 and newer) when it is a float vector.
+#: The attribute that holds free custom normals when it is a float vector (on points, corners or
+#: faces).
 CUSTOM_NORMAL = "custom_normal"
 
 
@@ -385,6 +386,8 @@ def _write_bmesh(
     values = np.zeros((n, width))
     hole_material: dict[int, int] = {}
     hole_smooth: dict[int, bool] = {}
+    face_normals = bm.faces.layers.float_vector.get(CUSTOM_NORMAL)  # free custom normals per face
+    hole_normal: dict[int, list[float]] = {}
     for hole in result.holes:
         if hole.status != core.FILLED:
             continue
@@ -397,6 +400,10 @@ def _write_bmesh(
         faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat // 3]]
         hole_material[hole.index] = _mode([f.material_index for f in faces], 0)
         hole_smooth[hole.index] = _mode([f.smooth for f in faces], False)
+        if face_normals is not None:  # (the rim faces' mean direction: a zero vector is no normal)
+            mean = np.mean([tuple(f[face_normals]) for f in faces], axis=0)
+            length = float(np.linalg.norm(mean))
+            hole_normal[hole.index] = (mean / length).tolist() if length > 1e-12 else [0.0, 0.0, 1.0]
         # The rim faces' corners at each rim vertex: on the rim edge leaving it and arriving at it.
         corners_out = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), faces, strict=True)]
         corners_in = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), faces[-1:] + faces[:-1], strict=True)]
@@ -462,6 +469,8 @@ def _write_bmesh(
         face.material_index = hole_material.get(h, 0)
         face.smooth = hole_smooth.get(h, False)
         face[patch_layer] = 1
+        if face_normals is not None:
+            face[face_normals] = hole_normal.get(h, [0.0, 0.0, 1.0])
         for corner, vid in zip(face.loops, ids, strict=True):
             for chan in chans:
                 if vid < n:
