@@ -537,6 +537,24 @@ def test_free_custom_normals_of_new_elements_are_unit_vectors_from_the_rim(addon
     assert np.allclose(values[corners:], tilted, atol=1e-5)  # (not the zero vector: no normal at all)
 
 
+def test_shape_keys_get_the_patch_in_object_mode_too(addon) -> None:
+    # fill_object in Object Mode (scripts, the batch runner): the basis is filled
+    obj = mc.sphere_with_cap_hole()
+    obj.shape_key_add(name="Basis")
+    up = obj.shape_key_add(name="Up")
+    for point in up.data:
+        point.co = point.co * 1.5
+    n = len(obj.data.vertices)
+
+    result = addon.eafm_addon.bridge.fill_object(obj)
+
+    assert result.filled == 1
+    keys = obj.data.shape_keys.key_blocks
+    basis = np.linalg.norm(np.array([p.co[:] for p in keys["Basis"].data])[n:], axis=1)
+    lifted = np.linalg.norm(np.array([p.co[:] for p in keys["Up"].data])[n:], axis=1)
+    assert len(basis) > 0 and np.abs(basis - 1.0).max() < 0.01 and np.abs(lifted - 1.5).max() < 0.1
+
+
 def test_new_vertices_get_vertex_group_weights_from_the_rim(addon) -> None:
     # a weight that grows along x ("Right") and a group the rim is not in ("Far")
     obj = mc.sphere_with_cap_hole()
