@@ -342,6 +342,9 @@ def write_result(
     """
     me = mesh_of(obj)
     edit = obj.mode == "EDIT"
+    # custom split normals (stored relative to each corner's fan, which the patch widens at the
+    # rim): their directions before, to set again after (Object Mode; see README)
+    before = _encoded_corner_normals(me) if not edit else None
     bm = bmesh.from_edit_mesh(me) if edit else bmesh.new()
     try:
         if not edit:
@@ -355,6 +358,20 @@ def write_result(
     finally:
         if not edit:
             bm.free()
+    if before is not None and len(me.loops) >= len(before):
+        after = _foreach(me.corner_normals, "vector", len(me.loops), np.float32, 3)
+        after[:len(before)] = before  # (the old faces keep their corners' numbers; new ones follow)
+        me.normals_split_custom_set(after.astype(np.float64).tolist())
+        me.update()
+
+
+def _encoded_corner_normals(me: bpy.types.Mesh) -> np.ndarray | None:
+    """The corner normals of a mesh with encoded custom split normals (not free ones, a float
+    vector attribute, which are carried like UVs), or None."""
+    attr = me.attributes.get(CUSTOM_NORMAL)
+    if not me.has_custom_normals or (attr is not None and attr.data_type == "FLOAT_VECTOR"):
+        return None
+    return _foreach(me.corner_normals, "vector", len(me.loops), np.float32, 3)
 
 
 def _write_bmesh(

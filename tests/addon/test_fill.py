@@ -555,6 +555,23 @@ def test_shape_keys_get_the_patch_in_object_mode_too(addon) -> None:
     assert len(basis) > 0 and np.abs(basis - 1.0).max() < 0.01 and np.abs(lifted - 1.5).max() < 0.1
 
 
+def test_custom_split_normals_of_old_corners_keep_their_directions_in_object_mode(addon) -> None:
+    # encoded custom normals are relative to each corner's fan, which the patch widens at the rim
+    obj = mc.sphere_with_cap_hole()
+    me = obj.data
+    me.normals_split_custom_set([(0.0, 0.0, 1.0)] * len(me.loops))
+    corners = len(me.loops)
+    before = np.array([c.vector[:] for c in me.corner_normals])
+
+    result = addon.eafm_addon.bridge.fill_object(obj)
+
+    assert result.filled == 1
+    after = np.array([c.vector[:] for c in obj.data.corner_normals])
+    assert len(after) > corners
+    assert np.abs(after[:corners] - before).max() < 1e-3  # (the encoding's precision)
+    assert np.all(np.abs(np.linalg.norm(after[corners:], axis=1) - 1.0) < 1e-3)
+
+
 def test_new_vertices_get_vertex_group_weights_from_the_rim(addon) -> None:
     # a weight that grows along x ("Right") and a group the rim is not in ("Far")
     obj = mc.sphere_with_cap_hole()
