@@ -358,20 +358,20 @@ def write_result(
     finally:
         if not edit:
             bm.free()
-    if before is not None and len(me.loops) >= len(before):
-        after = _foreach(me.corner_normals, "vector", len(me.loops), np.float32, 3)
-        after[:len(before)] = before  # (the old faces keep their corners' numbers; new ones follow)
-        me.normals_split_custom_set(after.astype(np.float64).tolist())
-        me.update()
+    if before is not None:
+        keep_split_normals(me, before)
 
 
-def _encoded_corner_normals(me: bpy.types.Mesh) -> np.ndarray | None:
-    """The corner normals of a mesh with encoded custom split normals (not free ones, a float
-    vector attribute, which are carried like UVs), or None."""
+def _encoded_corner_normals(me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray] | None:
+    """The corner normals and the edges' sharp marks of a mesh with encoded custom split
+    normals (not free ones, a float vector attribute, which are carried like UVs), or None."""
     attr = me.attributes.get(CUSTOM_NORMAL)
     if not me.has_custom_normals or (attr is not None and attr.data_type == "FLOAT_VECTOR"):
         return None
-    return _foreach(me.corner_normals, "vector", len(me.loops), np.float32, 3)
+    sharp = me.attributes.get("sharp_edge")
+    marks = (_foreach(sharp.data, "value", len(me.edges), bool) if sharp is not None and sharp.domain == "EDGE"
+             else np.zeros(len(me.edges), dtype=bool))
+    return _foreach(me.corner_normals, "vector", len(me.loops), np.float32, 3), marks
 
 
 def _write_bmesh(
@@ -574,6 +574,33 @@ class PreparedFill:
     near: MeshArrays  # the faces near the boundary: loops were traced on them, the writing uses them
     loops: list[np.ndarray]
     run: FillRun
+    #: in Edit Mode, the corner normals (and edges' sharp marks) of a mesh with encoded custom
+    #: split normals, to set again in Object Mode after the write (:func:`keep_split_normals`)
+    split_normals: tuple[np.ndarray, np.ndarray] | None = None
+
+
+def keep_split_normals(me: bpy.types.Mesh, before: tuple[np.ndarray, np.ndarray]) -> None:
+    """Set the old corners' custom split normals back to ``before`` (Object Mode; with the
+    edges' sharp marks, from :func:`_encoded_corner_normals`): they are stored relative to each
+    corner's fan, which the patch widens at the rim. The new corners keep the normals they have."""
+    normals, marks = before
+    k = len(normals)
+    if len(me.loops) < k or len(me.edges) < len(marks):
+        return
+    after = _foreach(me.corner_normals, "vector", len(me.loops), np.float32, 3).astype(np.float64)
+    after[:k] = normals  # (the old faces keep their corners' numbers; new ones follow)
+    # a new corner at a rim vertex takes the mean of the old corners' normals there, so the
+    # patch meets the old shading without a seam
+    corner_vertex = _foreach(me.loops, "vertex_index", len(me.loops), np.int32).astype(np.int64)
+    n = int(corner_vertex[:k].max()) + 1 if k else 0
+    sums = np.stack([np.bincount(corner_vertex[:k], weights=normals[:, d], minlength=n) for d in range(3)], axis=1)
+    new_at_old = np.flatnonzero(corner_vertex[k:] < n) + k
+    mean = sums[corner_vertex[new_at_old]]
+    length = np.linalg.norm(mean, axis=1, keepdims=True)
+    ok = length[:, 0] > 1e-9
+    after[new_at_old[ok]] = mean[ok] / length[ok]
+    me.normals_split_custom_set(after.tolist())
+    me.update()
 
 
 def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> PreparedFill:
@@ -584,7 +611,8 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     # the engine gets every face, since it checks that a patch cuts through none of them.
     near = whole.near_boundary()
     loops, run = choose_loops(near, selection_only=selection_only)
-    return PreparedFill(obj, whole, near, loops, run)
+    normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
+    return PreparedFill(obj, whole, near, loops, run, normals)
 
 
 def compute_fill(

@@ -126,6 +126,7 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
         try:
             for item, result in pairs:
                 runs.append(bridge.apply_fill(item, result))
+            self._keep_split_normals([item for item, result in pairs if result is not None])
         except Exception as exc:
             self._report_error(exc)
             if runs:  # say what was written all the same (Ctrl+Z takes it back)
@@ -134,6 +135,21 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
                 self.report({"WARNING"}, f"Fill Holes (EAFM): only {names} filled before the error")
             return {"FINISHED"} if runs else {"CANCELLED"}
         return self._conclude(context, runs)
+
+    @staticmethod
+    def _keep_split_normals(items: list[bridge.PreparedFill]) -> None:
+        """Custom split normals are set outside Edit Mode only: leave it for a moment, set the
+        old corners' normals of the objects that have them back, and return."""
+        keep = [(item.obj, item.split_normals) for item in items if item.split_normals is not None]
+        if not keep or bpy.context.mode != "EDIT_MESH":
+            return
+        bpy.ops.object.mode_set(mode="OBJECT")
+        try:
+            for obj, before in keep:
+                if before is not None:  # (for the type checker: the list holds none)
+                    bridge.keep_split_normals(bridge.mesh_of(obj), before)
+        finally:
+            bpy.ops.object.mode_set(mode="EDIT")
 
     def _show_status(self, context: bpy.types.Context) -> None:
         job = self._job

@@ -555,20 +555,30 @@ def test_shape_keys_get_the_patch_in_object_mode_too(addon) -> None:
     assert len(basis) > 0 and np.abs(basis - 1.0).max() < 0.01 and np.abs(lifted - 1.5).max() < 0.1
 
 
-def test_custom_split_normals_of_old_corners_keep_their_directions_in_object_mode(addon) -> None:
-    # encoded custom normals are relative to each corner's fan, which the patch widens at the rim
+@pytest.mark.parametrize("mode", ["OBJECT", "EDIT"])
+def test_custom_split_normals_of_old_corners_keep_their_directions(addon, mode: str) -> None:
+    # encoded custom normals are relative to each corner's fan, which the patch widens at the
+    # rim; set back after the write (in Edit Mode the operator leaves it for a moment)
     obj = mc.sphere_with_cap_hole()
     me = obj.data
     me.normals_split_custom_set([(0.0, 0.0, 1.0)] * len(me.loops))
-    corners = len(me.loops)
+    corners, n = len(me.loops), len(me.vertices)
     before = np.array([c.vector[:] for c in me.corner_normals])
 
-    result = addon.eafm_addon.bridge.fill_object(obj)
+    if mode == "EDIT":
+        mc.set_edit_mode(obj)
+        assert fill() == {"FINISHED"}
+        mc.object_mode()
+    else:
+        assert addon.eafm_addon.bridge.fill_object(obj).filled == 1
 
-    assert result.filled == 1
-    after = np.array([c.vector[:] for c in obj.data.corner_normals])
+    me = obj.data
+    after = np.array([c.vector[:] for c in me.corner_normals])
     assert len(after) > corners
     assert np.abs(after[:corners] - before).max() < 1e-3  # (the encoding's precision)
+    # the new corners at rim vertices meet them without a seam: the old normal there (+Z)
+    at_rim = np.array([c.vertex_index < n for c in me.loops])[corners:]
+    assert at_rim.any() and np.abs(after[corners:][at_rim] - [0.0, 0.0, 1.0]).max() < 1e-3
     assert np.all(np.abs(np.linalg.norm(after[corners:], axis=1) - 1.0) < 1e-3)
 
 
