@@ -23,6 +23,20 @@ def settings():
     return bpy.context.scene.eafm_hole_fill
 
 
+def filled_in_edit_mode(obj: bpy.types.Object) -> tuple[mc.MeshArrays, mc.MeshArrays, mc.Snapshot]:
+    """Fill every hole of ``obj`` with the operator in Edit Mode, back in Object Mode check that
+    the originals are untouched and the patch sound; the mesh before and after, and the
+    snapshot taken before."""
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+    assert fill() == {"FINISHED"}
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    return before, after, snap
+
+
 # --- the basic cases ---------------------------------------------------------------------------
 
 
@@ -176,15 +190,7 @@ def test_quads_and_ngons_around_the_hole_stay_as_they_are(addon) -> None:
     sizes = sorted(len(f.verts) for f in bm.faces)
     assert sizes[-1] >= 6 and sizes[0] == 4
     obj = mc.link_object("Ngons", bm)
-    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
-    mc.set_edit_mode(obj)
-
-    assert fill() == {"FINISHED"}
-
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
-    mc.assert_originals_untouched(snap, obj)
-    mc.assert_patch_sound(before, after)
+    before, after, _ = filled_in_edit_mode(obj)
     assert after.faces[: len(before.faces)] == before.faces
     assert len(mc.boundary_edges(after.faces)) == 4 * 10
 
@@ -198,15 +204,7 @@ def test_rim_faces_with_collapsed_uvs_still_get_a_patch_with_finite_uvs(addon) -
         for corner in face.loops:
             corner[layer].uv = (0.0, 0.0)
     obj = mc.link_object("Collapsed", bm)
-    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
-    mc.set_edit_mode(obj)
-
-    assert fill() == {"FINISHED"}
-
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
-    mc.assert_originals_untouched(snap, obj)
-    mc.assert_patch_sound(before, after)
+    before, after, _ = filled_in_edit_mode(obj)
     assert mc.boundary_edges(after.faces) == set()
     assert np.all(np.isfinite(mc.corner_uvs(obj)))
 
@@ -413,15 +411,7 @@ def test_colour_attributes_are_interpolated_into_the_patch(addon) -> None:
     rgba = np.column_stack([0.5 + 0.5 * co, np.ones(len(co))]).astype(np.float32)
     point.data.foreach_set("color", rgba.ravel())
     corner.data.foreach_set("color", np.tile([0.2, 0.4, 0.6, 1.0], len(me.loops)).astype(np.float32))
-    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
-    mc.set_edit_mode(obj)
-
-    assert fill() == {"FINISHED"}
-
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
-    mc.assert_originals_untouched(snap, obj)
-    mc.assert_patch_sound(before, after)
+    before, after, snap = filled_in_edit_mode(obj)
     n = len(before.vertices)
     new_point = mc.attribute_array(obj.data.attributes["PointColour"])[n:]
     expected = 0.5 + 0.5 * after.vertices[n:]
