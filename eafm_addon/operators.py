@@ -140,14 +140,13 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
     def _keep_split_normals(items: list[bridge.PreparedFill]) -> None:
         """Custom split normals are set outside Edit Mode only: leave it for a moment, set the
         old corners' normals of the objects that have them back, and return."""
-        keep = [(item.obj, item.split_normals) for item in items if item.split_normals is not None]
+        keep = [(item.obj, before) for item in items if (before := item.split_normals) is not None]
         if not keep or bpy.context.mode != "EDIT_MESH":
             return
         bpy.ops.object.mode_set(mode="OBJECT")
         try:
             for obj, before in keep:
-                if before is not None:  # (for the type checker: the list holds none)
-                    bridge.keep_split_normals(bridge.mesh_of(obj), before)
+                bridge.keep_split_normals(bridge.mesh_of(obj), before)
         finally:
             bpy.ops.object.mode_set(mode="EDIT")
 
