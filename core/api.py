@@ -876,8 +876,12 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     uv_new = outcome.points[n_rim:]
     global_ids = np.concatenate([fixed_ids, first_new + np.arange(len(uv_new))])
     tris = global_ids[outcome.triangles]
-    # local system: the patch plus the old faces around the rim
-    ring_faces = mesh.t[faces]
+    # local system: the patch plus the old faces around the rim (and, for an energy of order 3,
+    # around the ring outside it too: that ring's Laplacians take part)
+    system_faces = faces
+    if opts.fairing == "triharmonic":
+        system_faces = np.union1d(faces, mesh.faces_of(ring_ids))
+    ring_faces = mesh.t[system_faces]
     local_ids, inverse = np.unique(np.concatenate([tris.ravel(), ring_faces.ravel()]), return_inverse=True)
     local_tris = inverse.reshape(-1, 3)
     n_old_local = int(np.searchsorted(local_ids, first_new))

@@ -24,6 +24,9 @@ import numpy as np
 from .cancel import checkpoint
 from .loops import ranges, vertex_neighbours
 
+#: The order of the Laplacian energy each fairing mode minimises.
+FAIRING_ORDER = {"harmonic": 1, "biharmonic": 2, "triharmonic": 3}
+
 #: Largest cotangent weight (that of 3°): slivers must not make the systems ill-conditioned.
 COT_MAX = 1.0 / np.tan(np.radians(3.0))
 
@@ -179,6 +182,8 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
         rhs = np.zeros((len(free_idx), dim))
         np.add.at(rhs, local[r[~fc]], -v[~fc, None] * values[c[~fc]])
         return local[r[fc]], local[c[fc]], v[fc], rhs
+    if order == 3:
+        return _triharmonic_system(triangles, free, i, j, w, k_vals, mass, values, plan)
     # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows r of K
     cached = plan.get("pattern") if plan is not None else None
     checkpoint()
@@ -202,6 +207,100 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     rhs = np.zeros((pattern["n_free"], dim))
     np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
     return pattern["rows"], pattern["cols"], a_vals, rhs
+
+
+def _complete_stars(triangles: np.ndarray, n: int) -> np.ndarray:
+    """Whether each vertex lies on no border edge of ``triangles`` (its star is all there)."""
+    e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
+    key = e[:, 0].astype(np.int64) * n + e[:, 1]
+    uniq, counts = np.unique(key, return_counts=True)
+    complete = np.ones(n, dtype=bool)
+    border = uniq[counts == 1]
+    complete[border // n] = False
+    complete[border % n] = False
+    return complete
+
+
+def _triharmonic_pattern(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, j: np.ndarray, n: int) -> dict:
+    """The index work of :func:`_triharmonic_system`, which depends on the mesh and the free
+    vertices only (a second system on the same patch reuses it)."""
+    k_rows = np.concatenate([np.arange(n), i])
+    k_cols = np.concatenate([np.arange(n), j])
+    k_order, k_starts, kr, kc = summation(k_rows, k_cols, n)
+    indptr = np.searchsorted(kr, np.arange(n + 1))
+    complete = _complete_stars(triangles, n)
+    # edges once (a < b), both ends with a Laplacian, and at least one Laplacian that involves a
+    # free vertex (the others add a constant to the energy)
+    touches = np.zeros(n, dtype=bool)
+    touches[kr[free[kc]]] = True
+    once = np.flatnonzero((i < j) & complete[i] & complete[j] & (touches[i] | touches[j]))
+    n_rows = len(once)
+    checkpoint()
+    # row e of G takes row a of K (scaled by +sqrt(w) / m_a) and row b (by -sqrt(w) / m_b)
+    g_row, g_at, g_end = [], [], []
+    for side, v in enumerate((i[once], j[once])):
+        lens = indptr[v + 1] - indptr[v]
+        g_row.append(np.repeat(np.arange(n_rows), lens))
+        g_at.append(ranges(indptr[v], indptr[v + 1]))
+        g_end.append(np.full(int(lens.sum()), side, dtype=np.int8))
+    at, end, entry_row = np.concatenate(g_at), np.concatenate(g_end), np.concatenate(g_row)
+    g_order, g_starts, gr, gc = summation(entry_row, kc[at], max(n_rows, n))
+    checkpoint()
+    free_idx = np.flatnonzero(free)
+    local = -np.ones(n, dtype=np.int64)
+    local[free_idx] = np.arange(len(free_idx))
+    is_free = free[gc]
+    fr, fcol = gr[is_free], local[gc[is_free]]
+    # every two free entries of a row (the entries are sorted by row): their products, summed
+    counts = np.bincount(fr, minlength=n_rows)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rep = counts[fr]
+    left = np.repeat(np.arange(len(fr)), rep)
+    offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
+    right = first[fr[left]] + offs
+    checkpoint()
+    a_order, a_starts, a_rows, a_cols = summation(fcol[left], fcol[right], len(free_idx))
+    return {"k": (k_order, k_starts), "once": once, "at": at, "end": end, "entry_row": entry_row,
+            "g": (g_order, g_starts, gr, gc),
+            "is_free": is_free, "fr": fr, "fcol": fcol, "left": left[a_order], "right": right[a_order],
+            "a": (a_starts, a_rows, a_cols), "n_rows": n_rows, "n_free": len(free_idx)}
+
+
+def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, j: np.ndarray,
+                        w: np.ndarray, k_vals: np.ndarray, mass: np.ndarray, values: np.ndarray,
+                        plan: dict | None):
+    """The order-3 system: the free vertices minimise ``sum w_ab (L_a - L_b)^2`` over the edges
+    between vertices with a complete star, where ``L = M^-1 K x`` is the Laplacian at a vertex —
+    the Dirichlet energy of the Laplacian (curvature-continuous with the surrounding surface).
+
+    Written as ``|G x|^2`` with one row of ``G`` per such edge, ``G_e = sqrt(w_ab) (L_a - L_b)``,
+    the system is ``G_F^T G_F x_F = -G_F^T G_B x_B``. A vertex whose star the triangles do not
+    hold (the edge of the local mesh, a border of the surface) has no Laplacian and takes part
+    in no row, so ``triangles`` must hold the stars of the rim and of the ring round it."""
+    n = len(mass)
+    cached = plan.get("pattern3") if plan is not None else None
+    if cached is not None and cached[0] == n and np.array_equal(cached[1], triangles) and np.array_equal(cached[2], free):
+        pattern = cached[3]
+    else:
+        pattern = _triharmonic_pattern(triangles, free, i, j, n)
+        if plan is not None:
+            plan["pattern3"] = (n, triangles.copy(), free.copy(), pattern)
+    kv = _summed(k_vals, *pattern["k"])
+    once, at, end = pattern["once"], pattern["at"], pattern["end"]
+    root = np.sqrt(w[once])
+    scale = np.stack([root / mass[i[once]], -root / mass[j[once]]])  # (2, rows)
+    g_order, g_starts, gr, gc = pattern["g"]
+    gv = _summed(kv[at] * scale[end, pattern["entry_row"]], g_order, g_starts)
+    checkpoint()
+    is_free = pattern["is_free"]
+    fixed_part = np.zeros((pattern["n_rows"], values.shape[1]))
+    np.add.at(fixed_part, gr[~is_free], gv[~is_free, None] * values[gc[~is_free]])
+    fr, fcol, fval = pattern["fr"], pattern["fcol"], gv[is_free]
+    rhs = np.zeros((pattern["n_free"], values.shape[1]))
+    np.add.at(rhs, fcol, -fval[:, None] * fixed_part[fr])
+    a_starts, a_rows, a_cols = pattern["a"]
+    a_vals = _summed(fval[pattern["left"]] * fval[pattern["right"]], None, a_starts)
+    return a_rows, a_cols, a_vals, rhs
 
 
 def _adjacency(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -469,7 +568,7 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
     """
     if mode == "none" or not free.any():
         return points.copy()
-    order = 1 if mode == "harmonic" else 2
+    order = FAIRING_ORDER[mode]
     out = points.copy()
     rows, cols, vals, rhs = system(out, triangles, free, order, weights, plan=plan)
     out[free] = solve_spd(rows, cols, vals, rhs, points[free], plan)
@@ -490,7 +589,7 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
         return h
     flat = frame_points.copy()
     flat[:, 2] = 0.0
-    order = 1 if mode == "harmonic" else 2
+    order = FAIRING_ORDER[mode]
     rows, cols, vals, rhs = system(flat, triangles, free, order, weights, values=h[:, None],
                                    up=np.array([0.0, 0.0, 1.0]), plan=plan)
     h[free] = solve_spd(rows, cols, vals, rhs, frame_points[free], plan)[:, 0]

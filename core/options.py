@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-FAIRING_MODES = ("none", "harmonic", "biharmonic")
+FAIRING_MODES = ("none", "harmonic", "biharmonic", "triharmonic")
 FAIRING_WEIGHTS = ("cotangent", "uniform")
 INTERIORS = ("lattice", "front")
 
@@ -75,8 +75,11 @@ class FillOptions:
             the same way (each rim point takes the mean of its two edges, smoothed along the
             rim; inside, the inverse-distance-weighted mean of those; see core.sizing);
             ``"uniform"``: the rim's mean edge length everywhere.
-        fairing: ``"none"`` (the lifted patch as is), ``"harmonic"`` (membrane, flattens) or
-            ``"biharmonic"`` (thin plate, tangent-continuous with the surrounding surface).
+        fairing: ``"none"`` (the lifted patch as is), ``"harmonic"`` (membrane, flattens),
+            ``"biharmonic"`` (thin plate, tangent-continuous with the surrounding surface; the
+            two rings of old vertices outside the hole are its boundary conditions) or
+            ``"triharmonic"`` (curvature-continuous: three rings; carries the surface's bending
+            further into large holes on smooth surfaces, but also the noise of a scan's rings).
         fairing_weights: ``"cotangent"`` (clamped at zero; keeps the shape of flat regions) or
             ``"uniform"`` (graph Laplacian; also evens out the triangles).
         relax_iterations: rounds of tangential relaxation after fairing: each new vertex moves

@@ -148,10 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--fairing",
-        choices=("biharmonic", "harmonic", "none"),
+        choices=("biharmonic", "triharmonic", "harmonic", "none"),
         default=d.fairing,
-        help="shape of the patch: biharmonic (tangent-continuous), harmonic (flattens) or none "
-        "(default %(default)s)",
+        help="shape of the patch: biharmonic (tangent-continuous), triharmonic (curvature-continuous: "
+        "large holes on smooth surfaces), harmonic (flattens) or none (default %(default)s)",
     )
     g.add_argument(
         "--fairing-weights",

@@ -18,7 +18,13 @@ _FAIRING_ITEMS = [
     (
         "biharmonic",
         "Bi-harmonic",
-        "Thin-plate fairing: the patch continues the curvature of the surrounding surface",
+        "Thin-plate fairing: the patch meets the surrounding surface with matching tangents",
+    ),
+    (
+        "triharmonic",
+        "Tri-harmonic",
+        "Curvature-continuous fairing: carries the surface's bending further into large holes on "
+        "smooth surfaces; on small holes or noisy scans it can overshoot",
     ),
 ]
 _WEIGHT_ITEMS = [

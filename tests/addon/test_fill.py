@@ -300,6 +300,19 @@ def test_settings_map_onto_fill_options(addon) -> None:
     assert (o.target_edge_length, o.sizing) == (0.0, "rim")
 
 
+def test_the_panel_offers_every_fairing_of_the_engine_and_the_triharmonic_one_fills(addon) -> None:
+    s = settings()
+    offered = {item.identifier for item in s.bl_rna.properties["fairing"].enum_items}
+    assert offered == set(addon.core.options.FAIRING_MODES)
+    obj = mc.sphere_with_cap_hole()
+    before = len(obj.data.polygons)
+    mc.set_edit_mode(obj)
+    assert fill(fairing="triharmonic") == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert len(obj.data.polygons) > before
+    assert settings().fairing == "triharmonic"
+
+
 def test_operator_writes_its_settings_back_to_the_scene(addon) -> None:
     obj = mc.sphere_with_cap_hole()
     mc.set_edit_mode(obj)

@@ -30,6 +30,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 METHODS: dict[str, tuple[str, str]] = {
     "eafm": ("eafm", "EAFM (all corrections)"),
     "eafm-front": ("eafm", "EAFM, front only (no lattice interior)"),
+    "eafm-c2": ("eafm", "EAFM, tri-harmonic fairing (C2)"),
     "afm": ("eafm", "plain AFM"),
     "afm+c1": ("eafm", "AFM + C1 threshold circle"),
     "afm+c2": ("eafm", "AFM + C2 overlap check"),
@@ -38,8 +39,9 @@ METHODS: dict[str, tuple[str, str]] = {
     "meshlab": ("meshlab", "PyMeshLab close holes"),
     "meshlab+refine": ("meshlab", "PyMeshLab close holes + refine"),
     "cgal": ("cgal", "CGAL refine + fair (C1)"),
+    "cgal-c2": ("cgal", "CGAL refine + fair (C2)"),
 }
-EAFM_VARIANTS = ("eafm", "eafm-front", "afm", "afm+c1", "afm+c2", "afm+c3")
+EAFM_VARIANTS = ("eafm", "eafm-front", "eafm-c2", "afm", "afm+c1", "afm+c2", "afm+c3")
 
 
 def _rim_edges(loops: list[np.ndarray]) -> set[tuple[int, int]]:
@@ -58,6 +60,8 @@ def _eafm_options(method: str) -> Any:
         return core.FillOptions()
     if method == "eafm-front":
         return core.FillOptions(interior="front")
+    if method == "eafm-c2":
+        return core.FillOptions(fairing="triharmonic")
     # The baseline and the single corrections must be measurable even where they overlap.
     base = core.FillOptions.plain_afm(reject_invalid_patches=False)
     from dataclasses import replace
@@ -187,6 +191,7 @@ def fill_cgal(method: str, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray]
         if h.is_border():
             a, b = h.opposite().vertex().id(), h.vertex().id()
             border[(min(a, b), max(a, b))] = h
+    continuity = 2 if method == "cgal-c2" else 1
     seconds = 0.0
     fair_ok = 0
     failed = 0
@@ -200,7 +205,7 @@ def fill_cgal(method: str, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray]
         facets: list[Any] = []
         verts: list[Any] = []
         t0 = time.perf_counter()
-        pmp.triangulate_refine_and_fair_hole(P, h, facets, verts, 1.41421356237, 1)  # density √2, C1
+        pmp.triangulate_refine_and_fair_hole(P, h, facets, verts, 1.41421356237, continuity)  # density √2
         seconds += time.perf_counter() - t0
         # The bindings return None (the fairing flag is not exposed): count the holes patched.
         fair_ok += int(len(facets) > 0)

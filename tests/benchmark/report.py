@@ -184,6 +184,13 @@ def verdicts(records: list[dict]) -> tuple[list[str], list[str]]:
             worse = [(e, c) for e, c in dev if e["dev_rms"] > c["dev_rms"] + 1e-12]
             floors.append(f"{'PASS' if not worse else 'FAIL'} — deviation from the true surface no worse than CGAL's C1 fairing on {len(dev) - len(worse)}/{len(dev)} ground-truth cases"
                           + (": behind on " + "; ".join(f"{e['case']} ({e['dev_rms']:.4f} vs {c['dev_rms']:.4f})" for e, c in worse) if worse else "") + ".")
+    c2 = [(rs["eafm-c2"], rs["cgal-c2"]) for rs in by_case.values() if "eafm-c2" in rs and "cgal-c2" in rs
+          and _ok(rs["eafm-c2"]) and _ok(rs["cgal-c2"]) and "dev_rms" in rs["eafm-c2"] and "dev_rms" in rs["cgal-c2"]]
+    if c2:  # (an option, not a floor: both tools' curvature-continuous fairing, side by side)
+        ahead = sum(1 for e, c in c2 if e["dev_rms"] <= c["dev_rms"] + 1e-12)
+        ratio = float(np.exp(np.mean([np.log(e["dev_rms"] / c["dev_rms"]) for e, c in c2 if e["dev_rms"] > 0 and c["dev_rms"] > 0])))
+        floors.append(f"(not a floor) EAFM's tri-harmonic fairing against CGAL's C2 fairing: as close or closer to the true surface on {ahead}/{len(c2)} "
+                      f"ground-truth cases, geometric mean of the deviation ratio {ratio:.2f}.")
     eall = [r for r in records if r["method"] == "eafm" and _ok(r) and r.get("min_angle") is not None]
     low = [r for r in eall if r["min_angle"] < 10 and (r.get("rim_min_angle") is None or r["rim_min_angle"] >= 20)]
     floors.append(f"{'PASS' if not low else 'FAIL'} — EAFM smallest angle ≥ 10° in {len(eall) - len(low)}/{len(eall)} cases"

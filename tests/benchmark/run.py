@@ -4,8 +4,8 @@ Run it with ``./dev.sh bench`` (creates .venv-bench from tests/benchmark/require
 ``.venv-bench/bin/python tests/benchmark/run.py``. Options::
 
     --quick            fewer cases (F1-F3 on jittered grids only, scaling up to 500 edges): ~3 min
-    --methods a,b      only these methods (names: eafm, eafm-front, afm, afm+c1, afm+c2, afm+c3, blender,
-                       meshlab, meshlab+refine, cgal)
+    --methods a,b      only these methods (names: eafm, eafm-front, eafm-c2, afm, afm+c1, afm+c2, afm+c3,
+                       blender, meshlab, meshlab+refine, cgal, cgal-c2)
     --groups a,b       only these case groups (franke, sphere, truth-mesh, scan, scaling)
     --timeout S        per-call time limit of a method (default 120 s; a hung peer is killed)
     --out DIR          output folder (default tests/benchmark/results)
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                 rec: dict[str, Any] = {"case": case.name, "group": case.group, "kind": case.kind, "method": m,
                                        "boundary_edges": case.boundary_edges, "holes": len(case.loops)}
                 if case.group == "scaling" and (m.startswith("afm+") or (m == "afm" and case.boundary_edges > 600)
-                                                or (m == "eafm-front" and case.boundary_edges > 1000)):
+                                                or (m in ("eafm-front", "eafm-c2", "cgal-c2") and case.boundary_edges > 1000)):
                     continue  # the ablation is measured on the thesis holes; scaling times EAFM and the peers
                 if case.group == "scaling" and m in too_slow:
                     rec["error"] = f"not run: the {too_slow[m]:.0f}-edge hole already hit the time limit"

@@ -37,7 +37,7 @@ def _dense(rows, cols, vals, rhs):
     return np.linalg.solve(a, rhs)
 
 
-@pytest.mark.parametrize("order", [1, 2])
+@pytest.mark.parametrize("order", [1, 2, 3])
 def test_nested_dissection_and_block_tridiagonal_agree_with_the_dense_solve(order: int) -> None:
     rows, cols, vals, rhs, coords = _grid_system(48, 40, order)
     expected = _dense(rows, cols, vals, rhs)
@@ -122,4 +122,40 @@ def test_a_second_system_on_the_same_patch_reuses_the_index_work_and_matches_a_f
     other[np.flatnonzero(free)[0]] = False  # another set of free vertices: built anew
     changed = fairing.system(moved, tris, other, 2, "cotangent", plan=plan)
     for a, b in zip(changed, fairing.system(moved, tris, other, 2, "cotangent"), strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_the_order_three_system_minimises_the_laplacians_dirichlet_energy() -> None:
+    """Built edge by edge with dense matrices: ``sum w_ab (L_a - L_b)^2`` over the edges between
+    vertices with a complete star, ``L = M^-1 K x``; the free vertices' minimiser must be the
+    system's solution. The grid's outer ring has no complete star and takes part in no term."""
+    pts, tris, free = _grid_patch(11, 10, seed=4)
+    free = free.reshape(10, 11)
+    free[2, 2:-2] = False  # three fixed rows at the bottom: two rings of Laplacians round the free part
+    free = free.ravel()
+    rows, cols, vals, rhs = fairing.system(pts, tris, free, 3, "cotangent")
+    i, j, w, mass = fairing.laplacian(pts, tris, "cotangent")
+    n = len(pts)
+    k = np.zeros((n, n))
+    np.add.at(k, (i, j), -w)
+    k[np.arange(n), np.arange(n)] = -k.sum(axis=1)
+    lap = k / mass[:, None]
+    complete = fairing._complete_stars(tris, n)
+    assert not complete.reshape(10, 11)[0].any() and complete.reshape(10, 11)[1, 1:-1].all()
+    g = np.array([np.sqrt(wab) * (lap[a] - lap[b]) for a, b, wab in zip(i, j, w, strict=True)
+                  if a < b and complete[a] and complete[b]])
+    expected = np.linalg.solve(g[:, free].T @ g[:, free], -g[:, free].T @ (g[:, ~free] @ pts[~free]))
+    assert np.allclose(_dense(rows, cols, vals, rhs), expected, atol=1e-9)
+    # the sparse solvers take it as they take the others
+    assert np.allclose(fairing.solve_block_tridiagonal(rows, cols, vals, rhs), expected, atol=1e-9)
+
+
+def test_a_second_order_three_system_on_the_same_patch_reuses_the_index_work() -> None:
+    pts, tris, free = _grid_patch(16, 14)
+    plan: dict = {}
+    first = fairing.system(pts, tris, free, 3, "cotangent", plan=plan)
+    moved = pts + 0.05 * np.sin(pts[:, [1, 2, 0]] * 7.0)
+    again = fairing.system(moved, tris, free, 3, "cotangent", plan=plan)
+    assert again[0] is first[0]
+    for a, b in zip(again, fairing.system(moved, tris, free, 3, "cotangent"), strict=True):
         assert np.array_equal(a, b)

@@ -1,0 +1,86 @@
+"""Accuracy against ground truth: holes cut into Franke's test surfaces and into a sphere.
+
+Franke's functions are from Franke (1979) as listed in ACM TOMS Algorithm 792 (Renka & Brown
+1999). Each hole is cut into a jittered grid over the unit square lifted onto the surface; the
+faired patch is compared with the true surface at its new vertices, in units of the rim's mean
+edge length.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from holes import franke
+from meshes import grid, remove_faces, uv_sphere
+
+import core
+
+SURFACES = {
+    "F1": franke,
+    "F2": lambda x, y: (np.tanh(9 * y - 9 * x) + 1) / 9,
+    "F3": lambda x, y: (1.25 + np.cos(5.4 * y)) / (6 + 6 * (3 * x - 1) ** 2),
+}
+
+
+def _ellipse(cx: float, cy: float, a: float, b: float):
+    return lambda x, y, z: ((x - cx) / a) ** 2 + ((y - cy) / b) ** 2 < 1.0
+
+
+def _deviation(v: np.ndarray, f: np.ndarray, truth, options: core.FillOptions) -> float:
+    """RMS distance of the new vertices from the true surface over the rim's mean edge."""
+    result = core.fill_holes(v, f, options=options)
+    filled = [h for h in result.holes if h.status == "filled"]
+    assert len(filled) == 1 and all(h.status == "skipped" for h in result.holes if h not in filled)
+    loop = np.asarray(filled[0].loop)
+    edge = float(np.linalg.norm(v[loop] - v[np.roll(loop, 1)], axis=1).mean())
+    return float(np.sqrt(np.mean(truth(np.asarray(result.vertices)) ** 2)) / edge)
+
+
+def _franke_hole(name: str, n: int = 40):
+    surface = SURFACES[name]
+    v, f = grid(n, n, height=surface, jitter=0.25, seed=3)
+    f = remove_faces(v, f, _ellipse(0.52, 0.47, 0.22, 0.15))
+    return v, f, lambda p: p[:, 2] - surface(p[:, 0], p[:, 1])
+
+
+@pytest.mark.parametrize("name", sorted(SURFACES))
+def test_the_faired_patch_lies_close_to_franke_surfaces_and_closer_than_no_fairing(name: str) -> None:
+    v, f, truth = _franke_hole(name)
+    faired = _deviation(v, f, truth, core.FillOptions())
+    membrane = _deviation(v, f, truth, core.FillOptions(fairing="harmonic"))
+    lifted = _deviation(v, f, truth, core.FillOptions(fairing="none"))
+    # measured (RMS over the rim edge): faired 0.30 / 0.21 / 0.05 on F1 / F2 / F3, membrane
+    # 0.75 / 0.58 / 0.38, the plain lift 1.41 / 0.70 / 0.13 (the hole spans a third of the
+    # square, so the surface's bumps inside it are gone for any filler)
+    assert faired < 0.4
+    assert faired < 0.6 * lifted
+    assert faired < 0.5 * membrane
+
+
+def test_the_faired_patch_follows_a_sphere_where_a_membrane_flattens() -> None:
+    v, f = uv_sphere(40, 80)
+    f = remove_faces(v, f, lambda x, y, z: (z > 0.55) & (x > 0.0))
+    truth = lambda p: np.linalg.norm(p, axis=1) - 1.0  # noqa: E731
+    faired = _deviation(v, f, truth, core.FillOptions())
+    membrane = _deviation(v, f, truth, core.FillOptions(fairing="harmonic"))
+    lifted = _deviation(v, f, truth, core.FillOptions(fairing="none"))
+    # measured: faired 0.040 rim edges, membrane 1.13, the plain lift 0.34
+    assert faired < 0.08
+    assert faired < 0.5 * membrane
+    assert faired < 0.5 * lifted
+
+
+def test_triharmonic_fairing_follows_a_quartic_where_biharmonic_cannot() -> None:
+    """A bowl of degree four round the hole bends at a rate that changes across it: the thin
+    plate, which matches tangents at the rim, cannot follow it; the curvature-continuous energy
+    can (the flat tri-Laplacian of r^4 is zero, its bi-Laplacian is not). Measured: 0.040 and
+    0.005 rim edges (0.011 without the ring outside the rim's ring in the system: its
+    Laplacians are boundary conditions too)."""
+    def surface(x, y):
+        return 2.0 * ((x - 0.52) ** 2 + (y - 0.47) ** 2) ** 2
+    v, f = grid(40, 40, height=surface, jitter=0.25, seed=3)
+    f = remove_faces(v, f, _ellipse(0.52, 0.47, 0.22, 0.15))
+    truth = lambda p: p[:, 2] - surface(p[:, 0], p[:, 1])  # noqa: E731
+    c1 = _deviation(v, f, truth, core.FillOptions())
+    c2 = _deviation(v, f, truth, core.FillOptions(fairing="triharmonic"))
+    assert c2 < 0.2 * c1
