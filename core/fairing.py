@@ -5,7 +5,11 @@ The free vertices minimise a Laplacian energy with every old vertex fixed:
 - harmonic (k = 1): ``K_FF x_F = -K_FB x_B`` — a membrane, which flattens;
 - bi-harmonic (k = 2): the rows of ``K M⁻¹ K`` at the free vertices. They reach the rim and the
   ring of old vertices outside it, so those two rings act as boundary conditions and the patch
-  meets the surface with matching tangents.
+  meets the surface with matching tangents;
+- tri-harmonic (k = 3): the Dirichlet energy of the Laplacian ``L = M⁻¹ K x``, summed over the
+  edges between vertices whose star the system holds; the Laplacians of the rim and of the ring
+  outside it take part, so three rings of old vertices fix it and the patch meets the surface
+  with matching curvature.
 
 ``K`` is the symmetric Laplacian (cotangent weights clamped at zero, or uniform weights) and
 ``M`` the lumped mass (a third of the incident triangle areas, or the vertex degree). The systems
@@ -183,7 +187,9 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
         np.add.at(rhs, local[r[~fc]], -v[~fc, None] * values[c[~fc]])
         return local[r[fc]], local[c[fc]], v[fc], rhs
     if order == 3:
-        return _triharmonic_system(triangles, free, i, j, w, k_vals, mass, values, plan)
+        if _anchored(triangles, free, i, j, n):
+            return _triharmonic_system(triangles, free, i, j, w, k_vals, mass, values, plan)
+        order = 2  # (no old Laplacian to hold the free ones: the energy would be singular)
     # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows r of K
     cached = plan.get("pattern") if plan is not None else None
     checkpoint()
@@ -221,6 +227,16 @@ def _complete_stars(triangles: np.ndarray, n: int) -> np.ndarray:
     return complete
 
 
+def _anchored(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, j: np.ndarray, n: int) -> bool:
+    """Whether some old vertex next to a free one has its whole star in ``triangles``: its
+    Laplacian is then fixed and holds the order-3 energy's minimiser. Without one (every rim
+    vertex on another border, or an earlier patch not in the triangles) a Laplacian constant over
+    the free vertices costs nothing and the system is singular."""
+    beside = np.zeros(n, dtype=bool)
+    beside[j[free[i]]] = True
+    return bool(np.any(beside & ~free & _complete_stars(triangles, n)))
+
+
 def _triharmonic_pattern(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, j: np.ndarray, n: int) -> dict:
     """The index work of :func:`_triharmonic_system`, which depends on the mesh and the free
     vertices only (a second system on the same patch reuses it)."""
@@ -251,19 +267,24 @@ def _triharmonic_pattern(triangles: np.ndarray, free: np.ndarray, i: np.ndarray,
     local[free_idx] = np.arange(len(free_idx))
     is_free = free[gc]
     fr, fcol = gr[is_free], local[gc[is_free]]
-    # every two free entries of a row (the entries are sorted by row): their products, summed
+    # every two free entries of a row (the entries are sorted by row): each entry with itself
+    # and the later ones of its row, their products summed per pair of unknowns; the matrix is
+    # symmetric, so the pairs below the diagonal are the mirror of those above (half the work)
     counts = np.bincount(fr, minlength=n_rows)
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    rep = counts[fr]
+    rep = first[fr] + counts[fr] - np.arange(len(fr))  # (the entry itself and those after it)
     left = np.repeat(np.arange(len(fr)), rep)
-    offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
-    right = first[fr[left]] + offs
+    right = left + np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
     checkpoint()
-    a_order, a_starts, a_rows, a_cols = summation(fcol[left], fcol[right], len(free_idx))
+    lo, hi = np.minimum(fcol[left], fcol[right]), np.maximum(fcol[left], fcol[right])
+    a_order, a_starts, a_rows, a_cols = summation(lo, hi, len(free_idx))
+    small = np.int32 if len(fr) < 2**31 else np.int64
+    off = a_rows != a_cols
     return {"k": (k_order, k_starts), "once": once, "at": at, "end": end, "entry_row": entry_row,
-            "g": (g_order, g_starts, gr, gc),
-            "is_free": is_free, "fr": fr, "fcol": fcol, "left": left[a_order], "right": right[a_order],
-            "a": (a_starts, a_rows, a_cols), "n_rows": n_rows, "n_free": len(free_idx)}
+            "g": (g_order, g_starts, gr, gc), "is_free": is_free, "fr": fr, "fcol": fcol,
+            "left": left[a_order].astype(small), "right": right[a_order].astype(small),
+            "a": (a_starts, np.concatenate([a_rows, a_cols[off]]), np.concatenate([a_cols, a_rows[off]]), off),
+            "n_rows": n_rows, "n_free": len(free_idx)}
 
 
 def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, j: np.ndarray,
@@ -298,9 +319,9 @@ def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, 
     fr, fcol, fval = pattern["fr"], pattern["fcol"], gv[is_free]
     rhs = np.zeros((pattern["n_free"], values.shape[1]))
     np.add.at(rhs, fcol, -fval[:, None] * fixed_part[fr])
-    a_starts, a_rows, a_cols = pattern["a"]
-    a_vals = _summed(fval[pattern["left"]] * fval[pattern["right"]], None, a_starts)
-    return a_rows, a_cols, a_vals, rhs
+    a_starts, a_rows, a_cols, off = pattern["a"]
+    upper = _summed(fval[pattern["left"]] * fval[pattern["right"]], None, a_starts)
+    return a_rows, a_cols, np.concatenate([upper, upper[off]]), rhs
 
 
 def _adjacency(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -563,7 +584,8 @@ def fair(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, mode: str,
     relaxed result was measured to drift further from the true surface.
 
     ``triangles`` must hold the patch and every old face around its rim (the rim's full star),
-    so that the Laplacian at the rim vertices is complete. ``plan``: see :func:`system` and
+    so that the Laplacian at the rim vertices is complete; for ``"triharmonic"`` also the stars
+    of the ring outside the rim, whose Laplacians take part too. ``plan``: see :func:`system` and
     :func:`solve_spd`.
     """
     if mode == "none" or not free.any():

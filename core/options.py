@@ -77,9 +77,11 @@ class FillOptions:
             ``"uniform"``: the rim's mean edge length everywhere.
         fairing: ``"none"`` (the lifted patch as is), ``"harmonic"`` (membrane, flattens),
             ``"biharmonic"`` (thin plate, tangent-continuous with the surrounding surface; the
-            two rings of old vertices outside the hole are its boundary conditions) or
-            ``"triharmonic"`` (curvature-continuous: three rings; carries the surface's bending
-            further into large holes on smooth surfaces, but also the noise of a scan's rings).
+            rim and the ring of old vertices outside it are its boundary conditions) or
+            ``"triharmonic"`` (curvature-continuous: the rim and two rings outside it; carries
+            the surface's bending further into large holes on smooth surfaces, but also the
+            noise of a scan's rings; a hole whose rim has no old neighbour with its whole star
+            in the mesh, where the energy would be singular, gets the thin plate).
         fairing_weights: ``"cotangent"`` (clamped at zero; keeps the shape of flat regions) or
             ``"uniform"`` (graph Laplacian; also evens out the triangles).
         relax_iterations: rounds of tangential relaxation after fairing: each new vertex moves

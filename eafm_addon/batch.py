@@ -148,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--fairing",
-        choices=("biharmonic", "triharmonic", "harmonic", "none"),
+        choices=sorted(core.options.FAIRING_MODES, key=("biharmonic", "triharmonic", "harmonic", "none").index),
         default=d.fairing,
         help="shape of the patch: biharmonic (tangent-continuous), triharmonic (curvature-continuous: "
         "large holes on smooth surfaces), harmonic (flattens) or none (default %(default)s)",

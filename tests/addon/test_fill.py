@@ -311,6 +311,7 @@ def test_the_panel_offers_every_fairing_of_the_engine_and_the_triharmonic_one_fi
     bpy.ops.object.mode_set(mode="OBJECT")
     assert len(obj.data.polygons) > before
     assert settings().fairing == "triharmonic"
+    assert addon.eafm_addon.props.to_options(settings()).fairing == "triharmonic"
 
 
 def test_operator_writes_its_settings_back_to_the_scene(addon) -> None:

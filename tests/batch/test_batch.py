@@ -492,6 +492,8 @@ def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
         assert flag in text
     for status in ("0 every requested hole", "1 unexpected error", "2 bad usage", "3 some holes"):
         assert status in text
+    offered = text.split("--fairing {", 1)[1].split("}", 1)[0].split(",")
+    assert sorted(offered) == sorted(core.options.FAIRING_MODES)  # every fairing of the engine
 
 
 def test_blender_style_argv_after_double_dash_is_used(tmp_path: Path) -> None:

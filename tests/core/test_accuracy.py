@@ -83,4 +83,4 @@ def test_triharmonic_fairing_follows_a_quartic_where_biharmonic_cannot() -> None
     truth = lambda p: p[:, 2] - surface(p[:, 0], p[:, 1])  # noqa: E731
     c1 = _deviation(v, f, truth, core.FillOptions())
     c2 = _deviation(v, f, truth, core.FillOptions(fairing="triharmonic"))
-    assert c2 < 0.2 * c1
+    assert c2 < 0.01 and c2 < 0.2 * c1

@@ -159,3 +159,23 @@ def test_a_second_order_three_system_on_the_same_patch_reuses_the_index_work() -
     assert again[0] is first[0]
     for a, b in zip(again, fairing.system(moved, tris, free, 3, "cotangent"), strict=True):
         assert np.array_equal(a, b)
+    other = free.copy()
+    other[np.flatnonzero(free)[0]] = False  # another set of free vertices: built anew
+    changed = fairing.system(moved, tris, other, 3, "cotangent", plan=plan)
+    assert changed[0] is not first[0]
+    for a, b in zip(changed, fairing.system(moved, tris, other, 3, "cotangent"), strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_an_order_three_system_with_no_old_laplacian_to_hold_it_is_the_thin_plates() -> None:
+    """A fan whose rim is the border: no old vertex has its whole star, so no fixed Laplacian
+    holds the free one's and the order-3 energy would be singular; the thin plate is built."""
+    angles = np.linspace(0.0, 2.0 * np.pi, 7)[:-1]
+    pts = np.vstack([[0.0, 0.0, 0.3], np.column_stack([np.cos(angles), np.sin(angles), np.zeros(6)])])
+    tris = np.array([[0, 1 + k, 1 + (k + 1) % 6] for k in range(6)])
+    free = np.zeros(7, dtype=bool)
+    free[0] = True
+    for a, b in zip(fairing.system(pts, tris, free, 3, "cotangent"), fairing.system(pts, tris, free, 2, "cotangent"),
+                    strict=True):
+        assert np.array_equal(a, b)
+    assert np.allclose(fairing.fair(pts, tris, free, "triharmonic", "cotangent")[0], [0.0, 0.0, 0.0], atol=1e-12)

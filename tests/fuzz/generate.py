@@ -285,6 +285,10 @@ def make_case(seed: int) -> Case:
         # lattice interiors in holes of every size, so the band between lattice and rim meets
         # every kind of messy rim (by default only holes with room for 200 lattice triangles)
         options["lattice_min_triangles"] = int(rng.integers(1, 60))
+    if rng.random() < 0.15:
+        # the fairing most sensitive to messy rings (drawn last: the cases of earlier seeds stay
+        # as they were otherwise)
+        options["fairing"] = "triharmonic"
     return Case(seed=seed, base=base, vertices=v, triangles=f, notes=notes + [f"scale={scale:.3g}"], options=options)
 
 
