@@ -897,26 +897,33 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         positions[free] = lifted
         start = positions.copy()
 
-        cache: list[np.ndarray] = []
+        cache: dict[str, np.ndarray] = {}
 
-        def height_faired() -> np.ndarray:
+        def heights_faired(mode: str) -> np.ndarray:
             """Fair only the height over the frame; the front's layout in the plane stays."""
-            if not cache:
+            if mode not in cache:
                 frame_basis = np.vstack([frame.axes, frame.normal])
                 uvh = (start - frame.origin) @ frame_basis.T
                 uvh[free, :2] = uv_new
-                uvh[:, 2] = fair_height(uvh, local_tris, free, opts.fairing, opts.fairing_weights, plan)
+                uvh[:, 2] = fair_height(uvh, local_tris, free, mode, opts.fairing_weights,
+                                        plan if mode == opts.fairing else None)
                 out = start.copy()
                 out[free] = frame.origin + uvh[free] @ frame_basis
-                cache.append(out)
-            return cache[0]
+                cache[mode] = out
+            return cache[mode]
+
+        def height_faired() -> np.ndarray:
+            return heights_faired(opts.fairing)
 
         lift_only = positions.copy()
         if opts.fairing != "none":
             # fairing in space starts from the faired height field, not the quadric: its
             # cotangent weights then come from a shape close to the surface (measured: half the
-            # deviation on non-convex holes, and the spatial result is rarely turned down)
-            positions = height_faired().copy()
+            # deviation on non-convex holes, and the spatial result is rarely turned down). The
+            # tri-harmonic one starts from the thin plate's: a curvature-continuous height field
+            # overshoots where the mesh is coarse, and its weights would carry that over (the
+            # 20-edge scaling hole: 1.50 rim edges RMS from the surface, 0.21 so)
+            positions = heights_faired("biharmonic" if opts.fairing == "triharmonic" else opts.fairing).copy()
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
@@ -962,6 +969,12 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int, np.ndarray]]] = []
     if opts.fairing != "none" and len(uv_new):
         shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired, plan), True))
+        if opts.fairing == "triharmonic":
+            # a curvature-continuous patch that cuts through the mesh gives way to the thin
+            # plate's, as the default would have made it
+            thin = replace(opts, fairing="biharmonic")
+            thin_heights = (lambda: heights_faired("biharmonic")) if lifted is not None else None
+            shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, thin, report, up, thin_heights, {}), True))
         if height_faired is not None:
             shapes.append(lambda: settled(height_faired(), False))
     shapes.append(lambda: settled(positions, True))

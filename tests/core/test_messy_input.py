@@ -636,3 +636,19 @@ def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():
     assert on_rim.sum() > 100 and dots.min() > -0.95
     failed = [h for h in result.holes if h.status == core.FAILED]
     assert all(h.reason.startswith(core.api.REASON_CUTS) for h in failed)
+
+
+def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_plates():
+    """On the shark's 80-edge hole the curvature-continuous patch (and its height field) cut
+    through the mesh around; the next shape tried was the thin plate's height field without
+    its spatial fairing, relaxation refused, at 2.6 degrees. The thin plate's own patch comes
+    first now, as the default would make it."""
+    data = Path(__file__).resolve().parents[1] / "data"
+    v, f = generate.read_obj(data / "mech-holes-shark.obj")
+    thin = core.fill_holes(v, f)
+    curved = core.fill_holes(v, f, options=core.FillOptions(fairing="triharmonic"))
+    assert [h.status for h in curved.holes] == [h.status for h in thin.holes]
+    for c, t in zip(curved.holes, thin.holes, strict=True):
+        if t.status == "filled":
+            assert c.min_angle_deg >= min(10.0, t.min_angle_deg)
+    assert checks.check_patches(v, f, curved) == []
