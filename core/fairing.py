@@ -143,21 +143,24 @@ def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int)
     fr, fcol = row_of[sel], local[cols[sel]]
     counts = np.bincount(fr, minlength=n)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    # each entry e in row r paired with every entry of the same row
-    rep = counts[fr]
+    # each entry e in row r paired with itself and the later entries of the same row (the
+    # matrix is symmetric: the pairs below the diagonal are the mirror of those above)
+    rep = starts[fr] + counts[fr] - np.arange(len(fr))
     left = np.repeat(np.arange(len(fr)), rep)
-    offs = np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
-    right = starts[fr[left]] + offs
+    right = left + np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
     checkpoint()
     # a pair of free unknowns shows up once for every row the two share: summed, the solver
     # gets about a third of the entries
-    a_order, a_starts, a_rows, a_cols = summation(fcol[left], fcol[right], len(free_idx))
+    lo, hi = np.minimum(fcol[left], fcol[right]), np.maximum(fcol[left], fcol[right])
+    a_order, a_starts, a_rows, a_cols = summation(lo, hi, len(free_idx))
     checkpoint()
     small = np.int32 if max(len(sel), n) < 2**31 else np.int64
     left, right = left[a_order], right[a_order]
+    off = a_rows != a_cols
     return {"k": (k_order, k_starts, row_of, cols), "fixed": fixed, "sel": sel, "fr": fr, "fcol": fcol,
             "left": left.astype(small), "right": right.astype(small), "row": fr[left].astype(small),
-            "starts": a_starts, "rows": a_rows, "cols": a_cols, "n_free": len(free_idx)}
+            "starts": a_starts, "rows": np.concatenate([a_rows, a_cols[off]]),
+            "cols": np.concatenate([a_cols, a_rows[off]]), "off": off, "n_free": len(free_idx)}
 
 
 def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: int, weights: str,
@@ -208,8 +211,9 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     fr, fcol = pattern["fr"], pattern["fcol"]
     fval = vals[pattern["sel"]]
     inv_mass = 1.0 / mass
-    a_vals = _summed(fval[pattern["left"]] * fval[pattern["right"]] * inv_mass[pattern["row"]],
-                     None, pattern["starts"])
+    upper = _summed(fval[pattern["left"]] * fval[pattern["right"]] * inv_mass[pattern["row"]],
+                    None, pattern["starts"])
+    a_vals = np.concatenate([upper, upper[pattern["off"]]])
     rhs = np.zeros((pattern["n_free"], dim))
     np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
     return pattern["rows"], pattern["cols"], a_vals, rhs
