@@ -892,6 +892,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     up = frame.normal if frame.planar else None
     lifted = _quadric(frame, mesh.v[fixed_ids], mesh.v[ring_ids])(uv_new) if frame.planar else None
     plan: dict = {}  # the solver's dissection, shared by the height and the spatial fairing
+    thin_plan: dict = {}  # (the same for the thin plate's two, which the tri-harmonic mode also solves)
     height_faired: Callable[[], np.ndarray] | None = None
     if lifted is not None:
         positions[free] = lifted
@@ -906,7 +907,7 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
                 uvh = (start - frame.origin) @ frame_basis.T
                 uvh[free, :2] = uv_new
                 uvh[:, 2] = fair_height(uvh, local_tris, free, mode, opts.fairing_weights,
-                                        plan if mode == opts.fairing else None)
+                                        plan if mode == opts.fairing else thin_plan)
                 out = start.copy()
                 out[free] = frame.origin + uvh[free] @ frame_basis
                 cache[mode] = out
@@ -970,11 +971,13 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
     if opts.fairing != "none" and len(uv_new):
         shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired, plan), True))
         if opts.fairing == "triharmonic":
-            # a curvature-continuous patch that cuts through the mesh gives way to the thin
-            # plate's, as the default would have made it
+            # a curvature-continuous patch turned down below (it would cut through the mesh,
+            # fold onto the rim or stray) gives way to the thin plate's, made as the default
+            # makes it (over the wider local mesh, which changes its weights' floors only)
             thin = replace(opts, fairing="biharmonic")
             thin_heights = (lambda: heights_faired("biharmonic")) if lifted is not None else None
-            shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, thin, report, up, thin_heights, {}), True))
+            shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, thin, report, up, thin_heights,
+                                                         thin_plan), True))
         if height_faired is not None:
             shapes.append(lambda: settled(height_faired(), False))
     shapes.append(lambda: settled(positions, True))

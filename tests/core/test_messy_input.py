@@ -639,10 +639,10 @@ def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():
 
 
 def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_plates():
-    """On the shark's 80-edge hole the curvature-continuous patch (and its height field) cut
-    through the mesh around; the next shape tried was the thin plate's height field without
-    its spatial fairing, relaxation refused, at 2.6 degrees. The thin plate's own patch comes
-    first now, as the default would make it."""
+    """On the shark's 80-edge hole the curvature-continuous patch and its height field cut
+    through the mesh around. The next shape tried was a height field without spatial fairing
+    (12.6 degrees smallest angle with the tri-harmonic one's own weights, 2.6 with the thin
+    plate's); the thin plate's own patch comes first now (19.6, as the default makes it)."""
     data = Path(__file__).resolve().parents[1] / "data"
     v, f = generate.read_obj(data / "mech-holes-shark.obj")
     thin = core.fill_holes(v, f)
@@ -650,5 +650,5 @@ def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_pl
     assert [h.status for h in curved.holes] == [h.status for h in thin.holes]
     for c, t in zip(curved.holes, thin.holes, strict=True):
         if t.status == "filled":
-            assert c.min_angle_deg >= min(10.0, t.min_angle_deg)
+            assert c.min_angle_deg >= t.min_angle_deg - 0.5
     assert checks.check_patches(v, f, curved) == []
