@@ -23,10 +23,12 @@ about n^1.5; 1.7 s instead of 3.2 s at 75,000 unknowns, measured).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .cancel import checkpoint
-from .loops import ranges, vertex_neighbours
+from .loops import boundary_halfedges, ranges, vertex_neighbours
 
 #: The order of the Laplacian energy each fairing mode minimises.
 FAIRING_ORDER = {"harmonic": 1, "biharmonic": 2, "triharmonic": 3}
@@ -120,6 +122,39 @@ def _summed(vals: np.ndarray, order: np.ndarray | None, starts: np.ndarray) -> n
     return np.add.reduceat(vals if order is None else vals[order], starts)
 
 
+def _row_pairs(rows: np.ndarray, cols: np.ndarray, n_rows: int, n_cols: int) -> dict:
+    """The products a Gram matrix ``G^T G`` sums, for the entries ``(rows, cols)`` of ``G``
+    (sorted by row): each entry with itself and the later entries of its row, as positions
+    ``left``, ``right`` into the entries, in the order that sums them per pair of columns
+    (``starts``), and the matrix's pattern ``(rows, cols)`` — the pairs on and above the
+    diagonal, then the mirror of those off it (``off``; values go ``[upper, upper[off]]``)."""
+    counts = np.bincount(rows, minlength=n_rows)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rep = first[rows] + counts[rows] - np.arange(len(rows))  # (the entry itself and those after it)
+    left = np.repeat(np.arange(len(rows)), rep)
+    right = left + np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
+    checkpoint()
+    lo, hi = np.minimum(cols[left], cols[right]), np.maximum(cols[left], cols[right])
+    order, starts, a_rows, a_cols = summation(lo, hi, n_cols)
+    off = a_rows != a_cols
+    small = np.int32 if len(rows) < 2**31 else np.int64
+    return {"left": left[order].astype(small), "right": right[order].astype(small), "starts": starts,
+            "rows": np.concatenate([a_rows, a_cols[off]]), "cols": np.concatenate([a_cols, a_rows[off]]), "off": off}
+
+
+def _cached_pattern(plan: dict | None, key: str, n: int, triangles: np.ndarray, free: np.ndarray,
+                    build: Callable[[], dict]) -> dict:
+    """The index work kept in ``plan`` under ``key`` if it was made for the same triangles and
+    free vertices, else ``build()`` (kept for the next system)."""
+    cached = plan.get(key) if plan is not None else None
+    if cached is not None and cached[0] == n and np.array_equal(cached[1], triangles) and np.array_equal(cached[2], free):
+        return cached[3]
+    pattern = build()
+    if plan is not None:
+        plan[key] = (n, triangles.copy(), free.copy(), pattern)  # (copies: callers may reuse theirs)
+    return pattern
+
+
 def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int) -> dict:
     """The index work of the order-2 system for the Laplacian's edge list ``(i, j)``: it depends
     on the mesh and the free vertices only, so a second system on the same patch reuses it.
@@ -141,26 +176,13 @@ def _bilaplacian_pattern(i: np.ndarray, j: np.ndarray, free: np.ndarray, n: int)
     local = -np.ones(n, dtype=np.int64)
     local[free_idx] = np.arange(len(free_idx))
     fr, fcol = row_of[sel], local[cols[sel]]
-    counts = np.bincount(fr, minlength=n)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    # each entry e in row r paired with itself and the later entries of the same row (the
-    # matrix is symmetric: the pairs below the diagonal are the mirror of those above)
-    rep = starts[fr] + counts[fr] - np.arange(len(fr))
-    left = np.repeat(np.arange(len(fr)), rep)
-    right = left + np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
-    checkpoint()
     # a pair of free unknowns shows up once for every row the two share: summed, the solver
     # gets about a third of the entries
-    lo, hi = np.minimum(fcol[left], fcol[right]), np.maximum(fcol[left], fcol[right])
-    a_order, a_starts, a_rows, a_cols = summation(lo, hi, len(free_idx))
+    pairs = _row_pairs(fr, fcol, n, len(free_idx))
     checkpoint()
     small = np.int32 if max(len(sel), n) < 2**31 else np.int64
-    left, right = left[a_order], right[a_order]
-    off = a_rows != a_cols
     return {"k": (k_order, k_starts, row_of, cols), "fixed": fixed, "sel": sel, "fr": fr, "fcol": fcol,
-            "left": left.astype(small), "right": right.astype(small), "row": fr[left].astype(small),
-            "starts": a_starts, "rows": np.concatenate([a_rows, a_cols[off]]),
-            "cols": np.concatenate([a_cols, a_rows[off]]), "off": off, "n_free": len(free_idx)}
+            "row": fr[pairs["left"]].astype(small), "n_free": len(free_idx), **pairs}
 
 
 def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: int, weights: str,
@@ -194,14 +216,8 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
             return _triharmonic_system(triangles, free, i, j, w, k_vals, mass, values, plan)
         order = 2  # (no old Laplacian to hold the free ones: the energy would be singular)
     # order 2: A = K_{:,F}^T M^-1 K_{:,F}, b = -K_{:,F}^T M^-1 K_{:,B} x_B, summed over rows r of K
-    cached = plan.get("pattern") if plan is not None else None
     checkpoint()
-    if cached is not None and cached[0] == n and np.array_equal(cached[1], triangles) and np.array_equal(cached[2], free):
-        pattern = cached[3]
-    else:
-        pattern = _bilaplacian_pattern(i, j, free, n)
-        if plan is not None:
-            plan["pattern"] = (n, triangles.copy(), free.copy(), pattern)  # (copies: callers may reuse theirs)
+    pattern = _cached_pattern(plan, "pattern", n, triangles, free, lambda: _bilaplacian_pattern(i, j, free, n))
     k_order, k_starts, row_of, cols = pattern["k"]
     vals = _summed(k_vals, k_order, k_starts)
     # Kx_B per row (fixed part)
@@ -221,13 +237,8 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
 
 def _complete_stars(triangles: np.ndarray, n: int) -> np.ndarray:
     """Whether each vertex lies on no border edge of ``triangles`` (its star is all there)."""
-    e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
-    key = e[:, 0].astype(np.int64) * n + e[:, 1]
-    uniq, counts = np.unique(key, return_counts=True)
     complete = np.ones(n, dtype=bool)
-    border = uniq[counts == 1]
-    complete[border // n] = False
-    complete[border % n] = False
+    complete[boundary_halfedges(triangles).ravel()] = False
     return complete
 
 
@@ -271,24 +282,9 @@ def _triharmonic_pattern(triangles: np.ndarray, free: np.ndarray, i: np.ndarray,
     local[free_idx] = np.arange(len(free_idx))
     is_free = free[gc]
     fr, fcol = gr[is_free], local[gc[is_free]]
-    # every two free entries of a row (the entries are sorted by row): each entry with itself
-    # and the later ones of its row, their products summed per pair of unknowns; the matrix is
-    # symmetric, so the pairs below the diagonal are the mirror of those above (half the work)
-    counts = np.bincount(fr, minlength=n_rows)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    rep = first[fr] + counts[fr] - np.arange(len(fr))  # (the entry itself and those after it)
-    left = np.repeat(np.arange(len(fr)), rep)
-    right = left + np.arange(len(left)) - np.repeat(np.cumsum(rep) - rep, rep)
-    checkpoint()
-    lo, hi = np.minimum(fcol[left], fcol[right]), np.maximum(fcol[left], fcol[right])
-    a_order, a_starts, a_rows, a_cols = summation(lo, hi, len(free_idx))
-    small = np.int32 if len(fr) < 2**31 else np.int64
-    off = a_rows != a_cols
     return {"k": (k_order, k_starts), "once": once, "at": at, "end": end, "entry_row": entry_row,
             "g": (g_order, g_starts, gr, gc), "is_free": is_free, "fr": fr, "fcol": fcol,
-            "left": left[a_order].astype(small), "right": right[a_order].astype(small),
-            "a": (a_starts, np.concatenate([a_rows, a_cols[off]]), np.concatenate([a_cols, a_rows[off]]), off),
-            "n_rows": n_rows, "n_free": len(free_idx)}
+            "pairs": _row_pairs(fr, fcol, n_rows, len(free_idx)), "n_rows": n_rows, "n_free": len(free_idx)}
 
 
 def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, j: np.ndarray,
@@ -303,13 +299,7 @@ def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, 
     hold (the edge of the local mesh, a border of the surface) has no Laplacian and takes part
     in no row, so ``triangles`` must hold the stars of the rim and of the ring round it."""
     n = len(mass)
-    cached = plan.get("pattern3") if plan is not None else None
-    if cached is not None and cached[0] == n and np.array_equal(cached[1], triangles) and np.array_equal(cached[2], free):
-        pattern = cached[3]
-    else:
-        pattern = _triharmonic_pattern(triangles, free, i, j, n)
-        if plan is not None:
-            plan["pattern3"] = (n, triangles.copy(), free.copy(), pattern)
+    pattern = _cached_pattern(plan, "pattern3", n, triangles, free, lambda: _triharmonic_pattern(triangles, free, i, j, n))
     kv = _summed(k_vals, *pattern["k"])
     once, at, end = pattern["once"], pattern["at"], pattern["end"]
     root = np.sqrt(w[once])
@@ -323,9 +313,9 @@ def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, 
     fr, fcol, fval = pattern["fr"], pattern["fcol"], gv[is_free]
     rhs = np.zeros((pattern["n_free"], values.shape[1]))
     np.add.at(rhs, fcol, -fval[:, None] * fixed_part[fr])
-    a_starts, a_rows, a_cols, off = pattern["a"]
-    upper = _summed(fval[pattern["left"]] * fval[pattern["right"]], None, a_starts)
-    return a_rows, a_cols, np.concatenate([upper, upper[off]]), rhs
+    pairs = pattern["pairs"]
+    upper = _summed(fval[pairs["left"]] * fval[pairs["right"]], None, pairs["starts"])
+    return pairs["rows"], pairs["cols"], np.concatenate([upper, upper[pairs["off"]]]), rhs
 
 
 def _adjacency(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
