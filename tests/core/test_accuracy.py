@@ -36,19 +36,22 @@ def _deviation(v: np.ndarray, f: np.ndarray, truth, options: core.FillOptions) -
     return float(np.sqrt(np.mean(truth(np.asarray(result.vertices)) ** 2)) / edge)
 
 
-def _franke_hole(name: str, n: int = 40):
-    surface = SURFACES[name]
-    v, f = grid(n, n, height=surface, jitter=0.25, seed=3)
+def _deviations(v: np.ndarray, f: np.ndarray, truth, *fairings: str) -> list[float]:
+    """:func:`_deviation` with each of ``fairings`` in turn (the other options by default)."""
+    return [_deviation(v, f, truth, core.FillOptions(fairing=mode)) for mode in fairings]
+
+
+def _sheet_hole(surface):
+    """A 40 x 40 jittered grid on the unit square lifted onto ``surface``, with an elliptic hole."""
+    v, f = grid(40, 40, height=surface, jitter=0.25, seed=3)
     f = remove_faces(v, f, _ellipse(0.52, 0.47, 0.22, 0.15))
     return v, f, lambda p: p[:, 2] - surface(p[:, 0], p[:, 1])
 
 
 @pytest.mark.parametrize("name", sorted(SURFACES))
 def test_the_faired_patch_lies_close_to_franke_surfaces_and_closer_than_no_fairing(name: str) -> None:
-    v, f, truth = _franke_hole(name)
-    faired = _deviation(v, f, truth, core.FillOptions())
-    membrane = _deviation(v, f, truth, core.FillOptions(fairing="harmonic"))
-    lifted = _deviation(v, f, truth, core.FillOptions(fairing="none"))
+    v, f, truth = _sheet_hole(SURFACES[name])
+    faired, membrane, lifted = _deviations(v, f, truth, "biharmonic", "harmonic", "none")
     # measured (RMS over the rim edge): faired 0.30 / 0.21 / 0.05 on F1 / F2 / F3, membrane
     # 0.75 / 0.58 / 0.38, the plain lift 1.41 / 0.70 / 0.13 (the hole spans a third of the
     # square, so the surface's bumps inside it are gone for any filler)
@@ -61,9 +64,7 @@ def test_the_faired_patch_follows_a_sphere_where_a_membrane_flattens() -> None:
     v, f = uv_sphere(40, 80)
     f = remove_faces(v, f, lambda x, y, z: (z > 0.55) & (x > 0.0))
     truth = lambda p: np.linalg.norm(p, axis=1) - 1.0  # noqa: E731
-    faired = _deviation(v, f, truth, core.FillOptions())
-    membrane = _deviation(v, f, truth, core.FillOptions(fairing="harmonic"))
-    lifted = _deviation(v, f, truth, core.FillOptions(fairing="none"))
+    faired, membrane, lifted = _deviations(v, f, truth, "biharmonic", "harmonic", "none")
     # measured: faired 0.040 rim edges, membrane 1.13, the plain lift 0.34
     assert faired < 0.08
     assert faired < 0.5 * membrane
@@ -76,11 +77,6 @@ def test_triharmonic_fairing_follows_a_quartic_where_biharmonic_cannot() -> None
     can (the flat tri-Laplacian of r^4 is zero, its bi-Laplacian is not). Measured: 0.040 and
     0.005 rim edges (0.011 without the ring outside the rim's ring in the system: its
     Laplacians are boundary conditions too)."""
-    def surface(x, y):
-        return 2.0 * ((x - 0.52) ** 2 + (y - 0.47) ** 2) ** 2
-    v, f = grid(40, 40, height=surface, jitter=0.25, seed=3)
-    f = remove_faces(v, f, _ellipse(0.52, 0.47, 0.22, 0.15))
-    truth = lambda p: p[:, 2] - surface(p[:, 0], p[:, 1])  # noqa: E731
-    c1 = _deviation(v, f, truth, core.FillOptions())
-    c2 = _deviation(v, f, truth, core.FillOptions(fairing="triharmonic"))
+    v, f, truth = _sheet_hole(lambda x, y: 2.0 * ((x - 0.52) ** 2 + (y - 0.47) ** 2) ** 2)
+    c1, c2 = _deviations(v, f, truth, "biharmonic", "triharmonic")
     assert c2 < 0.01 and c2 < 0.2 * c1

@@ -108,20 +108,22 @@ def test_repeated_entries_are_summed_as_unique_would() -> None:
     assert np.isclose(v2.sum(), vals.sum())
 
 
-def test_a_second_system_on_the_same_patch_reuses_the_index_work_and_matches_a_fresh_one():
+@pytest.mark.parametrize("order", [2, 3])
+def test_a_second_system_on_the_same_patch_reuses_the_index_work_and_matches_a_fresh_one(order: int) -> None:
     pts, tris, free = _grid_patch(20, 18)
     plan: dict = {}
-    first = fairing.system(pts, tris, free, 2, "cotangent", plan=plan)
+    first = fairing.system(pts, tris, free, order, "cotangent", plan=plan)
     moved = pts + 0.05 * np.sin(pts[:, [1, 2, 0]] * 7.0)  # other weights, same pattern
-    again = fairing.system(moved, tris, free, 2, "cotangent", plan=plan)
-    fresh = fairing.system(moved, tris, free, 2, "cotangent")
+    again = fairing.system(moved, tris, free, order, "cotangent", plan=plan)
+    fresh = fairing.system(moved, tris, free, order, "cotangent")
     assert again[0] is first[0]  # the pattern was reused ...
     for a, b in zip(again, fresh, strict=True):
         assert np.array_equal(a, b)  # ... and gives exactly what a fresh build does
     other = free.copy()
     other[np.flatnonzero(free)[0]] = False  # another set of free vertices: built anew
-    changed = fairing.system(moved, tris, other, 2, "cotangent", plan=plan)
-    for a, b in zip(changed, fairing.system(moved, tris, other, 2, "cotangent"), strict=True):
+    changed = fairing.system(moved, tris, other, order, "cotangent", plan=plan)
+    assert changed[0] is not first[0]
+    for a, b in zip(changed, fairing.system(moved, tris, other, order, "cotangent"), strict=True):
         assert np.array_equal(a, b)
 
 
@@ -148,23 +150,6 @@ def test_the_order_three_system_minimises_the_laplacians_dirichlet_energy() -> N
     assert np.allclose(_dense(rows, cols, vals, rhs), expected, atol=1e-9)
     # the sparse solvers take it as they take the others
     assert np.allclose(fairing.solve_block_tridiagonal(rows, cols, vals, rhs), expected, atol=1e-9)
-
-
-def test_a_second_order_three_system_on_the_same_patch_reuses_the_index_work() -> None:
-    pts, tris, free = _grid_patch(16, 14)
-    plan: dict = {}
-    first = fairing.system(pts, tris, free, 3, "cotangent", plan=plan)
-    moved = pts + 0.05 * np.sin(pts[:, [1, 2, 0]] * 7.0)
-    again = fairing.system(moved, tris, free, 3, "cotangent", plan=plan)
-    assert again[0] is first[0]
-    for a, b in zip(again, fairing.system(moved, tris, free, 3, "cotangent"), strict=True):
-        assert np.array_equal(a, b)
-    other = free.copy()
-    other[np.flatnonzero(free)[0]] = False  # another set of free vertices: built anew
-    changed = fairing.system(moved, tris, other, 3, "cotangent", plan=plan)
-    assert changed[0] is not first[0]
-    for a, b in zip(changed, fairing.system(moved, tris, other, 3, "cotangent"), strict=True):
-        assert np.array_equal(a, b)
 
 
 def test_an_order_three_system_with_no_old_laplacian_to_hold_it_is_the_thin_plates() -> None:
