@@ -275,6 +275,32 @@ def patch_samples(P: np.ndarray, T: np.ndarray) -> np.ndarray:
     return np.concatenate([tri.mean(axis=1), mids.reshape(-1, 3), tri.reshape(-1, 3)])
 
 
+#: Weights of the centroid, each edge midpoint and each corner in the quadrature rule over a
+#: triangle that ``patch_samples`` provides points for (exact for cubic polynomials; sums to 1).
+QUADRATURE = (9.0 / 20.0, 2.0 / 15.0, 1.0 / 20.0)
+
+
+def deviation(truth, P: np.ndarray, T: np.ndarray) -> tuple[float, float]:
+    """RMS and largest distance of the patch ``(P, T)`` from the true surface.
+
+    The RMS is over the patch's area, every triangle's share weighted by its area (a quadrature
+    over the points of :func:`patch_samples`), so two patches of the same surface score the same
+    however they are triangulated. (A plain mean over each triangle's points would weigh a
+    region by how many triangles it has: a method that puts fewer, larger triangles where it
+    strays furthest, the middle of a hole, would look closer than it is.) The largest distance
+    is over all the points."""
+    d = truth(patch_samples(P, T))
+    t = len(T)
+    tri = P[T]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    wc, wm, wv = QUADRATURE
+    sq = d**2
+    per_tri = wc * sq[:t] + wm * sq[t : 4 * t].reshape(t, 3).sum(axis=1) + wv * sq[4 * t :].reshape(t, 3).sum(axis=1)
+    total = float(area.sum())
+    rms = float(np.sqrt((area * per_tri).sum() / total)) if total > 0 else float(np.sqrt(sq.mean()))
+    return rms, float(d.max())
+
+
 def patch_holes(PT: np.ndarray, loops: list[np.ndarray], nk: int) -> np.ndarray:
     """For each patch triangle the index of the loop whose patch it belongs to (-1: none): the
     patch triangles joined by shared edges into pieces, each loop taking the pieces on its rim
@@ -392,7 +418,7 @@ def measure(
     if check_intersections:
         rec["intersecting"] = intersecting_patch_triangles(Vc, Fc, patch)
     if truth is not None:
-        d = truth(patch_samples(Vc, PT))
-        rec["dev_rms"] = float(np.sqrt(np.mean(d**2)) / rim_len)
-        rec["dev_max"] = float(d.max() / rim_len)
+        rms, largest = deviation(truth, Vc, PT)
+        rec["dev_rms"] = rms / rim_len
+        rec["dev_max"] = largest / rim_len
     return rec

@@ -140,3 +140,30 @@ def test_deviation_floor_names_the_cases_behind_and_the_scaling_table_is_in_surf
     text = "\n".join(report._scaling_deviation(scal, ["eafm", "cgal"]))
     assert "| EAFM (all corrections) | 30.0 | 25.0 |" in text
     assert "| CGAL refine + fair (C1) | 20.0 | – |" in text
+
+
+def _split_first(P: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The same surface with its first triangle split in four at its edge midpoints."""
+    a, b, c = T[0]
+    k = len(P)
+    P = np.vstack([P, 0.5 * (P[a] + P[b]), 0.5 * (P[b] + P[c]), 0.5 * (P[c] + P[a])])
+    ab, bc, ca = k, k + 1, k + 2
+    return P, np.vstack([[[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]], T[1:]])
+
+
+def test_deviation_is_over_the_area_whatever_the_triangulation() -> None:
+    # the unit square at z = 0 against the plane z = 1 + x: the distance (1 + x) / sqrt(2) is
+    # linear, so the quadrature is exact and the RMS over the area is sqrt(7 / 6)
+    def truth(x: np.ndarray) -> np.ndarray:
+        return np.abs(1.0 + x[:, 0] - x[:, 2]) / np.sqrt(2.0)
+
+    P = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    T = np.array([[1, 2, 3], [0, 1, 3]])  # the first triangle lies on the far side, x near 1
+    rms, largest = measures.deviation(truth, P, T)
+    assert abs(rms - np.sqrt(7.0 / 6.0)) < 1e-12 and abs(largest - np.sqrt(2.0)) < 1e-12
+    for _ in range(4):  # ever more triangles on the side that lies furthest from the plane
+        P, T = _split_first(P, T)
+    assert abs(measures.deviation(truth, P, T)[0] - np.sqrt(7.0 / 6.0)) < 1e-12
+    # a plain mean over every triangle's points would have moved towards the far side's figure
+    points_mean = float(np.sqrt(np.mean(truth(measures.patch_samples(P, T)) ** 2)))
+    assert points_mean > np.sqrt(7.0 / 6.0) + 0.1
