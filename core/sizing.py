@@ -49,6 +49,11 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
     cell = float(np.max(reach))
     if not cell > 0.0 or not np.isfinite(cell):
         return out
+    if n <= ALL_PAIRS:
+        # a small rim: every pair in one step (the grid would find the same ones)
+        i, j = np.divmod(np.arange(n * n), n)
+        _nearest_across(out, i, j, polygon, space, at, perimeter, inward, reach)
+        return out
     key = np.floor((polygon - polygon.min(axis=0)) / cell).astype(np.int64)
     cols = int(key[:, 1].max()) + 3
     flat = (key[:, 0] + 1) * cols + (key[:, 1] + 1)
@@ -60,16 +65,27 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
             target = flat + di * cols + dj
             lo = np.searchsorted(sorted_flat, target, side="left")
             hi = np.searchsorted(sorted_flat, target, side="right")
-            i = np.repeat(np.arange(n), hi - lo)
-            j = order[ranges(lo, hi)]
-            d_vec = polygon[j] - polygon[i]
-            d = np.linalg.norm(space[j] - space[i], axis=1)
-            arc = np.abs(at[i] - at[j])
-            arc = np.minimum(arc, perimeter - arc)
-            across = ((arc > 2.0 * d) & (d < reach[i])
-                      & ((d_vec * inward[i]).sum(axis=1) > 0.0) & ((d_vec * inward[j]).sum(axis=1) < 0.0))
-            np.minimum.at(out, i[across], d[across])
+            _nearest_across(out, np.repeat(np.arange(n), hi - lo), order[ranges(lo, hi)],
+                            polygon, space, at, perimeter, inward, reach)
     return out
+
+
+#: Rims of at most this many points are searched pair by pair in :func:`widths` (a hole of a
+#: scan is mostly small: 123 ms -> 26 ms over the elephant's 171 loops), larger ones through a grid.
+ALL_PAIRS = 96
+
+
+def _nearest_across(out: np.ndarray, i: np.ndarray, j: np.ndarray, polygon: np.ndarray, space: np.ndarray,
+                    at: np.ndarray, perimeter: float, inward: np.ndarray, reach: np.ndarray) -> None:
+    """Lower ``out[i]`` to the distance to ``j`` for the pairs that face each other across the
+    region (see :func:`widths`)."""
+    d_vec = polygon[j] - polygon[i]
+    d = np.linalg.norm(space[j] - space[i], axis=1)
+    arc = np.abs(at[i] - at[j])
+    arc = np.minimum(arc, perimeter - arc)
+    across = ((arc > 2.0 * d) & (d < reach[i])
+              & ((d_vec * inward[i]).sum(axis=1) > 0.0) & ((d_vec * inward[j]).sum(axis=1) < 0.0))
+    np.minimum.at(out, i[across], d[across])
 
 
 def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = True,
@@ -85,9 +101,18 @@ def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = T
         # (the width in space, on the lengths' scale in the plane)
         scale = 1.0 if space is None else float(edges.sum() / max(_edges(np.asarray(space)).sum(), 1e-300))
         sizes = np.minimum(sizes, scale * widths(polygon, sizes / scale, space))
-    for _ in range(rounds):
-        sizes = 0.25 * np.roll(sizes, 1) + 0.5 * sizes + 0.25 * np.roll(sizes, -1)
-    return sizes
+    return smoothed_along_loop(sizes, rounds)
+
+
+def smoothed_along_loop(values: np.ndarray, rounds: int) -> np.ndarray:
+    """``values`` around a closed loop after ``rounds`` of [1/4, 1/2, 1/4] smoothing, in one
+    step: the kernel's discrete Fourier transform is cos^2(pi k / n), so the rounds multiply
+    the spectrum by its power (the same figures to rounding, for any number of rounds)."""
+    n = len(values)
+    if rounds <= 0:
+        return np.array(values, dtype=np.float64)
+    damping = np.cos(np.pi * np.arange(n // 2 + 1) / n) ** (2 * rounds)
+    return np.fft.irfft(np.fft.rfft(values) * damping, n)
 
 
 #: The field interpolates between at most about this many of the border's points (evenly spaced

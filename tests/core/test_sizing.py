@@ -10,7 +10,8 @@ from holes import resample, ring_mesh, slot
 from meshes import grid, remove_faces
 
 import core
-from core.sizing import SizeField, rim_sizes, widths
+import core.sizing as sizing
+from core.sizing import SizeField, rim_sizes, smoothed_along_loop, widths
 
 
 def graded_circle(n: int = 90, squeeze: float = 0.7) -> np.ndarray:
@@ -79,6 +80,34 @@ def test_widths_measure_across_the_region():
     # a circle's points see the far side, not their neighbours
     circle = graded_circle(squeeze=0.0)
     assert np.isinf(widths(circle, np.full(len(circle), 2.5))).all()  # (a round region has no narrow part)
+
+
+@pytest.mark.parametrize("n", [3, 4, 7, 64, 65, 200])
+def test_smoothing_in_one_step_equals_the_rounds(n):
+    values = np.random.default_rng(n).uniform(0.5, 2.0, n)
+    for rounds in (0, 1, 5, 32):
+        expected = values.copy()
+        for _ in range(rounds):
+            expected = 0.25 * np.roll(expected, 1) + 0.5 * expected + 0.25 * np.roll(expected, -1)
+        assert np.allclose(smoothed_along_loop(values, rounds), expected, rtol=0.0, atol=1e-13)
+
+
+def test_widths_pair_by_pair_and_through_the_grid_agree(monkeypatch):
+    # a small rim is searched pair by pair, a large one through the grid: the same widths
+    rng = np.random.default_rng(3)
+    narrow = 0  # (rims with some width found: the comparison is not of all-inf arrays only)
+    for _ in range(40):
+        n = int(rng.integers(4, sizing.ALL_PAIRS + 1))
+        t = np.sort(rng.uniform(0.0, 2.0 * np.pi, n))
+        rim = np.stack([np.cos(t), np.sin(t)], axis=1) * rng.uniform(0.3, 1.0, n)[:, None]
+        space = np.column_stack([rim, rng.normal(0.0, 0.1, n)])
+        reach = rng.uniform(0.05, 1.0, n)
+        pairwise = widths(rim, reach, space)
+        with monkeypatch.context() as m:
+            m.setattr(sizing, "ALL_PAIRS", 0)
+            assert np.array_equal(widths(rim, reach, space), pairwise)
+        narrow += bool(np.isfinite(pairwise).any())
+    assert narrow >= 10
 
 
 def test_widths_do_not_look_across_the_mesh_outside_the_hole():
