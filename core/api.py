@@ -811,6 +811,15 @@ def _expected_triangles(rim: np.ndarray, islands: list[np.ndarray], target: floa
     return max(band, 0.0) * float(np.mean(lengths ** -2.0)) / 0.433
 
 
+def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
+                    sizes: list[np.ndarray] | None) -> float:
+    """An upper bound of :func:`_expected_triangles` without its samples: no length inside the
+    hole is shorter than the shortest on its border (the field is a weighted mean of those)."""
+    band = abs(signed_area(rim)) - sum(abs(signed_area(isl)) for isl in islands)
+    shortest = target if sizes is None else float(min(s.min() for s in sizes))
+    return max(band, 0.0) / (0.433 * shortest * shortest)
+
+
 #: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.
 EXPECTED_SAMPLES = 24
 
@@ -848,8 +857,9 @@ def _fill_in_frame(mesh: _Mesh, loop: np.ndarray, opts: FillOptions, report: Hol
         sizes = [rim_sizes(uv, space=rim3d) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
     # the triangles the hole asks for, before any are made (a length far too short for the hole
     # would run out of memory, not fail)
-    expected = _expected_triangles(uv, islands_uv, target, sizes)
-    if opts.max_patch_triangles and expected > opts.max_patch_triangles:
+    if opts.max_patch_triangles and (
+            _most_triangles(uv, islands_uv, target, sizes) > opts.max_patch_triangles
+            and (expected := _expected_triangles(uv, islands_uv, target, sizes)) > opts.max_patch_triangles):
         report.status, report.reason = FAILED, (
             f"the patch would have about {expected:,.0f} triangles, more than the limit of "
             f"{opts.max_patch_triangles:,} (a longer edge length makes fewer)")
