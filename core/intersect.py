@@ -181,15 +181,45 @@ def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
     return out
 
 
+def _one_side(pa: np.ndarray, pb: np.ndarray, corner_shared: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """Pairs whose triangle ``pb`` lies farther than ``margin`` on one side of ``pa``'s plane,
+    but for the corners the two share (``corner_shared``, per corner of ``pb``)."""
+    n = _cross(pa[:, 1] - pa[:, 0], pa[:, 2] - pa[:, 0])
+    nn = np.linalg.norm(n, axis=1)
+    d = np.einsum("ikj,ij->ik", pb - pa[:, :1], n)  # (distances times |n|)
+    m = (margin * nn)[:, None]
+    above = ((d > m) | corner_shared).all(axis=1)
+    below = ((d < -m) | corner_shared).all(axis=1)
+    return (nn > 0) & (above | below)
+
+
 def pair_hits(ta: np.ndarray, tb: np.ndarray, points: np.ndarray, eps: float = 1e-7,
               coplanar_tol: float = 1e-4) -> np.ndarray:
     """For triangles ``ta[i]`` and ``tb[i]`` (vertex ids into ``points``): whether they
-    intersect, by the test :func:`intersecting_pairs` describes."""
-    shared = (ta[:, :, None] == tb[:, None, :]).sum(axis=(1, 2))
+    intersect, by the test :func:`intersecting_pairs` describes.
+
+    Pairs where one triangle lies clear of the other's plane (but for shared corners) meet at
+    most in those corners, and are settled by that alone (most pairs near a patch are such: the
+    rest take the full test)."""
+    same = ta[:, :, None] == tb[:, None, :]  # [i, corner of a, corner of b]
     pa, pb = points[ta], points[tb]
     size = np.maximum((np.maximum(pa.max(1), pb.max(1)) - np.minimum(pa.min(1), pb.min(1))).max(1), 1e-300)
-    tol = eps * size
+    # clear by twice the coplanar tolerance: neither the coplanar test nor a strict crossing
+    # (which needs a point of the other triangle in the plane, away from the shared corners)
+    margin = 2.0 * max(coplanar_tol, eps) * size
     hit = np.zeros(len(ta), dtype=bool)
+    rest = np.flatnonzero(~(_one_side(pa, pb, same.any(axis=1), margin) | _one_side(pb, pa, same.any(axis=2), margin)))
+    if len(rest):
+        hit[rest] = _full_pair_hits(same[rest], pa[rest], pb[rest], size[rest], eps, coplanar_tol)
+    return hit
+
+
+def _full_pair_hits(same: np.ndarray, pa: np.ndarray, pb: np.ndarray, size: np.ndarray, eps: float,
+                    coplanar_tol: float) -> np.ndarray:
+    """The test of :func:`pair_hits` on corner points ``pa``, ``pb`` ``(k, 3, 3)``."""
+    shared = same.sum(axis=(1, 2))
+    tol = eps * size
+    hit = np.zeros(len(pa), dtype=bool)
     m = shared <= 1
     if m.any():
         # the six edge-against-triangle tests of every pair in one vectorised call

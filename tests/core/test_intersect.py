@@ -1,0 +1,52 @@
+"""The triangle–triangle test (core.intersect): the quick one-side rejection settles pairs the
+same way as the full test, and the full test finds the crossings it is meant to."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import core.intersect as intersect
+from core.intersect import pair_hits
+
+
+def _full(ta: np.ndarray, tb: np.ndarray, points: np.ndarray) -> np.ndarray:
+    same = ta[:, :, None] == tb[:, None, :]
+    pa, pb = points[ta], points[tb]
+    size = np.maximum((np.maximum(pa.max(1), pb.max(1)) - np.minimum(pa.min(1), pb.min(1))).max(1), 1e-300)
+    return intersect._full_pair_hits(same, pa, pb, size, 1e-7, 1e-4)
+
+
+@pytest.mark.parametrize("layout", ["general", "nearly flat", "flat layers", "on a lattice"])
+def test_the_one_side_rejection_changes_no_answer(layout):
+    rng = np.random.default_rng(len(layout))
+    points = rng.normal(size=(60, 3))
+    if layout == "nearly flat":
+        points[:, 2] *= 1e-5  # (within the coplanar tolerance: the overlap test decides)
+    elif layout == "flat layers":
+        points[:, 2] = np.round(points[:, 2])
+    elif layout == "on a lattice":
+        points = np.round(points * 2.0) / 2.0  # coincident and aligned corners
+    k = 4000
+    ta = np.array([rng.choice(60, 3, replace=False) for _ in range(k)])
+    tb = np.array([rng.choice(60, 3, replace=False) for _ in range(k)])
+    one = rng.random(k) < 0.4  # pairs sharing a corner, an edge
+    tb[one, 0] = ta[one, 1]
+    two = one & (rng.random(k) < 0.5)
+    tb[two, 1] = ta[two, 2]
+    keep = np.array([len(set(b.tolist())) == 3 for b in tb])
+    ta, tb = ta[keep], tb[keep]
+    quick, full = pair_hits(ta, tb, points), _full(ta, tb, points)
+    assert np.array_equal(quick, full)
+    assert 0.05 < full.mean() < 0.95  # (both answers occur)
+
+
+def test_crossings_and_touchings():
+    p = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0],  # a triangle in z = 0
+                  [0.2, 0.2, -1], [0.2, 0.2, 1], [0.3, 0.25, 1],  # one that pierces it
+                  [0.2, 0.2, 0.5], [0.3, 0.25, 1], [0.25, 0.3, 1],  # one above it
+                  [-1, -1, 1], [-1, -1, -1], [1, 1, 1], [1, 1, -1]])  # with corner 0: through its plane, away from it
+    tb = np.array([[3, 4, 5], [6, 7, 8], [0, 9, 10], [0, 1, 11], [0, 11, 12]])
+    ta = np.array([[0, 1, 2]] * 5)
+    # pierced; clear above; a corner touching; an edge shared, folded up; through the inside from the corner
+    assert pair_hits(ta, tb, p).tolist() == [True, False, False, False, True]
