@@ -140,6 +140,11 @@ def _coplanar_overlap(t1, t2, eps):
     return hit
 
 
+#: Up to this many (query, candidate) box pairs are compared all at once; more go through the
+#: grid of :func:`_bbox_pairs`.
+DIRECT_PAIRS = 20_000
+
+
 def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
                        eps: float = 1e-7, coplanar_tol: float = 1e-4,
                        candidates: np.ndarray | None = None) -> np.ndarray:
@@ -166,8 +171,13 @@ def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
         cand = np.intersect1d(cand, candidates)
         if len(cand) == 0:
             return np.zeros((0, 2), dtype=np.int64)
-    cell = float(np.percentile(ext[query], 75)) * 2.0 or 1.0
-    pairs = _bbox_pairs(qlo, qhi, lo[cand], hi[cand], cell)
+    if len(query) * len(cand) <= DIRECT_PAIRS:
+        # few enough to compare every box with every box at once (a small hole's patch)
+        overlap = np.all((qlo[:, None] <= hi[cand][None]) & (lo[cand][None] <= qhi[:, None]), axis=2)
+        pairs = np.argwhere(overlap)
+    else:
+        cell = float(np.percentile(ext[query], 75)) * 2.0 or 1.0
+        pairs = _bbox_pairs(qlo, qhi, lo[cand], hi[cand], cell)
     if len(pairs) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     qi, cj = query[pairs[:, 0]], cand[pairs[:, 1]]

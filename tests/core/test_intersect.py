@@ -50,3 +50,19 @@ def test_crossings_and_touchings():
     ta = np.array([[0, 1, 2]] * 5)
     # pierced; clear above; a corner touching; an edge shared, folded up; through the inside from the corner
     assert pair_hits(ta, tb, p).tolist() == [True, False, False, False, True]
+
+
+def test_boxes_compared_at_once_or_through_the_grid_give_the_same_pairs(monkeypatch):
+    rng = np.random.default_rng(7)
+    points = rng.uniform(0.0, 4.0, size=(400, 3))
+    centres = rng.integers(0, 400, 300)
+    tris = np.array([[c, *rng.choice(400, 2, replace=False)] for c in centres])
+    # small triangles: each corner near its first one
+    points_small = points.copy()
+    for t in tris:
+        points_small[t[1:]] = points[t[0]] + rng.normal(0.0, 0.3, (2, 3))
+    query = np.arange(60)
+    at_once = intersect.intersecting_pairs(points_small, tris, query)
+    monkeypatch.setattr(intersect, "DIRECT_PAIRS", 0)
+    through_grid = intersect.intersecting_pairs(points_small, tris, query)
+    assert len(at_once) > 5 and np.array_equal(at_once, through_grid)
