@@ -817,6 +817,8 @@ def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
     hole is shorter than the shortest on its border (the field is a weighted mean of those)."""
     band = abs(signed_area(rim)) - sum(abs(signed_area(isl)) for isl in islands)
     shortest = target if sizes is None else float(min(s.min() for s in sizes))
+    if not shortest > 0.0:
+        return math.inf
     return max(band, 0.0) / (0.433 * shortest * shortest)
 
 

@@ -193,14 +193,22 @@ def intersecting_pairs(points: np.ndarray, tris: np.ndarray, query: np.ndarray,
 
 def _one_side(pa: np.ndarray, pb: np.ndarray, corner_shared: np.ndarray, margin: np.ndarray) -> np.ndarray:
     """Pairs whose triangle ``pb`` lies farther than ``margin`` on one side of ``pa``'s plane,
-    but for the corners the two share (``corner_shared``, per corner of ``pb``)."""
-    n = _cross(pa[:, 1] - pa[:, 0], pa[:, 2] - pa[:, 0])
+    but for the corners the two share (``corner_shared``, per corner of ``pb``). Only a plane
+    that ``pa`` defines is trusted: a sliver whose corners are all but in a line has a normal
+    of rounding noise, its own corners far off the "plane" (no pair of it is settled here)."""
+    e1, e2 = pa[:, 1] - pa[:, 0], pa[:, 2] - pa[:, 0]
+    n = _cross(e1, e2)
     nn = np.linalg.norm(n, axis=1)
+    defined = nn > PLANE_SINE * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
     d = np.einsum("ikj,ij->ik", pb - pa[:, :1], n)  # (distances times |n|)
     m = (margin * nn)[:, None]
     above = ((d > m) | corner_shared).all(axis=1)
     below = ((d < -m) | corner_shared).all(axis=1)
-    return (nn > 0) & (above | below)
+    return defined & (above | below)
+
+
+#: The sine of its corner angle above which a triangle's plane is trusted by :func:`_one_side`.
+PLANE_SINE = 1e-9
 
 
 def pair_hits(ta: np.ndarray, tb: np.ndarray, points: np.ndarray, eps: float = 1e-7,

@@ -11,6 +11,8 @@ whole hole).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from .cancel import checkpoint
@@ -30,12 +32,12 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
     side of the region inside it, looked for within ``reach`` (per point; inf beyond): the
     distance to the nearest other point that is no neighbour along the rim (its way round the
     rim is over twice as long as the straight line) and that the point sees across the region
-    (the line between them leaves each into the region, not across the mesh outside). Points
-    are found through a grid of cells as large as the largest reach, so the cost grows with the
-    number of points, not its square. ``space``: the points where they really are (3D, in
-    the same order), to measure the distances in: a slanted view of a steep rim shows spikes
-    that are not narrow at all (the grid in the plane still finds every candidate, since no
-    distance in the plane exceeds the one in space)."""
+    (the line between them leaves each into the region, not across the mesh outside).
+    ``space``: the points where they really are (3D, in the same order), to measure the
+    distances in: a slanted view of a steep rim shows spikes that are not narrow at all. A small
+    rim is searched pair by pair; a larger one through a grid over ``space`` of cells as large
+    as the largest reach, so the cost grows with the number of points, not its square (a grid
+    in the plane would miss pairs of a developed frame, which may lay close points far apart)."""
     n = len(polygon)
     space = polygon if space is None else np.asarray(space, dtype=np.float64)
     out = np.full(n, np.inf)
@@ -50,23 +52,23 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
     if not cell > 0.0 or not np.isfinite(cell):
         return out
     if n <= ALL_PAIRS:
-        # a small rim: every pair in one step (the grid would find the same ones)
+        # a small rim: every pair in one step (the grid finds the same ones)
         i, j = np.divmod(np.arange(n * n), n)
         _nearest_across(out, i, j, polygon, space, at, perimeter, inward, reach)
         return out
-    key = np.floor((polygon - polygon.min(axis=0)) / cell).astype(np.int64)
-    cols = int(key[:, 1].max()) + 3
-    flat = (key[:, 0] + 1) * cols + (key[:, 1] + 1)
+    where = space if space.shape[1] == 3 else np.column_stack([space, np.zeros(n)])
+    key = np.floor((where - where.min(axis=0)) / cell).astype(np.int64) + 1
+    dims = key.max(axis=0) + 2
+    flat = (key[:, 0] * dims[1] + key[:, 1]) * dims[2] + key[:, 2]
     order = np.argsort(flat, kind="stable")
     sorted_flat = flat[order]
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):
-            checkpoint()
-            target = flat + di * cols + dj
-            lo = np.searchsorted(sorted_flat, target, side="left")
-            hi = np.searchsorted(sorted_flat, target, side="right")
-            _nearest_across(out, np.repeat(np.arange(n), hi - lo), order[ranges(lo, hi)],
-                            polygon, space, at, perimeter, inward, reach)
+    for di, dj, dk in itertools.product((-1, 0, 1), repeat=3):
+        checkpoint()
+        target = flat + (di * dims[1] + dj) * dims[2] + dk
+        lo = np.searchsorted(sorted_flat, target, side="left")
+        hi = np.searchsorted(sorted_flat, target, side="right")
+        _nearest_across(out, np.repeat(np.arange(n), hi - lo), order[ranges(lo, hi)],
+                        polygon, space, at, perimeter, inward, reach)
     return out
 
 
@@ -109,7 +111,7 @@ def smoothed_along_loop(values: np.ndarray, rounds: int) -> np.ndarray:
     step: the kernel's discrete Fourier transform is cos^2(pi k / n), so the rounds multiply
     the spectrum by its power (the same figures to rounding, for any number of rounds)."""
     n = len(values)
-    if rounds <= 0:
+    if rounds <= 0 or n == 0:
         return np.array(values, dtype=np.float64)
     damping = np.cos(np.pi * np.arange(n // 2 + 1) / n) ** (2 * rounds)
     return np.fft.irfft(np.fft.rfft(values) * damping, n)

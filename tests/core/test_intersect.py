@@ -17,9 +17,34 @@ def _full(ta: np.ndarray, tb: np.ndarray, points: np.ndarray) -> np.ndarray:
     return intersect._full_pair_hits(same, pa, pb, size, 1e-7, 1e-4)
 
 
-@pytest.mark.parametrize("layout", ["general", "nearly flat", "flat layers", "on a lattice"])
+def _slivers(rng: np.random.Generator, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Triangles whose corners lie on a line at generic coordinates (a normal of rounding noise,
+    not zero), each with an edge through a well-shaped triangle."""
+    points, ta, tb = [], [], []
+    for i in range(k):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        line = [a + t * (b - a) for t in (0.0, rng.uniform(0.2, 0.8), 1.0)]
+        # a triangle that the segment a-b pierces, around its middle
+        mid, d = 0.5 * (a + b), (b - a) / np.linalg.norm(b - a)
+        u = np.cross(d, rng.normal(size=3))
+        u /= np.linalg.norm(u)
+        v = np.cross(d, u)
+        pierced = [mid + 2.0 * u, mid - u + 1.7 * v, mid - u - 1.7 * v]
+        points += line + pierced
+        ta.append([6 * i, 6 * i + 1, 6 * i + 2])
+        tb.append([6 * i + 3, 6 * i + 4, 6 * i + 5])
+    return np.array(points), np.array(ta), np.array(tb)
+
+
+@pytest.mark.parametrize("layout", ["general", "nearly flat", "flat layers", "on a lattice", "slivers"])
 def test_the_one_side_rejection_changes_no_answer(layout):
     rng = np.random.default_rng(len(layout))
+    k = 4000
+    if layout == "slivers":
+        points, ta, tb = _slivers(rng, k)
+        quick, full = pair_hits(ta, tb, points), _full(ta, tb, points)
+        assert full.all() and np.array_equal(quick, full)
+        return
     points = rng.normal(size=(60, 3))
     if layout == "nearly flat":
         points[:, 2] *= 1e-5  # (within the coplanar tolerance: the overlap test decides)
@@ -27,7 +52,6 @@ def test_the_one_side_rejection_changes_no_answer(layout):
         points[:, 2] = np.round(points[:, 2])
     elif layout == "on a lattice":
         points = np.round(points * 2.0) / 2.0  # coincident and aligned corners
-    k = 4000
     ta = np.array([rng.choice(60, 3, replace=False) for _ in range(k)])
     tb = np.array([rng.choice(60, 3, replace=False) for _ in range(k)])
     one = rng.random(k) < 0.4  # pairs sharing a corner, an edge
@@ -39,6 +63,12 @@ def test_the_one_side_rejection_changes_no_answer(layout):
     quick, full = pair_hits(ta, tb, points), _full(ta, tb, points)
     assert np.array_equal(quick, full)
     assert 0.05 < full.mean() < 0.95  # (both answers occur)
+    if layout != "nearly flat":  # (there the coplanar test has to decide nearly every pair)
+        same = ta[:, :, None] == tb[:, None, :]
+        pa, pb = points[ta], points[tb]
+        margin = 2e-4 * np.ptp(np.concatenate([pa, pb], axis=1), axis=1).max(axis=1)
+        settled = intersect._one_side(pa, pb, same.any(axis=1), margin) | intersect._one_side(pb, pa, same.any(axis=2), margin)
+        assert settled.mean() > 0.5  # (the quick test does take most pairs)
 
 
 def test_crossings_and_touchings():
@@ -62,6 +92,7 @@ def test_boxes_compared_at_once_or_through_the_grid_give_the_same_pairs(monkeypa
     for t in tris:
         points_small[t[1:]] = points[t[0]] + rng.normal(0.0, 0.3, (2, 3))
     query = np.arange(60)
+    monkeypatch.setattr(intersect, "DIRECT_PAIRS", 10**9)
     at_once = intersect.intersecting_pairs(points_small, tris, query)
     monkeypatch.setattr(intersect, "DIRECT_PAIRS", 0)
     through_grid = intersect.intersecting_pairs(points_small, tris, query)

@@ -82,7 +82,7 @@ def test_widths_measure_across_the_region():
     assert np.isinf(widths(circle, np.full(len(circle), 2.5))).all()  # (a round region has no narrow part)
 
 
-@pytest.mark.parametrize("n", [3, 4, 7, 64, 65, 200])
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 7, 64, 65, 200])
 def test_smoothing_in_one_step_equals_the_rounds(n):
     values = np.random.default_rng(n).uniform(0.5, 2.0, n)
     for rounds in (0, 1, 5, 32):
@@ -108,6 +108,25 @@ def test_widths_pair_by_pair_and_through_the_grid_agree(monkeypatch):
             assert np.array_equal(widths(rim, reach, space), pairwise)
         narrow += bool(np.isfinite(pairwise).any())
     assert narrow >= 10
+
+
+def test_widths_of_a_developed_layout_are_measured_in_space(monkeypatch):
+    # a 4 x 0.01 slot in space laid out round (as a developed frame may lay a rim): points a
+    # hundredth apart in space lie across the circle from each other in the plane; the grid,
+    # over space, finds them as the pair-by-pair search does
+    flat_slot = slot(4.0, 0.01, 0.025)
+    space3 = np.column_stack([flat_slot, np.zeros(len(flat_slot))])
+    n = len(space3)
+    assert n > sizing.ALL_PAIRS
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(space3, axis=0), axis=1))])
+    angle = 2.0 * np.pi * arc / (arc[-1] + np.linalg.norm(space3[0] - space3[-1]))
+    round_layout = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    reach = np.full(n, 0.05)
+    through_grid = widths(round_layout, reach, space3)
+    monkeypatch.setattr(sizing, "ALL_PAIRS", n)
+    assert np.array_equal(widths(round_layout, reach, space3), through_grid)
+    inner = (space3[:, 0] > 0.2) & (space3[:, 0] < 3.8)
+    assert np.allclose(through_grid[inner], 0.01, atol=1e-9)
 
 
 def test_widths_do_not_look_across_the_mesh_outside_the_hole():
@@ -196,3 +215,19 @@ def test_the_patch_size_estimate_is_close_to_the_patch(case):
     assert roomy.holes[hole.index].status == core.FILLED
     tight = core.fill_holes(v, f, loops=loops, options=core.FillOptions(max_patch_triangles=int(0.6 * hole.triangles)))
     assert tight.holes[hole.index].status == core.FAILED and "more than the limit" in tight.holes[hole.index].reason
+
+
+@pytest.mark.parametrize("squeeze", [0.0, 0.4, 0.7])
+def test_the_patch_size_bound_is_never_below_the_estimate(squeeze):
+    # the limit on a patch's triangles is checked against the cheap bound first: it must hold
+    from core import api
+
+    rim = graded_circle(squeeze=squeeze)
+    sizes = [rim_sizes(rim)]
+    target = float(np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1).mean())
+    bound = api._most_triangles(rim, [], target, sizes)
+    estimate = api._expected_triangles(rim, [], target, sizes)
+    assert estimate <= bound
+    if squeeze == 0.0:  # (one length everywhere: the bound is the estimate)
+        assert bound == pytest.approx(estimate, rel=1e-9)
+    assert api._most_triangles(rim, [], target, [np.zeros(len(rim))]) == np.inf
