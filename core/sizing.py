@@ -107,14 +107,21 @@ def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = T
 
 
 def smoothed_along_loop(values: np.ndarray, rounds: int) -> np.ndarray:
-    """``values`` around a closed loop after ``rounds`` of [1/4, 1/2, 1/4] smoothing, in one
-    step: the kernel's discrete Fourier transform is cos^2(pi k / n), so the rounds multiply
-    the spectrum by its power (the same figures to rounding, for any number of rounds)."""
-    n = len(values)
+    """``values`` around a closed loop after ``rounds`` of [1/4, 1/2, 1/4] smoothing. (Each
+    round reads the loop through one buffer padded with the ends' neighbours; np.roll, twice a
+    round, cost five times as much on a scan's small holes. The same operations in the same
+    order: the same figures to the last bit, which the front's choices on a symmetric rim can
+    hang on.)"""
+    out = np.array(values, dtype=np.float64)
+    n = len(out)
     if rounds <= 0 or n == 0:
-        return np.array(values, dtype=np.float64)
-    damping = np.cos(np.pi * np.arange(n // 2 + 1) / n) ** (2 * rounds)
-    return np.fft.irfft(np.fft.rfft(values) * damping, n)
+        return out
+    padded = np.empty(n + 2)
+    for _ in range(rounds):
+        padded[1:-1] = out
+        padded[0], padded[-1] = out[-1], out[0]
+        out = 0.25 * padded[:-2] + 0.5 * out + 0.25 * padded[2:]
+    return out
 
 
 #: The field interpolates between at most about this many of the border's points (evenly spaced

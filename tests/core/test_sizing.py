@@ -83,13 +83,13 @@ def test_widths_measure_across_the_region():
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 7, 64, 65, 200])
-def test_smoothing_in_one_step_equals_the_rounds(n):
+def test_smoothing_through_a_padded_buffer_equals_rolling(n):
     values = np.random.default_rng(n).uniform(0.5, 2.0, n)
     for rounds in (0, 1, 5, 32):
         expected = values.copy()
         for _ in range(rounds):
             expected = 0.25 * np.roll(expected, 1) + 0.5 * expected + 0.25 * np.roll(expected, -1)
-        assert np.allclose(smoothed_along_loop(values, rounds), expected, rtol=0.0, atol=1e-13)
+        assert np.array_equal(smoothed_along_loop(values, rounds), expected)  # (to the last bit)
 
 
 def test_widths_pair_by_pair_and_through_the_grid_agree(monkeypatch):
