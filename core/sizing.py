@@ -32,12 +32,14 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
     side of the region inside it, looked for within ``reach`` (per point; inf beyond): the
     distance to the nearest other point that is no neighbour along the rim (its way round the
     rim is over twice as long as the straight line) and that the point sees across the region
-    (the line between them leaves each into the region, not across the mesh outside).
-    ``space``: the points where they really are (3D, in the same order), to measure the
-    distances in: a slanted view of a steep rim shows spikes that are not narrow at all. A small
-    rim is searched pair by pair; a larger one through a grid over ``space`` of cells as large
-    as the largest reach, so the cost grows with the number of points, not its square (a grid
-    in the plane would miss pairs of a developed frame, which may lay close points far apart)."""
+    (the line between them leaves each into the region, not across the mesh outside), among
+    the points in the same or a neighbouring cell of a grid in the plane, of cells as large as
+    the largest reach (the front works in the plane: two stretches of rim that a developed or
+    circle frame lays far apart are no narrow part of the region it fills, however close they
+    come in space). ``space``: the points where they really are (3D, in the same order), to
+    measure the distances in: a slanted view of a steep rim shows spikes that are not narrow at
+    all. A small rim is searched pair by pair; a larger one cell by cell, so the cost grows
+    with the number of points, not its square."""
     n = len(polygon)
     space = polygon if space is None else np.asarray(space, dtype=np.float64)
     out = np.full(n, np.inf)
@@ -51,20 +53,20 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
     cell = float(np.max(reach))
     if not cell > 0.0 or not np.isfinite(cell):
         return out
+    key = np.floor((polygon - polygon.min(axis=0)) / cell).astype(np.int64)
     if n <= ALL_PAIRS:
-        # a small rim: every pair in one step (the grid finds the same ones)
+        # a small rim: every pair of neighbouring cells in one step
         i, j = np.divmod(np.arange(n * n), n)
-        _nearest_across(out, i, j, polygon, space, at, perimeter, inward, reach)
+        near = np.abs(key[i] - key[j]).max(axis=1) <= 1
+        _nearest_across(out, i[near], j[near], polygon, space, at, perimeter, inward, reach)
         return out
-    where = space if space.shape[1] == 3 else np.column_stack([space, np.zeros(n)])
-    key = np.floor((where - where.min(axis=0)) / cell).astype(np.int64) + 1
-    dims = key.max(axis=0) + 2
-    flat = (key[:, 0] * dims[1] + key[:, 1]) * dims[2] + key[:, 2]
+    cols = int(key[:, 1].max()) + 3
+    flat = (key[:, 0] + 1) * cols + (key[:, 1] + 1)
     order = np.argsort(flat, kind="stable")
     sorted_flat = flat[order]
-    for di, dj, dk in itertools.product((-1, 0, 1), repeat=3):
+    for di, dj in itertools.product((-1, 0, 1), repeat=2):
         checkpoint()
-        target = flat + (di * dims[1] + dj) * dims[2] + dk
+        target = flat + di * cols + dj
         lo = np.searchsorted(sorted_flat, target, side="left")
         hi = np.searchsorted(sorted_flat, target, side="right")
         _nearest_across(out, np.repeat(np.arange(n), hi - lo), order[ranges(lo, hi)],

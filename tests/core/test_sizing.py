@@ -110,10 +110,11 @@ def test_widths_pair_by_pair_and_through_the_grid_agree(monkeypatch):
     assert narrow >= 10
 
 
-def test_widths_of_a_developed_layout_are_measured_in_space(monkeypatch):
-    # a 4 x 0.01 slot in space laid out round (as a developed frame may lay a rim): points a
-    # hundredth apart in space lie across the circle from each other in the plane; the grid,
-    # over space, finds them as the pair-by-pair search does
+def test_widths_of_a_developed_layout_pair_points_near_in_the_plane(monkeypatch):
+    # a 4 x 0.01 slot in space laid out round (as a developed or circle frame may lay a rim):
+    # points a hundredth apart in space lie across the circle from each other in the plane,
+    # where the front works; both searches leave them unpaired, and pair the neighbours of a
+    # narrow stretch that the layout keeps narrow
     flat_slot = slot(4.0, 0.01, 0.025)
     space3 = np.column_stack([flat_slot, np.zeros(len(flat_slot))])
     n = len(space3)
@@ -123,10 +124,12 @@ def test_widths_of_a_developed_layout_are_measured_in_space(monkeypatch):
     round_layout = np.stack([np.cos(angle), np.sin(angle)], axis=1)
     reach = np.full(n, 0.05)
     through_grid = widths(round_layout, reach, space3)
+    inner = (flat_slot[:, 0] > 0.2) & (flat_slot[:, 0] < 3.8)  # (the long sides)
+    assert np.isinf(through_grid[inner]).all()
     monkeypatch.setattr(sizing, "ALL_PAIRS", n)
     assert np.array_equal(widths(round_layout, reach, space3), through_grid)
-    inner = (space3[:, 0] > 0.2) & (space3[:, 0] < 3.8)
-    assert np.allclose(through_grid[inner], 0.01, atol=1e-9)
+    # the slot laid out as it is: narrow in the plane too
+    assert np.allclose(widths(flat_slot, reach, space3)[inner], 0.01, atol=1e-9)
 
 
 def test_widths_do_not_look_across_the_mesh_outside_the_hole():
