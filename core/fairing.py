@@ -631,13 +631,16 @@ def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarr
     moves are small and tangential, so the normals are renewed only every few rounds.)"""
     n = len(points)
     i, j, deg = vertex_neighbours(triangles, n)
-    out = points.copy()
+    # coordinates as rows (3, n): gathering one coordinate of the neighbours reads it in one
+    # run (a fifth less time on a 500-edge hole's patch; the same sums, in the same order)
+    out = np.ascontiguousarray(points.T)
+    moving = np.flatnonzero(free)
     for k in range(iterations):
-        centroid = np.stack([np.bincount(i, weights=out[j, d], minlength=n) for d in range(3)], 1) / deg[:, None]
+        centroid = np.stack([np.bincount(i, weights=out[d][j], minlength=n) for d in range(3)]) / deg
         move = centroid - out
         if k % NORMAL_ROUNDS == 0:
             checkpoint()
-            nrm = vertex_normals(out, triangles)
-        move -= (move * nrm).sum(axis=1, keepdims=True) * nrm
-        out[free] += step * move[free]
-    return out
+            nrm = np.ascontiguousarray(vertex_normals(out.T, triangles).T)
+        move -= (move * nrm).sum(axis=0) * nrm
+        out[:, moving] += step * move[:, moving]
+    return out.T.copy()
