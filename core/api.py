@@ -344,34 +344,48 @@ def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_i
             lengths = np.linalg.norm(normals, axis=1)
             risky[k] = bool(np.any(normals @ frame.normal < 0.5 * lengths))
 
+    # the old faces around the rim, their corners and boxes, once for every candidate
+    rim_faces = mesh.faces_of(front_ids)
+    used, inverse = np.unique(mesh.t[rim_faces], return_inverse=True)
+    local_old = mesh.v[used]
+    face_local = inverse.reshape(-1, 3)
+    face_corners = local_old[face_local]
+    face_lo, face_hi = face_corners.min(axis=1), face_corners.max(axis=1)
+    at_used = np.minimum(np.searchsorted(used, front_ids), max(len(used) - 1, 0))
+    # each rim corner's own faces, as rows of rim_faces (made as they are asked for)
+    rows_of: dict[int, np.ndarray] = {}
+
+    def rows_at(k: int) -> np.ndarray:
+        if k not in rows_of:
+            rows_of[k] = np.searchsorted(rim_faces, mesh.faces_of(front_ids[k:k + 1]))
+        return rows_of[k]
+
     def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
         on_rim = [0 <= i < n_rim for i in ids]
         if not any(risky[i] for i, r in zip(ids, on_rim, strict=True) if r):
             return True
-        known = np.asarray([front_ids[i] for i, r in zip(ids, on_rim, strict=True) if r])
+        known = [i for i, r in zip(ids, on_rim, strict=True) if r]
         if len(known) < 3 and quadric is None:
             return True
-        around = mesh.faces_of(known)
-        if len(around) == 0:
+        rows = rows_at(known[0]) if len(known) == 1 else np.unique(np.concatenate([rows_at(k) for k in known]))
+        if len(rows) == 0:
             return True
-        points = [mesh.v[front_ids[i]] if r else quadric(np.asarray([c]))[0]  # type: ignore[misc]
-                  for i, r, c in zip(ids, on_rim, corners, strict=True)]
-        used, inverse = np.unique(mesh.t[around], return_inverse=True)
-        local = np.vstack([np.asarray(points), mesh.v[used]])
-        others = inverse.reshape(-1, 3) + 3
-        # the old faces keep their vertex ids, so a rim corner counts as shared with them (a
-        # corner on none of those faces keeps its copy)
-        ids_local = np.arange(3)
-        for k, (i, r) in enumerate(zip(ids, on_rim, strict=True)):
-            at = int(np.searchsorted(used, front_ids[i])) if r else len(used)
-            if at < len(used) and used[at] == front_ids[i]:
-                ids_local[k] = 3 + at
+        # the candidate's corners: a rim corner is the old vertex the faces share (one on none
+        # of them keeps a copy), a new one a point on the quadric
+        extra: list[np.ndarray] = []
+        ids_local = np.empty(3, dtype=np.int64)
+        for k, (i, r, c) in enumerate(zip(ids, on_rim, corners, strict=True)):
+            if r and len(used) and used[at_used[i]] == front_ids[i]:
+                ids_local[k] = at_used[i]
+                continue
+            ids_local[k] = len(used) + len(extra)
+            extra.append(mesh.v[front_ids[i]] if r else quadric(np.asarray([c]))[0])  # type: ignore[misc]
+        local = np.vstack([local_old, *extra]) if extra else local_old
         lo, hi = local[ids_local].min(axis=0), local[ids_local].max(axis=0)
-        po = local[others]
-        near = np.all((po.min(axis=1) <= hi) & (po.max(axis=1) >= lo), axis=1)
+        near = np.all((face_lo[rows] <= hi) & (face_hi[rows] >= lo), axis=1)
         if not near.any():
             return True
-        hit = pair_hits(np.repeat(ids_local[None], int(near.sum()), axis=0), others[near], local)
+        hit = pair_hits(np.repeat(ids_local[None], int(near.sum()), axis=0), face_local[rows[near]], local)
         return not hit.any()
     return ok
 
