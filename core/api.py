@@ -415,8 +415,8 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     ``itself``, one of its own triangles. (A patch over a planar frame whose triangles all still
     face up along the frame's normal projects one-to-one onto the rim polygon, so it cannot
     cross itself: see :func:`_faces_up`.)"""
-    points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
-    patch = points[tris]
+    at = _positions(mesh, prior, new_positions)
+    patch = at(tris)
     lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
     pad = 1e-9 * float(np.abs(hi - lo).max() + 1.0)
     f_lo, f_hi = mesh.face_boxes()
@@ -424,15 +424,33 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     nearby = mesh.t[near]
     if prior:
         earlier = np.vstack([t for _, t in prior])
-        corners = points[earlier]
+        corners = at(earlier)
         close = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
         nearby = np.vstack([nearby, earlier[close]])
     if len(nearby) == 0 and not itself:
         return False
-    everything = np.vstack([tris, nearby])
-    pairs = intersecting_pairs(points, everything, np.arange(len(tris)),
+    # the triangles over just the points they use (not a copy of the whole mesh per hole)
+    used, inverse = np.unique(np.vstack([tris, nearby]), return_inverse=True)
+    everything = inverse.reshape(-1, 3)
+    pairs = intersecting_pairs(at(used), everything, np.arange(len(tris)),
                                candidates=None if itself else np.arange(len(tris), len(everything)))
     return len(pairs) > 0
+
+
+def _positions(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]],
+               new_positions: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Where the vertices with global ids are: the old ones, then the earlier patches' new ones
+    and this patch's, in that order (ids array in, positions with one more axis of 3 out)."""
+    n_old = len(mesh.v)
+    extra = np.vstack([p for p, _ in prior] + [new_positions]) if prior else new_positions
+
+    def at(ids: np.ndarray) -> np.ndarray:
+        out = np.empty(ids.shape + (3,))
+        old = ids < n_old
+        out[old] = mesh.v[ids[old]]
+        out[~old] = extra[ids[~old] - n_old]
+        return out
+    return at
 
 
 def _edge_folds(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -462,8 +480,11 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     a knife edge whose own faces meet at 8°, a patch may fold to 4°, not flat onto them.)"""
     if len(faces) == 0 or len(tris) == 0:
         return False
-    points = np.vstack([mesh.v] + [p for p, _ in prior] + [new_positions])
     old = mesh.t[faces]
+    # the old faces and the patch over just the points they use
+    used, inverse = np.unique(np.concatenate([old.ravel(), tris.ravel()]), return_inverse=True)
+    points = _positions(mesh, prior, new_positions)(used)
+    old, tris = inverse[:old.size].reshape(-1, 3), inverse[old.size:].reshape(-1, 3)
     e_old = np.concatenate([old[:, [0, 1]], old[:, [1, 2]], old[:, [2, 0]]])
     e_new = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
     n = len(points)
