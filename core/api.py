@@ -116,6 +116,29 @@ class _Mesh:
                 self._boxes = corners.min(axis=1), corners.max(axis=1)
         return self._boxes
 
+    _sweep: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
+
+    def faces_in_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The faces whose boxes meet the box ``[lo, hi]``, in order. (Sorted by their boxes'
+        low x once, a query looks only at the faces that start within the widest ordinary
+        face's width left of the box, plus the few far wider ones: not at every face of the
+        mesh for each hole and test, which on a 700,000-face sheet with 200 holes took 6 s.)"""
+        f_lo, f_hi = self.face_boxes()
+        if self._sweep is None:
+            with np.errstate(invalid="ignore"):
+                width = f_hi[:, 0] - f_lo[:, 0]
+            finite = np.isfinite(width)
+            ordinary = 4.0 * float(np.percentile(width[finite], 99.9)) if finite.any() else 0.0
+            wide = np.flatnonzero(~(width <= ordinary))  # (NaN boxes too: tested as before)
+            order = np.argsort(f_lo[:, 0], kind="stable")
+            order = order[width[order] <= ordinary]
+            self._sweep = order, f_lo[order, 0], ordinary, wide
+        order, starts, ordinary, wide = self._sweep
+        window = order[np.searchsorted(starts, lo[0] - ordinary, side="left"):np.searchsorted(starts, hi[0], side="right")]
+        candidates = np.concatenate([window, wide])
+        meets = np.all((f_lo[candidates] <= hi) & (f_hi[candidates] >= lo), axis=1)
+        return np.sort(candidates[meets])
+
     def faces_of(self, vertex_ids: np.ndarray) -> np.ndarray:
         return faces_at(self.vf_ptr, self.vf_faces, vertex_ids)
 
@@ -419,9 +442,7 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     patch = at(tris)
     lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
     pad = 1e-9 * float(np.abs(hi - lo).max() + 1.0)
-    f_lo, f_hi = mesh.face_boxes()
-    near = np.all((f_lo <= hi + pad) & (f_hi >= lo - pad), axis=1)
-    nearby = mesh.t[near]
+    nearby = mesh.t[mesh.faces_in_box(lo - pad, hi + pad)]
     if prior:
         earlier = np.vstack([t for _, t in prior])
         corners = at(earlier)

@@ -97,3 +97,26 @@ def test_boxes_compared_at_once_or_through_the_grid_give_the_same_pairs(monkeypa
     monkeypatch.setattr(intersect, "DIRECT_PAIRS", 0)
     through_grid = intersect.intersecting_pairs(points_small, tris, query)
     assert len(at_once) > 5 and np.array_equal(at_once, through_grid)
+
+
+def test_faces_in_a_box_are_those_the_whole_mesh_test_finds():
+    # the sweep over faces sorted by their boxes' low x against a test of every face, on a mesh
+    # with a few far wider faces and one with a NaN corner
+    from core.api import _Mesh
+
+    rng = np.random.default_rng(11)
+    centres = rng.uniform(0.0, 10.0, size=(4000, 1, 3))
+    v_small = (centres + rng.normal(0.0, 0.05, size=(4000, 3, 3))).reshape(-1, 3)  # small faces
+    f = np.arange(len(v_small)).reshape(-1, 3)
+    # two faces across the whole mesh (far wider than the rest) and one with a NaN corner
+    k = len(v_small)
+    v_small = np.vstack([v_small, [[0.0, 0.0, 0.0], [10.0, 10.0, 10.0], [0.0, 10.0, 5.0], [np.nan, 1.0, 1.0]]])
+    f = np.vstack([f, [[k, k + 1, k + 2], [k + 2, k + 1, k], [k + 3, 0, 1]]])
+    mesh = _Mesh(v_small, f)
+    f_lo, f_hi = mesh.face_boxes()
+    for _ in range(50):
+        lo = rng.uniform(-1.0, 10.0, 3)
+        hi = lo + rng.uniform(0.0, 2.0, 3)
+        expected = np.flatnonzero(np.all((f_lo <= hi) & (f_hi >= lo), axis=1))
+        assert np.array_equal(mesh.faces_in_box(lo, hi), expected)
+    assert len(mesh._sweep[3]) == 3  # (the wide faces and the NaN one were set apart)
