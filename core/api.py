@@ -122,7 +122,7 @@ class _Mesh:
         """The faces whose boxes meet the box ``[lo, hi]``, in order. (Sorted by their boxes'
         low x once, a query looks only at the faces that start within the widest ordinary
         face's width left of the box, plus the few far wider ones: not at every face of the
-        mesh for each hole and test, which on a 700,000-face sheet with 200 holes took 6 s.)"""
+        mesh for each hole and test: 5.6 of the 8.8 s a 700,000-face sheet with 200 holes took.)"""
         f_lo, f_hi = self.face_boxes()
         if self._sweep is None:
             with np.errstate(invalid="ignore"):

@@ -111,7 +111,7 @@ def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = T
 def smoothed_along_loop(values: np.ndarray, rounds: int) -> np.ndarray:
     """``values`` around a closed loop after ``rounds`` of [1/4, 1/2, 1/4] smoothing. (Each
     round reads the loop through one buffer padded with the ends' neighbours; np.roll, twice a
-    round, cost five times as much on a scan's small holes. The same operations in the same
+    round, cost nearly four times as much on a scan's small holes. The same operations in the same
     order: the same figures to the last bit, which the front's choices on a symmetric rim can
     hang on.)"""
     out = np.array(values, dtype=np.float64)
