@@ -853,9 +853,9 @@ def _expected_triangles(rim: np.ndarray, islands: list[np.ndarray], target: floa
     (2D) will have: its area over an equilateral triangle's at the target length, the lengths
     (:mod:`core.sizing`) read at sample points inside the region (the rim's alone where none
     falls inside a thin region)."""
-    band = abs(signed_area(rim)) - sum(abs(signed_area(isl)) for isl in islands)
+    band = _band_area(rim, islands)
     if sizes is None:
-        return max(band, 0.0) / (0.433 * target * target)
+        return band / (0.433 * target * target)
     lo, hi = rim.min(axis=0), rim.max(axis=0)
     grid = np.stack(np.meshgrid(*(np.linspace(lo[d], hi[d], EXPECTED_SAMPLES + 2)[1:-1] for d in range(2))), -1)
     samples = grid.reshape(-1, 2)
@@ -864,18 +864,23 @@ def _expected_triangles(rim: np.ndarray, islands: list[np.ndarray], target: floa
         keep &= ~points_inside(samples, isl)
     lengths = (SizeField([rim, *islands], sizes).many(samples[keep]) if keep.any()
                else np.concatenate(sizes))
-    return max(band, 0.0) * float(np.mean(lengths ** -2.0)) / 0.433
+    return band * float(np.mean(lengths ** -2.0)) / 0.433
+
+
+def _band_area(rim: np.ndarray, islands: list[np.ndarray]) -> float:
+    """The area inside ``rim`` and outside ``islands`` (2D), at least 0."""
+    return max(abs(signed_area(rim)) - sum(abs(signed_area(isl)) for isl in islands), 0.0)
 
 
 def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
                     sizes: list[np.ndarray] | None) -> float:
     """An upper bound of :func:`_expected_triangles` without its samples: no length inside the
     hole is shorter than the shortest on its border (the field is a weighted mean of those)."""
-    band = abs(signed_area(rim)) - sum(abs(signed_area(isl)) for isl in islands)
+    band = _band_area(rim, islands)
     shortest = target if sizes is None else float(min(s.min() for s in sizes))
     if not shortest > 0.0:
         return math.inf
-    return max(band, 0.0) / (0.433 * shortest * shortest)
+    return band / (0.433 * shortest * shortest)
 
 
 #: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.
