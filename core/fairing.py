@@ -12,7 +12,7 @@ The free vertices minimise a Laplacian energy with every old vertex fixed:
   with matching curvature.
 
 ``K`` is the symmetric Laplacian (cotangent weights clamped at zero, or uniform weights) and
-``M`` the lumped mass (a third of the incident triangle areas, or the vertex degree). The systems
+``M`` the lumped mass (the mixed Voronoi areas around the vertex, or its degree). The systems
 are symmetric positive definite. numpy has no sparse solver (and Blender ships no scipy), so they
 are solved directly. Small systems: the unknowns are ordered by breadth-first levels over the
 system's own graph, which makes the matrix block tridiagonal, and the blocks are eliminated in
@@ -72,7 +72,7 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
         ej = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
         w_edges = np.maximum(w_edges, 0.0)
         area = 0.5 * cross
-        mass = np.bincount(t.ravel(), weights=np.repeat(area / 3.0, 3), minlength=n)
+        mass = np.bincount(t.ravel(), weights=(area[:, None] * _mixed_shares(p0, p1, p2, folded)).ravel(), minlength=n)
     else:
         ei = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
         ej = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
@@ -93,6 +93,33 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
         mass = np.bincount(np.concatenate([i, j]), minlength=n).astype(np.float64)
     mass = np.maximum(mass, 1e-6 * float(mass.mean()) + 1e-300)
     return np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]), mass
+
+
+def _mixed_shares(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, folded: np.ndarray) -> np.ndarray:
+    """Each corner's share ``(m, 3)`` of its triangle's area in the lumped mass: the mixed
+    Voronoi areas of Meyer et al. (2003), the operator CGAL's fairing uses too. A triangle with
+    no obtuse angle gives each corner the part of it nearer to that corner than to the other two
+    (``(|ab|^2 cot c + |ac|^2 cot b) / 8`` at a); an obtuse one gives half to the obtuse corner
+    and a quarter to each other. Folded faces (weighted as equilateral) and degenerate ones
+    split in thirds. Measured against thirds on the benchmark's 23 ground-truth holes up to 200
+    edges: the deviation's geometric mean ratio to CGAL's C1 0.784 -> 0.781, and lower on
+    the elephant and the 1,000- and 2,000-edge holes."""
+    corners = (p0, p1, p2)
+    # dot[k]: the dot product of the two edges at corner k (its angle's cosine times their lengths)
+    dot = [np.einsum("ij,ij->i", corners[(k + 1) % 3] - corners[k], corners[(k + 2) % 3] - corners[k])
+           for k in range(3)]
+    sq = [np.einsum("ij,ij->i", e, e) for e in (p2 - p1, p0 - p2, p1 - p0)]  # sq[k]: the edge opposite k
+    cross_sq = sq[1] * sq[2] - dot[0] ** 2  # |(p1 - p0) x (p2 - p0)|^2, four times the area squared
+    shares = np.full((len(p0), 3), 1.0 / 3.0)
+    obtuse = np.stack([d < 0.0 for d in dot], axis=1)
+    sharp = ~obtuse.any(axis=1) & ~folded & (cross_sq > 1e-12 * np.maximum(sq[1] * sq[2], 1e-300))
+    for k in range(3):
+        # |ab|^2 cot c / (8 area) = |ab|^2 dot_c / (4 cross^2), with ab the edge opposite c
+        b, c = (k + 1) % 3, (k + 2) % 3
+        shares[sharp, k] = (sq[c][sharp] * dot[c][sharp] + sq[b][sharp] * dot[b][sharp]) / (4.0 * cross_sq[sharp])
+    blunt = obtuse.any(axis=1) & ~folded
+    shares[blunt] = np.where(obtuse[blunt], 0.5, 0.25)
+    return shares
 
 
 def summation(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -73,6 +73,10 @@ def test_a_plane_that_folds_a_steep_stretch_into_a_sharp_corner_is_tried_last(mo
     v, f, loop = data["vertices"], data["triangles"], data["loop"]
     hole = core.fill_holes(v, f, loops=[loop]).holes[0]
     assert hole.status == core.FILLED and hole.min_angle_deg > 20.0
+    # the front's own triangles (edge flips in space may later remove the sliver, depending on
+    # how the fairing placed the vertices around it)
+    as_laid = core.FillOptions(flip_edges=False)
+    assert core.fill_holes(v, f, loops=[loop], options=as_laid).holes[0].min_angle_deg > 15.0
     monkeypatch.setattr(core.frame, "SQUASHED_2D", 0.0)  # every plane in its first order
-    folded = core.fill_holes(v, f, loops=[loop]).holes[0]
+    folded = core.fill_holes(v, f, loops=[loop], options=as_laid).holes[0]
     assert folded.min_angle_deg < 10.0

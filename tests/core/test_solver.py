@@ -164,3 +164,35 @@ def test_an_order_three_system_with_no_old_laplacian_to_hold_it_is_the_thin_plat
                     strict=True):
         assert np.array_equal(a, b)
     assert np.allclose(fairing.fair(pts, tris, free, "triharmonic", "cotangent")[0], [0.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_each_corner_weighs_the_part_of_its_triangle_nearest_to_it_as_mixed_voronoi_areas_do() -> None:
+    """The lumped mass splits each triangle among its corners: a triangle with no obtuse angle
+    by the regions nearer to each corner than to the other two (estimated by sampling the
+    triangle), an obtuse one half to the obtuse corner and a quarter to each other; the masses
+    add up to the area whatever the triangulation."""
+    rng = np.random.default_rng(7)
+    acute = obtuse = 0
+    while acute < 20 or obtuse < 20:
+        tri = rng.normal(size=(3, 3))
+        cos_min = min(np.dot(u, w) / np.linalg.norm(u) / np.linalg.norm(w)
+                      for k in range(3) for u, w in [(tri[(k + 1) % 3] - tri[k], tri[(k + 2) % 3] - tri[k])])
+        if abs(cos_min) < 0.05:
+            continue  # (too near a right angle for the sampled shares to tell the two rules apart)
+        shares = fairing._mixed_shares(tri[None, 0], tri[None, 1], tri[None, 2], np.zeros(1, dtype=bool))[0]
+        assert shares.sum() == pytest.approx(1.0, abs=1e-12)
+        if cos_min > 0.0:
+            acute += 1
+            ab = rng.uniform(size=(40_000, 2))
+            ab[ab.sum(axis=1) > 1] = 1.0 - ab[ab.sum(axis=1) > 1]  # uniform over the triangle
+            pts = tri[0] + ab[:, :1] * (tri[1] - tri[0]) + ab[:, 1:] * (tri[2] - tri[0])
+            nearest = np.argmin(np.linalg.norm(pts[:, None] - tri[None], axis=2), axis=1)
+            assert np.allclose(shares, np.bincount(nearest, minlength=3) / len(pts), atol=0.012)
+        else:
+            obtuse += 1
+            assert sorted(shares) == [0.25, 0.25, 0.5]
+    pts, tris, _ = _grid_patch(9, 7, seed=2)
+    *_, mass = fairing.laplacian(pts, tris, "cotangent")
+    p = pts[tris]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+    assert mass.sum() == pytest.approx(area, rel=1e-12)
