@@ -173,43 +173,130 @@ def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:
     return ""
 
 
-def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> tuple[list[tuple[np.ndarray, str]], list[tuple[int, int]]]:
+#: Two rim vertices at least three rim edges apart both ways and nearer to each other than this
+#: share of the shortest rim edge at either are taken for one point: a pinch whose two vertices
+#: were not welded exactly (duplicates a scan's processing or an export nudged apart). The front
+#: cannot pass between them (their gap is a sliver whatever fills it), and a rim that crosses
+#: itself there flattens in no frame.
+PINCH_GAP = 0.1
+
+
+def _near_pairs(p: np.ndarray, edge: np.ndarray) -> list[tuple[int, int]]:
+    """Positions ``(i, j)``, ``i < j``, of the rim points ``p`` nearer to each other than
+    ``PINCH_GAP`` times the shortest rim edge at either (``edge[k]`` runs from point k to the
+    next), but not at the same place (those are coincident). The points are sorted along one
+    direction, and each is compared with the few within that reach of it along it (a direction
+    askew to the axes: a rim's straight stretches along an axis would all fall into one window)."""
+    m = len(p)
+    local = np.minimum(edge, np.roll(edge, 1))
+    reach = PINCH_GAP * local
+    along = p @ (np.array([1.0, 0.618, 0.382]) / np.sqrt(1.0 + 0.618**2 + 0.382**2))
+    order = np.argsort(along, kind="stable")
+    xs = along[order]
+    ends = np.searchsorted(xs, xs + reach[order].max() * (1.0 + 1e-9), side="right")
+    out: list[tuple[int, int]] = []
+    k = 1
+    while True:
+        rows = np.flatnonzero(np.arange(m) + k < ends)
+        if len(rows) == 0:
+            return sorted(out)
+        i, j = order[rows], order[rows + k]
+        gap = np.linalg.norm(p[i] - p[j], axis=1)
+        near = (gap < PINCH_GAP * np.minimum(local[i], local[j])) & (gap > 0.0)
+        out += [(min(a, b), max(a, b)) for a, b in zip(i[near].tolist(), j[near].tolist(), strict=True)]
+        k += 1
+
+
+def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
+                         ) -> tuple[list[tuple[np.ndarray, str]], list[tuple[int, int]],
+                                    dict[int, tuple[np.ndarray, np.ndarray]]]:
     """Split a loop that passes twice through one position (two unwelded vertices, a pinch the
     topology does not show) into loops that pass once, with a note naming the pair.
 
     Each part closes over the coincident pair: the patch's border there runs to the first of the
     two vertices where the mesh has the second, a seam of zero width until the two are merged
     (see ``FillOptions.weld_pinches``). Loops at non-manifold edges (possibly open chains) are
-    left whole: they fail with that reason. Returns the parts and the pairs of distinct vertices
-    at exactly the same position that the parts close over.
+    left whole: they fail with that reason. Two vertices merely near each other (``PINCH_GAP``)
+    split the loop the same way, but their seam has a width, so each part also gets the sliver
+    triangle that closes its side of it: (second, the vertex before it, first) for the part
+    that starts at the first, (first, the vertex before it, second) for the other; the two share
+    the edge between the pair, so the mesh is closed there and nothing moves. Returns the parts,
+    the pairs of distinct vertices at exactly the same position that the parts close over, and
+    for each part with slivers (by its index among the parts) the slivers (``(k, 3)`` vertex
+    ids) and the border the part's patch closes with them (the part with the pair's other vertex
+    where its sliver sits): the loop its report gives.
     """
+    whole: tuple[list[tuple[np.ndarray, str]], list[tuple[int, int]], dict[int, tuple[np.ndarray, np.ndarray]]] = (
+        [(loop, "")], [], {})
     p = mesh.v[loop]
     if len(loop) < 6 or not np.all(np.isfinite(p)) or mesh.nonmanifold_vertices.intersection(loop.tolist()):
-        return [(loop, "")], []
+        return whole
     edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
     scale = float(edge.mean())
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
-        return [(loop, "")], []
+        return whole
     keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
+    # one label per place: the coincident points share their rounded position, near ones join
+    label = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()
+    near = [(i, j) for i, j in _near_pairs(p, edge)
+            if 3 <= j - i <= len(loop) - 3 and int(loop[j]) not in mesh.t[mesh.faces_of(loop[[i]])]]
+    if near:
+        ends = np.array(near)
+        label = label_components(label[ends[:, 0]], label[ends[:, 1]], int(label.max()) + 1)[label]
     pairs: list[tuple[int, int]] = []
+    # per near pair and part: the sliver (loop positions) and the two positions in a row that
+    # the part's border runs along beside it
+    slivers: list[tuple[tuple[int, int, int], tuple[int, int], str]] = []
+
+    def clear(tri: tuple[int, int, int]) -> bool:
+        """Whether a sliver crosses none of the old faces at its corners (the wrong one of a
+        part's two lies over the face beside it)."""
+        ids = loop[list(tri)]
+        tris = np.vstack([ids[None], mesh.t[mesh.faces_of(ids)]])
+        used, local = np.unique(tris, return_inverse=True)
+        return len(intersecting_pairs(mesh.v[used], local.reshape(-1, 3), np.array([0]))) == 0
+
+    def closing(options: list[tuple[tuple[int, int, int], tuple[int, int]]]) -> int:
+        """Which of a part's two ways to close its gap to take: the first whose sliver is clear
+        of the faces around it (the first if neither is: the part then fails with that reason)."""
+        return 1 if not clear(options[0][0]) and clear(options[1][0]) else 0
 
     def split(idx: np.ndarray) -> list[tuple[np.ndarray, str]] | None:
         """Parts of the loop positions ``idx``; None if a pair cannot be split apart (a slit
         two or fewer edges deep): then the loop stays whole and fails with its reason."""
-        seen: dict[tuple[int, ...], int] = {}
+        seen: dict[int, int] = {}
         m = len(idx)
         for jj, pos in enumerate(idx.tolist()):
-            ii = seen.setdefault(keys[pos], jj)
+            ii = seen.setdefault(int(label[pos]), jj)
             if ii == jj:
                 continue
             if not 3 <= jj - ii <= m - 3:
                 return None
             va, vb = int(loop[idx[ii]]), int(loop[pos])
-            note = (f"split at coincident vertices {va} and {vb}" if va != vb
-                    else f"split at coincident vertices: the rim passes vertex {va} twice")
-            if va != vb and np.array_equal(mesh.v[va], mesh.v[vb]):
-                pairs.append((va, vb))
-            first, second = split(idx[ii:jj]), split(np.concatenate([idx[jj:], idx[:ii]]))
+            one, two = idx[ii:jj].copy(), np.concatenate([idx[jj:], idx[:ii]])
+            if keys[idx[ii]] != keys[pos]:
+                gap = float(np.linalg.norm(mesh.v[va] - mesh.v[vb]) / scale)
+                note = (f"split at near-coincident vertices {va} and {vb} ({gap:.1%} of a rim edge apart; "
+                        "a sliver triangle closes the gap)")
+                a, b = int(idx[ii]), pos
+                u, y, x, w = int(idx[jj - 1]), int(idx[ii + 1]), int(idx[ii - 1]), int(idx[(jj + 1) % m])
+                # the first part runs a, y, ..., u and closes from u to a where the mesh has b
+                # (or runs b, y, ..., u, closing to the mesh's u -> b, its gap at y); the second
+                # likewise from b or a to x
+                first_ways = [((b, u, a), (u, a)), ((y, a, b), (b, y))]
+                second_ways = [((a, x, b), (x, b)), ((w, b, a), (a, w))]
+                k1, k2 = closing(first_ways), closing(second_ways)
+                if k1:
+                    one[0] = b
+                if k2:
+                    two[0] = a
+                slivers.extend([(*first_ways[k1], note), (*second_ways[k2], note)])
+            else:
+                note = (f"split at coincident vertices {va} and {vb}" if va != vb
+                        else f"split at coincident vertices: the rim passes vertex {va} twice")
+                if va != vb and np.array_equal(mesh.v[va], mesh.v[vb]):
+                    pairs.append((va, vb))
+            first, second = split(one), split(two)
             if first is None or second is None:
                 return None
             return [(part, part_note or note) for part, part_note in first + second]
@@ -217,8 +304,44 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray) -> tuple[list[tuple[np.n
 
     parts = split(np.arange(len(loop)))
     if parts is None or len(parts) == 1:
-        return [(loop, "")], []
-    return [(loop[idx], note) for idx, note in parts], pairs
+        return whole
+    # each sliver goes with the part whose border runs beside it
+    runs = {(int(idx[k - 1]), int(idx[k])): n for n, (idx, _) in enumerate(parts) for k in range(len(idx))}
+    seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    notes: dict[int, list[str]] = {}
+    for tri, beside, note in slivers:
+        n = runs.get(beside)
+        if n is None:
+            return whole  # (split again right there: no part runs beside it)
+        tris, border = seams.get(n, (np.zeros((0, 3), dtype=np.int64), parts[n][0]))
+        # the part's border runs through the sliver's third corner between the two beside it
+        at = int(np.flatnonzero(border == beside[1])[0])
+        third = next(q for q in tri if q not in beside)
+        seams[n] = (np.vstack([tris, loop[list(tri)]]), np.insert(border, at, third))
+        notes.setdefault(n, []).append(note)
+    for n, said in notes.items():  # (every gap the part closes, and a coincident pair it splits at)
+        own = [parts[n][1]] if parts[n][1] and "near-coincident" not in parts[n][1] else []
+        parts[n] = (parts[n][0], "; ".join(dict.fromkeys(own + said)))
+    return ([(loop[idx], note) for idx, note in parts], pairs,
+            {n: (tris, loop[border]) for n, (tris, border) in seams.items()})
+
+
+def _closed_seams(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], filled: tuple[np.ndarray, np.ndarray],
+                  slivers: np.ndarray, opts: FillOptions, report: HoleReport) -> tuple[np.ndarray, np.ndarray] | None:
+    """A part's patch with the sliver triangles that close its seams at near-coincident rim
+    vertices (:func:`_split_at_coincident`), its figures counting them; None (the hole failed,
+    the report says why) if a sliver would cross the mesh or a patch."""
+    pos, tris = filled
+    if opts.check_intersections and _cuts_through(mesh, [*prior, (pos, tris)], np.zeros((0, 3)), slivers, itself=False):
+        report.status = FAILED
+        report.reason = "the sliver that would close the gap between two near-coincident rim vertices cuts through the mesh"
+        return None
+    tris = np.vstack([tris, slivers])
+    at = _positions(mesh, prior, pos)
+    ids, local = np.unique(tris, return_inverse=True)
+    _set_quality(report, at(ids[:, None])[:, 0], local.reshape(-1, 3))
+    report.triangles = len(tris)
+    return pos, tris
 
 
 def _weld_is_clean(mesh: _Mesh, pairs: list[tuple[int, int]], patches: np.ndarray) -> bool:
@@ -1164,10 +1287,12 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     given = trace_loops(t) if loops is None else _as_loops(loops, len(v))
     split: list[tuple[np.ndarray, str]] = []
     pinches: list[tuple[list[int], list[tuple[int, int]]]] = []  # per split loop: its parts, its pairs
+    seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
     for loop in given:
-        parts, pairs = _split_at_coincident(mesh, loop)
+        parts, pairs, closing = _split_at_coincident(mesh, loop)
         if pairs:
             pinches.append((list(range(len(split), len(split) + len(parts))), pairs))
+        seams.update({len(split) + n: seam for n, seam in closing.items()})
         split += parts
     hole_loops = [loop for loop, _ in split]
     notes = [note for _, note in split]
@@ -1195,7 +1320,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     for k, loop in enumerate(hole_loops):
         checkpoint()
         t0 = time.perf_counter()
-        report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
+        border_loop = seams[k][1] if k in seams else loop
+        report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(border_loop), loop=border_loop.tolist())
         reports.append(report)
         problem = _rim_problem(mesh, loop)
         if problem:
@@ -1222,6 +1348,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 filled = None
                 report.status, report.reason = FAILED, f"numerical failure: {exc}"
+            if filled is not None and k in seams:
+                filled = _closed_seams(mesh, prior, filled, seams[k][0], opts, report)
             if filled is not None:
                 pos, tris = filled
                 new_vertices.append(pos)

@@ -412,9 +412,15 @@ def _write_bmesh(
         flat = halfedges.find(*rim_halfedges(loop))
         if (flat < 0).any():
             flat = halfedges.find_via_twins(loop, flat, mesh.vertices)
-        if (flat < 0).any():  # pragma: no cover - the engine returns the loops it was given
+        # a step along no half-edge: the gap a sliver closes between two near-coincident rim
+        # vertices (the engine splits a loop there); the faces on the steps either side of it
+        # stand in for it
+        gap = flat < 0
+        if (gap & (np.roll(gap, 1) | np.roll(gap, -1))).any():  # pragma: no cover - the engine returns the loops it was given
             raise ValueError("core returned a loop that is not along boundary half-edges")
-        faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat // 3]]
+        leaving = np.where(gap, np.roll(flat, 1), flat)  # per rim vertex: a rim face at the step leaving it
+        arriving = np.where(np.roll(gap, 1), flat, np.roll(flat, 1))  # ... and at the step arriving at it
+        faces = [bm.faces[int(f)] for f in mesh.triangle_face[flat[~gap] // 3]]
         hole_material[hole.index] = _mode([f.material_index for f in faces], 0)
         hole_smooth[hole.index] = _mode([f.smooth for f in faces], False)
         if face_normals is not None:  # (the rim faces' mean direction: a zero vector is no normal)
@@ -422,8 +428,10 @@ def _write_bmesh(
             length = float(np.linalg.norm(mean))
             hole_normal[hole.index] = (mean / length).tolist() if length > 1e-12 else [0.0, 0.0, 1.0]
         # The rim faces' corners at each rim vertex: on the rim edge leaving it and arriving at it.
-        corners_out = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), faces, strict=True)]
-        corners_in = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), faces[-1:] + faces[:-1], strict=True)]
+        out_faces = [bm.faces[int(f)] for f in mesh.triangle_face[leaving // 3]]
+        in_faces = [bm.faces[int(f)] for f in mesh.triangle_face[arriving // 3]]
+        corners_out = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), out_faces, strict=True)]
+        corners_in = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), in_faces, strict=True)]
         for chan in chans:
             cols = slice(chan.offset, chan.offset + chan.width)
             if chan.is_uv:

@@ -820,6 +820,22 @@ def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addo
 
 
 
+def test_a_pinch_whose_two_copies_lie_apart_is_closed_without_moving_them(addon) -> None:
+    """The pinched sheet with the copy nudged off its vertex (2 % of an edge): two holes, each
+    patch with the sliver that closes its side of the gap, so only the sheet's border stays
+    open; no vertex is merged or moved."""
+    n = 8
+    v, f, vertex, copy = pinched_grid(n)
+    v[copy] += np.array([0.6, -0.8, 0.0]) * 0.02 / n
+    obj = mc.object_from_arrays("NearPinch", v, f)
+    before, after, _ = filled_in_edit_mode(obj)
+    assert len(mc.boundary_edges(after.faces)) == 4 * n
+    assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
+    assert sum(1 for face in after.faces[len(before.faces):] if {vertex, copy} <= set(face)) == 2
+    line = settings().last_summary
+    assert line.startswith("2 filled, 1 skipped") and "merged" not in line, line
+
+
 @pytest.mark.parametrize("join", [True, False])
 def test_an_island_inside_a_hole_is_joined_by_the_patch(addon, join: bool) -> None:
     """An annular hole in a curved sheet, with the disk in its middle a separate piece: with

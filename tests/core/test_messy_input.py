@@ -213,6 +213,51 @@ def test_without_weld_pinches_nothing_is_listed_and_the_seam_stays_open():
     assert (uses == 1).sum() == 4 * n + 4
 
 
+def test_a_pinch_whose_two_vertices_lie_apart_is_split_there_and_closed_by_slivers(monkeypatch):
+    """The pinched sheet with the copy nudged off its vertex by 2 % of an edge (as a scan's
+    processing or an export leaves duplicates): the loop is split at the pair as at coincident
+    vertices, each part's patch gets the sliver that closes its side of the gap (the two share
+    the edge between the pair), so only the sheet's border stays open, nothing is listed for
+    merging and no vertex moves. Each report's loop is the border its patch closes."""
+    n = 8
+    v, f, vertex, copy = pinched_grid(n)
+    v[copy] += np.array([0.6, -0.8, 0.0]) * 0.02 / n
+
+    result = fill_clean(v, f)  # (the fuzz suite's checks: borders, winding, no crossing, nothing moved)
+
+    holes = interior_holes(result)
+    assert len(holes) == 2 and all(h.status == "filled" for h in holes)
+    assert all(f"split at near-coincident vertices {vertex} and {copy} (2.0% of a rim edge apart" in h.reason
+               for h in holes)
+    assert all({vertex, copy} <= set(h.loop) and h.boundary_edges == 9 for h in holes)
+    assert result.welds.shape == (0, 2)
+    every = np.vstack([f, result.triangles])
+    edges = np.sort(np.vstack([every[:, [0, 1]], every[:, [1, 2]], every[:, [2, 0]]]), axis=1)
+    _, uses = np.unique(edges, axis=0, return_counts=True)
+    assert (uses == 1).sum() == 4 * n and uses.max() == 2
+    slivers = [t for t in result.triangles.tolist() if vertex in t and copy in t]
+    assert len(slivers) == 2 and all(max(t) < len(v) for t in slivers)
+    # without the split the loop is one figure of eight with a neck 2 % of an edge wide
+    monkeypatch.setattr(core.api, "PINCH_GAP", 0.0)
+    whole = fill_clean(v, f)
+    assert [h.boundary_edges for h in interior_holes(whole)] == [16]
+    assert not any("near-coincident" in h.reason for h in whole.holes)
+
+
+def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        p = rng.uniform(size=(60, 3)) * [1.0, 1.0, 0.05]
+        p[rng.integers(60, size=5)] = p[rng.integers(60, size=5)] + rng.normal(scale=0.002, size=(5, 3))
+        edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+        local = np.minimum(edge, np.roll(edge, 1))
+        gap = np.linalg.norm(p[:, None] - p[None], axis=2)
+        limit = core.api.PINCH_GAP * np.minimum(local[:, None], local[None])
+        i, j = np.nonzero((gap < limit) & (gap > 0.0))
+        expected = sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
+        assert core.api._near_pairs(p, edge) == expected
+
+
 def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
     from core.api import _Mesh, _weld_is_clean
 
@@ -304,9 +349,9 @@ def test_a_rim_folded_onto_itself_gets_no_circle_patch(monkeypatch):
     assert sliver.min_angle_deg < 0.5
 
 
-@pytest.mark.parametrize(("seed", "reason"), [(26, "REASON_STUCK"), (171, "REASON_CUTS")])
+@pytest.mark.parametrize(("seed", "reason"), [(45, "REASON_STUCK"), (171, "REASON_CUTS")])
 def test_a_hole_the_front_or_the_shapes_cannot_close_is_split_along_a_chord_once(seed, reason):
-    # fuzz case 26 (the elephant, noisy): twelve-edge holes where the front gets stuck in every
+    # fuzz case 45 (the elephant, noisy): a twelve-edge hole where the front gets stuck in every
     # frame; case 171 (a noisy torus): a 26-edge hole whose every shape cuts through the mesh
     case = generate.make_case(seed)
     options = core.FillOptions(**case.options)

@@ -18,6 +18,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from core.intersect import intersecting_pairs
@@ -77,14 +79,22 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
                     if len(twins):
                         pairs[k] = a * n + int(twins[0])
                         on[k] = True
+            chord = np.zeros(len(loop), dtype=bool)
+            if "split at near-coincident vertices" in h.reason:
+                # a part closes the gap between two vertices near each other with a sliver, so its
+                # border steps once straight from one to the other
+                named = {tuple(sorted(map(int, m))) for m in re.findall(r"near-coincident vertices (\d+) and (\d+)", h.reason)}
+                chord = np.array([tuple(sorted((int(a), int(b)))) in named
+                                  for a, b in zip(loop.tolist(), np.roll(loop, -1).tolist(), strict=True)])
+                on |= chord
             if not on[:-1].all():
                 out.append(f"hole {h.index}: loop steps along edges that are not boundary half-edges")
             if not on[-1] and h.status == "filled":
                 out.append(f"hole {h.index}: an open boundary chain was filled")
             if len(np.unique(loop)) != len(loop):
                 out.append(f"hole {h.index}: the traced loop visits a vertex twice")
-            walked.append(pairs[:-1])
-            covered.append(pairs[on])
+            walked.append(pairs[:-1][~chord[:-1]])
+            covered.append(pairs[on & ~chord])
         if walked:
             w, wc = np.unique(np.concatenate(walked), return_counts=True)
             too_often = wc > multiplicity[np.searchsorted(boundary, w).clip(0, len(boundary) - 1)]
