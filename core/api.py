@@ -184,27 +184,26 @@ PINCH_GAP = 0.1
 def _near_pairs(p: np.ndarray, edge: np.ndarray) -> list[tuple[int, int]]:
     """Positions ``(i, j)``, ``i < j``, of the rim points ``p`` nearer to each other than
     ``PINCH_GAP`` times the shortest rim edge at either (``edge[k]`` runs from point k to the
-    next), but not at the same place (those are coincident). The points are sorted along one
-    direction, and each is compared with the few within that reach of it along it (a direction
-    askew to the axes: a rim's straight stretches along an axis would all fall into one window)."""
+    next), but not at the same place (those are coincident). The points are sorted along the
+    rim's longest axis, and each is compared with those after it within its own reach along it:
+    a pair's gap is below both points' reach, so the earlier point's window holds the later one,
+    and a long edge widens only its own window."""
     m = len(p)
     local = np.minimum(edge, np.roll(edge, 1))
     reach = PINCH_GAP * local
-    along = p @ (np.array([1.0, 0.618, 0.382]) / np.sqrt(1.0 + 0.618**2 + 0.382**2))
+    centred = p - p.mean(axis=0)
+    axis = np.linalg.eigh(centred.T @ centred)[1][:, -1]
+    along = centred @ axis
     order = np.argsort(along, kind="stable")
     xs = along[order]
-    ends = np.searchsorted(xs, xs + reach[order].max() * (1.0 + 1e-9), side="right")
-    out: list[tuple[int, int]] = []
-    k = 1
-    while True:
-        rows = np.flatnonzero(np.arange(m) + k < ends)
-        if len(rows) == 0:
-            return sorted(out)
-        i, j = order[rows], order[rows + k]
-        gap = np.linalg.norm(p[i] - p[j], axis=1)
-        near = (gap < PINCH_GAP * np.minimum(local[i], local[j])) & (gap > 0.0)
-        out += [(min(a, b), max(a, b)) for a, b in zip(i[near].tolist(), j[near].tolist(), strict=True)]
-        k += 1
+    ends = np.searchsorted(xs, xs + reach[order] * (1.0 + 1e-9), side="right")
+    counts = np.maximum(ends - np.arange(m) - 1, 0)
+    rows = np.repeat(np.arange(m), counts)
+    step = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts) + 1
+    i, j = order[rows], order[rows + step]
+    gap = np.linalg.norm(p[i] - p[j], axis=1)
+    near = (gap < PINCH_GAP * np.minimum(local[i], local[j])) & (gap > 0.0)
+    return sorted((min(a, b), max(a, b)) for a, b in zip(i[near].tolist(), j[near].tolist(), strict=True))
 
 
 def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
@@ -237,29 +236,73 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
         return whole
     keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
     # one label per place: the coincident points share their rounded position, near ones join
-    label = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()
+    places = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()
     near = [(i, j) for i, j in _near_pairs(p, edge)
             if 3 <= j - i <= len(loop) - 3 and int(loop[j]) not in mesh.t[mesh.faces_of(loop[[i]])]]
     if near:
         ends = np.array(near)
-        label = label_components(label[ends[:, 0]], label[ends[:, 1]], int(label.max()) + 1)[label]
+        parted = _split_at_places(mesh, loop, keys, scale,
+                                  label_components(places[ends[:, 0]], places[ends[:, 1]], len(loop))[places])
+        if parted is not None:
+            return parted
+    # (near pairs that cannot all be split apart: at least the coincident ones)
+    return _split_at_places(mesh, loop, keys, scale, places) or whole
+
+
+def _sliver_fold(mesh: _Mesh, ids: np.ndarray) -> float:
+    """The smallest cosine between the normal of the sliver ``ids`` and those of the old faces
+    across its edges (1 if none): near -1 where it folds back over the face beside it, which
+    the test for crossing faces misses (it tests two faces that share an edge only when they lie
+    in one plane)."""
+    faces = mesh.t[mesh.faces_of(ids)]
+    v = mesh.v
+
+    def normal(tri: np.ndarray) -> np.ndarray:
+        n = np.cross(v[tri[..., 1]] - v[tri[..., 0]], v[tri[..., 2]] - v[tri[..., 0]])
+        return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
+
+    own = [(int(ids[k]), int(ids[(k + 1) % 3])) for k in range(3)]
+    across = [f for f in faces if any((int(f[k]), int(f[(k + 1) % 3])) in {(b, a) for a, b in own}
+                                      for k in range(3))]
+    if not across:
+        return 1.0
+    return float((normal(np.array(across)) @ normal(ids)).min())
+
+
+#: A sliver closing the gap of a near-coincident pinch that turns against an old face across its
+#: edge by more than this cosine's angle (about 155 degrees) folds back over it: that way of
+#: closing the gap is not taken, and a part with no other fails. (Where the pair's offset is
+#: noise, the slivers of both ways stand at any angle to the faces beside them: a tighter bound
+#: would fail many such pinches whose slivers, a few percent of an edge wide, harm nothing.)
+SLIVER_FOLD_COS = -0.9
+
+
+def _split_at_places(mesh: _Mesh, loop: np.ndarray, keys: list[tuple[int, ...]], scale: float, label: np.ndarray,
+                     ) -> tuple[list[tuple[np.ndarray, str]], list[tuple[int, int]],
+                                dict[int, tuple[np.ndarray, np.ndarray]]] | None:
+    """The work of :func:`_split_at_coincident`: split ``loop`` where positions share a
+    ``label`` (``keys`` tells coincident ones from near ones); None if it cannot be split so."""
     pairs: list[tuple[int, int]] = []
     # per near pair and part: the sliver (loop positions) and the two positions in a row that
     # the part's border runs along beside it
     slivers: list[tuple[tuple[int, int, int], tuple[int, int], str]] = []
 
-    def clear(tri: tuple[int, int, int]) -> bool:
-        """Whether a sliver crosses none of the old faces at its corners (the wrong one of a
-        part's two lies over the face beside it)."""
+    def clear(tri: tuple[int, int, int]) -> tuple[bool, float]:
+        """Whether a sliver crosses none of the old faces at its corners and does not fold back
+        over one (the wrong one of a part's two lies over the face beside it), and how far it
+        turns from them (:func:`_sliver_fold`)."""
         ids = loop[list(tri)]
         tris = np.vstack([ids[None], mesh.t[mesh.faces_of(ids)]])
         used, local = np.unique(tris, return_inverse=True)
-        return len(intersecting_pairs(mesh.v[used], local.reshape(-1, 3), np.array([0]))) == 0
+        fold = _sliver_fold(mesh, ids)
+        crossing = intersecting_pairs(mesh.v[used], local.reshape(-1, 3), np.array([0]))
+        return fold > SLIVER_FOLD_COS and len(crossing) == 0, fold
 
     def closing(options: list[tuple[tuple[int, int, int], tuple[int, int]]]) -> int:
-        """Which of a part's two ways to close its gap to take: the first whose sliver is clear
-        of the faces around it (the first if neither is: the part then fails with that reason)."""
-        return 1 if not clear(options[0][0]) and clear(options[1][0]) else 0
+        """Which of a part's two ways to close its gap to take: the one whose sliver is clear of
+        the faces around it, of two or none the one that turns less from them (with none the
+        part fails, see :func:`_closed_seams`)."""
+        return int(clear(options[1][0]) > clear(options[0][0]))
 
     def split(idx: np.ndarray) -> list[tuple[np.ndarray, str]] | None:
         """Parts of the loop positions ``idx``; None if a pair cannot be split apart (a slit
@@ -303,8 +346,10 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
         return [(idx, "")]
 
     parts = split(np.arange(len(loop)))
-    if parts is None or len(parts) == 1:
-        return whole
+    if parts is None:
+        return None
+    if len(parts) == 1:
+        return [(loop, "")], [], {}
     # each sliver goes with the part whose border runs beside it
     runs = {(int(idx[k - 1]), int(idx[k])): n for n, (idx, _) in enumerate(parts) for k in range(len(idx))}
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -312,7 +357,7 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
     for tri, beside, note in slivers:
         n = runs.get(beside)
         if n is None:
-            return whole  # (split again right there: no part runs beside it)
+            return None  # (split again right there: no part runs beside it)
         tris, border = seams.get(n, (np.zeros((0, 3), dtype=np.int64), parts[n][0]))
         # the part's border runs through the sliver's third corner between the two beside it
         at = int(np.flatnonzero(border == beside[1])[0])
@@ -326,12 +371,37 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
             {n: (tris, loop[border]) for n, (tris, border) in seams.items()})
 
 
+#: The reason a 3-edge loop that is the border of one face is not filled.
+REASON_LONE_FACE = ("the loop is the border of a single face (a loose triangle or a fin): filling it would lay "
+                    "a second face on the same three corners")
+
+
+def _on_old_faces(mesh: _Mesh, tris: np.ndarray) -> np.ndarray:
+    """The triangles of ``tris`` (global ids) whose three corners are those of an old face."""
+    old = np.flatnonzero((tris < len(mesh.v)).all(axis=1))
+    if len(old) == 0:
+        return old
+    near = mesh.t[mesh.faces_of(np.unique(tris[old]))]
+    return old[np.isin(_corner_keys(tris[old], len(mesh.v)), _corner_keys(near, len(mesh.v)))]
+
+
+def _corner_keys(tris: np.ndarray, n: int) -> np.ndarray:
+    s = np.sort(tris, axis=1).astype(np.int64)
+    return (s[:, 0] * n + s[:, 1]) * n + s[:, 2]
+
+
 def _closed_seams(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], filled: tuple[np.ndarray, np.ndarray],
                   slivers: np.ndarray, opts: FillOptions, report: HoleReport) -> tuple[np.ndarray, np.ndarray] | None:
     """A part's patch with the sliver triangles that close its seams at near-coincident rim
     vertices (:func:`_split_at_coincident`), its figures counting them; None (the hole failed,
-    the report says why) if a sliver would cross the mesh or a patch."""
+    the report says why) if a sliver would fold back over an old face or cross the mesh or a
+    patch."""
     pos, tris = filled
+    if any(_sliver_fold(mesh, sliver) <= SLIVER_FOLD_COS for sliver in slivers):
+        report.status = FAILED
+        report.reason = ("the sliver that would close the gap between two near-coincident rim vertices folds back "
+                         "over the face beside it")
+        return None
     if opts.check_intersections and _cuts_through(mesh, [*prior, (pos, tris)], np.zeros((0, 3)), slivers, itself=False):
         report.status = FAILED
         report.reason = "the sliver that would close the gap between two near-coincident rim vertices cuts through the mesh"
@@ -1327,9 +1397,12 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         if problem:
             report.status = SKIPPED if len(loop) < 3 else FAILED
             report.reason = problem
-        elif opts.max_hole_edges and len(loop) > opts.max_hole_edges:
+        elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
             report.status = SKIPPED
-            report.reason = f"the hole has {len(loop)} rim edges, more than the limit of {opts.max_hole_edges}"
+            report.reason = f"the hole has {len(border_loop)} rim edges, more than the limit of {opts.max_hole_edges}"
+        elif len(loop) == 3 and len(_on_old_faces(mesh, loop[None])):
+            report.status = SKIPPED
+            report.reason = REASON_LONE_FACE
         elif border[k]:
             report.status = SKIPPED
             report.reason = REASON_OUTER_BORDER
@@ -1348,6 +1421,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 filled = None
                 report.status, report.reason = FAILED, f"numerical failure: {exc}"
+            if filled is not None and len(_on_old_faces(mesh, filled[1])):
+                filled = None
+                report.status = FAILED
+                report.reason = "the patch would lay a triangle on the three corners of an old face"
             if filled is not None and k in seams:
                 filled = _closed_seams(mesh, prior, filled, seams[k][0], opts, report)
             if filled is not None:

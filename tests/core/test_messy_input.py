@@ -213,15 +213,19 @@ def test_without_weld_pinches_nothing_is_listed_and_the_seam_stays_open():
     assert (uses == 1).sum() == 4 * n + 4
 
 
-def test_a_pinch_whose_two_vertices_lie_apart_is_split_there_and_closed_by_slivers(monkeypatch):
+@pytest.mark.parametrize("towards", [-53.13, 30.0, 60.0, 240.0])
+def test_a_pinch_whose_two_vertices_lie_apart_is_split_there_and_closed_by_slivers(monkeypatch, towards):
     """The pinched sheet with the copy nudged off its vertex by 2 % of an edge (as a scan's
-    processing or an export leaves duplicates): the loop is split at the pair as at coincident
-    vertices, each part's patch gets the sliver that closes its side of the gap (the two share
-    the edge between the pair), so only the sheet's border stays open, nothing is listed for
-    merging and no vertex moves. Each report's loop is the border its patch closes."""
+    processing or an export leaves duplicates), in several directions (degrees in the sheet):
+    the loop is split at the pair as at coincident vertices, each part's patch gets the sliver
+    that closes its side of the gap (the two share the edge between the pair), so only the
+    sheet's border stays open, nothing is listed for merging and no vertex moves. Each sliver
+    lies along the faces beside it: of a part's two ways to close the gap, the other folds back
+    over the face across its edge (on the curved sheet a test for crossing faces misses that).
+    Each report's loop is the border its patch closes."""
     n = 8
     v, f, vertex, copy = pinched_grid(n)
-    v[copy] += np.array([0.6, -0.8, 0.0]) * 0.02 / n
+    v[copy] += np.array([np.cos(np.radians(towards)), np.sin(np.radians(towards)), 0.0]) * 0.02 / n
 
     result = fill_clean(v, f)  # (the fuzz suite's checks: borders, winding, no crossing, nothing moved)
 
@@ -237,11 +241,35 @@ def test_a_pinch_whose_two_vertices_lie_apart_is_split_there_and_closed_by_slive
     assert (uses == 1).sum() == 4 * n and uses.max() == 2
     slivers = [t for t in result.triangles.tolist() if vertex in t and copy in t]
     assert len(slivers) == 2 and all(max(t) < len(v) for t in slivers)
+    for t in slivers:
+        beside = [g for g in f.tolist() if len(set(g) & set(t)) == 2]
+        assert beside and all(_unit_normal(v, t) @ _unit_normal(v, g) > 0.9 for g in beside)
     # without the split the loop is one figure of eight with a neck 2 % of an edge wide
     monkeypatch.setattr(core.api, "PINCH_GAP", 0.0)
     whole = fill_clean(v, f)
     assert [h.boundary_edges for h in interior_holes(whole)] == [16]
     assert not any("near-coincident" in h.reason for h in whole.holes)
+
+
+def _unit_normal(v: np.ndarray, tri: list[int]) -> np.ndarray:
+    n = np.cross(v[tri[1]] - v[tri[0]], v[tri[2]] - v[tri[0]])
+    return n / np.linalg.norm(n)
+
+
+def test_a_near_pinch_whose_faces_already_overlap_fails_with_the_reason():
+    """The copy pushed 2 % of an edge into the faces of the other vertex: the input overlaps at
+    the pinch, and each way to close either part's gap folds back over a face beside it. Both
+    parts fail and say so; the mesh gets nothing."""
+    n = 8
+    v, f, vertex, copy = pinched_grid(n)
+    v[copy] += np.array([np.cos(np.radians(135.0)), np.sin(np.radians(135.0)), 0.0]) * 0.02 / n
+
+    result = core.fill_holes(v, f)
+
+    holes = interior_holes(result)
+    assert len(holes) == 2 and all(h.status == core.FAILED and "folds back over the face beside it" in h.reason
+                                   for h in holes)
+    assert len(result.triangles) == 0
 
 
 def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
@@ -256,6 +284,14 @@ def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
         i, j = np.nonzero((gap < limit) & (gap > 0.0))
         expected = sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
         assert core.api._near_pairs(p, edge) == expected
+    # a flat rim (every point at one height) with one far point: its two long edges widen the
+    # reach of it and its neighbours only
+    t = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    p = np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t)])
+    p[100] *= 3.0
+    p[300] = p[50] + [0.001, 0.0, 0.0]
+    edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    assert core.api._near_pairs(p, edge) == [(50, 300)]
 
 
 def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
@@ -336,17 +372,45 @@ def test_a_numerical_failure_in_the_circle_frame_leaves_the_hole_s_own_reason(mo
 
 
 def test_a_rim_folded_onto_itself_gets_no_circle_patch(monkeypatch):
-    """A noisy 3-edge hole folded flat in 3D (fuzz seed 23, sphere): the circle shows it as a
-    round triangle, but its one possible patch is a sliver with a 0° angle, so it is refused."""
+    """A noisy 3-edge hole folded flat in 3D (fuzz seed 23, sphere), the border of one face: it
+    is skipped as such (its patch would lie on that face). Asked to fill it all the same, the
+    circle shows it as a round triangle, but its one possible patch is a sliver with a 0° angle,
+    so it is refused."""
     case = generate.make_case(23)
     options = core.FillOptions(**case.options)
     hole = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
-    assert hole.boundary_edges == 3 and hole.status == core.FAILED
+    assert hole.boundary_edges == 3 and hole.status == core.SKIPPED and hole.reason == core.api.REASON_LONE_FACE
+    monkeypatch.setattr(core.api, "_on_old_faces", lambda mesh, tris: np.zeros(0, dtype=np.int64))
+    hole = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
+    assert hole.status == core.FAILED
     assert hole.reason == core.api.REASON_NO_FRAME and hole.fallbacks["circle_frame"] == 0
     monkeypatch.setattr(core.api, "CIRCLE_MIN_ANGLE_DEG", -1.0)  # the guard off: the sliver
     sliver = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
     assert sliver.status == core.FILLED and sliver.fallbacks["circle_frame"] == 1
     assert sliver.min_angle_deg < 0.5
+
+
+def test_the_border_of_a_loose_triangle_is_not_filled_with_a_second_face_on_it():
+    """A triangle that touches the mesh at one vertex only: its three open edges form a loop
+    like a small hole's, but the one triangle that closes it would lie on the face itself (an
+    edge loop Blender cannot fill: the face exists). The loop is skipped with the reason, also
+    when asked for by hand; the real hole beside it is filled."""
+    v, f = grid(6, 6)
+    c = v[f].mean(axis=1)
+    hole = (np.abs(c[:, 0] - 0.5) < 0.2) & (np.abs(c[:, 1] - 0.5) < 0.2)
+    f = f[~hole]
+    corner = int(np.argmax(v[:, 0] + v[:, 1]))  # the sheet's corner (1, 1)
+    v = np.vstack([v, [[1.2, 1.0, 0.0], [1.1, 1.2, 0.0]]])
+    loose = [corner, len(v) - 2, len(v) - 1]
+    f = np.vstack([f, [loose]])
+
+    result = fill_clean(v, f)
+
+    lone = [h for h in result.holes if set(h.loop) == set(loose)]
+    assert len(lone) == 1 and lone[0].status == core.SKIPPED and lone[0].reason == core.api.REASON_LONE_FACE
+    assert [h.status for h in interior_holes(result) if h is not lone[0]] == [core.FILLED]
+    asked = core.fill_holes(v, f, loops=[lone[0].loop])
+    assert asked.holes[0].status == core.SKIPPED and len(asked.triangles) == 0
 
 
 @pytest.mark.parametrize(("seed", "reason"), [(45, "REASON_STUCK"), (171, "REASON_CUTS")])

@@ -192,6 +192,56 @@ def check_intersections(v: np.ndarray, f: np.ndarray, result) -> list[str]:
             f"and {b} {all_f[b].tolist()}"]
 
 
+#: a new triangle whose normal turns from an old face's across their shared rim edge by more
+#: than about 160 degrees (the two meet at a dihedral angle under about 18 degrees) lies folded
+#: back over it, which a test for crossing faces that share an edge sees only when the two lie
+#: in one plane; unless the surface at the hole's rim has a crease at least twice that sharp
+#: itself (messy input, which the engine's own fold test allows for in the same way)
+FOLD_COS = -0.95
+
+
+def _normals(p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    c = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+    return c / np.maximum(np.linalg.norm(c, axis=1, keepdims=True), 1e-300)
+
+
+def _across(halfedges_a: np.ndarray, halfedges_b: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (row in a, row in b) of half-edges that run against each other."""
+    key_b = halfedges_b[:, 0] * m + halfedges_b[:, 1]
+    order = np.argsort(key_b)
+    want = halfedges_a[:, 1] * m + halfedges_a[:, 0]
+    at = np.clip(np.searchsorted(key_b[order], want), 0, len(order) - 1)
+    hit = key_b[order[at]] == want
+    return np.flatnonzero(hit), order[at[hit]]
+
+
+def check_folds(v: np.ndarray, f: np.ndarray, result) -> list[str]:
+    nt = np.asarray(result.triangles)
+    if len(nt) == 0 or len(f) == 0 or not np.all(np.isfinite(result.vertices)):
+        return []
+    points = np.vstack([v, result.vertices])
+    m = len(points)
+    ia, ib = _across(halfedges(nt), halfedges(f), m)
+    a, b = nt[ia % len(nt)], f[ib % len(f)]
+    cos = np.einsum("ij,ij->i", _normals(points, a), _normals(points, b))
+    folded = np.isfinite(points[b]).all(axis=(1, 2)) & (cos < FOLD_COS)
+    for k in np.flatnonzero(folded):  # (few) the sharpest crease of the old surface at the rim
+        loop = np.asarray(result.holes[int(result.triangle_hole[ia[k] % len(nt)])].loop)
+        rim = f[np.isin(f, loop).any(axis=1)]
+        pa, pb = _across(halfedges(rim), halfedges(rim), m)
+        if len(pa) == 0:
+            continue
+        crease = np.einsum("ij,ij->i", _normals(points, rim[pa % len(rim)]), _normals(points, rim[pb % len(rim)]))
+        sharpest = np.pi - np.arccos(np.clip(crease, -1.0, 1.0)).max()  # as a dihedral angle
+        if np.pi - np.arccos(np.clip(cos[k], -1.0, 1.0)) >= 0.5 * sharpest:
+            folded[k] = False
+    if not np.any(folded):
+        return []
+    k = int(np.flatnonzero(folded)[0])
+    return [f"{int(folded.sum())} new triangles fold back over the old face across their rim edge, e.g. "
+            f"{a[k].tolist()} over {b[k].tolist()} (normals' cosine {cos[k]:.3f})"]
+
+
 def check_welds(v: np.ndarray, f: np.ndarray, result) -> list[str]:
     """The pairs the engine lists for merging are old vertices at one position, and merging them
     leaves the faces around them (old and new) clean: no repeated corner, no half-edge twice, no
@@ -224,4 +274,4 @@ def check_welds(v: np.ndarray, f: np.ndarray, result) -> list[str]:
 
 def check_fill(v: np.ndarray, f: np.ndarray, result, traced: bool = True) -> list[str]:
     return (check_reports(f, result, traced, v) + check_patches(v, f, result)
-            + check_intersections(v, f, result) + check_welds(v, f, result))
+            + check_intersections(v, f, result) + check_folds(v, f, result) + check_welds(v, f, result))
