@@ -79,6 +79,8 @@ class _Mesh:
     def __init__(self, vertices: np.ndarray, triangles: np.ndarray) -> None:
         self.v = vertices
         self.t = triangles
+        #: per face: whether it is a patch made in this call (in a mesh grown by them, see _grown)
+        self.patched = np.zeros(len(triangles), dtype=bool)
         n = len(vertices)
         self.vf_ptr, self.vf_faces = vertex_faces(triangles, n)
         if len(triangles):
@@ -705,8 +707,11 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     k_old = np.sort(e_old, axis=1) @ np.array([n, 1])
     k_new = np.sort(e_new, axis=1) @ np.array([n, 1])
     owner_old, owner_new = np.tile(np.arange(len(old)), 3), np.tile(np.arange(len(tris)), 3)
-    # creases of the old surface: pairs of old faces on one edge
+    # creases of the old surface: pairs of old faces on one edge (input faces both: a crease
+    # an earlier patch made, a part's beside a chord, is no licence to fold as sharply)
     pa, pb = edge_neighbours(old)
+    given = ~mesh.patched[faces]
+    pa, pb = pa[given[pa] & given[pb]], pb[given[pa] & given[pb]]
     sharpest = float(_edge_folds(points, old[pa], old[pb]).max()) if len(pa) else -1.0
     # the patch against the old faces across the rim
     order = np.argsort(k_old, kind="stable")
@@ -810,7 +815,9 @@ def _grown(mesh: _Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndarr
     with np.errstate(invalid="ignore"):
         near = np.all((corners.min(axis=1) <= centre + reach) & (corners.max(axis=1) >= centre - reach), axis=1)
     near |= np.isin(t, loop).any(axis=1)
-    return _Mesh(v, t[near])
+    grown = _Mesh(v, t[near])
+    grown.patched = np.concatenate([mesh.patched, np.ones(len(t) - len(mesh.t), dtype=bool)])[near]
+    return grown
 
 
 def _set_quality(report: HoleReport, points: np.ndarray, tris: np.ndarray) -> None:

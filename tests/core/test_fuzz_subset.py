@@ -155,3 +155,13 @@ def test_regression_seed150_a_patch_whose_ear_split_cuts_through_is_made_again_w
     for kept, plain in zip(with_split.holes, without.holes, strict=True):
         if kept.fallbacks["ear_split"] == 0:
             assert (kept.corrections, kept.fallbacks) == (plain.corrections, plain.fallbacks)
+
+
+def test_regression_seed54_grid_a_loose_triangle_was_capped_with_a_second_face_on_it() -> None:
+    assert run.run_case(54)["problems"] == []
+
+
+def test_regression_seed972_elephant_a_chord_part_folded_onto_the_rim_past_the_first_parts_crease() -> None:
+    # the first part's two triangles met at 14 degrees; the second part took that crease of the
+    # grown mesh as the surface's own and folded to 15 degrees onto an old face
+    assert run.run_case(972)["problems"] == []
