@@ -383,13 +383,10 @@ def _on_old_faces(mesh: _Mesh, tris: np.ndarray) -> np.ndarray:
     old = np.flatnonzero((tris < len(mesh.v)).all(axis=1))
     if len(old) == 0:
         return old
-    near = mesh.t[mesh.faces_of(np.unique(tris[old]))]
-    return old[np.isin(_corner_keys(tris[old], len(mesh.v)), _corner_keys(near, len(mesh.v)))]
-
-
-def _corner_keys(tris: np.ndarray, n: int) -> np.ndarray:
-    s = np.sort(tris, axis=1).astype(np.int64)
-    return (s[:, 0] * n + s[:, 1]) * n + s[:, 2]
+    near = np.sort(mesh.t[mesh.faces_of(np.unique(tris[old]))], axis=1)
+    # one label per corner set, over the old faces near them and the triangles
+    label = np.unique(np.vstack([near, np.sort(tris[old], axis=1)]), axis=0, return_inverse=True)[1].ravel()
+    return old[np.isin(label[len(near):], label[:len(near)])]
 
 
 def _closed_seams(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], filled: tuple[np.ndarray, np.ndarray],
