@@ -186,26 +186,46 @@ PINCH_GAP = 0.1
 def _near_pairs(p: np.ndarray, edge: np.ndarray) -> list[tuple[int, int]]:
     """Positions ``(i, j)``, ``i < j``, of the rim points ``p`` nearer to each other than
     ``PINCH_GAP`` times the shortest rim edge at either (``edge[k]`` runs from point k to the
-    next), but not at the same place (those are coincident). The points are sorted along the
-    rim's longest axis, and each is compared with those after it within its own reach along it:
-    a pair's gap is below both points' reach, so the earlier point's window holds the later one,
-    and a long edge widens only its own window."""
+    next), but not at the same place (those are coincident).
+
+    The search runs in rounds of cell size ``c``, doubling from the smallest reach. A round
+    hashes the points whose reach exceeds ``c / 2`` into cells of size ``c``, and each point
+    whose reach is at most ``c`` (and over ``c / 2``: each point asks in one round) looks at
+    those in its own cell and the 26 around it, which hold every point nearer to it than its
+    reach. A hashed point has rim edges over five cells long, so a cell holds about one point
+    per pass of the rim through it: the work is linear in the points whatever the rim's shape
+    (a straight stretch, one long edge)."""
     m = len(p)
     local = np.minimum(edge, np.roll(edge, 1))
     reach = PINCH_GAP * local
-    centred = p - p.mean(axis=0)
-    axis = np.linalg.eigh(centred.T @ centred)[1][:, -1]
-    along = centred @ axis
-    order = np.argsort(along, kind="stable")
-    xs = along[order]
-    ends = np.searchsorted(xs, xs + reach[order] * (1.0 + 1e-9), side="right")
-    counts = np.maximum(ends - np.arange(m) - 1, 0)
-    rows = np.repeat(np.arange(m), counts)
-    step = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts) + 1
-    i, j = order[rows], order[rows + step]
-    gap = np.linalg.norm(p[i] - p[j], axis=1)
-    near = (gap < PINCH_GAP * np.minimum(local[i], local[j])) & (gap > 0.0)
-    return sorted((min(a, b), max(a, b)) for a, b in zip(i[near].tolist(), j[near].tolist(), strict=True))
+    found: set[tuple[int, int]] = set()
+    offsets = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)], dtype=np.int64)
+    mix = np.array([73856093, 19349663, 83492791], dtype=np.int64)
+    if m < 2 or not np.any(reach > 0.0):
+        return []  # (a point with no reach, at a zero-length edge, is near nothing)
+    low = p.min(axis=0)
+    first = cell = float(reach[reach > 0.0].min())
+    while True:
+        hashed = np.flatnonzero(reach > (0.0 if cell == first else 0.5 * cell))
+        asking = hashed[reach[hashed] <= cell]
+        key = (np.floor((p[hashed] - low) / cell).astype(np.int64) * mix).sum(axis=1)  # (a collision: one more candidate)
+        order = np.argsort(key, kind="stable")
+        sorted_key = key[order]
+        cells = np.floor((p[asking] - low) / cell).astype(np.int64)
+        for off in offsets:
+            want = ((cells + off) * mix).sum(axis=1)
+            lo = np.searchsorted(sorted_key, want, side="left")
+            counts = np.searchsorted(sorted_key, want, side="right") - lo
+            rows = np.repeat(np.arange(len(asking)), counts)
+            at = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts) + np.repeat(lo, counts)
+            i, j = asking[rows], hashed[order[at]]
+            gap = np.linalg.norm(p[i] - p[j], axis=1)
+            near = (gap < PINCH_GAP * np.minimum(local[i], local[j])) & (gap > 0.0)
+            found.update(zip(np.minimum(i, j)[near].tolist(), np.maximum(i, j)[near].tolist(), strict=True))
+        if cell >= reach.max():
+            break
+        cell *= 2.0
+    return sorted(found)
 
 
 def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
@@ -308,7 +328,8 @@ def _split_at_places(mesh: _Mesh, loop: np.ndarray, keys: list[tuple[int, ...]],
 
     def split(idx: np.ndarray) -> list[tuple[np.ndarray, str]] | None:
         """Parts of the loop positions ``idx``; None if a pair cannot be split apart (a slit
-        two or fewer edges deep): then the loop stays whole and fails with its reason."""
+        two or fewer edges deep): then :func:`_split_at_coincident` tries the coincident pairs
+        alone, or leaves the loop whole to fail with its reason."""
         seen: dict[int, int] = {}
         m = len(idx)
         for jj, pos in enumerate(idx.tolist()):
@@ -374,8 +395,8 @@ def _split_at_places(mesh: _Mesh, loop: np.ndarray, keys: list[tuple[int, ...]],
 
 
 #: The reason a 3-edge loop that is the border of one face is not filled.
-REASON_LONE_FACE = ("the loop is the border of a single face (a loose triangle or a fin): filling it would lay "
-                    "a second face on the same three corners")
+REASON_LONE_FACE = ("the loop is the border of a single face (a loose triangle, joined to the mesh at its corners "
+                    "at most): filling it would lay a second face on the same three corners")
 
 
 def _on_old_faces(mesh: _Mesh, tris: np.ndarray) -> np.ndarray:
@@ -396,7 +417,7 @@ def _closed_seams(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fille
     the report says why) if a sliver would fold back over an old face or cross the mesh or a
     patch."""
     pos, tris = filled
-    if any(_sliver_fold(mesh, sliver) <= SLIVER_FOLD_COS for sliver in slivers):
+    if any(not _sliver_fold(mesh, sliver) > SLIVER_FOLD_COS for sliver in slivers):
         report.status = FAILED
         report.reason = ("the sliver that would close the gap between two near-coincident rim vertices folds back "
                          "over the face beside it")

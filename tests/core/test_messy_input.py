@@ -284,6 +284,18 @@ def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
         i, j = np.nonzero((gap < limit) & (gap > 0.0))
         expected = sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
         assert core.api._near_pairs(p, edge) == expected
+    # a slot: two straight sides across its long axis, each a row of points at one place along it
+    side = np.linspace(0.0, 1.0, 200, endpoint=False)
+    long = np.linspace(0.0, 30.0, 120, endpoint=False)
+    p = np.vstack([np.c_[long, 0 * long], np.c_[30 + 0 * side, side], np.c_[30 - long, 1 + 0 * long],
+                   np.c_[0 * side, 1 - side]])
+    p = np.c_[p, np.zeros(len(p))]
+    p[130] = p[400] + [0.0002, 0.0, 0.0]  # a point of one short side moved next to one of the other
+    edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    local = np.minimum(edge, np.roll(edge, 1))
+    gap = np.linalg.norm(p[:, None] - p[None], axis=2)
+    i, j = np.nonzero((gap < core.api.PINCH_GAP * np.minimum(local[:, None], local[None])) & (gap > 0.0))
+    assert core.api._near_pairs(p, edge) == sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
     # a flat rim (every point at one height) with one far point: its two long edges widen the
     # reach of it and its neighbours only
     t = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
