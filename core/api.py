@@ -188,44 +188,52 @@ def _near_pairs(p: np.ndarray, edge: np.ndarray) -> list[tuple[int, int]]:
     ``PINCH_GAP`` times the shortest rim edge at either (``edge[k]`` runs from point k to the
     next), but not at the same place (those are coincident).
 
-    The search runs in rounds of cell size ``c``, doubling from the smallest reach. A round
-    hashes the points whose reach exceeds ``c / 2`` into cells of size ``c``, and each point
-    whose reach is at most ``c`` (and over ``c / 2``: each point asks in one round) looks at
-    those in its own cell and the 26 around it, which hold every point nearer to it than its
-    reach. A hashed point has rim edges over five cells long, so a cell holds about one point
-    per pass of the rim through it: the work is linear in the points whatever the rim's shape
-    (a straight stretch, one long edge)."""
+    A short rim compares all pairs. A long one groups its points by reach, each group within a
+    factor of two: a group's points look for partners among the points of at least their reach,
+    hashed into cells the size of the group's largest reach, in their own cell and the 26
+    around it. A hashed point has rim edges over five cells long, so a cell holds about one
+    point per pass of the rim through it: the work is linear in the points whatever the rim's
+    shape (a straight stretch, one long edge)."""
     m = len(p)
     local = np.minimum(edge, np.roll(edge, 1))
     reach = PINCH_GAP * local
-    found: set[tuple[int, int]] = set()
+    if m <= NEAR_PAIRS_BRUTE:
+        gap = np.linalg.norm(p[:, None] - p[None], axis=2)
+        i, j = np.nonzero(np.triu((gap < np.minimum(reach[:, None], reach[None])) & (gap > 0.0), 1))
+        return list(zip(i.tolist(), j.tolist(), strict=True))
+    if not np.any(reach > 0.0):
+        return []  # (a point with no reach, at a zero-length edge, is near nothing)
     offsets = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)], dtype=np.int64)
     mix = np.array([73856093, 19349663, 83492791], dtype=np.int64)
-    if m < 2 or not np.any(reach > 0.0):
-        return []  # (a point with no reach, at a zero-length edge, is near nothing)
     low = p.min(axis=0)
-    first = cell = float(reach[reach > 0.0].min())
-    while True:
-        hashed = np.flatnonzero(reach > (0.0 if cell == first else 0.5 * cell))
-        asking = hashed[reach[hashed] <= cell]
-        key = (np.floor((p[hashed] - low) / cell).astype(np.int64) * mix).sum(axis=1)  # (a collision: one more candidate)
+    positive = np.flatnonzero(reach > 0.0)
+    level = np.floor(np.log2(reach[positive] / reach[positive].min())).astype(np.int64)
+    found: set[tuple[int, int]] = set()
+    for k in np.unique(level).tolist():
+        asking = positive[level == k]
+        cell = float(reach[asking].max())
+        hashed = np.flatnonzero(reach >= reach[asking].min())
+        # (a hash of the cell: a collision only adds a candidate)
+        key = (np.floor((p[hashed] - low) / cell).astype(np.int64) * mix).sum(axis=1)
         order = np.argsort(key, kind="stable")
         sorted_key = key[order]
-        cells = np.floor((p[asking] - low) / cell).astype(np.int64)
-        for off in offsets:
-            want = ((cells + off) * mix).sum(axis=1)
+        for start in range(0, len(asking), 8192):  # (in blocks: 27 cells per point)
+            block = asking[start:start + 8192]
+            cells = np.floor((p[block] - low) / cell).astype(np.int64)
+            want = ((cells[:, None, :] + offsets[None]) * mix).sum(axis=2).ravel()
             lo = np.searchsorted(sorted_key, want, side="left")
             counts = np.searchsorted(sorted_key, want, side="right") - lo
-            rows = np.repeat(np.arange(len(asking)), counts)
+            rows = np.repeat(np.arange(len(want)) // len(offsets), counts)
             at = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts) + np.repeat(lo, counts)
-            i, j = asking[rows], hashed[order[at]]
+            i, j = block[rows], hashed[order[at]]
             gap = np.linalg.norm(p[i] - p[j], axis=1)
-            near = (gap < PINCH_GAP * np.minimum(local[i], local[j])) & (gap > 0.0)
+            near = (gap < np.minimum(reach[i], reach[j])) & (gap > 0.0)
             found.update(zip(np.minimum(i, j)[near].tolist(), np.maximum(i, j)[near].tolist(), strict=True))
-        if cell >= reach.max():
-            break
-        cell *= 2.0
     return sorted(found)
+
+
+#: Rims of up to this many points are searched for near pairs by comparing every pair.
+NEAR_PAIRS_BRUTE = 96
 
 
 def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,

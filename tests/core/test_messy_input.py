@@ -275,8 +275,8 @@ def test_a_near_pinch_whose_faces_already_overlap_fails_with_the_reason():
 def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
     rng = np.random.default_rng(3)
     for _ in range(20):
-        p = rng.uniform(size=(60, 3)) * [1.0, 1.0, 0.05]
-        p[rng.integers(60, size=5)] = p[rng.integers(60, size=5)] + rng.normal(scale=0.002, size=(5, 3))
+        p = rng.uniform(size=(300, 3)) * [1.0, 1.0, 0.05]
+        p[rng.integers(300, size=40)] = p[rng.integers(300, size=40)] + rng.normal(scale=0.0005, size=(40, 3))
         edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
         local = np.minimum(edge, np.roll(edge, 1))
         gap = np.linalg.norm(p[:, None] - p[None], axis=2)
