@@ -416,7 +416,10 @@ def _write_bmesh(
         # vertices (the engine splits a loop there); the faces on the steps either side of it
         # stand in for it
         gap = flat < 0
-        if (gap & (np.roll(gap, 1) | np.roll(gap, -1))).any():  # pragma: no cover - the engine returns the loops it was given
+        # (a gap is one step, between two rim vertices nearer than PINCH_GAP of the edges beside)
+        step = np.linalg.norm(mesh.vertices[np.roll(loop, -1)] - mesh.vertices[loop], axis=1)
+        wide = step >= core.api.PINCH_GAP * np.minimum(np.roll(step, 1), np.roll(step, -1))
+        if (gap & (np.roll(gap, 1) | np.roll(gap, -1) | wide)).any():  # pragma: no cover - the engine returns the loops it was given
             raise ValueError("core returned a loop that is not along boundary half-edges")
         leaving = np.where(gap, np.roll(flat, 1), flat)  # per rim vertex: a rim face at the step leaving it
         arriving = np.where(np.roll(gap, 1), flat, np.roll(flat, 1))  # ... and at the step arriving at it
