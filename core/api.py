@@ -280,31 +280,22 @@ def _split_at_coincident(mesh: _Mesh, loop: np.ndarray,
 
 
 def _sliver_fold(mesh: _Mesh, ids: np.ndarray) -> float:
-    """The smallest cosine between the normal of the sliver ``ids`` and those of the old faces
-    across its edges (1 if none): near -1 where it folds back over the face beside it, which
-    the test for crossing faces misses (it tests two faces that share an edge only when they lie
-    in one plane)."""
+    """How far the sliver ``ids`` folds back over the old faces across its edges: the largest
+    :func:`_edge_folds` cosine (1 folded flat onto one, -1 a flat continuation; -1 with none).
+    The test for crossing faces misses such a fold: it tests two faces that share an edge only
+    when they lie in one plane."""
     faces = mesh.t[mesh.faces_of(ids)]
-    v = mesh.v
-
-    def normal(tri: np.ndarray) -> np.ndarray:
-        n = np.cross(v[tri[..., 1]] - v[tri[..., 0]], v[tri[..., 2]] - v[tri[..., 0]])
-        return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
-
-    own = [(int(ids[k]), int(ids[(k + 1) % 3])) for k in range(3)]
-    across = [f for f in faces if any((int(f[k]), int(f[(k + 1) % 3])) in {(b, a) for a, b in own}
-                                      for k in range(3))]
-    if not across:
-        return 1.0
-    return float((normal(np.array(across)) @ normal(ids)).min())
+    folds = _edge_folds(mesh.v, np.repeat(ids[None], len(faces), axis=0), faces)
+    return float(folds.max()) if len(folds) else -1.0
 
 
-#: A sliver closing the gap of a near-coincident pinch that turns against an old face across its
-#: edge by more than this cosine's angle (about 155 degrees) folds back over it: that way of
-#: closing the gap is not taken, and a part with no other fails. (Where the pair's offset is
-#: noise, the slivers of both ways stand at any angle to the faces beside them: a tighter bound
-#: would fail many such pinches whose slivers, a few percent of an edge wide, harm nothing.)
-SLIVER_FOLD_COS = -0.9
+#: A sliver closing the gap of a near-coincident pinch that folds back over an old face across
+#: its edge further than this (:func:`_sliver_fold`; 0.9: the two meet at under about 25
+#: degrees) lies over it: that way of closing the gap is not taken, and a part with no other
+#: fails. (Where the pair's offset is noise, the slivers of both ways stand at any angle to the
+#: faces beside them: a tighter bound would fail many such pinches whose slivers, a few percent
+#: of an edge wide, harm nothing.)
+SLIVER_FOLD = 0.9
 
 
 def _split_at_places(mesh: _Mesh, loop: np.ndarray, keys: list[tuple[int, ...]], scale: float, label: np.ndarray,
@@ -320,13 +311,13 @@ def _split_at_places(mesh: _Mesh, loop: np.ndarray, keys: list[tuple[int, ...]],
     def clear(tri: tuple[int, int, int]) -> tuple[bool, float]:
         """Whether a sliver crosses none of the old faces at its corners and does not fold back
         over one (the wrong one of a part's two lies over the face beside it), and how far it
-        turns from them (:func:`_sliver_fold`)."""
+        turns from them (the less it folds, the larger: the negated :func:`_sliver_fold`)."""
         ids = loop[list(tri)]
         tris = np.vstack([ids[None], mesh.t[mesh.faces_of(ids)]])
         used, local = np.unique(tris, return_inverse=True)
         fold = _sliver_fold(mesh, ids)
         crossing = intersecting_pairs(mesh.v[used], local.reshape(-1, 3), np.array([0]))
-        return fold > SLIVER_FOLD_COS and len(crossing) == 0, fold
+        return fold < SLIVER_FOLD and len(crossing) == 0, -fold
 
     def closing(options: list[tuple[tuple[int, int, int], tuple[int, int]]]) -> int:
         """Which of a part's two ways to close its gap to take: the one whose sliver is clear of
@@ -425,7 +416,7 @@ def _closed_seams(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fille
     the report says why) if a sliver would fold back over an old face or cross the mesh or a
     patch."""
     pos, tris = filled
-    if any(not _sliver_fold(mesh, sliver) > SLIVER_FOLD_COS for sliver in slivers):
+    if any(not _sliver_fold(mesh, sliver) < SLIVER_FOLD for sliver in slivers):
         report.status = FAILED
         report.reason = ("the sliver that would close the gap between two near-coincident rim vertices folds back "
                          "over the face beside it")
