@@ -587,13 +587,24 @@ def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_i
     face_corners = local_old[face_local]
     face_lo, face_hi = face_corners.min(axis=1), face_corners.max(axis=1)
     at_used = np.minimum(np.searchsorted(used, front_ids), max(len(used) - 1, 0))
-    # each rim corner's own faces, as rows of rim_faces (made as they are asked for)
+    # each rim corner's own faces, as rows of rim_faces, and those of each set of two or three
+    # corners the front asks about (made as they are asked for: the front tries one rim edge
+    # with many new points)
     rows_of: dict[int, np.ndarray] = {}
+    rows_of_set: dict[tuple[int, ...], np.ndarray] = {}
 
     def rows_at(k: int) -> np.ndarray:
         if k not in rows_of:
             rows_of[k] = np.searchsorted(rim_faces, mesh.faces_of(front_ids[k:k + 1]))
         return rows_of[k]
+
+    def rows_at_all(known: list[int]) -> np.ndarray:
+        if len(known) == 1:
+            return rows_at(known[0])
+        key = tuple(sorted(known))
+        if key not in rows_of_set:
+            rows_of_set[key] = np.unique(np.concatenate([rows_at(k) for k in key]))
+        return rows_of_set[key]
 
     def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
         on_rim = [0 <= i < n_rim for i in ids]
@@ -602,7 +613,7 @@ def _rim_triangle_judge(mesh: _Mesh, front_ids: np.ndarray, frame: Frame, ring_i
         known = [i for i, r in zip(ids, on_rim, strict=True) if r]
         if len(known) < 3 and quadric is None:
             return True
-        rows = rows_at(known[0]) if len(known) == 1 else np.unique(np.concatenate([rows_at(k) for k in known]))
+        rows = rows_at_all(known)
         if len(rows) == 0:
             return True
         # the candidate's corners: a rim corner is the old vertex the faces share (one on none

@@ -14,9 +14,9 @@ The free vertices minimise a Laplacian energy with every old vertex fixed:
 ``K`` is the symmetric Laplacian (cotangent weights clamped at zero, or uniform weights) and
 ``M`` the lumped mass (the mixed Voronoi areas around the vertex, or its degree). The systems
 are symmetric positive definite. numpy has no sparse solver (and Blender ships no scipy), so they
-are solved directly. Small systems: the unknowns are ordered by breadth-first levels over the
-system's own graph, which makes the matrix block tridiagonal, and the blocks are eliminated in
-turn (cost about the number of levels times the cube of a level's size, which grows as n^2).
+are solved directly. Systems of a few hundred unknowns as one dense matrix. Medium ones: the
+unknowns are ordered by breadth-first levels over the system's own graph, which makes the matrix
+block tridiagonal, and the blocks are eliminated in turn (cost about the number of levels times the cube of a level's size, which grows as n^2).
 Large ones: nested dissection by the unknowns' positions and multifrontal elimination (cost
 about n^1.5; 1.7 s instead of 3.2 s at 75,000 unknowns, measured).
 """
@@ -394,21 +394,40 @@ def _bfs_levels(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
 DISSECTION_MIN_SIZE = 4000
 LEAF_SIZE = 128
 
+#: Unknowns up to which a system is solved as one dense matrix: below this the dense solve is
+#: the quicker (measured on the fairing systems of the 20- to 200-edge scaling holes and the
+#: elephant's: 1-19 unknowns 0.03 ms against 0.2-0.9 ms by levels, 169 unknowns 0.8 ms against
+#: 3.3 ms, 684 unknowns 22 ms against 10 ms).
+DENSE_MAX_SIZE = 300
+
 
 def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
               coords: np.ndarray | None = None, plan: dict | None = None) -> np.ndarray:
-    """Solve the sparse SPD system (COO, duplicates summed). Small systems (or without the
-    unknowns' positions ``coords``) by block-tridiagonal elimination; large ones by nested
-    dissection, whose cost grows about as n^1.5 instead of n^2.
+    """Solve the sparse SPD system (COO, duplicates summed). Systems of up to
+    ``DENSE_MAX_SIZE`` unknowns as one dense matrix; larger ones (or without the unknowns'
+    positions ``coords``) by block-tridiagonal elimination; large ones by nested dissection,
+    whose cost grows about as n^1.5 instead of n^2.
 
     ``plan``, an empty dict at first, keeps the dissection and the symbolic part of the
     elimination for the next system with the same entries (the engine solves twice on one patch:
     for the height, then in space).
     """
     checkpoint()
-    if coords is not None and len(rhs) >= DISSECTION_MIN_SIZE:
+    n = len(rhs)
+    if n <= DENSE_MAX_SIZE:
+        return solve_dense(rows, cols, vals, rhs)
+    if coords is not None and n >= DISSECTION_MIN_SIZE:
         return solve_dissected(rows, cols, vals, rhs, coords, plan=plan)
     return solve_block_tridiagonal(rows, cols, vals, rhs)
+
+
+def solve_dense(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the sparse system (COO, duplicates summed) as one dense matrix."""
+    n = len(rhs)
+    if n == 0:
+        return rhs.copy()
+    a = np.bincount(rows * n + cols, weights=vals, minlength=n * n).reshape(n, n)
+    return np.linalg.solve(a, rhs)
 
 
 def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) -> list[tuple[np.ndarray, list[int]]]:

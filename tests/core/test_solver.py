@@ -196,3 +196,13 @@ def test_each_corner_weighs_the_part_of_its_triangle_nearest_to_it_as_mixed_voro
     p = pts[tris]
     area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
     assert mass.sum() == pytest.approx(area, rel=1e-12)
+
+
+def test_a_small_system_is_solved_densely_and_agrees_with_the_level_elimination() -> None:
+    rows, cols, vals, rhs, coords = _grid_system(12, 11, 2)
+    assert len(rhs) <= fairing.DENSE_MAX_SIZE, "the grid is small enough for the dense path"
+    dense = fairing.solve_dense(rows, cols, vals, rhs)
+    tridiagonal = fairing.solve_block_tridiagonal(rows, cols, vals, rhs)
+    scale = np.abs(tridiagonal).max()
+    assert np.abs(dense - tridiagonal).max() < 1e-9 * scale
+    assert np.abs(fairing.solve_spd(rows, cols, vals, rhs, coords) - dense).max() == 0.0
