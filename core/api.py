@@ -27,6 +27,7 @@ from .loops import (
     nonmanifold_edges,
     outer_borders,
     points_inside,
+    ranges,
     trace_loops,
     unique_edges,
     vertex_faces,
@@ -118,31 +119,111 @@ class _Mesh:
                 self._boxes = corners.min(axis=1), corners.max(axis=1)
         return self._boxes
 
-    _sweep: tuple[np.ndarray, np.ndarray, float, np.ndarray] | None = None
+    _cells: tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray] | None = None
 
     def faces_in_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """The faces whose boxes meet the box ``[lo, hi]``, in order. (Sorted by their boxes'
-        low x once, a query looks only at the faces that start within the widest ordinary
-        face's width left of the box, plus the few far wider ones: not at every face of the
-        mesh for each hole and test: 5.6 of the 8.8 s a 700,000-face sheet with 200 holes took.)"""
+        """The faces whose boxes meet the box ``[lo, hi]``, in order. The faces are filed once
+        in cubic cells as wide as the widest ordinary face (by the cell of their boxes' low
+        corner; the few far wider ones and those with a NaN corner apart), so that a query
+        looks at the faces in the cells round the box: not at every face of the mesh, nor at
+        the strip of them beside the box along x that an earlier sweep took, which grew with
+        the mesh (see :class:`_Patches` for what both cost on a scan with many holes)."""
         f_lo, f_hi = self.face_boxes()
-        if self._sweep is None:
+        if self._cells is None:
             with np.errstate(invalid="ignore"):
-                width = f_hi[:, 0] - f_lo[:, 0]
-            finite = np.isfinite(width)
-            ordinary = 4.0 * float(np.percentile(width[finite], 99.9)) if finite.any() else 0.0
-            wide = np.flatnonzero(~(width <= ordinary))  # (NaN boxes too: tested as before)
-            order = np.argsort(f_lo[:, 0], kind="stable")
-            order = order[width[order] <= ordinary]
-            self._sweep = order, f_lo[order, 0], ordinary, wide
-        order, starts, ordinary, wide = self._sweep
-        window = order[np.searchsorted(starts, lo[0] - ordinary, side="left"):np.searchsorted(starts, hi[0], side="right")]
+                extent = (f_hi - f_lo).max(axis=1)
+            finite = np.isfinite(extent)
+            size = 4.0 * float(np.percentile(extent[finite], 99.9)) if finite.any() else 0.0
+            filed = np.flatnonzero(finite & (extent <= size))
+            wide = np.flatnonzero(~(finite & (extent <= size)))  # (and NaN boxes: tested every time)
+            origin = f_lo[filed].min(axis=0) if len(filed) else np.zeros(3)
+            span = f_hi[filed].max(axis=0) - origin if len(filed) else np.ones(3)
+            # (cells no smaller than 2^-20 of the mesh's size along each axis: their keys fit)
+            size = max(size, float(span.max()) * 2.0 ** -20, 1e-300)
+            cell = np.floor((f_lo[filed] - origin) / size).astype(np.int64)
+            dims = cell.max(axis=0) + 2 if len(filed) else np.ones(3, dtype=np.int64)
+            key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+            order = np.argsort(key, kind="stable")
+            self._cells = filed[order], key[order], origin, size, dims, wide
+        faces, keys, origin, size, dims, wide = self._cells
+        # a filed face's low corner lies at most one cell below the box (it is at most a cell
+        # wide; two, against rounding); a box over more cells than there are faces scans them all
+        with np.errstate(invalid="ignore"):
+            c0 = np.nan_to_num(np.clip(np.floor((lo - origin) / size), -1, dims)).astype(np.int64) - 2
+            c1 = np.nan_to_num(np.clip(np.floor((hi - origin) / size), -1, dims)).astype(np.int64)
+        c0, c1 = np.maximum(c0, 0), np.minimum(c1, dims - 1)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            window = faces
+        elif np.any(c1 < c0):
+            window = faces[:0]
+        elif (c1[0] - c0[0] + 1) * (c1[1] - c0[1] + 1) > len(faces):
+            window = faces
+        else:
+            i, j = np.meshgrid(np.arange(c0[0], c1[0] + 1), np.arange(c0[1], c1[1] + 1), indexing="ij")
+            row = ((i * dims[1] + j) * dims[2]).ravel()
+            starts = np.searchsorted(keys, row + c0[2], side="left")
+            ends = np.searchsorted(keys, row + c1[2], side="right")
+            window = faces[ranges(starts, ends)]
         candidates = np.concatenate([window, wide])
         meets = np.all((f_lo[candidates] <= hi) & (f_hi[candidates] >= lo), axis=1)
         return np.sort(candidates[meets])
 
     def faces_of(self, vertex_ids: np.ndarray) -> np.ndarray:
         return faces_at(self.vf_ptr, self.vf_faces, vertex_ids)
+
+
+class _Patches(list):
+    """The patches made so far in one call, ``(new positions, triangles in global ids)`` each,
+    in order (a list, as the per-hole steps take it). It also keeps what those steps ask of the
+    patches before a hole, so that asking costs about the same however many holes were filled:
+    every new vertex's position in one array (grown by doubling, not stacked again per hole)
+    and each patch's bounding box. (Stacking them per hole, with the strip search of
+    :meth:`_Mesh.faces_in_box` before its cells, made ``tests/benchmark/many_holes.py`` take
+    57 ms a hole on a grid with 6,400 small holes against 15 ms with 400; now 18.5 ms.)"""
+
+    def __init__(self, mesh: _Mesh) -> None:
+        super().__init__()
+        self._mesh = mesh
+        self._buffer = np.zeros((0, 3))
+        self._count = 0
+        self._boxes = np.zeros((0, 2, 3))  # (each patch's low and high corner, grown by doubling)
+
+    def append(self, patch: tuple[np.ndarray, np.ndarray]) -> None:
+        pos, tris = patch
+        super().append(patch)
+        self._buffer = _room(self._buffer, self._count + len(pos))
+        self._buffer[self._count:self._count + len(pos)] = pos
+        self._count += len(pos)
+        corners = _positions(self._mesh, self, np.zeros((0, 3)))(np.unique(tris))
+        self._boxes = _room(self._boxes, len(self))
+        self._boxes[len(self) - 1] = ((corners.min(axis=0), corners.max(axis=0)) if len(corners)
+                                      else (np.full(3, np.inf), np.full(3, -np.inf)))
+
+    def new_positions(self) -> np.ndarray:
+        """The new vertices of every patch, in order (their global ids follow the mesh's)."""
+        return self._buffer[:self._count]
+
+    def near(self, lo: np.ndarray, hi: np.ndarray) -> list[int]:
+        """The patches whose bounding boxes meet the box ``[lo, hi]``, in order."""
+        boxes = self._boxes[:len(self)]
+        return np.flatnonzero(np.all((boxes[:, 0] <= hi) & (boxes[:, 1] >= lo), axis=1)).tolist()
+
+
+def _room(array: np.ndarray, rows: int) -> np.ndarray:
+    """``array`` with room for at least ``rows`` rows (the same array if it has it, else a copy
+    twice as long; the rows after those it had are zero)."""
+    if rows <= len(array):
+        return array
+    grown = np.zeros((max(rows, 2 * len(array), 64), *array.shape[1:]))
+    grown[:len(array)] = array
+    return grown
+
+
+def _earlier_triangles(prior: list[tuple[np.ndarray, np.ndarray]], lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The triangles of the earlier patches that may reach the box ``[lo, hi]``: those of the
+    patches whose boxes meet it, if ``prior`` keeps their boxes (:class:`_Patches`), else all."""
+    chosen = [prior[k] for k in prior.near(lo, hi)] if isinstance(prior, _Patches) else prior
+    return np.vstack([t for _, t in chosen]) if chosen else np.zeros((0, 3), dtype=np.int64)
 
 
 def _rim_problem(mesh: _Mesh, loop: np.ndarray) -> str:
@@ -546,8 +627,9 @@ def _rim_chords(mesh: _Mesh, front_ids: np.ndarray, faces: np.ndarray,
         start += size
     chords: set[tuple[int, int]] = set()
     triangles = [mesh.t[faces]]
-    if prior:  # (all earlier patches in one test: one per patch costs holes^2 calls on a scan)
-        earlier = np.vstack([t for _, t in prior])
+    if prior:  # (the earlier patches that reach the rim, in one test)
+        rim = mesh.v[front_ids]
+        earlier = _earlier_triangles(prior, rim.min(axis=0), rim.max(axis=0))
         triangles.append(earlier[np.isin(earlier, front_ids).sum(axis=1) >= 2])
     for tri in np.vstack(triangles).tolist():
         for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
@@ -667,7 +749,7 @@ def _cuts_through(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_p
     pad = 1e-9 * float(np.abs(hi - lo).max() + 1.0)
     nearby = mesh.t[mesh.faces_in_box(lo - pad, hi + pad)]
     if prior:
-        earlier = np.vstack([t for _, t in prior])
+        earlier = _earlier_triangles(prior, lo - pad, hi + pad)
         corners = at(earlier)
         close = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
         nearby = np.vstack([nearby, earlier[close]])
@@ -686,13 +768,20 @@ def _positions(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]],
     """Where the vertices with global ids are: the old ones, then the earlier patches' new ones
     and this patch's, in that order (ids array in, positions with one more axis of 3 out)."""
     n_old = len(mesh.v)
-    extra = np.vstack([p for p, _ in prior] + [new_positions]) if prior else new_positions
+    if isinstance(prior, _Patches):
+        earlier = prior.new_positions()
+    else:
+        earlier = np.vstack([p for p, _ in prior]) if prior else np.zeros((0, 3))
+    n_earlier = n_old + len(earlier)
 
     def at(ids: np.ndarray) -> np.ndarray:
         out = np.empty(ids.shape + (3,))
         old = ids < n_old
         out[old] = mesh.v[ids[old]]
-        out[~old] = extra[ids[~old] - n_old]
+        last = ids >= n_earlier
+        between = ~old & ~last
+        out[between] = earlier[ids[between] - n_old]
+        out[last] = new_positions[ids[last] - n_earlier]
         return out
     return at
 
@@ -816,7 +905,8 @@ def _chords(mesh: _Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndar
         found.append(np.stack([a[keep], b[keep], dist[a[keep] - lo, b[keep]] / along[keep]], axis=1))
     pairs = np.vstack(found)
     pairs = pairs[np.argsort(pairs[:, 2], kind="stable")]
-    edges = [unique_edges(mesh.t[mesh.faces_of(loop)])] + [unique_edges(t) for _, t in prior]
+    earlier = _earlier_triangles(prior, p.min(axis=0), p.max(axis=0))
+    edges = [unique_edges(mesh.t[mesh.faces_of(loop)])] + ([unique_edges(earlier)] if len(earlier) else [])
     taken = {(int(x), int(y)) for e in edges for x, y in e.tolist()}
     out: list[tuple[int, int]] = []
     for a, b, _ in pairs.tolist():
@@ -1407,7 +1497,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     tri_hole: list[np.ndarray] = []
     vert_hole: list[np.ndarray] = []
     reports: list[HoleReport] = []
-    prior: list[tuple[np.ndarray, np.ndarray]] = []
+    prior = _Patches(mesh)
     next_index = len(v)
 
     def mesh_loops() -> list[np.ndarray]:

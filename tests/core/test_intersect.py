@@ -100,8 +100,8 @@ def test_boxes_compared_at_once_or_through_the_grid_give_the_same_pairs(monkeypa
 
 
 def test_faces_in_a_box_are_those_the_whole_mesh_test_finds():
-    # the sweep over faces sorted by their boxes' low x against a test of every face, on a mesh
-    # with a few far wider faces and one with a NaN corner
+    # the faces filed in cells against a test of every face, on a mesh with a few far wider
+    # faces and one with a NaN corner; boxes small and large, partly or wholly outside the mesh
     from core.api import _Mesh
 
     rng = np.random.default_rng(11)
@@ -114,9 +114,47 @@ def test_faces_in_a_box_are_those_the_whole_mesh_test_finds():
     f = np.vstack([f, [[k, k + 1, k + 2], [k + 2, k + 1, k], [k + 3, 0, 1]]])
     mesh = _Mesh(v_small, f)
     f_lo, f_hi = mesh.face_boxes()
-    for _ in range(50):
-        lo = rng.uniform(-1.0, 10.0, 3)
-        hi = lo + rng.uniform(0.0, 2.0, 3)
-        expected = np.flatnonzero(np.all((f_lo <= hi) & (f_hi >= lo), axis=1))
+    sizes = [0.0, 0.05, 0.5, 2.0, 30.0]
+    for k in range(100):
+        lo = rng.uniform(-3.0, 12.0, 3)
+        hi = lo + rng.uniform(0.0, sizes[k % len(sizes)], 3)
+        with np.errstate(invalid="ignore"):
+            expected = np.flatnonzero(np.all((f_lo <= hi) & (f_hi >= lo), axis=1))
         assert np.array_equal(mesh.faces_in_box(lo, hi), expected)
-    assert len(mesh._sweep[3]) == 3  # (the wide faces and the NaN one were set apart)
+    assert len(mesh._cells[5]) == 3  # (the wide faces and the NaN one were set apart)
+    # a box that touches a face only at the face's high corner finds it
+    assert 7 in mesh.faces_in_box(f_hi[7], f_hi[7] + 1.0)
+
+
+def test_the_patches_made_so_far_answer_as_their_plain_list_does():
+    # the kept positions and boxes against stacking the patches, as each hole's tests did
+    from core.api import _earlier_triangles, _Mesh, _Patches, _positions
+
+    rng = np.random.default_rng(5)
+    v = rng.uniform(0.0, 10.0, size=(300, 3))
+    mesh = _Mesh(v, np.arange(300).reshape(-1, 3))
+    patches = _Patches(mesh)
+    plain: list[tuple[np.ndarray, np.ndarray]] = []
+    first_new = len(v)
+    reached = 0
+    for k in range(40):
+        pos = rng.uniform(0.0, 10.0, size=(k % 4, 3))  # (some patches have no new vertex)
+        ids = np.concatenate([rng.choice(300, 3, replace=False), first_new + np.arange(len(pos))])
+        tris = np.stack([ids, np.roll(ids, 1), np.roll(ids, 2)], axis=1)
+        patches.append((pos, tris))
+        plain.append((pos, tris))
+        first_new += len(pos)
+        new = rng.uniform(0.0, 10.0, size=(2, 3))
+        probe = np.arange(first_new + 2)
+        assert np.array_equal(_positions(mesh, patches, new)(probe), _positions(mesh, plain, new)(probe))
+        lo = rng.uniform(0.0, 10.0, 3)
+        hi = lo + rng.uniform(0.0, 3.0, 3)
+        near = _earlier_triangles(patches, lo, hi)
+        every = _earlier_triangles(plain, lo, hi)
+        corners = _positions(mesh, plain, new)(every)
+        meets = np.all((corners.min(axis=1) <= hi) & (corners.max(axis=1) >= lo), axis=1)
+        # every triangle that reaches the box is among those of the patches kept as near
+        assert {tuple(t) for t in every[meets].tolist()} <= {tuple(t) for t in near.tolist()}
+        assert len(near) <= len(every)
+        reached += int(meets.any())
+    assert reached > 10, "the boxes reach some patches"
