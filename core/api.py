@@ -174,7 +174,7 @@ class _Mesh:
 
 class _Patches(list):
     """The patches made so far in one call, ``(new positions, triangles in global ids)`` each,
-    in order (a list, as the per-hole steps take it). It also keeps what those steps ask of the
+    in order (a list, as the per-hole steps take it; grown by ``append`` only). It also keeps what those steps ask of the
     patches before a hole, so that asking costs about the same however many holes were filled:
     every new vertex's position in one array (grown by doubling, not stacked again per hole)
     and each patch's bounding box. (Stacking them per hole, with the strip search of

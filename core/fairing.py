@@ -16,9 +16,10 @@ The free vertices minimise a Laplacian energy with every old vertex fixed:
 are symmetric positive definite. numpy has no sparse solver (and Blender ships no scipy), so they
 are solved directly. Systems of a few hundred unknowns as one dense matrix. Medium ones: the
 unknowns are ordered by breadth-first levels over the system's own graph, which makes the matrix
-block tridiagonal, and the blocks are eliminated in turn (cost about the number of levels times the cube of a level's size, which grows as n^2).
-Large ones: nested dissection by the unknowns' positions and multifrontal elimination (cost
-about n^1.5; 1.7 s instead of 3.2 s at 75,000 unknowns, measured).
+block tridiagonal, and the blocks are eliminated in turn (cost about the number of levels times
+the cube of a level's size, which grows as n^2). Large ones: nested dissection by the unknowns'
+positions and multifrontal elimination (cost about n^1.5; 1.7 s instead of 3.2 s at 75,000
+unknowns, measured).
 """
 
 from __future__ import annotations
@@ -403,10 +404,10 @@ DENSE_MAX_SIZE = 300
 
 def solve_spd(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: np.ndarray,
               coords: np.ndarray | None = None, plan: dict | None = None) -> np.ndarray:
-    """Solve the sparse SPD system (COO, duplicates summed). Systems of up to
-    ``DENSE_MAX_SIZE`` unknowns as one dense matrix; larger ones (or without the unknowns'
-    positions ``coords``) by block-tridiagonal elimination; large ones by nested dissection,
-    whose cost grows about as n^1.5 instead of n^2.
+    """Solve the sparse SPD system (COO, duplicates summed): up to ``DENSE_MAX_SIZE`` unknowns
+    as one dense matrix; below ``DISSECTION_MIN_SIZE`` (or without the unknowns' positions
+    ``coords``) by block-tridiagonal elimination; from there on by nested dissection, whose cost
+    grows about as n^1.5 instead of n^2.
 
     ``plan``, an empty dict at first, keeps the dissection and the symbolic part of the
     elimination for the next system with the same entries (the engine solves twice on one patch:
