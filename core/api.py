@@ -174,10 +174,10 @@ class _Mesh:
 
 class _Patches(list):
     """The patches made so far in one call, ``(new positions, triangles in global ids)`` each,
-    in order (a list, as the per-hole steps take it; grown by ``append`` only). It also keeps what those steps ask of the
-    patches before a hole, so that asking costs about the same however many holes were filled:
-    every new vertex's position in one array (grown by doubling, not stacked again per hole)
-    and each patch's bounding box. (Stacking them per hole, with the strip search of
+    in order (a list, as the per-hole steps take it; grown by ``append`` only). It also keeps
+    what those steps ask of the patches before a hole, so that asking costs about the same
+    however many holes were filled: every new vertex's position in one array (grown by
+    doubling, not stacked again per hole) and each patch's bounding box. (Stacking them per hole, with the strip search of
     :meth:`_Mesh.faces_in_box` before its cells, made ``tests/benchmark/many_holes.py`` take
     57 ms a hole on a grid with 6,400 small holes against 15 ms with 400; now 18.5 ms.)"""
 
@@ -305,7 +305,7 @@ def _near_pairs(p: np.ndarray, edge: np.ndarray) -> list[tuple[int, int]]:
             lo = np.searchsorted(sorted_key, want, side="left")
             counts = np.searchsorted(sorted_key, want, side="right") - lo
             rows = np.repeat(np.arange(len(want)) // len(offsets), counts)
-            at = np.arange(len(rows)) - np.repeat(np.cumsum(counts) - counts, counts) + np.repeat(lo, counts)
+            at = ranges(lo, lo + counts)
             i, j = block[rows], hashed[order[at]]
             gap = np.linalg.norm(p[i] - p[j], axis=1)
             near = (gap < np.minimum(reach[i], reach[j])) & (gap > 0.0)
@@ -828,7 +828,8 @@ def _folds_over_rim(mesh: _Mesh, prior: list[tuple[np.ndarray, np.ndarray]], fac
     # an earlier patch made, a part's beside a chord, is no licence to fold as sharply)
     pa, pb = edge_neighbours(old)
     given = ~mesh.patched[faces]
-    pa, pb = pa[given[pa] & given[pb]], pb[given[pa] & given[pb]]
+    both = given[pa] & given[pb]
+    pa, pb = pa[both], pb[both]
     sharpest = float(_edge_folds(points, old[pa], old[pb]).max()) if len(pa) else -1.0
     # the patch against the old faces across the rim
     order = np.argsort(k_old, kind="stable")
