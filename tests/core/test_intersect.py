@@ -102,7 +102,7 @@ def test_boxes_compared_at_once_or_through_the_grid_give_the_same_pairs(monkeypa
 def test_faces_in_a_box_are_those_the_whole_mesh_test_finds():
     # the faces filed in cells against a test of every face, on a mesh with a few far wider
     # faces and one with a NaN corner; boxes small and large, partly or wholly outside the mesh
-    from core.api import _Mesh
+    from core.surroundings import Mesh
 
     rng = np.random.default_rng(11)
     centres = rng.uniform(0.0, 10.0, size=(4000, 1, 3))
@@ -112,7 +112,7 @@ def test_faces_in_a_box_are_those_the_whole_mesh_test_finds():
     k = len(v_small)
     v_small = np.vstack([v_small, [[0.0, 0.0, 0.0], [10.0, 10.0, 10.0], [0.0, 10.0, 5.0], [np.nan, 1.0, 1.0]]])
     f = np.vstack([f, [[k, k + 1, k + 2], [k + 2, k + 1, k], [k + 3, 0, 1]]])
-    mesh = _Mesh(v_small, f)
+    mesh = Mesh(v_small, f)
     f_lo, f_hi = mesh.face_boxes()
     sizes = [0.0, 0.05, 0.5, 2.0, 30.0]
     for k in range(100):
@@ -128,12 +128,12 @@ def test_faces_in_a_box_are_those_the_whole_mesh_test_finds():
 
 def test_the_patches_made_so_far_answer_as_their_plain_list_does():
     # the kept positions and boxes against stacking the patches, as each hole's tests did
-    from core.api import _earlier_triangles, _Mesh, _Patches, _positions
+    from core.surroundings import Mesh, Patches, earlier_triangles, position_lookup
 
     rng = np.random.default_rng(5)
     v = rng.uniform(0.0, 10.0, size=(300, 3))
-    mesh = _Mesh(v, np.arange(300).reshape(-1, 3))
-    patches = _Patches(mesh)
+    mesh = Mesh(v, np.arange(300).reshape(-1, 3))
+    patches = Patches(mesh)
     plain: list[tuple[np.ndarray, np.ndarray]] = []
     first_new = len(v)
     reached = 0
@@ -146,12 +146,12 @@ def test_the_patches_made_so_far_answer_as_their_plain_list_does():
         first_new += len(pos)
         new = rng.uniform(0.0, 10.0, size=(2, 3))
         probe = np.arange(first_new + 2)
-        assert np.array_equal(_positions(mesh, patches, new)(probe), _positions(mesh, plain, new)(probe))
+        assert np.array_equal(position_lookup(mesh, patches, new)(probe), position_lookup(mesh, plain, new)(probe))
         lo = rng.uniform(0.0, 10.0, 3)
         hi = lo + rng.uniform(0.0, 3.0, 3)
-        near = _earlier_triangles(patches, lo, hi)
-        every = _earlier_triangles(plain, lo, hi)
-        corners = _positions(mesh, plain, new)(every)
+        near = earlier_triangles(patches, lo, hi)
+        every = earlier_triangles(plain, lo, hi)
+        corners = position_lookup(mesh, plain, new)(every)
         meets = np.all((corners.min(axis=1) <= hi) & (corners.max(axis=1) >= lo), axis=1)
         # every triangle that reaches the box is among those of the patches kept as near
         assert {tuple(t) for t in every[meets].tolist()} <= {tuple(t) for t in near.tolist()}

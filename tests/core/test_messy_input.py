@@ -307,21 +307,22 @@ def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
 
 
 def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
-    from core.api import _Mesh, _weld_is_clean
+    from core.api import _weld_is_clean
+    from core.surroundings import Mesh
 
     none = np.zeros((0, 3), dtype=np.int64)  # no patches
 
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [1, 1, 0], [0, 0, 0], [-1, 1, 0]], dtype=float)
-    apart = _Mesh(v, np.array([[0, 1, 2], [3, 2, 4]]))
+    apart = Mesh(v, np.array([[0, 1, 2], [3, 2, 4]]))
     assert _weld_is_clean(apart, [(0, 3)], none)  # two faces meeting along edge (0, 2)
-    same_way = _Mesh(v, np.array([[0, 1, 2], [3, 1, 2]]))
+    same_way = Mesh(v, np.array([[0, 1, 2], [3, 1, 2]]))
     assert not _weld_is_clean(same_way, [(0, 3)], none)  # both faces would be (0, 1, 2)
-    opposite = _Mesh(v, np.array([[0, 1, 2], [3, 2, 1]]))
+    opposite = Mesh(v, np.array([[0, 1, 2], [3, 2, 1]]))
     assert not _weld_is_clean(opposite, [(0, 3)], none)  # Blender's merge would delete one of them
-    shared = _Mesh(v, np.array([[0, 1, 3]]))
+    shared = Mesh(v, np.array([[0, 1, 3]]))
     assert not _weld_is_clean(shared, [(0, 3)], none)  # the face would lose a corner
     # three copies at one point, each pair fine alone, all three onto one vertex not
-    three = _Mesh(v, np.array([[0, 1, 2], [3, 2, 4], [5, 2, 6]]))
+    three = Mesh(v, np.array([[0, 1, 2], [3, 2, 4], [5, 2, 6]]))
     assert _weld_is_clean(three, [(0, 3)], none) and _weld_is_clean(three, [(0, 5)], none)
     assert not _weld_is_clean(three, [(0, 3), (0, 5)], none)  # edge (0, 2) would get three faces
 
@@ -392,7 +393,7 @@ def test_a_rim_folded_onto_itself_gets_no_circle_patch(monkeypatch):
     options = core.FillOptions(**case.options)
     hole = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
     assert hole.boundary_edges == 3 and hole.status == core.SKIPPED and hole.reason == core.api.REASON_LONE_FACE
-    monkeypatch.setattr(core.api, "_on_old_faces", lambda mesh, tris: np.zeros(0, dtype=np.int64))
+    monkeypatch.setattr(core.api, "on_old_faces", lambda mesh, tris: np.zeros(0, dtype=np.int64))
     hole = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
     assert hole.status == core.FAILED
     assert hole.reason == core.api.REASON_NO_FRAME and hole.fallbacks["circle_frame"] == 0
@@ -710,21 +711,21 @@ def test_regression_elephant_patches_stay_on_the_surface():
 
 
 def test_a_patch_folding_back_over_the_face_across_its_rim_is_caught_unless_the_surface_creases_so():
-    from core.api import _folds_over_rim, _Mesh
+    from core.surroundings import Mesh, folds_over_rim
 
     v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, 1, 0]])
-    mesh = _Mesh(v, np.array([[0, 1, 2]]))
+    mesh = Mesh(v, np.array([[0, 1, 2]]))
     faces = np.array([0])
     tri = np.array([[1, 0, 3]])  # on the rim edge 0-1, against the old face's winding
-    assert not _folds_over_rim(mesh, [], faces, np.array([[0.5, -1.0, 0.0]]), tri), "a flat continuation"
-    assert not _folds_over_rim(mesh, [], faces, np.array([[0.5, -0.5, 0.8]]), tri), "a 60° bend"
-    assert _folds_over_rim(mesh, [], faces, np.array([[0.5, 0.9, 0.05]]), tri), "folded back onto the face"
+    assert not folds_over_rim(mesh, [], faces, np.array([[0.5, -1.0, 0.0]]), tri), "a flat continuation"
+    assert not folds_over_rim(mesh, [], faces, np.array([[0.5, -0.5, 0.8]]), tri), "a 60° bend"
+    assert folds_over_rim(mesh, [], faces, np.array([[0.5, 0.9, 0.05]]), tri), "folded back onto the face"
     # a surface that already creases this sharply (a knife edge) may be continued so
     v2 = np.vstack([v, [[0.5, 0.9, -0.04]]])
-    creased = _Mesh(v2, np.array([[0, 1, 2], [1, 0, 3]]))
+    creased = Mesh(v2, np.array([[0, 1, 2], [1, 0, 3]]))
     back_over_edge_12 = np.array([[0.12, 0.12, 0.03]])
-    assert _folds_over_rim(mesh, [], faces, back_over_edge_12, np.array([[2, 1, 3]]))
-    assert not _folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]))
+    assert folds_over_rim(mesh, [], faces, back_over_edge_12, np.array([[2, 1, 3]]))
+    assert not folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]))
 
 
 def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():

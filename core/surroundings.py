@@ -1,0 +1,407 @@
+"""The mesh around the holes, and the tests in 3D a patch must pass before it is kept.
+
+:class:`Mesh` holds the input mesh with the adjacency and the spatial index the per-hole steps
+ask of it; :class:`Patches` the patches made so far in one call. The tests: whether a patch cuts
+through the old faces or an earlier patch (:func:`cuts_through`), whether it folds back over the
+old face across a rim edge (:func:`folds_over_rim`), which rim vertices an edge joins already
+(:func:`rim_chords`), and, for the front while it runs, whether a triangle on the rim stays clear
+of the faces around it (:func:`rim_triangle_judge`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .frame import Frame
+from .intersect import intersecting_pairs, pair_hits
+from .loops import boundary_halfedges, edge_neighbours, faces_at, nonmanifold_edges, ranges, vertex_faces
+
+
+class Mesh:
+    """The input mesh with the adjacency the per-hole steps need."""
+
+    def __init__(self, vertices: np.ndarray, triangles: np.ndarray) -> None:
+        self.v = vertices
+        self.t = triangles
+        #: per face: whether it is a patch made in this call (in a mesh grown by them, see _grown)
+        self.patched = np.zeros(len(triangles), dtype=bool)
+        n = len(vertices)
+        self.vf_ptr, self.vf_faces = vertex_faces(triangles, n)
+        if len(triangles):
+            with np.errstate(invalid="ignore", over="ignore"):
+                p = vertices[triangles]
+                self.face_area_vec = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        else:
+            self.face_area_vec = np.zeros((0, 3))
+        self.boundary = {(int(a), int(b)) for a, b in boundary_halfedges(triangles).tolist()}
+        bad = nonmanifold_edges(triangles)
+        self.nonmanifold_vertices = set(bad.ravel().tolist())
+        # of those, the ends of edges with just two faces that run it the same way (a face
+        # wound against its neighbour, no fin): a different fix for the user
+        self.miswound_vertices: set[int] = set()
+        if len(bad):
+            he = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+            m = int(he.max()) + 1
+            directed, d_counts = np.unique(he[:, 0] * m + he[:, 1], return_counts=True)
+            und = np.sort(he, axis=1)
+            undirected, u_counts = np.unique(und[:, 0] * m + und[:, 1], return_counts=True)
+            twice = directed[d_counts == 2]
+            a, b = twice // m, twice % m
+            pair = np.minimum(a, b) * m + np.maximum(a, b)
+            only_two = u_counts[np.searchsorted(undirected, pair)] == 2
+            self.miswound_vertices = set(a[only_two].tolist()) | set(b[only_two].tolist())
+
+    _boxes: tuple[np.ndarray, np.ndarray] | None = None
+
+    def face_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each face's bounding box ``(lo, hi)``, ``(m, 3)`` each (computed once: each hole's
+        intersection test looks only at the faces whose box meets the patch's)."""
+        if self._boxes is None:
+            with np.errstate(invalid="ignore"):
+                corners = self.v[self.t]
+                self._boxes = corners.min(axis=1), corners.max(axis=1)
+        return self._boxes
+
+    _cells: tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray] | None = None
+
+    def faces_in_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The faces whose boxes meet the box ``[lo, hi]``, in order. The faces are filed once
+        in cubic cells as wide as the widest ordinary face (by the cell of their boxes' low
+        corner; the few far wider ones and those with a NaN corner apart), so that a query
+        looks at the faces in the cells round the box: not at every face of the mesh, nor at
+        the strip of them beside the box along x that an earlier sweep took, which grew with
+        the mesh (see :class:`Patches` for what both cost on a scan with many holes)."""
+        f_lo, f_hi = self.face_boxes()
+        if self._cells is None:
+            with np.errstate(invalid="ignore"):
+                extent = (f_hi - f_lo).max(axis=1)
+            finite = np.isfinite(extent)
+            size = 4.0 * float(np.percentile(extent[finite], 99.9)) if finite.any() else 0.0
+            filed = np.flatnonzero(finite & (extent <= size))
+            wide = np.flatnonzero(~(finite & (extent <= size)))  # (and NaN boxes: tested every time)
+            origin = f_lo[filed].min(axis=0) if len(filed) else np.zeros(3)
+            span = f_hi[filed].max(axis=0) - origin if len(filed) else np.ones(3)
+            # (cells no smaller than 2^-20 of the mesh's size along each axis: their keys fit)
+            size = max(size, float(span.max()) * 2.0 ** -20, 1e-300)
+            cell = np.floor((f_lo[filed] - origin) / size).astype(np.int64)
+            dims = cell.max(axis=0) + 2 if len(filed) else np.ones(3, dtype=np.int64)
+            key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+            order = np.argsort(key, kind="stable")
+            self._cells = filed[order], key[order], origin, size, dims, wide
+        faces, keys, origin, size, dims, wide = self._cells
+        # a filed face's low corner lies at most one cell below the box (it is at most a cell
+        # wide; two, against rounding); a box over more cells than there are faces scans them all
+        with np.errstate(invalid="ignore"):
+            c0 = np.nan_to_num(np.clip(np.floor((lo - origin) / size), -1, dims)).astype(np.int64) - 2
+            c1 = np.nan_to_num(np.clip(np.floor((hi - origin) / size), -1, dims)).astype(np.int64)
+        c0, c1 = np.maximum(c0, 0), np.minimum(c1, dims - 1)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            window = faces
+        elif np.any(c1 < c0):
+            window = faces[:0]
+        elif (c1[0] - c0[0] + 1) * (c1[1] - c0[1] + 1) > len(faces):
+            window = faces
+        else:
+            i, j = np.meshgrid(np.arange(c0[0], c1[0] + 1), np.arange(c0[1], c1[1] + 1), indexing="ij")
+            row = ((i * dims[1] + j) * dims[2]).ravel()
+            starts = np.searchsorted(keys, row + c0[2], side="left")
+            ends = np.searchsorted(keys, row + c1[2], side="right")
+            window = faces[ranges(starts, ends)]
+        candidates = np.concatenate([window, wide])
+        meets = np.all((f_lo[candidates] <= hi) & (f_hi[candidates] >= lo), axis=1)
+        return np.sort(candidates[meets])
+
+    def faces_of(self, vertex_ids: np.ndarray) -> np.ndarray:
+        return faces_at(self.vf_ptr, self.vf_faces, vertex_ids)
+
+
+class Patches(list):
+    """The patches made so far in one call, ``(new positions, triangles in global ids)`` each,
+    in order (a list, as the per-hole steps take it; grown by ``append`` only). It also keeps
+    what those steps ask of the patches before a hole, so that asking costs about the same
+    however many holes were filled: every new vertex's position in one array (grown by
+    doubling, not stacked again per hole) and each patch's bounding box. (Stacking them per hole, with the strip search of
+    :meth:`Mesh.faces_in_box` before its cells, made ``tests/benchmark/many_holes.py`` take
+    57 ms a hole on a grid with 6,400 small holes against 15 ms with 400; now 18.5 ms.)"""
+
+    def __init__(self, mesh: Mesh) -> None:
+        super().__init__()
+        self._mesh = mesh
+        self._buffer = np.zeros((0, 3))
+        self._count = 0
+        self._boxes = np.zeros((0, 2, 3))  # (each patch's low and high corner, grown by doubling)
+
+    def append(self, patch: tuple[np.ndarray, np.ndarray]) -> None:
+        pos, tris = patch
+        super().append(patch)
+        self._buffer = _room(self._buffer, self._count + len(pos))
+        self._buffer[self._count:self._count + len(pos)] = pos
+        self._count += len(pos)
+        corners = position_lookup(self._mesh, self, np.zeros((0, 3)))(np.unique(tris))
+        self._boxes = _room(self._boxes, len(self))
+        self._boxes[len(self) - 1] = ((corners.min(axis=0), corners.max(axis=0)) if len(corners)
+                                      else (np.full(3, np.inf), np.full(3, -np.inf)))
+
+    def new_positions(self) -> np.ndarray:
+        """The new vertices of every patch, in order (their global ids follow the mesh's)."""
+        return self._buffer[:self._count]
+
+    def near(self, lo: np.ndarray, hi: np.ndarray) -> list[int]:
+        """The patches whose bounding boxes meet the box ``[lo, hi]``, in order."""
+        boxes = self._boxes[:len(self)]
+        return np.flatnonzero(np.all((boxes[:, 0] <= hi) & (boxes[:, 1] >= lo), axis=1)).tolist()
+
+
+def _room(array: np.ndarray, rows: int) -> np.ndarray:
+    """``array`` with room for at least ``rows`` rows (the same array if it has it, else a copy
+    twice as long; the rows after those it had are zero)."""
+    if rows <= len(array):
+        return array
+    grown = np.zeros((max(rows, 2 * len(array), 64), *array.shape[1:]))
+    grown[:len(array)] = array
+    return grown
+
+
+def earlier_triangles(prior: list[tuple[np.ndarray, np.ndarray]], lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The triangles of the earlier patches that may reach the box ``[lo, hi]``: those of the
+    patches whose boxes meet it, if ``prior`` keeps their boxes (:class:`Patches`), else all."""
+    chosen = [prior[k] for k in prior.near(lo, hi)] if isinstance(prior, Patches) else prior
+    return np.vstack([t for _, t in chosen]) if chosen else np.zeros((0, 3), dtype=np.int64)
+
+
+def position_lookup(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]],
+               new_positions: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Where the vertices with global ids are: the old ones, then the earlier patches' new ones
+    and this patch's, in that order (ids array in, positions with one more axis of 3 out)."""
+    n_old = len(mesh.v)
+    if isinstance(prior, Patches):
+        earlier = prior.new_positions()
+    else:
+        earlier = np.vstack([p for p, _ in prior]) if prior else np.zeros((0, 3))
+    n_earlier = n_old + len(earlier)
+
+    def at(ids: np.ndarray) -> np.ndarray:
+        out = np.empty(ids.shape + (3,))
+        old = ids < n_old
+        out[old] = mesh.v[ids[old]]
+        last = ids >= n_earlier
+        between = ~old & ~last
+        out[between] = earlier[ids[between] - n_old]
+        out[last] = new_positions[ids[last] - n_earlier]
+        return out
+    return at
+
+
+def on_old_faces(mesh: Mesh, tris: np.ndarray) -> np.ndarray:
+    """The triangles of ``tris`` (global ids) whose three corners are those of an old face."""
+    old = np.flatnonzero((tris < len(mesh.v)).all(axis=1))
+    if len(old) == 0:
+        return old
+    near = np.sort(mesh.t[mesh.faces_of(np.unique(tris[old]))], axis=1)
+    # one label per corner set, over the old faces near them and the triangles
+    label = np.unique(np.vstack([near, np.sort(tris[old], axis=1)]), axis=0, return_inverse=True)[1].ravel()
+    return old[np.isin(label[len(near):], label[:len(near)])]
+
+
+def rim_chords(mesh: Mesh, front_ids: np.ndarray, faces: np.ndarray,
+                prior: list[tuple[np.ndarray, np.ndarray]], n_rim: int | None = None,
+                island_sizes: list[int] | None = None) -> set[tuple[int, int]]:
+    """Pairs of front positions (i < j) whose rim vertices an edge already joins — an old edge
+    other than the rim's own, or an edge of a patch made before (two holes sharing vertices) —
+    so the patch must not add it a second time. With ``n_rim``, the ids after the first
+    ``n_rim`` are islands' loops of ``island_sizes`` (each along its half-edges), whose own
+    edges are no chords either."""
+    position = {int(vid): k for k, vid in enumerate(front_ids.tolist())}
+    n = len(front_ids) if n_rim is None else n_rim
+    # the next position along its own loop, for each position
+    after = [(k + 1) % n for k in range(n)]
+    start = n
+    for size in island_sizes or ([len(front_ids) - n] if len(front_ids) > n else []):
+        after += [start + (q + 1) % size for q in range(size)]
+        start += size
+    chords: set[tuple[int, int]] = set()
+    triangles = [mesh.t[faces]]
+    if prior:  # (the earlier patches that reach the rim, in one test)
+        rim = mesh.v[front_ids]
+        earlier = earlier_triangles(prior, rim.min(axis=0), rim.max(axis=0))
+        triangles.append(earlier[np.isin(earlier, front_ids).sum(axis=1) >= 2])
+    for tri in np.vstack(triangles).tolist():
+        for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+            i, j = position.get(a), position.get(b)
+            if i is None or j is None:
+                continue
+            # the rim's own edge (a -> b, a boundary half-edge, runs j -> i along the front);
+            # a split loop's closing step across unwelded twins is no such edge
+            if (a, b) in mesh.boundary and (after[j] == i if j < n else after[i] == j):
+                continue
+            chords.add((min(i, j), max(i, j)))
+    return chords
+
+
+def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
+                       lift: Callable[[np.ndarray], np.ndarray] | None):
+    """For the front: whether a triangle with two or three rim corners stays clear of the old
+    faces around those corners, in 3D. Rim points are where they are; a new point is placed by
+    ``lift`` (frame points ``(k, 2)`` to 3D: the least-squares quadric the patch will be lifted
+    onto). A developed frame has no map to 3D before fairing (``lift`` ``None``), so there only
+    rim-only triangles are judged."""
+    quadric = lift
+    n_rim = len(front_ids)
+    # Only a rim corner whose faces turn far from the frame's plane (a fold, an overhang) can
+    # have a face in the way; elsewhere the 2D tests suffice and the 3D test is skipped.
+    risky = np.ones(n_rim, dtype=bool)
+    if frame.planar:
+        for k, vid in enumerate(front_ids.tolist()):
+            f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
+            normals = mesh.face_area_vec[f]
+            lengths = np.linalg.norm(normals, axis=1)
+            risky[k] = bool(np.any(normals @ frame.normal < 0.5 * lengths))
+
+    # the old faces around the rim, their corners and boxes, once for every candidate
+    rim_faces = mesh.faces_of(front_ids)
+    used, inverse = np.unique(mesh.t[rim_faces], return_inverse=True)
+    local_old = mesh.v[used]
+    face_local = inverse.reshape(-1, 3)
+    face_corners = local_old[face_local]
+    face_lo, face_hi = face_corners.min(axis=1), face_corners.max(axis=1)
+    at_used = np.minimum(np.searchsorted(used, front_ids), max(len(used) - 1, 0))
+    # each rim corner's own faces, as rows of rim_faces, and those of each set of two or three
+    # corners the front asks about (made as they are asked for: the front tries one rim edge
+    # with many new points)
+    rows_of: dict[int, np.ndarray] = {}
+    rows_of_set: dict[tuple[int, ...], np.ndarray] = {}
+
+    def rows_at(k: int) -> np.ndarray:
+        if k not in rows_of:
+            rows_of[k] = np.searchsorted(rim_faces, mesh.faces_of(front_ids[k:k + 1]))
+        return rows_of[k]
+
+    def rows_at_all(known: list[int]) -> np.ndarray:
+        if len(known) == 1:
+            return rows_at(known[0])
+        key = tuple(sorted(known))
+        if key not in rows_of_set:
+            rows_of_set[key] = np.unique(np.concatenate([rows_at(k) for k in key]))
+        return rows_of_set[key]
+
+    def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
+        on_rim = [0 <= i < n_rim for i in ids]
+        if not any(risky[i] for i, r in zip(ids, on_rim, strict=True) if r):
+            return True
+        known = [i for i, r in zip(ids, on_rim, strict=True) if r]
+        if len(known) < 3 and quadric is None:
+            return True
+        rows = rows_at_all(known)
+        if len(rows) == 0:
+            return True
+        # the candidate's corners: a rim corner is the old vertex the faces share (one on none
+        # of them keeps a copy), a new one a point on the quadric
+        extra: list[np.ndarray] = []
+        ids_local = np.empty(3, dtype=np.int64)
+        for k, (i, r, c) in enumerate(zip(ids, on_rim, corners, strict=True)):
+            if r and len(used) and used[at_used[i]] == front_ids[i]:
+                ids_local[k] = at_used[i]
+                continue
+            ids_local[k] = len(used) + len(extra)
+            extra.append(mesh.v[front_ids[i]] if r else quadric(np.asarray([c]))[0])  # type: ignore[misc]
+        local = np.vstack([local_old, *extra]) if extra else local_old
+        lo, hi = local[ids_local].min(axis=0), local[ids_local].max(axis=0)
+        near = np.all((face_lo[rows] <= hi) & (face_hi[rows] >= lo), axis=1)
+        if not near.any():
+            return True
+        hit = pair_hits(np.repeat(ids_local[None], int(near.sum()), axis=0), face_local[rows[near]], local)
+        return not hit.any()
+    return ok
+
+
+def cuts_through(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_positions: np.ndarray,
+                  tris: np.ndarray, itself: bool) -> bool:
+    """Whether the patch ``tris`` (global ids) crosses an old face or an earlier patch, or, with
+    ``itself``, one of its own triangles. (A patch over a planar frame whose triangles all still
+    face up along the frame's normal projects one-to-one onto the rim polygon, so it cannot
+    cross itself: see :func:`_faces_up`.)"""
+    at = position_lookup(mesh, prior, new_positions)
+    patch = at(tris)
+    lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))
+    pad = 1e-9 * float(np.abs(hi - lo).max() + 1.0)
+    nearby = mesh.t[mesh.faces_in_box(lo - pad, hi + pad)]
+    if prior:
+        earlier = earlier_triangles(prior, lo - pad, hi + pad)
+        corners = at(earlier)
+        close = np.all((corners.min(axis=1) <= hi + pad) & (corners.max(axis=1) >= lo - pad), axis=1)
+        nearby = np.vstack([nearby, earlier[close]])
+    if len(nearby) == 0 and not itself:
+        return False
+    # the triangles over just the points they use (not a copy of the whole mesh per hole)
+    used, inverse = np.unique(np.vstack([tris, nearby]), return_inverse=True)
+    everything = inverse.reshape(-1, 3)
+    pairs = intersecting_pairs(at(used), everything, np.arange(len(tris)),
+                               candidates=None if itself else np.arange(len(tris), len(everything)))
+    return len(pairs) > 0
+
+
+def edge_folds(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """For triangle pairs ``a[i]``, ``b[i]`` (vertex ids, sharing an edge): the cosine between
+    the directions from the shared edge to their far corners, 1 for two triangles folded flat
+    onto each other, -1 for a flat continuation."""
+    on_edge_a = (a[:, :, None] == b[:, None, :]).any(axis=2)
+    on_edge_b = (b[:, :, None] == a[:, None, :]).any(axis=2)
+    ok = (on_edge_a.sum(axis=1) == 2) & (on_edge_b.sum(axis=1) == 2)
+    a, b, on_edge_a, on_edge_b = a[ok], b[ok], on_edge_a[ok], on_edge_b[ok]
+    ends = points[a[on_edge_a].reshape(-1, 2)]
+    axis = ends[:, 1] - ends[:, 0]
+    axis /= np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-300)
+    ua = points[a[~on_edge_a]] - ends[:, 0]
+    ub = points[b[~on_edge_b]] - ends[:, 0]
+    ua -= (ua * axis).sum(axis=1, keepdims=True) * axis
+    ub -= (ub * axis).sum(axis=1, keepdims=True) * axis
+    length = np.maximum(np.linalg.norm(ua, axis=1) * np.linalg.norm(ub, axis=1), 1e-300)
+    return (ua * ub).sum(axis=1) / length
+
+
+#: Two triangles on one edge are folded onto each other when the directions from the edge to
+#: their far corners have a cosine above this (a dihedral angle below ~18°).
+FOLD_COSINE = 0.95
+
+
+def folds_over_rim(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces: np.ndarray,
+                    new_positions: np.ndarray, tris: np.ndarray) -> bool:
+    """Whether a patch triangle folds back over the old face across a rim edge more sharply
+    than ~18° and than half the sharpest crease of the surface around the rim (as dihedral
+    angles): a fold that is no continuation of the surface, though it cuts through nothing. (At
+    a knife edge whose own faces meet at 8°, a patch may fold to 4°, not flat onto them.)"""
+    if len(faces) == 0 or len(tris) == 0:
+        return False
+    old = mesh.t[faces]
+    # the old faces and the patch over just the points they use
+    used, inverse = np.unique(np.concatenate([old.ravel(), tris.ravel()]), return_inverse=True)
+    points = position_lookup(mesh, prior, new_positions)(used)
+    old, tris = inverse[:old.size].reshape(-1, 3), inverse[old.size:].reshape(-1, 3)
+    e_old = np.concatenate([old[:, [0, 1]], old[:, [1, 2]], old[:, [2, 0]]])
+    e_new = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    n = len(points)
+    k_old = np.sort(e_old, axis=1) @ np.array([n, 1])
+    k_new = np.sort(e_new, axis=1) @ np.array([n, 1])
+    owner_old, owner_new = np.tile(np.arange(len(old)), 3), np.tile(np.arange(len(tris)), 3)
+    # creases of the old surface: pairs of old faces on one edge (input faces both: a crease
+    # an earlier patch made, a part's beside a chord, is no licence to fold as sharply)
+    pa, pb = edge_neighbours(old)
+    given = ~mesh.patched[faces]
+    both = given[pa] & given[pb]
+    pa, pb = pa[both], pb[both]
+    sharpest = float(edge_folds(points, old[pa], old[pb]).max()) if len(pa) else -1.0
+    # the patch against the old faces across the rim
+    order = np.argsort(k_old, kind="stable")
+    pos = np.searchsorted(k_old[order], k_new)
+    pos = np.minimum(pos, len(order) - 1)
+    hit = k_old[order][pos] == k_new
+    if not hit.any():
+        return False
+    folds = edge_folds(points, tris[owner_new[hit]], old[owner_old[order][pos[hit]]])
+    # as angles: the patch may fold as sharply as half the sharpest crease of the old surface
+    # (a cosine margin would let nothing through next to a crease of a few degrees)
+    allowed = math.cos(0.5 * math.acos(min(max(sharpest, -1.0), 1.0)))
+    return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, allowed)
