@@ -418,7 +418,7 @@ def _write_bmesh(
         gap = flat < 0
         # (a gap is one step, between two rim vertices nearer than PINCH_GAP of the edges beside)
         step = np.linalg.norm(mesh.vertices[np.roll(loop, -1)] - mesh.vertices[loop], axis=1)
-        wide = step >= core.api.PINCH_GAP * np.minimum(np.roll(step, 1), np.roll(step, -1))
+        wide = step >= core.pinches.PINCH_GAP * np.minimum(np.roll(step, 1), np.roll(step, -1))
         if (gap & (np.roll(gap, 1) | np.roll(gap, -1) | wide)).any():  # pragma: no cover - the engine returns the loops it was given
             raise ValueError("core returned a loop that is not along boundary half-edges")
         leaving = np.where(gap, np.roll(flat, 1), flat)  # per rim vertex: a rim face at the step leaving it

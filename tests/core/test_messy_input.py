@@ -12,6 +12,7 @@ from checks import fuzz_run
 from meshes import grid, pinched_grid, remove_faces
 
 import core
+import core.pinches
 
 _run = fuzz_run()
 checks, generate = _run.checks, _run.generate
@@ -245,7 +246,7 @@ def test_a_pinch_whose_two_vertices_lie_apart_is_split_there_and_closed_by_slive
         beside = [g for g in f.tolist() if len(set(g) & set(t)) == 2]
         assert beside and all(_unit_normal(v, t) @ _unit_normal(v, g) > 0.9 for g in beside)
     # without the split the loop is one figure of eight with a neck 2 % of an edge wide
-    monkeypatch.setattr(core.api, "PINCH_GAP", 0.0)
+    monkeypatch.setattr(core.pinches, "PINCH_GAP", 0.0)
     whole = fill_clean(v, f)
     assert [h.boundary_edges for h in interior_holes(whole)] == [16]
     assert not any("near-coincident" in h.reason for h in whole.holes)
@@ -280,10 +281,10 @@ def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
         edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
         local = np.minimum(edge, np.roll(edge, 1))
         gap = np.linalg.norm(p[:, None] - p[None], axis=2)
-        limit = core.api.PINCH_GAP * np.minimum(local[:, None], local[None])
+        limit = core.pinches.PINCH_GAP * np.minimum(local[:, None], local[None])
         i, j = np.nonzero((gap < limit) & (gap > 0.0))
         expected = sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
-        assert core.api._near_pairs(p, edge) == expected
+        assert core.pinches.near_pairs(p, edge) == expected
     # a slot: two straight sides across its long axis, each a row of points at one place along it
     side = np.linspace(0.0, 1.0, 200, endpoint=False)
     long = np.linspace(0.0, 30.0, 120, endpoint=False)
@@ -294,8 +295,8 @@ def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
     edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
     local = np.minimum(edge, np.roll(edge, 1))
     gap = np.linalg.norm(p[:, None] - p[None], axis=2)
-    i, j = np.nonzero((gap < core.api.PINCH_GAP * np.minimum(local[:, None], local[None])) & (gap > 0.0))
-    assert core.api._near_pairs(p, edge) == sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
+    i, j = np.nonzero((gap < core.pinches.PINCH_GAP * np.minimum(local[:, None], local[None])) & (gap > 0.0))
+    assert core.pinches.near_pairs(p, edge) == sorted((int(a), int(b)) for a, b in zip(i, j, strict=True) if a < b)
     # a flat rim (every point at one height) with one far point: its two long edges widen the
     # reach of it and its neighbours only
     t = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
@@ -303,28 +304,28 @@ def test_near_rim_points_are_found_as_a_pairwise_search_finds_them():
     p[100] *= 3.0
     p[300] = p[50] + [0.001, 0.0, 0.0]
     edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
-    assert core.api._near_pairs(p, edge) == [(50, 300)]
+    assert core.pinches.near_pairs(p, edge) == [(50, 300)]
 
 
 def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
-    from core.api import _weld_is_clean
+    from core.pinches import weld_is_clean
     from core.surroundings import Mesh
 
     none = np.zeros((0, 3), dtype=np.int64)  # no patches
 
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [1, 1, 0], [0, 0, 0], [-1, 1, 0]], dtype=float)
     apart = Mesh(v, np.array([[0, 1, 2], [3, 2, 4]]))
-    assert _weld_is_clean(apart, [(0, 3)], none)  # two faces meeting along edge (0, 2)
+    assert weld_is_clean(apart, [(0, 3)], none)  # two faces meeting along edge (0, 2)
     same_way = Mesh(v, np.array([[0, 1, 2], [3, 1, 2]]))
-    assert not _weld_is_clean(same_way, [(0, 3)], none)  # both faces would be (0, 1, 2)
+    assert not weld_is_clean(same_way, [(0, 3)], none)  # both faces would be (0, 1, 2)
     opposite = Mesh(v, np.array([[0, 1, 2], [3, 2, 1]]))
-    assert not _weld_is_clean(opposite, [(0, 3)], none)  # Blender's merge would delete one of them
+    assert not weld_is_clean(opposite, [(0, 3)], none)  # Blender's merge would delete one of them
     shared = Mesh(v, np.array([[0, 1, 3]]))
-    assert not _weld_is_clean(shared, [(0, 3)], none)  # the face would lose a corner
+    assert not weld_is_clean(shared, [(0, 3)], none)  # the face would lose a corner
     # three copies at one point, each pair fine alone, all three onto one vertex not
     three = Mesh(v, np.array([[0, 1, 2], [3, 2, 4], [5, 2, 6]]))
-    assert _weld_is_clean(three, [(0, 3)], none) and _weld_is_clean(three, [(0, 5)], none)
-    assert not _weld_is_clean(three, [(0, 3), (0, 5)], none)  # edge (0, 2) would get three faces
+    assert weld_is_clean(three, [(0, 3)], none) and weld_is_clean(three, [(0, 5)], none)
+    assert not weld_is_clean(three, [(0, 3), (0, 5)], none)  # edge (0, 2) would get three faces
 
 
 @pytest.mark.parametrize("seed", [247, 197])
