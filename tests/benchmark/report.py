@@ -358,7 +358,10 @@ def write_all(out_dir: Path, records: list[dict], pictures: dict[str, Any], meta
     L.append(f"Engine: commit {meta.get('engine', 'unknown')}.  ")
     L.append("Versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + f". Per-call time limit {meta['timeout']:.0f} s.\n")
     L.append("Every figure below is computed by `tests/benchmark/` from this run's output; all methods are measured by the same code. "
-             "Seconds are the wall time of the filling calls only (on the scaling holes the best of three calls, for those under 10 s). Skewness is the equiangle skewness (0 equilateral, 1 degenerate) of the "
+             "Seconds are the wall time of the filling calls only (on the scaling holes the best of three calls, for those under 10 s"
+             + (f"; {' and '.join(alt)} then {meta.get('alternate_rounds', 0)} more calls each, in turn on the same hole, so that"
+                " both meet the same moments of the machine" if (alt := meta.get("alternate")) else "")
+             + "). Skewness is the equiangle skewness (0 equilateral, 1 degenerate) of the "
              "patch triangles; deviation is the distance from the true surface at patch points (vertices, edge midpoints, centroids), its RMS taken over the "
              "patch's area (each triangle weighted by its area, so the figure does not depend on how finely a method triangulates where), over the "
              "mean rim edge length. 'intersecting tris' counts patch triangles that cross or overlap another triangle of the mesh.\n")

@@ -110,6 +110,34 @@ def versions() -> dict[str, str]:
 #: Scaling holes whose filling takes less than this are timed as the best of three calls.
 REPEAT_BELOW = 10.0
 
+#: The methods whose times the speed floor compares, timed again on the scaling holes in
+#: alternation (``ALTERNATE_ROUNDS`` more calls each, one of each method per round), so that both
+#: meet the same moments of a shared machine: timed a minute apart, as the loop over the methods
+#: times them, the ratio of their times was measured to wander by a factor of two between runs.
+ALTERNATE = ("eafm", "cgal")
+ALTERNATE_ROUNDS = 3
+
+
+def time_alternately(workers: dict[str, Worker], records: list[dict[str, Any]], all_cases: list, timeout: float) -> None:
+    """Lower each scaling record of the ``ALTERNATE`` methods to the best of its calls so far and
+    ``ALTERNATE_ROUNDS`` more, made in turn with the other methods' on the same hole (holes whose
+    filling took ``REPEAT_BELOW`` seconds or more, for any of them, are left as they are)."""
+    by_name = {c.name: c for c in all_cases}
+    for case_name in dict.fromkeys(r["case"] for r in records if r["group"] == "scaling"):
+        recs = [r for r in records if r["case"] == case_name and r["method"] in ALTERNATE
+                and "seconds" in r and not r["error"]]
+        if len(recs) < 2 or any(r["seconds"] >= REPEAT_BELOW for r in recs):
+            continue
+        case = by_name[case_name]
+        for _ in range(ALTERNATE_ROUNDS):
+            for r in recs:
+                fam = methods.METHODS[r["method"]][0]
+                again = workers[fam].call((r["method"], case.V, case.F, case.loops, case.default_policy and fam == "eafm"),
+                                          timeout)
+                if "seconds" in again and not again.get("error"):
+                    r["seconds"] = min(r["seconds"], again["seconds"])
+        print(f"  {case_name:45s} alternately: " + ", ".join(f"{r['method']} {r['seconds']:.3f} s" for r in recs), flush=True)
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -182,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
                 status = rec["error"] or f"{rec.get('closed', 0)}/{rec['holes']} closed, skew {rec.get('mean_skew', float('nan')):.3f}"
                 print(f"  {case.name:45s} {m:15s} {rec.get('seconds', wall):8.3f} s  {status}", flush=True)
                 records.append(rec)
+        if all(m in wanted for m in ALTERNATE):
+            print("timing the scaling holes again, the methods in turn ...", flush=True)
+            time_alternately(workers, records, all_cases, args.timeout)
     finally:
         for w in workers.values():
             if w.proc is not None and w.proc.is_alive():
@@ -194,7 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     meta = {"command": "./dev.sh bench" + (" --quick" if args.quick else ""), "argv": sys.argv[1:],
             "seconds": total, "versions": versions(), "machine": f"{platform.machine()}, {os.cpu_count()} cores",
             "date": time.strftime("%Y-%m-%d %H:%M"), "engine": engine_revision(), "quick": args.quick, "timeout": args.timeout,
-            "cases": {c.name: c.note for c in all_cases}}
+            "cases": {c.name: c.note for c in all_cases},
+            "alternate": list(ALTERNATE) if all(m in wanted for m in ALTERNATE) else [], "alternate_rounds": ALTERNATE_ROUNDS}
     report.write_all(out_dir, records, pictures, meta)
     print(f"done in {total:.0f} s; wrote {out_dir / 'RESULTS.md'}", flush=True)
     return 0
