@@ -167,3 +167,34 @@ def test_deviation_is_over_the_area_whatever_the_triangulation() -> None:
     # a plain mean over every triangle's points would have moved towards the far side's figure
     points_mean = float(np.sqrt(np.mean(truth(measures.patch_samples(P, T)) ** 2)))
     assert points_mean > np.sqrt(7.0 / 6.0) + 0.1
+
+
+def test_the_speed_pair_is_timed_in_turn_and_keeps_its_best() -> None:
+    import run  # (the runner itself: the workers are stand-ins that report the machine's speed)
+
+    calls: list[str] = []
+    # a machine that slows down call by call: timed in turn, both methods meet the same moments
+    clock = iter(range(1, 100))
+
+    class Stand:
+        def call(self, msg: tuple, timeout: float) -> dict:
+            calls.append(msg[0])
+            return {"seconds": next(clock) * (2.0 if msg[0] == "eafm" else 1.0)}
+
+    class Case:
+        name, V, F, loops, default_policy = "scaling 50 edges", None, None, [], False
+
+    records = [{"case": Case.name, "group": "scaling", "method": m, "error": "", "seconds": s}
+               for m, s in (("eafm", 5.0), ("cgal", 0.5), ("blender", 0.1))]
+    records.append({"case": "slow hole", "group": "scaling", "method": "eafm", "error": "", "seconds": 1.0})
+    workers = {"eafm": Stand(), "cgal": Stand(), "blender": Stand()}
+    run.time_alternately(workers, records, [Case], timeout=1.0)
+    assert calls == ["eafm", "cgal"] * run.ALTERNATE_ROUNDS  # in turn, the other methods untouched
+    eafm, cgal, blender, lone = records
+    assert eafm["seconds"] == 2.0 and cgal["seconds"] == 0.5  # the best of all calls, old ones too
+    assert blender["seconds"] == 0.1 and lone["seconds"] == 1.0  # (a hole without the pair: as it was)
+    # a hole where either method took REPEAT_BELOW seconds or more is not timed again
+    calls.clear()
+    eafm["seconds"] = run.REPEAT_BELOW
+    run.time_alternately(workers, records, [Case], timeout=1.0)
+    assert calls == []
