@@ -118,6 +118,13 @@ ALTERNATE = ("eafm", "cgal")
 ALTERNATE_ROUNDS = 3
 
 
+def fill_message(method: str, case: Any) -> tuple:
+    """What a worker is sent to fill ``case``'s holes with ``method`` (EAFM applies its own
+    policy on the cases that ask for it; the peers always get the target holes)."""
+    fam = methods.METHODS[method][0]
+    return method, case.V, case.F, case.loops, case.default_policy and fam == "eafm"
+
+
 def time_alternately(workers: dict[str, Worker], records: list[dict[str, Any]], all_cases: list, timeout: float) -> None:
     """Lower each scaling record of the ``ALTERNATE`` methods to the best of its calls so far and
     ``ALTERNATE_ROUNDS`` more, made in turn with the other methods' on the same hole (holes whose
@@ -132,8 +139,7 @@ def time_alternately(workers: dict[str, Worker], records: list[dict[str, Any]], 
         for _ in range(ALTERNATE_ROUNDS):
             for r in recs:
                 fam = methods.METHODS[r["method"]][0]
-                again = workers[fam].call((r["method"], case.V, case.F, case.loops, case.default_policy and fam == "eafm"),
-                                          timeout)
+                again = workers[fam].call(fill_message(r["method"], case), timeout)
                 if "seconds" in again and not again.get("error"):
                     r["seconds"] = min(r["seconds"], again["seconds"])
         print(f"  {case_name:45s} alternately: " + ", ".join(f"{r['method']} {r['seconds']:.3f} s" for r in recs), flush=True)
@@ -176,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
                     records.append(rec)
                     continue
                 fam = methods.METHODS[m][0]
-                msg = (m, case.V, case.F, case.loops, case.default_policy and fam == "eafm")
+                msg = fill_message(m, case)
                 t0 = time.perf_counter()
                 out = workers[fam].call(msg, args.timeout)
                 wall = time.perf_counter() - t0
