@@ -241,6 +241,76 @@ def rim_chords(mesh: Mesh, front_ids: np.ndarray, faces: np.ndarray,
     return chords
 
 
+#: Seen along the frame's normal, a rim corner's faces lie outside the rim and a candidate triangle
+#: inside it by at least this angle (radians) for :func:`outside_corners` to settle their pair.
+WEDGE_MARGIN = 1e-6
+#: ... and each of those faces turns less than about 87° from the frame's plane.
+UP_COSINE = 0.05
+
+
+def _beside(k: int, j: int, n: int) -> bool:
+    """Whether rim point ``j`` is corner ``k`` 's neighbour along a rim of ``n`` points."""
+    return 0 <= j < n and (j - k) % n in (1, n - 1)
+
+
+def outside_corners(mesh: Mesh, rim_ids: np.ndarray, frame: Frame,
+                    corners: np.ndarray) -> dict[int, tuple[float, float, float, float, float]]:
+    """Of the rim ``corners`` (positions in ``rim_ids``, the rim in the order of the planar
+    frame's polygon), those whose faces cannot be in the way of a triangle inside the rim, with
+    what the front's judge needs to know that a triangle is inside: the corner in the frame, the
+    direction to the next rim point and the rim's interior angle there, ``(x, y, dx, dy, angle)``.
+
+    Such a corner's faces all face along the frame's normal and, seen along it, lie in the rim's
+    exterior angle at the corner. A triangle whose other corners lie in the interior angle
+    (strictly, but for the rim's neighbours there) then covers a part of the plane apart from
+    theirs, and two triangles that each rise over their part of the plane meet only over the
+    parts' common border: the corner, and a rim edge both have."""
+    n = len(rim_ids)
+    uv = frame.uv
+    out: dict[int, tuple[float, float, float, float, float]] = {}
+    if n < 3 or len(corners) == 0:
+        return out
+    two_pi = 2.0 * math.pi
+    nxt, prv = uv[(corners + 1) % n] - uv[corners], uv[(corners - 1) % n] - uv[corners]
+    interior = np.arctan2(nxt[:, 0] * prv[:, 1] - nxt[:, 1] * prv[:, 0], (nxt * prv).sum(axis=1)) % two_pi
+    ptr, faces = mesh.vf_ptr, mesh.vf_faces
+    vids = rim_ids[corners]
+    count = ptr[vids + 1] - ptr[vids]
+    f = faces[ranges(ptr[vids], ptr[vids + 1])]
+    at = np.repeat(np.arange(len(corners)), count)
+    area = mesh.face_area_vec[f]
+    up = area @ frame.normal > UP_COSINE * np.linalg.norm(area, axis=1)
+    # each face from the corner on, in its winding order (counter-clockwise seen from above)
+    tri = mesh.t[f]
+    first = np.argmax(tri == vids[at][:, None], axis=1)
+    a = tri[np.arange(len(f)), (first + 1) % 3]
+    b = tri[np.arange(len(f)), (first + 2) % 3]
+    base = mesh.v[vids[at]]
+
+    def outside(w: np.ndarray) -> np.ndarray:
+        """The turn from the direction to the previous rim point, counter-clockwise, to
+        ``w`` 's direction, as a share of the exterior angle (0 and 1 on the rim's sides)."""
+        d = (mesh.v[w] - base) @ frame.axes.T
+        p = prv[at]
+        turn = np.arctan2(p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0], (p * d).sum(axis=1)) % two_pi
+        # the rim's own neighbours lie on the sides exactly
+        turn = np.where(w == rim_ids[(corners[at] - 1) % n], 0.0, turn)
+        turn = np.where(w == rim_ids[(corners[at] + 1) % n], two_pi - interior[at], turn)
+        return turn / (two_pi - interior[at])
+
+    # (a face turns counter-clockwise from a to b by less than half a turn: it lies in the
+    # exterior angle if a comes first there and b does not pass its end)
+    ta, tb = outside(a), outside(b)
+    fine = up & (ta <= tb) & (tb <= 1.0)
+    clear = np.ones(len(corners), dtype=bool)
+    np.logical_and.at(clear, at, fine)
+    clear &= count > 0
+    for k in np.flatnonzero(clear).tolist():
+        c = int(corners[k])
+        out[c] = (float(uv[c, 0]), float(uv[c, 1]), float(nxt[k, 0]), float(nxt[k, 1]), float(interior[k]))
+    return out
+
+
 def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
                        lift: Callable[[np.ndarray], np.ndarray] | None):
     """For the front: whether a triangle with two or three rim corners stays clear of the old
@@ -253,12 +323,14 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
     # Only a rim corner whose faces turn far from the frame's plane (a fold, an overhang) can
     # have a face in the way; elsewhere the 2D tests suffice and the 3D test is skipped.
     risky = np.ones(n_rim, dtype=bool)
+    wedges: dict[int, tuple[float, float, float, float, float]] = {}
     if frame.planar:
         for k, vid in enumerate(front_ids.tolist()):
             f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
             normals = mesh.face_area_vec[f]
             lengths = np.linalg.norm(normals, axis=1)
             risky[k] = bool(np.any(normals @ frame.normal < 0.5 * lengths))
+        wedges = outside_corners(mesh, front_ids[:len(frame.uv)], frame, np.flatnonzero(risky[:len(frame.uv)]))
 
     # the old faces around the rim, their corners and boxes, once for every candidate
     rim_faces = mesh.faces_of(front_ids)
@@ -287,9 +359,22 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
             rows_of_set[key] = np.unique(np.concatenate([rows_at(k) for k in key]))
         return rows_of_set[key]
 
+    def in_wedge(k: int, points: list[tuple[float, float]]) -> bool:
+        """Whether the points lie in the rim's interior angle at its corner ``k``, away from its
+        sides (:func:`outside_corners`)."""
+        x, y, nx, ny, angle = wedges[k]
+        for px, py in points:
+            dx, dy = px - x, py - y
+            turn = math.atan2(nx * dy - ny * dx, nx * dx + ny * dy) % (2.0 * math.pi)
+            if not WEDGE_MARGIN < turn < angle - WEDGE_MARGIN:
+                return False
+        return True
+
     def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
         on_rim = [0 <= i < n_rim for i in ids]
-        if not any(risky[i] for i, r in zip(ids, on_rim, strict=True) if r):
+        if all(not risky[i] or (i in wedges and in_wedge(i, [c for j, c in zip(ids, corners, strict=True)
+                                                            if j != i and not _beside(i, j, len(frame.uv))]))
+               for i, r in zip(ids, on_rim, strict=True) if r):
             return True
         known = [i for i, r in zip(ids, on_rim, strict=True) if r]
         if len(known) < 3 and quadric is None:
