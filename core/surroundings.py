@@ -65,7 +65,7 @@ class Mesh:
                 self._boxes = corners.min(axis=1), corners.max(axis=1)
         return self._boxes
 
-    _cells: tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray] | None = None
+    _cells: tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, float] | None = None
 
     def faces_in_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """The faces whose boxes meet the box ``[lo, hi]``, in order. The faces are filed once
@@ -90,12 +90,15 @@ class Mesh:
             dims = cell.max(axis=0) + 2 if len(filed) else np.ones(3, dtype=np.int64)
             key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
             order = np.argsort(key, kind="stable")
-            self._cells = filed[order], key[order], origin, size, dims, wide
-        faces, keys, origin, size, dims, wide = self._cells
-        # a filed face's low corner lies at most one cell below the box (it is at most a cell
-        # wide; two, against rounding); a box over more cells than there are faces scans them all
+            # how far below a box the low corner of a filed face that meets it can lie (a
+            # little more, so that rounding cannot put it in a cell below those looked at)
+            reach = (1.0 + 1e-6) * float(extent[filed].max()) + 1e-300 if len(filed) else 0.0
+            self._cells = filed[order], key[order], origin, size, dims, wide, reach
+        faces, keys, origin, size, dims, wide, reach = self._cells
+        # the cells of the faces' low corners from ``reach`` below the box to its top (a box
+        # over more cells than there are faces scans them all)
         with np.errstate(invalid="ignore"):
-            c0 = np.nan_to_num(np.clip(np.floor((lo - origin) / size), -1, dims)).astype(np.int64) - 2
+            c0 = np.nan_to_num(np.clip(np.floor((lo - reach - origin) / size), -1, dims)).astype(np.int64)
             c1 = np.nan_to_num(np.clip(np.floor((hi - origin) / size), -1, dims)).astype(np.int64)
         c0, c1 = np.maximum(c0, 0), np.minimum(c1, dims - 1)
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
