@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .cancel import checkpoint
-from .loops import boundary_halfedges, ranges, vertex_neighbours
+from .loops import RADIX_MAX, boundary_halfedges, lex_order, ranges, vertex_neighbours
 
 #: The order of the Laplacian energy each fairing mode minimises.
 FAIRING_ORDER = {"harmonic": 1, "biharmonic": 2, "triharmonic": 3}
@@ -126,12 +126,16 @@ def _mixed_shares(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, folded: np.nda
 def summation(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """How the COO entries at ``(rows, cols)`` of an ``n x n`` matrix sum up, sorted by row then
     column: ``(order, starts, r, c)`` such that ``np.add.reduceat(vals[order], starts)`` are the
-    summed values at ``(r, c)``. Each entry's key and position are packed into one integer, so
-    one plain sort does the work (several times faster than ``np.unique`` with its inverse)."""
+    summed values at ``(r, c)``. Up to ``RADIX_MAX`` rows :func:`core.loops.lex_order` sorts
+    them by radix; beyond, each entry's key and position are packed into one integer for one
+    plain sort (both several times faster than ``np.unique`` with its inverse)."""
     n = int(n)
     key = rows.astype(np.int64) * n + cols
     shift = int(len(key)).bit_length()
-    if len(key) == 0 or (n * n).bit_length() + shift > 62:  # (too large to pack: the slow way)
+    if 0 < n <= RADIX_MAX:
+        order = lex_order(rows, cols, n)
+        sorted_key = key[order]
+    elif len(key) == 0 or (n * n).bit_length() + shift > 62:  # (too large to pack: the slow way)
         order = np.argsort(key, kind="stable")
         sorted_key = key[order]
     else:
@@ -350,7 +354,7 @@ def _adjacency(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, 
     """The matrix graph as adjacency lists: ``nbr[indptr[i]:indptr[i + 1]]`` are the unknowns
     joined to unknown i by an off-diagonal entry."""
     off = rows != cols
-    order = np.argsort(rows[off], kind="stable")
+    order = lex_order(rows[off], None, n)
     return np.searchsorted(rows[off][order], np.arange(n + 1)), cols[off][order]
 
 
@@ -491,7 +495,7 @@ def _symbolic(rows: np.ndarray, cols: np.ndarray, nodes: list[tuple[np.ndarray, 
     rank = np.empty(n, dtype=np.int64)
     rank[elim] = np.arange(n)
     entry_node = np.minimum(owner[rows], owner[cols])
-    by_node = np.argsort(entry_node, kind="stable")
+    by_node = lex_order(entry_node, None, len(nodes))
     entry_bounds = np.searchsorted(entry_node[by_node], np.arange(len(nodes) + 1))
     indptr, nbr = _adjacency(rows, cols, n)
     pos = np.empty(n, dtype=np.int64)

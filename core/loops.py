@@ -223,6 +223,23 @@ def unique_edges(triangles: np.ndarray) -> np.ndarray:
     return unique_pairs(np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1))
 
 
+#: Up to this bound :func:`lex_order` sorts by radix (numpy's stable sort of 16-bit integers).
+RADIX_MAX = 1 << 16
+
+
+def lex_order(first: np.ndarray, second: np.ndarray | None, bound: int) -> np.ndarray:
+    """The stable order of entries by ``first``, then by ``second`` (integers in ``[0, bound)``):
+    ``np.argsort(first * bound + second, kind="stable")``. Up to ``RADIX_MAX`` it is a radix sort
+    per key, in linear time (a third to a fifth of the time of the one sort of int64 keys)."""
+    if bound > RADIX_MAX:
+        key = first.astype(np.int64) if second is None else first.astype(np.int64) * bound + second
+        return np.argsort(key, kind="stable")
+    if second is None:
+        return np.argsort(first.astype(np.uint16), kind="stable")
+    order = np.argsort(second.astype(np.uint16), kind="stable")
+    return order[np.argsort(first.astype(np.uint16)[order], kind="stable")]
+
+
 def edge_twins(triangles: np.ndarray, n: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The pairs of half-edges on one undirected edge. Half-edge ``3 t + k`` runs from corner k
     to corner k + 1 of triangle t. Returns ``(h1, h2, keys)``: the paired half-edges and every
@@ -233,9 +250,10 @@ def edge_twins(triangles: np.ndarray, n: int | None = None) -> tuple[np.ndarray,
         none = np.zeros(0, dtype=np.int64)
         return none, none, none
     a, b = tri.ravel(), tri[:, [1, 2, 0]].ravel()
-    key = np.minimum(a, b) * (int(tri.max()) + 1 if n is None else n) + np.maximum(a, b)
-    order = np.argsort(key, kind="stable")
-    keys = key[order]
+    n = int(tri.max()) + 1 if n is None else n
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = lex_order(lo, hi, n)
+    keys = (lo * n + hi)[order]
     same = np.flatnonzero(keys[1:] == keys[:-1])
     return order[same], order[same + 1], keys
 
@@ -268,7 +286,7 @@ def vertex_faces(triangles: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]
     """The faces at each of the ``n`` vertices, from one sort of the corners: ``(ptr, faces)``
     with the faces at vertex ``v`` in ``faces[ptr[v]:ptr[v + 1]]`` (see :func:`faces_at`)."""
     corners = np.asarray(triangles, dtype=np.int64).ravel()
-    by_vertex = np.argsort(corners, kind="stable")
+    by_vertex = lex_order(corners, None, n)
     ptr = np.concatenate([[0], np.cumsum(np.bincount(corners, minlength=n))]).astype(np.int64)
     return ptr, by_vertex // 3
 

@@ -106,6 +106,21 @@ def test_repeated_entries_are_summed_as_unique_would() -> None:
     r2, c2, v2 = _sum_duplicates(rows * 1000, cols, vals, big)
     assert np.array_equal(r2 * big + c2, np.unique(rows * 1000 * big + cols))
     assert np.isclose(v2.sum(), vals.sum())
+    # the three ways (radix sorts up to RADIX_MAX, packed keys, a plain sort) put the entries
+    # in one order, so the sums do not depend on the matrix's size
+    orders = [fairing.summation(rows, cols, size)[0] for size in (n, fairing.RADIX_MAX + 1, big)]
+    assert all(np.array_equal(orders[0], other) for other in orders[1:])
+
+
+@pytest.mark.parametrize("bound", [1, 300, 1 << 16, (1 << 16) + 1, 10**6])
+def test_the_order_by_two_keys_is_that_of_a_stable_sort_of_one(bound: int) -> None:
+    from core.loops import lex_order
+
+    rng = np.random.default_rng(bound)
+    first, second = rng.integers(0, bound, 20000), rng.integers(0, bound, 20000)
+    expected = np.argsort(first * bound + second, kind="stable")
+    assert np.array_equal(lex_order(first, second, bound), expected)
+    assert np.array_equal(lex_order(first, None, bound), np.argsort(first, kind="stable"))
 
 
 @pytest.mark.parametrize("order", [2, 3])
