@@ -23,6 +23,7 @@ from .loops import (
     points_inside,
     trace_loops,
     unique_edges,
+    unique_ids,
 )
 from .options import FillOptions
 from .pinches import SLIVER_FOLD, list_welds, sliver_fold, split_at_coincident
@@ -659,7 +660,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     if opts.fairing == "triharmonic":
         system_faces = np.union1d(faces, mesh.faces_of(ring_ids))
     ring_faces = mesh.t[system_faces]
-    local_ids, inverse = np.unique(np.concatenate([tris.ravel(), ring_faces.ravel()]), return_inverse=True)
+    local_ids, inverse = unique_ids(np.concatenate([tris.ravel(), ring_faces.ravel()]))
     local_tris = inverse.reshape(-1, 3)
     n_old_local = int(np.searchsorted(local_ids, first_new))
     positions = np.zeros((len(local_ids), 3))
@@ -979,7 +980,7 @@ def interpolate_new_values(
         new = np.flatnonzero(result.vertex_hole == hole)
         if len(new) == 0:
             continue
-        ids, inverse = np.unique(tris.ravel(), return_inverse=True)
+        ids, inverse = unique_ids(tris)
         local_tris = inverse.reshape(-1, 3)
         free = ids >= n
         known = np.zeros((len(ids), vals.shape[1]))

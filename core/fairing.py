@@ -79,17 +79,14 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
         ej = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
         w_edges = np.ones(len(ei))
         mass = np.zeros(n, dtype=np.float64)
-    lo, hi = np.minimum(ei, ej), np.maximum(ei, ej)
-    key = lo * n + hi
-    uniq, inv = np.unique(key, return_inverse=True)
-    w = np.bincount(inv, weights=w_edges)
+    order, starts, i, j = summation(np.minimum(ei, ej), np.maximum(ei, ej), n)
+    w = _summed(w_edges, order, starts)
     if weights != "cotangent":
         w = np.ones_like(w)
     # a small floor keeps the graph connected where clamping zeroed a weight
     positive = w[w > 0]
     floor = 1e-3 * (positive.mean() if positive.size else 1.0)
     w = np.maximum(w, floor)
-    i, j = uniq // n, uniq % n
     if weights != "cotangent":
         mass = np.bincount(np.concatenate([i, j]), minlength=n).astype(np.float64)
     mass = np.maximum(mass, 1e-6 * float(mass.mean()) + 1e-300)

@@ -33,7 +33,7 @@ from .frame import signed_area
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
 from .lattice import Lattice, bridge
 from .lattice import build as build_lattice
-from .loops import vertex_neighbours
+from .loops import has_opposite, lex_order, vertex_neighbours
 from .options import FillOptions
 from .quality import triangle_angles
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
@@ -902,11 +902,10 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, islands: 
         return "triangles overlap (their area exceeds the hole's)"
     he = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
     n = len(p)
-    key = he[:, 0] * n + he[:, 1]
-    if len(np.unique(key)) != len(key):
+    key = (he[:, 0] * n + he[:, 1])[lex_order(he[:, 0], he[:, 1], n)]
+    if np.any(key[1:] == key[:-1]):
         return "an edge is used twice in one direction"
-    rev = he[:, 1] * n + he[:, 0]
-    border = he[~np.isin(key, rev)]
+    border = he[~has_opposite(he[:, 0], he[:, 1], n)]
     rim_edges = np.stack([np.arange(n_rim), (np.arange(n_rim) + 1) % n_rim], axis=1)
     for ring in rings:
         rim_edges = np.vstack([rim_edges, np.stack([np.roll(ring, -1), ring], axis=1)])

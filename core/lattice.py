@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .loops import boundary_halfedges, edge_neighbours, label_components
+from .loops import boundary_halfedges, edge_neighbours, label_components, unique_ids
 
 #: A lattice thinner than this (triangles per border edge; about the lattice's half-width in
 #: target lengths, for a round one) is not used: in a narrow channel most lattice triangles
@@ -162,7 +162,7 @@ def build(rim: np.ndarray, spacing: float, margin: float, min_triangles: int) ->
     t = _largest_component(_drop_pinches(_largest_component(t), len(grid_pts)))
     if len(t) == 0 or len(t) < min_triangles:
         return None
-    used, local = np.unique(t, return_inverse=True)
+    used, local = unique_ids(t)
     t = local.reshape(-1, 3)
     border = _border_loop(t)
     if border is None or len(t) < MIN_TRIANGLES_PER_BORDER_EDGE * len(border):

@@ -19,11 +19,25 @@ def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
     if tri.size == 0:
         return np.zeros((0, 2), dtype=np.int64)
     he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    n = int(tri.max()) + 1
-    key = he[:, 0] * n + he[:, 1]
-    rev = he[:, 1] * n + he[:, 0]
-    has_twin = np.isin(key, rev)
-    return he[~has_twin]
+    return he[~has_opposite(he[:, 0], he[:, 1], int(tri.max()) + 1)]
+
+
+def has_opposite(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """Per half-edge ``a -> b`` (vertex ids below ``n``): whether some half-edge runs
+    ``b -> a`` (``np.isin(a * n + b, b * n + a)``, from one sort of the undirected edges). A
+    half-edge from a vertex to itself is its own opposite."""
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = lex_order(lo, hi, n)
+    key = (lo * n + hi)[order]
+    if len(key) == 0:
+        return np.zeros(0, dtype=bool)
+    group = np.cumsum(np.concatenate([[0], key[1:] != key[:-1]]))
+    up = (a < b)[order]
+    ups = np.bincount(group, weights=up)
+    downs = np.bincount(group, weights=(a > b)[order])
+    out = np.empty(len(a), dtype=bool)
+    out[order] = np.where(up, downs[group] > 0, ups[group] > 0) | (a == b)[order]
+    return out
 
 
 def nonmanifold_edges(triangles: np.ndarray) -> np.ndarray:
@@ -213,7 +227,8 @@ def unique_pairs(pairs: np.ndarray) -> np.ndarray:
     if len(p) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     base = int(p.max()) + 1
-    key = np.unique(p[:, 0] * base + p[:, 1])
+    key = (p[:, 0] * base + p[:, 1])[lex_order(p[:, 0], p[:, 1], base)]
+    key = key[np.concatenate([[True], key[1:] != key[:-1]])]
     return np.stack([key // base, key % base], axis=1)
 
 
@@ -238,6 +253,22 @@ def lex_order(first: np.ndarray, second: np.ndarray | None, bound: int) -> np.nd
         return np.argsort(first.astype(np.uint16), kind="stable")
     order = np.argsort(second.astype(np.uint16), kind="stable")
     return order[np.argsort(first.astype(np.uint16)[order], kind="stable")]
+
+
+def unique_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(ids, return_inverse=True)`` of non-negative integers, the inverse flat. Where
+    the ids are many for their range (a patch and the faces round it) they are marked in a mask
+    instead of sorted: linear time, about a fifth of a sort of a 500-edge hole's 130,000."""
+    flat = np.asarray(ids).ravel()
+    if len(flat) == 0:
+        return flat.astype(np.int64), np.zeros(0, dtype=np.int64)
+    bound = int(flat.max()) + 1
+    if 4 * len(flat) < bound:
+        unique, inverse = np.unique(flat, return_inverse=True)
+        return unique, inverse.ravel()
+    seen = np.zeros(bound, dtype=bool)
+    seen[flat] = True
+    return np.flatnonzero(seen), (np.cumsum(seen) - 1)[flat]
 
 
 def edge_twins(triangles: np.ndarray, n: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

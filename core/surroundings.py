@@ -17,7 +17,15 @@ import numpy as np
 
 from .frame import Frame
 from .intersect import intersecting_pairs, pair_hits
-from .loops import boundary_halfedges, edge_neighbours, faces_at, nonmanifold_edges, ranges, vertex_faces
+from .loops import (
+    boundary_halfedges,
+    edge_neighbours,
+    faces_at,
+    nonmanifold_edges,
+    ranges,
+    unique_ids,
+    vertex_faces,
+)
 
 
 class Mesh:
@@ -424,7 +432,7 @@ def cuts_through(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_pos
     if len(nearby) == 0 and not itself:
         return False
     # the triangles over just the points they use (not a copy of the whole mesh per hole)
-    used, inverse = np.unique(np.vstack([tris, nearby]), return_inverse=True)
+    used, inverse = unique_ids(np.vstack([tris, nearby]))
     everything = inverse.reshape(-1, 3)
     pairs = intersecting_pairs(at(used), everything, np.arange(len(tris)),
                                candidates=None if itself else np.arange(len(tris), len(everything)))
@@ -465,7 +473,7 @@ def folds_over_rim(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces
         return False
     old = mesh.t[faces]
     # the old faces and the patch over just the points they use
-    used, inverse = np.unique(np.concatenate([old.ravel(), tris.ravel()]), return_inverse=True)
+    used, inverse = unique_ids(np.concatenate([old.ravel(), tris.ravel()]))
     points = position_lookup(mesh, prior, new_positions)(used)
     old, tris = inverse[:old.size].reshape(-1, 3), inverse[old.size:].reshape(-1, 3)
     e_old = np.concatenate([old[:, [0, 1]], old[:, [1, 2]], old[:, [2, 0]]])

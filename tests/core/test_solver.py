@@ -112,17 +112,6 @@ def test_repeated_entries_are_summed_as_unique_would() -> None:
     assert all(np.array_equal(orders[0], other) for other in orders[1:])
 
 
-@pytest.mark.parametrize("bound", [1, 300, 1 << 16, (1 << 16) + 1, 10**6])
-def test_the_order_by_two_keys_is_that_of_a_stable_sort_of_one(bound: int) -> None:
-    from core.loops import lex_order
-
-    rng = np.random.default_rng(bound)
-    first, second = rng.integers(0, bound, 20000), rng.integers(0, bound, 20000)
-    expected = np.argsort(first * bound + second, kind="stable")
-    assert np.array_equal(lex_order(first, second, bound), expected)
-    assert np.array_equal(lex_order(first, None, bound), np.argsort(first, kind="stable"))
-
-
 @pytest.mark.parametrize("order", [2, 3])
 def test_a_second_system_on_the_same_patch_reuses_the_index_work_and_matches_a_fresh_one(order: int) -> None:
     pts, tris, free = _grid_patch(20, 18)

@@ -1,0 +1,42 @@
+"""The sorts by vertex ids the engine relies on (core.loops): the same results as the plain numpy
+calls they stand for."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.loops import has_opposite, lex_order, unique_ids
+
+
+@pytest.mark.parametrize("bound", [1, 300, 1 << 16, (1 << 16) + 1, 10**6])
+def test_the_order_by_two_keys_is_that_of_a_stable_sort_of_one(bound: int) -> None:
+    rng = np.random.default_rng(bound)
+    first, second = rng.integers(0, bound, 20000), rng.integers(0, bound, 20000)
+    expected = np.argsort(first * bound + second, kind="stable")
+    assert np.array_equal(lex_order(first, second, bound), expected)
+    assert np.array_equal(lex_order(first, None, bound), np.argsort(first, kind="stable"))
+
+
+@pytest.mark.parametrize("n", [5, 40, 70000])
+def test_a_half_edge_has_an_opposite_where_isin_finds_one(n: int) -> None:
+    # few vertices: many repeated edges, in both directions and in one, and edges a -> a
+    rng = np.random.default_rng(n)
+    a, b = rng.integers(0, n, 3000), rng.integers(0, n, 3000)
+    b[:50] = a[:50]
+    expected = np.isin(a * n + b, b * n + a)
+    assert np.array_equal(has_opposite(a, b, n), expected)
+    assert expected.any() and (n == 5 or not expected.all())
+    assert has_opposite(a[:0], b[:0], n).shape == (0,)
+
+
+@pytest.mark.parametrize("spread", [10, 100000])
+def test_unique_ids_are_those_of_np_unique_with_the_inverse_flat(spread: int) -> None:
+    # many ids for their range (marked in a mask) and few (sorted), as a (k, 3) array of faces
+    rng = np.random.default_rng(spread)
+    ids = rng.integers(0, spread, size=(4000, 3))
+    unique, inverse = unique_ids(ids)
+    expected, expected_inverse = np.unique(ids.ravel(), return_inverse=True)
+    assert np.array_equal(unique, expected) and np.array_equal(inverse, expected_inverse)
+    assert np.array_equal(unique[inverse].reshape(-1, 3), ids)
+    assert unique_ids(ids[:0])[0].shape == (0,)
