@@ -336,11 +336,10 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
     risky = np.ones(n_rim, dtype=bool)
     wedges: dict[int, tuple[float, float, float, float, float]] = {}
     if frame.planar:
-        for k, vid in enumerate(front_ids.tolist()):
-            f = mesh.vf_faces[mesh.vf_ptr[vid]:mesh.vf_ptr[vid + 1]]
-            normals = mesh.face_area_vec[f]
-            lengths = np.linalg.norm(normals, axis=1)
-            risky[k] = bool(np.any(normals @ frame.normal < 0.5 * lengths))
+        starts, ends = mesh.vf_ptr[front_ids], mesh.vf_ptr[front_ids + 1]
+        normals = mesh.face_area_vec[mesh.vf_faces[ranges(starts, ends)]]
+        steep = normals @ frame.normal < 0.5 * np.linalg.norm(normals, axis=1)
+        risky = np.bincount(np.repeat(np.arange(n_rim), ends - starts), weights=steep, minlength=n_rim) > 0
         wedges = outside_corners(mesh, front_ids[:len(frame.uv)], frame, np.flatnonzero(risky[:len(frame.uv)]))
 
     # the old faces around the rim, their corners and boxes, once for every candidate
