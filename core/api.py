@@ -18,6 +18,7 @@ from .frame import Frame, Frames, circle_frame, flat_and_crossing, hole_frames, 
 from .front import advance_front, check_patch
 from .lattice import segments_meet
 from .loops import (
+    in_sorted,
     islands,
     outer_borders,
     points_inside,
@@ -742,7 +743,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
                 patch, flips = flip_edges(shape, patch, n_old_local, chords_local, up=up)
             elif not flipping:
                 unflipped = shape
-        changed = len(np.setdiff1d(_edge_keys(patch, len(shape)), _edge_keys(front_patch, len(shape))))
+        changed = int(np.count_nonzero(~in_sorted(_edge_keys(patch, len(shape)), _edge_keys(front_patch, len(shape)))))
         return shape, patch, changed, unflipped
 
     shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int, np.ndarray]]] = []

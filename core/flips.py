@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .cancel import checkpoint
-from .loops import edge_twins
+from .loops import edge_twins, in_sorted
 from .quality import triangle_skewness
 
 #: A flip must lower the larger skewness of its two triangles by at least this much.
@@ -25,14 +25,6 @@ def _normals(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     p = points[tris]
     n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-
-
-def _among(keys: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
-    """``np.isin(keys, sorted_keys)`` for sorted ``sorted_keys`` (a search, not a sort of both)."""
-    if len(sorted_keys) == 0:
-        return np.zeros(len(keys), dtype=bool)
-    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
-    return sorted_keys[at] == keys
 
 
 def flip_edges(points: np.ndarray, triangles: np.ndarray, fixed: int,
@@ -106,9 +98,9 @@ def _round(points: np.ndarray, tris: np.ndarray, skew: np.ndarray, dirty: np.nda
     if ok.any():
         idx = np.flatnonzero(ok)
         lo, hi = np.minimum(c[idx], d[idx]), np.maximum(c[idx], d[idx])
-        exists = _among(lo * n + hi, ks)
+        exists = in_sorted(lo * n + hi, ks)
         if len(taken_keys):
-            exists |= (hi < fixed) & _among(lo * n + hi, taken_keys)
+            exists |= (hi < fixed) & in_sorted(lo * n + hi, taken_keys)
         n1, n2 = _normals(points, tris[t1[idx]]), _normals(points, tris[t2[idx]])
         m1, m2 = _normals(points, new1[idx]), _normals(points, new2[idx])
         mean = n1 + n2

@@ -255,6 +255,14 @@ def lex_order(first: np.ndarray, second: np.ndarray | None, bound: int) -> np.nd
     return order[np.argsort(first.astype(np.uint16)[order], kind="stable")]
 
 
+def in_sorted(keys: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
+    """``np.isin(keys, sorted_keys)`` for sorted ``sorted_keys`` (a search, not a sort of both)."""
+    if len(sorted_keys) == 0:
+        return np.zeros(len(keys), dtype=bool)
+    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+    return sorted_keys[at] == keys
+
+
 def unique_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``np.unique(ids, return_inverse=True)`` of non-negative integers, the inverse flat. Where
     the ids are many for their range (a patch and the faces round it) they are marked in a mask

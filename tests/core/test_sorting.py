@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.loops import has_opposite, lex_order, unique_ids
+from core.loops import has_opposite, in_sorted, lex_order, unique_ids
 
 
 @pytest.mark.parametrize("bound", [1, 300, 1 << 16, (1 << 16) + 1, 10**6])
@@ -40,3 +40,10 @@ def test_unique_ids_are_those_of_np_unique_with_the_inverse_flat(spread: int) ->
     assert np.array_equal(unique, expected) and np.array_equal(inverse, expected_inverse)
     assert np.array_equal(unique[inverse].reshape(-1, 3), ids)
     assert unique_ids(ids[:0])[0].shape == (0,)
+
+
+def test_keys_found_in_a_sorted_list_are_those_isin_finds() -> None:
+    rng = np.random.default_rng(5)
+    keys, listed = rng.integers(0, 500, 2000), np.unique(rng.integers(0, 500, 300))
+    assert np.array_equal(in_sorted(keys, listed), np.isin(keys, listed))
+    assert not in_sorted(keys, listed[:0]).any()
