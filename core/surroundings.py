@@ -332,7 +332,9 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
     quadric = lift
     n_rim = len(front_ids)
     # Only a rim corner whose faces turn far from the frame's plane (a fold, an overhang) can
-    # have a face in the way; elsewhere the 2D tests suffice and the 3D test is skipped.
+    # have a face in the way; elsewhere the 2D tests suffice and the 3D test is skipped. Of
+    # those steep corners of the rim, the ones whose faces still lie outside it seen along the
+    # normal (``wedges``, see outside_corners) settle a triangle inside the rim's angle there.
     risky = np.ones(n_rim, dtype=bool)
     wedges: dict[int, tuple[float, float, float, float, float]] = {}
     if frame.planar:
