@@ -8,6 +8,7 @@ Active nodes of other loops are never candidates: those regions are separate.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 from .geometry2d import circumcircle, point_in_triangle, point_segment_distance
@@ -18,18 +19,21 @@ if TYPE_CHECKING:  # pragma: no cover
 Point = tuple[float, float]
 
 
-def _edges_near(front: Front, node: int, p: Point, radius: float) -> list[tuple[float, int]]:
-    """Front edges of node's loop within ``radius`` of p that do not end at node, nearest first."""
-    out = []
+def _near_edges(front: Front, node: int, p: Point, radius: float) -> Iterator[tuple[float, int]]:
+    """Front edges of node's loop within ``radius`` of p that do not end at node, with their
+    distances, in no particular order."""
     loop_id = front.loop[node]
     for edge in front.edges_in_box(p[0] - radius, p[1] - radius, p[0] + radius, p[1] + radius):
         if front.loop[edge] != loop_id or edge == node or front.nxt[edge] == node:
             continue
         dist = point_segment_distance(p, front.xy(edge), front.xy(front.nxt[edge]))
         if dist < radius:
-            out.append((dist, edge))
-    out.sort()
-    return out
+            yield dist, edge
+
+
+def _edges_near(front: Front, node: int, p: Point, radius: float) -> list[tuple[float, int]]:
+    """:func:`_near_edges`, nearest first."""
+    return sorted(_near_edges(front, node, p, radius))
 
 
 # --------------------------------------------------------------------------- correction 1
@@ -106,7 +110,7 @@ def ear_blockers(front: Front, node: int) -> list[int]:
 # --------------------------------------------------------------------------- correction 3
 def too_close_to_front(front: Front, node: int, p: Point, d: float) -> bool:
     """Whether p lies nearer than ``distance_factor * d`` to a front edge that is not v's own."""
-    return bool(_edges_near(front, node, p, front.options.boundary_guard.distance_factor * d))
+    return any(True for _ in _near_edges(front, node, p, front.options.boundary_guard.distance_factor * d))
 
 
 def boundary_guard(front: Front, node: int, p: Point, d: float, radius: float) -> tuple[list[int], list[Point]]:
