@@ -119,7 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         type=_positive_int,
         default=1,
-        help="folder IN: process N files at a time, each in its own process (default 1)",
+        help="folder IN: process N files at a time, each in its own process, whose numpy runs on one "
+        "thread unless OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS is set (default 1)",
     )
     io.add_argument("--quiet", action="store_true", help="no per-hole progress lines on stderr")
 
@@ -835,10 +836,26 @@ def self_command() -> list[str]:
     return [sys.executable, script]
 
 
+#: Thread pools of the numerical libraries numpy may be built with, set to one thread in each
+#: worker of a ``--jobs`` run unless the user set them: the files are the parallel work, and a
+#: pool per worker as large as the machine only makes the workers wait on each other (two workers
+#: on this 2-core machine, three 500-edge holes each: 6.4-6.8 s with one thread, 6.9-8.3 s with
+#: OpenBLAS's default pool).
+THREAD_LIMITS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def worker_environment() -> dict[str, str]:
+    """The environment of a worker process: this one's, with ``THREAD_LIMITS`` at 1 where unset."""
+    env = dict(os.environ)
+    for name in THREAD_LIMITS:
+        env.setdefault(name, "1")
+    return env
+
+
 def run_worker(job: Job, args: argparse.Namespace, tmpdir: str, number: int) -> dict[str, Any]:
     report = Path(tmpdir) / f"{number}.json"
     cmd = [*self_command(), str(job.input), str(job.output), *option_argv(args), "--report", str(report)]
-    proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, check=False)
+    proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, env=worker_environment(), check=False)
     try:
         data = json.loads(report.read_text(encoding="utf-8"))
         entry: dict[str, Any] = data["files"][0]

@@ -557,6 +557,42 @@ def test_folder_run_with_two_jobs_processes_each_file_and_merges_the_reports(tmp
     )  # fmt: skip
 
 
+def _batch_module():
+    """eafm_addon/batch.py loaded as it loads itself when started as a script (the repository as
+    the package ``eafm_hole_fill``), for a look at one function in this process."""
+    import importlib
+    import types
+
+    import bpy  # noqa: F401  (before the add-on's modules, as in the script)
+
+    if "eafm_hole_fill" not in sys.modules:
+        package = types.ModuleType("eafm_hole_fill")
+        package.__path__ = [str(ROOT)]
+        sys.modules["eafm_hole_fill"] = package
+    return importlib.import_module("eafm_hole_fill.eafm_addon.batch")
+
+
+def test_a_worker_gets_one_thread_per_numerical_library_unless_the_user_set_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    batch = _batch_module()
+    started: list[dict[str, str]] = []
+
+    def worker(cmd: list[str], **kwargs: object) -> subprocess.CompletedProcess[str]:
+        started.append(kwargs["env"])  # type: ignore[arg-type]
+        return subprocess.CompletedProcess(cmd, 1)  # (a worker that wrote no report)
+
+    monkeypatch.setattr(batch.subprocess, "run", worker)
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    args = batch.build_parser().parse_args([str(tmp_path / "scans"), str(tmp_path / "filled")])
+    entry = batch.run_worker(batch.Job(tmp_path / "a.obj", tmp_path / "b.obj"), args, str(tmp_path), 0)
+    assert started[0]["OPENBLAS_NUM_THREADS"] == "1" and started[0]["MKL_NUM_THREADS"] == "1"
+    assert started[0]["OMP_NUM_THREADS"] == "3", "the user's own setting stays"
+    assert started[0]["PATH"] == os.environ["PATH"]
+    assert "no report" in entry["error"]
+
+
 def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path) -> None:
     src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
     src.mkdir()
