@@ -1,4 +1,6 @@
-"""Boundary loops of a triangle mesh: tracing them, and telling holes from outer borders."""
+"""Boundary loops of a triangle mesh: tracing them, and telling holes from outer borders; and the
+mesh's adjacency helpers, with the sorts by vertex id they rest on (:func:`lex_order`,
+:func:`unique_ids`, :func:`has_opposite`, :func:`in_sorted`)."""
 
 from __future__ import annotations
 
