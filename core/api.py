@@ -96,9 +96,12 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
         k = int(np.argmin(edge))
         return f"zero-length rim edge between vertices {int(loop[k])} and {int(loop[(k + 1) % len(loop)])}"
     rounded = np.round(p / (1e-7 * scale))
-    _, first, counts = np.unique(rounded, axis=0, return_index=True, return_counts=True)
-    if np.any(counts > 1):
-        k = int(first[counts > 1][0])
+    # rows sorted by x, then y, then z, stably: the first repeat found is where np.unique(axis=0)
+    # would find it (a tenth of its time on a small rim), its first row the lowest rim position
+    order = np.lexsort(rounded.T[::-1])
+    repeats = np.flatnonzero(np.all(rounded[order][1:] == rounded[order][:-1], axis=1))
+    if len(repeats):
+        k = int(order[repeats[0]])
         return f"coincident rim points (vertex {int(loop[k])} lies on another rim vertex)"
     touching = [int(x) for x in loop.tolist() if x in mesh.nonmanifold_vertices]
     if touching:

@@ -212,8 +212,14 @@ def on_old_faces(mesh: Mesh, tris: np.ndarray) -> np.ndarray:
     if len(old) == 0:
         return old
     near = np.sort(mesh.t[mesh.faces_of(np.unique(tris[old]))], axis=1)
+    corners = np.sort(tris[old], axis=1)
+    n = len(mesh.v)
+    if n < 1 << 21:  # one integer per corner set
+        def key(t: np.ndarray) -> np.ndarray:
+            return (t[:, 0] * n + t[:, 1]) * n + t[:, 2]
+        return old[np.isin(key(corners), key(near))]
     # one label per corner set, over the old faces near them and the triangles
-    label = np.unique(np.vstack([near, np.sort(tris[old], axis=1)]), axis=0, return_inverse=True)[1].ravel()
+    label = np.unique(np.vstack([near, corners]), axis=0, return_inverse=True)[1].ravel()
     return old[np.isin(label[len(near):], label[:len(near)])]
 
 

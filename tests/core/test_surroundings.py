@@ -8,7 +8,7 @@ import numpy as np
 import core.surroundings as surroundings
 from core.api import _frames
 from core.loops import trace_loops
-from core.surroundings import Mesh, outside_corners, rim_triangle_judge
+from core.surroundings import Mesh, on_old_faces, outside_corners, rim_triangle_judge
 
 from .meshes import grid, remove_faces
 
@@ -77,3 +77,40 @@ def test_corners_the_judge_settles_alone_get_the_answer_of_the_triangle_test(mon
         answers = [judge(ids, corners) for ids, corners in candidates]
         assert answers == [full(ids, corners) for ids, corners in candidates]
         assert 0 < sum(answers) < len(answers), "both answers occur"
+
+
+def test_triangles_on_the_corners_of_an_old_face_are_found_whatever_their_order():
+    v, f = grid(6, 6)
+    mesh = Mesh(v, f)
+    rng = np.random.default_rng(2)
+    old = f[rng.choice(len(f), 40, replace=False)]
+    tris = np.vstack([
+        old[:, rng.permutation(3)],                  # old faces' corners, any order
+        rng.integers(0, len(v), size=(60, 3)),       # mostly no face
+        np.column_stack([old[:5, :2], [len(v)] * 5]),  # a new vertex: never an old face
+    ])
+    faces = {tuple(sorted(t)) for t in f.tolist()}
+    expected = [k for k, t in enumerate(tris.tolist()) if tuple(sorted(t)) in faces]
+    assert on_old_faces(mesh, tris).tolist() == expected
+    assert len(expected) >= 40
+
+
+def test_coincident_rim_points_are_named_by_their_first_vertex():
+    # the first repeat in the order of the points' coordinates, at its first place on the rim
+    from core.api import _rim_problem
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        rim = rng.integers(0, 3, size=(12, 3)).astype(float)
+        rim[:, 2] += np.arange(12) % 2 * 0.5  # (no zero-length edge, some repeats)
+        rim = rim[np.r_[True, np.any(rim[1:] != rim[:-1], axis=1)]]
+        if len(rim) < 4 or np.all(rim[0] == rim[-1]):
+            continue
+        loop = np.arange(len(rim))
+        mesh = Mesh(rim, np.zeros((0, 3), dtype=np.int64))
+        _, first, counts = np.unique(rim, axis=0, return_index=True, return_counts=True)
+        message = _rim_problem(mesh, loop)
+        if np.any(counts > 1):
+            assert message == f"coincident rim points (vertex {int(first[counts > 1][0])} lies on another rim vertex)"
+        else:
+            assert message == ""
