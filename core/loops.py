@@ -24,19 +24,29 @@ def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
     return he[~has_opposite(he[:, 0], he[:, 1], int(tri.max()) + 1)]
 
 
+def _edge_groups(a: np.ndarray, b: np.ndarray, n: int):
+    """The half-edges ``a -> b`` (vertex ids below ``n``, at least one) grouped by undirected
+    edge, from one sort: ``(order, group, keys, ups, downs)`` with ``order`` the half-edges by
+    undirected key, ``group`` the group of each of them in that order, ``keys`` each group's key
+    ``min * n + max`` (ascending), and per group how many run up (``a < b``) and down."""
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = lex_order(lo, hi, n)
+    key = (lo * n + hi)[order]
+    starts = np.concatenate([[True], key[1:] != key[:-1]])
+    group = np.cumsum(starts) - 1
+    ups = np.bincount(group, weights=(a < b)[order])
+    downs = np.bincount(group, weights=(a > b)[order])
+    return order, group, key[starts], ups, downs
+
+
 def has_opposite(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     """Per half-edge ``a -> b`` (vertex ids below ``n``): whether some half-edge runs
     ``b -> a`` (``np.isin(a * n + b, b * n + a)``, from one sort of the undirected edges). A
     half-edge from a vertex to itself is its own opposite."""
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    order = lex_order(lo, hi, n)
-    key = (lo * n + hi)[order]
-    if len(key) == 0:
+    if len(a) == 0:
         return np.zeros(0, dtype=bool)
-    group = np.cumsum(np.concatenate([[0], key[1:] != key[:-1]]))
+    order, group, _, ups, downs = _edge_groups(a, b, n)
     up = (a < b)[order]
-    ups = np.bincount(group, weights=up)
-    downs = np.bincount(group, weights=(a > b)[order])
     out = np.empty(len(a), dtype=bool)
     out[order] = np.where(up, downs[group] > 0, ups[group] > 0) | (a == b)[order]
     return out
@@ -49,15 +59,10 @@ def nonmanifold_edges(triangles: np.ndarray) -> np.ndarray:
         return np.zeros((0, 2), dtype=np.int64)
     he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     n = int(tri.max()) + 1
-    und = np.sort(he, axis=1)
-    ukey, counts = np.unique(und[:, 0] * n + und[:, 1], return_counts=True)
-    _, dcounts = np.unique(he[:, 0] * n + he[:, 1], return_counts=True)
-    bad = ukey[counts > 2]
-    if np.any(dcounts > 1):
-        dkey, dc = np.unique(he[:, 0] * n + he[:, 1], return_counts=True)
-        twice = dkey[dc > 1]
-        a, b = twice // n, twice % n
-        bad = np.union1d(bad, np.minimum(a, b) * n + np.maximum(a, b))
+    _, group, keys, ups, downs = _edge_groups(he[:, 0], he[:, 1], n)
+    size = np.bincount(group)
+    # (a half-edge from a vertex to itself runs neither way: two of them run the same way)
+    bad = keys[(size > 2) | (ups > 1) | (downs > 1) | ((size > 1) & (ups + downs == 0))]
     return np.stack([bad // n, bad % n], axis=1) if bad.size else np.zeros((0, 2), dtype=np.int64)
 
 

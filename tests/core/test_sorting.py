@@ -1,12 +1,12 @@
 """The sorts by vertex ids the engine relies on (core.loops): the same results as the plain numpy
-calls they stand for."""
+calls they stand for, and the edge tests built on them against counts made one edge at a time."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from core.loops import has_opposite, in_sorted, lex_order, unique_ids
+from core.loops import boundary_halfedges, has_opposite, in_sorted, lex_order, nonmanifold_edges, unique_ids
 
 
 @pytest.mark.parametrize("bound", [1, 300, 1 << 16, (1 << 16) + 1, 10**6])
@@ -47,3 +47,20 @@ def test_keys_found_in_a_sorted_list_are_those_isin_finds() -> None:
     keys, listed = rng.integers(0, 500, 2000), np.unique(rng.integers(0, 500, 300))
     assert np.array_equal(in_sorted(keys, listed), np.isin(keys, listed))
     assert not in_sorted(keys, listed[:0]).any()
+
+
+def test_edges_used_too_often_or_twice_one_way_and_the_boundary_match_a_count_of_each_edge() -> None:
+    # small random triangle sets over few vertices: repeated, opposite and degenerate (a -> a) edges
+    from collections import Counter
+
+    rng = np.random.default_rng(6)
+    for _ in range(500):
+        tris = rng.integers(0, int(rng.integers(3, 10)), size=(int(rng.integers(1, 12)), 3))
+        # (the half-edges as boundary_halfedges lists them: every triangle's first, then second, then third)
+        half = [(t[i], t[(i + 1) % 3]) for i in range(3) for t in tris.tolist()]
+        directed, undirected = Counter(half), Counter((min(a, b), max(a, b)) for a, b in half)
+        bad = sorted(e for e, k in undirected.items()
+                     if k > 2 or directed[e] > 1 or directed[(e[1], e[0])] > 1)
+        assert nonmanifold_edges(tris).tolist() == [list(e) for e in bad]
+        border = [list(h) for h in half if (h[1], h[0]) not in directed]
+        assert boundary_halfedges(tris).tolist() == border
