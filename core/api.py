@@ -845,7 +845,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     v = _as_vertices(vertices)
     t = _as_triangles(triangles, len(v))
     mesh = Mesh(v, t)
-    given = trace_loops(t) if loops is None else _as_loops(loops, len(v))
+    given = trace_loops(t, mesh.boundary_halfedges) if loops is None else _as_loops(loops, len(v))
     split: list[tuple[np.ndarray, str]] = []
     pinches: list[tuple[list[int], list[tuple[int, int]]]] = []  # per split loop: its parts, its pairs
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
@@ -868,7 +868,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
 
     def mesh_loops() -> list[np.ndarray]:
         """The mesh's own loops, split as the loops asked for are (for the outer-border test)."""
-        return [part for lp in trace_loops(t) for part, _ in split_at_coincident(mesh, lp)[0]]
+        return [part for lp in trace_loops(t, mesh.boundary_halfedges) for part, _ in split_at_coincident(mesh, lp)[0]]
 
     border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else mesh_loops)
               if not opts.fill_outer_border else [False] * len(hole_loops))

@@ -66,7 +66,7 @@ def nonmanifold_edges(triangles: np.ndarray) -> np.ndarray:
     return np.stack([bad // n, bad % n], axis=1) if bad.size else np.zeros((0, 2), dtype=np.int64)
 
 
-def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
+def trace_loops(triangles: np.ndarray, boundary: np.ndarray | None = None) -> list[np.ndarray]:
     """Ordered boundary loops, each in the direction of its boundary half-edges.
 
     At a vertex where the boundary passes more than once (a pinched or bow-tie vertex) the loop
@@ -76,10 +76,11 @@ def trace_loops(triangles: np.ndarray) -> list[np.ndarray]:
     boundary may not close: such a chain is returned as it is (its last vertex does not connect
     to its first, and it touches a non-manifold edge, which the filler reports). Every boundary
     half-edge is in exactly one loop. Loops are ordered by their smallest vertex index, each
-    starting at that vertex.
+    starting at that vertex. ``boundary``: :func:`boundary_halfedges` of ``triangles``, if the
+    caller has them already.
     """
     tri = np.asarray(triangles, dtype=np.int64)
-    bhe = boundary_halfedges(tri)
+    bhe = boundary_halfedges(tri) if boundary is None else boundary
     if len(bhe) == 0:
         return []
     # Next half-edge inside each face, to walk the fan around a vertex. The walk only turns

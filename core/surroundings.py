@@ -44,7 +44,9 @@ class Mesh:
                 self.face_area_vec = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
         else:
             self.face_area_vec = np.zeros((0, 3))
-        self.boundary = {(int(a), int(b)) for a, b in boundary_halfedges(triangles).tolist()}
+        #: the boundary half-edges ``(h, 2)``, and as a set of pairs
+        self.boundary_halfedges = boundary_halfedges(triangles)
+        self.boundary = {(int(a), int(b)) for a, b in self.boundary_halfedges.tolist()}
         bad = nonmanifold_edges(triangles)
         self.nonmanifold_vertices = set(bad.ravel().tolist())
         # of those, the ends of edges with just two faces that run it the same way (a face
