@@ -129,11 +129,9 @@ def summation(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, n
     n = int(n)
     key = rows.astype(np.int64) * n + cols
     shift = int(len(key)).bit_length()
-    if 0 < n <= RADIX_MAX:
+    if n <= RADIX_MAX or len(key) == 0 or (n * n).bit_length() + shift > 62:
+        # (beyond RADIX_MAX only where key and position are too large to pack: the slow way)
         order = lex_order(rows, cols, n)
-        sorted_key = key[order]
-    elif len(key) == 0 or (n * n).bit_length() + shift > 62:  # (too large to pack: the slow way)
-        order = np.argsort(key, kind="stable")
         sorted_key = key[order]
     else:
         packed = np.sort((key << shift) | np.arange(len(key), dtype=np.int64))

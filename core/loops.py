@@ -253,7 +253,8 @@ RADIX_MAX = 1 << 16
 def lex_order(first: np.ndarray, second: np.ndarray | None, bound: int) -> np.ndarray:
     """The stable order of entries by ``first``, then by ``second`` (integers in ``[0, bound)``):
     ``np.argsort(first * bound + second, kind="stable")``. Up to ``RADIX_MAX`` it is a radix sort
-    per key, in linear time (a third to a fifth of the time of the one sort of int64 keys)."""
+    per key, in linear time (400,000 entries below 14,000: a quarter of the time of the int64 sort
+    for one key, a third for two)."""
     if bound > RADIX_MAX:
         key = first.astype(np.int64) if second is None else first.astype(np.int64) * bound + second
         return np.argsort(key, kind="stable")
@@ -274,7 +275,8 @@ def in_sorted(keys: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
 def unique_ids(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``np.unique(ids, return_inverse=True)`` of non-negative integers, the inverse flat. Where
     the ids are many for their range (a patch and the faces round it) they are marked in a mask
-    instead of sorted: linear time, about a fifth of a sort of a 500-edge hole's 130,000."""
+    instead of sorted: linear time (for 130,000 ids below 22,000, as a 500-edge hole has: 2 ms
+    against np.unique's 15 ms)."""
     flat = np.asarray(ids).ravel()
     if len(flat) == 0:
         return flat.astype(np.int64), np.zeros(0, dtype=np.int64)

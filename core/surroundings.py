@@ -339,6 +339,7 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
     rim-only triangles are judged."""
     quadric = lift
     n_rim = len(front_ids)
+    n_main = len(frame.uv)  # (the rim's own points; the islands' follow)
     # Only a rim corner whose faces turn far from the frame's plane (a fold, an overhang) can
     # have a face in the way; elsewhere the 2D tests suffice and the 3D test is skipped. Of
     # those steep corners of the rim, the ones whose faces still lie outside it seen along the
@@ -350,7 +351,7 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
         normals = mesh.face_area_vec[mesh.vf_faces[ranges(starts, ends)]]
         steep = normals @ frame.normal < 0.5 * np.linalg.norm(normals, axis=1)
         risky = np.bincount(np.repeat(np.arange(n_rim), ends - starts), weights=steep, minlength=n_rim) > 0
-        wedges = outside_corners(mesh, front_ids[:len(frame.uv)], frame, np.flatnonzero(risky[:len(frame.uv)]))
+        wedges = outside_corners(mesh, front_ids[:n_main], frame, np.flatnonzero(risky[:n_main]))
 
     # the old faces around the rim, their corners and boxes, once for every candidate
     rim_faces = mesh.faces_of(front_ids)
@@ -379,11 +380,18 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
             rows_of_set[key] = np.unique(np.concatenate([rows_at(k) for k in key]))
         return rows_of_set[key]
 
-    def in_wedge(k: int, points: list[tuple[float, float]]) -> bool:
-        """Whether the points lie in the rim's interior angle at its corner ``k``, away from its
-        sides (:func:`outside_corners`)."""
+    def clear_at(k: int, ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
+        """Whether no face at rim corner ``k`` can be in the triangle's way: the corner is not
+        steep, or it is one of ``wedges`` and the triangle's other corners (but for the rim's
+        neighbours there) lie in the rim's interior angle at it, away from its sides."""
+        if not risky[k]:
+            return True
+        if k not in wedges:
+            return False
         x, y, nx, ny, angle = wedges[k]
-        for px, py in points:
+        for j, (px, py) in zip(ids, corners, strict=True):
+            if j == k or _beside(k, j, n_main):
+                continue
             dx, dy = px - x, py - y
             turn = math.atan2(nx * dy - ny * dx, nx * dx + ny * dy) % (2.0 * math.pi)
             if not WEDGE_MARGIN < turn < angle - WEDGE_MARGIN:
@@ -392,11 +400,9 @@ def rim_triangle_judge(mesh: Mesh, front_ids: np.ndarray, frame: Frame,
 
     def ok(ids: tuple[int, int, int], corners: tuple[tuple[float, float], ...]) -> bool:
         on_rim = [0 <= i < n_rim for i in ids]
-        if all(not risky[i] or (i in wedges and in_wedge(i, [c for j, c in zip(ids, corners, strict=True)
-                                                            if j != i and not _beside(i, j, len(frame.uv))]))
-               for i, r in zip(ids, on_rim, strict=True) if r):
-            return True
         known = [i for i, r in zip(ids, on_rim, strict=True) if r]
+        if all(clear_at(k, ids, corners) for k in known):
+            return True
         if len(known) < 3 and quadric is None:
             return True
         rows = rows_at_all(known)
