@@ -22,11 +22,13 @@ Point = tuple[float, float]
 def _near_edges(front: Front, node: int, p: Point, radius: float) -> Iterator[tuple[float, int]]:
     """Front edges of node's loop within ``radius`` of p that do not end at node, with their
     distances, in no particular order."""
-    loop_id = front.loop[node]
+    loop, nxt, point, px, py = front.loop, front.nxt, front.node_point, front.px, front.py
+    loop_id = loop[node]
     for edge in front.edges_in_box(p[0] - radius, p[1] - radius, p[0] + radius, p[1] + radius):
-        if front.loop[edge] != loop_id or edge == node or front.nxt[edge] == node:
+        if loop[edge] != loop_id or edge == node or nxt[edge] == node:
             continue
-        dist = point_segment_distance(p, front.xy(edge), front.xy(front.nxt[edge]))
+        a, b = point[edge], point[nxt[edge]]
+        dist = point_segment_distance(p, (px[a], py[a]), (px[b], py[b]))
         if dist < radius:
             yield dist, edge
 

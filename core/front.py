@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Set
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +87,9 @@ def _slant(rim: np.ndarray, rim3d: np.ndarray) -> float:
     space = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).sum())
     return space / flat if flat > 0.0 else 1.0
 
+
+#: What :meth:`Front._in_box` finds in an empty cell.
+_NO_ENTRIES: frozenset[int] = frozenset()
 
 #: Counters of candidates that connect to an existing point on behalf of a correction.
 SNAP_COUNTERS = ("threshold_circle", "overlap_check", "boundary_guard_enlarged")
@@ -190,9 +193,8 @@ class Front:
         it) and back along the cut. r0 and l0 stand on the loop twice, like a split's point.
         Several loops are spliced at different rim points, one after the other."""
         base = len(self.px)
-        for x, y in lattice.points.tolist():
-            self.px.append(float(x))
-            self.py.append(float(y))
+        self.px += lattice.points[:, 0].tolist()
+        self.py += lattice.points[:, 1].tolist()
         # (only the border's points become front nodes and need their own lengths)
         sizes = np.full(len(lattice.points), self.target)
         if self.sizes is not None:
@@ -254,7 +256,6 @@ class Front:
 
     def _set_edge(self, node: int) -> None:
         """(Re)file the front edge node -> nxt[node] in the edge grid."""
-        self._drop_edge(node)
         a, b = self.node_point[node], self.node_point[self.nxt[node]]
         ax, ay, bx, by = self.px[a], self.py[a], self.px[b], self.py[b]
         inv = self.inv_cell
@@ -267,6 +268,9 @@ class Front:
             steps = int(2.0 * math.hypot(bx - ax, by - ay) * self.inv_cell) + 1
             along = {self._key(ax + (bx - ax) * k / steps, ay + (by - ay) * k / steps) for k in range(steps + 1)}
             keys = sorted({(i + di, j + dj) for i, j in along for di in (-1, 0, 1) for dj in (-1, 0, 1)})
+        if self.edge_cells.get(node) == keys:
+            return  # (the same cells: an edge whose ends did not move, or moved within them)
+        self._drop_edge(node)
         for key in keys:
             self.edge_grid.setdefault(key, set()).add(node)
         self.edge_cells[node] = keys
@@ -285,10 +289,10 @@ class Front:
 
     def angle(self, node: int) -> float:
         """Interior angle at ``node`` (on the unfilled side), in [0, 2π)."""
-        vx, vy = self.xy(node)
-        ax, ay = self.xy(self.prv[node])
-        bx, by = self.xy(self.nxt[node])
-        e1x, e1y, e2x, e2y = bx - vx, by - vy, ax - vx, ay - vy
+        px, py, point = self.px, self.py, self.node_point
+        v, a, b = point[node], point[self.prv[node]], point[self.nxt[node]]
+        vx, vy = px[v], py[v]
+        e1x, e1y, e2x, e2y = px[b] - vx, py[b] - vy, px[a] - vx, py[a] - vy
         theta = math.atan2(e1x * e2y - e1y * e2x, e1x * e2x + e1y * e2y)
         return theta if theta >= 0.0 else theta + 2.0 * math.pi
 
@@ -301,30 +305,33 @@ class Front:
         """Alive nodes of ``loop_id`` within ``radius`` of (x, y), nearest first."""
         found: list[tuple[float, int]] = []
         r2 = radius * radius
-        for key in self._cells(x - radius, y - radius, x + radius, y + radius):
-            for node in self.point_grid.get(key, ()):
-                if self.loop[node] != loop_id or node in exclude:
-                    continue
-                qx, qy = self.xy(node)
-                d2 = (qx - x) ** 2 + (qy - y) ** 2
-                if d2 <= r2:
-                    found.append((d2, node))
+        px, py, point, loop = self.px, self.py, self.node_point, self.loop
+        for node in self._in_box(self.point_grid, x - radius, y - radius, x + radius, y + radius):
+            if loop[node] != loop_id or node in exclude:
+                continue
+            q = point[node]
+            d2 = (px[q] - x) ** 2 + (py[q] - y) ** 2
+            if d2 <= r2:
+                found.append((d2, node))
         found.sort()
         return [node for _, node in found]
 
-    def edges_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+    def edges_in_box(self, x0: float, y0: float, x1: float, y1: float) -> Set[int]:
         return self._in_box(self.edge_grid, x0, y0, x1, y1)
 
-    def nodes_in_box(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+    def nodes_in_box(self, x0: float, y0: float, x1: float, y1: float) -> Set[int]:
         return self._in_box(self.point_grid, x0, y0, x1, y1)
 
-    def _in_box(self, grid: dict[tuple[int, int], set[int]], x0: float, y0: float, x1: float, y1: float) -> set[int]:
+    def _in_box(self, grid: dict[tuple[int, int], set[int]], x0: float, y0: float, x1: float, y1: float) -> Set[int]:
         """Entries of ``grid`` in the cells the box covers. A box wider than the occupied part
         of the grid (the circumcircle of a nearly flat triangle is huge) scans the occupied
-        cells instead of listing empty ones."""
+        cells instead of listing empty ones. A box inside one cell gets that cell's own set:
+        to read, not to keep or change."""
         inv = self.inv_cell
         i0, j0 = math.floor(x0 * inv), math.floor(y0 * inv)
         i1, j1 = math.floor(x1 * inv), math.floor(y1 * inv)
+        if i0 == i1 and j0 == j1:
+            return grid.get((i0, j0)) or _NO_ENTRIES
         out: set[int] = set()
         if (i1 - i0 + 1) * (j1 - j0 + 1) > len(grid):
             for (i, j), cell in grid.items():
@@ -454,12 +461,13 @@ class Front:
         coords, ids = self.fan_coords(node, items)
         segments = [(v, vid, coords[i], ids[i]) for i in range(1, len(coords) - 1)]
         segments += [(coords[i], ids[i], coords[i + 1], ids[i + 1]) for i in range(len(coords) - 1)]
+        px, py, point, nxt, eps = self.px, self.py, self.node_point, self.nxt, self.touch_eps
         for p, pid, q, qid in segments:
-            for edge in self.edges_in_box(min(p[0], q[0]), min(p[1], q[1]), max(p[0], q[0]), max(p[1], q[1])):
-                e0, e1 = self.node_point[edge], self.node_point[self.nxt[edge]]
-                if e0 in (pid, qid) or e1 in (pid, qid):
+            for edge in self._in_box(self.edge_grid, min(p[0], q[0]), min(p[1], q[1]), max(p[0], q[0]), max(p[1], q[1])):
+                e0, e1 = point[edge], point[nxt[edge]]
+                if e0 == pid or e0 == qid or e1 == pid or e1 == qid:
                     continue
-                if segments_touch(p, q, (self.px[e0], self.py[e0]), (self.px[e1], self.py[e1]), self.touch_eps):
+                if segments_touch(p, q, (px[e0], py[e0]), (px[e1], py[e1]), eps):
                     return False
         xs = [c[0] for c in coords] + [v[0]]
         ys = [c[1] for c in coords] + [v[1]]
