@@ -649,7 +649,8 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         report.status, report.reason = FAILED, outcome.error
         return None
     checkpoint()
-    problem = check_patch(outcome.points, outcome.triangles, len(loop), [len(isl) for isl in islands])
+    problem = "" if outcome.certified else check_patch(outcome.points, outcome.triangles, len(loop),
+                                                       [len(isl) for isl in islands])
     if problem and opts.reject_invalid_patches:
         report.status, report.reason = FAILED, f"the patch failed its overlap check: {problem}"
         return None
@@ -721,6 +722,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     relaxing[n_old_local + outcome.pinned - n_rim] = False
 
     front_patch = local_tris[:n_patch]
+    front_edges = _edge_keys(front_patch, len(positions))
     flipping = opts.flip_edges and not problem  # (a patch that failed its certificate is no disk to flip)
 
     def settled(shape: np.ndarray, relax: bool) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
@@ -746,7 +748,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
                 patch, flips = flip_edges(shape, patch, n_old_local, chords_local, up=up)
             elif not flipping:
                 unflipped = shape
-        changed = int(np.count_nonzero(~in_sorted(_edge_keys(patch, len(shape)), _edge_keys(front_patch, len(shape)))))
+        changed = int(np.count_nonzero(~in_sorted(_edge_keys(patch, len(shape)), front_edges)))
         return shape, patch, changed, unflipped
 
     shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int, np.ndarray]]] = []

@@ -142,6 +142,12 @@ def summation(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[np.ndarray, n
     return order, starts, uniq // n, uniq % n
 
 
+def _row_sums(rows: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """``out[rows[k]] += values[k]`` into ``(n, d)`` zeros: ``np.add.at``, the same sums in the
+    same order, by one bincount per column (several times faster)."""
+    return np.stack([np.bincount(rows, weights=values[:, d], minlength=n) for d in range(values.shape[1])], axis=1)
+
+
 def _summed(vals: np.ndarray, order: np.ndarray | None, starts: np.ndarray) -> np.ndarray:
     """The sums of :func:`summation`; ``order`` ``None``: ``vals`` are in that order already."""
     if not len(starts):
@@ -222,7 +228,6 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     """
     n = len(points)
     values = points if values is None else values
-    dim = values.shape[1]
     i, j, w, mass = laplacian(points, triangles, weights, up)
     diag = np.bincount(i, weights=w, minlength=n)
     k_vals = np.concatenate([diag, -w])  # K = diag - W (rows i, cols j)
@@ -235,8 +240,7 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
         keep = free[k_rows]
         r, c, v = k_rows[keep], k_cols[keep], k_vals[keep]
         fc = free[c]
-        rhs = np.zeros((len(free_idx), dim))
-        np.add.at(rhs, local[r[~fc]], -v[~fc, None] * values[c[~fc]])
+        rhs = _row_sums(local[r[~fc]], -v[~fc, None] * values[c[~fc]], len(free_idx))
         return local[r[fc]], local[c[fc]], v[fc], rhs
     if order == 3:
         if _anchored(triangles, free, i, j, n):
@@ -248,17 +252,15 @@ def system(points: np.ndarray, triangles: np.ndarray, free: np.ndarray, order: i
     k_order, k_starts, row_of, cols = pattern["k"]
     vals = _summed(k_vals, k_order, k_starts)
     # Kx_B per row (fixed part)
-    fixed_part = np.zeros((n, dim))
     fb = pattern["fixed"]
-    np.add.at(fixed_part, row_of[fb], vals[fb, None] * values[cols[fb]])
+    fixed_part = _row_sums(row_of[fb], vals[fb, None] * values[cols[fb]], n)
     fr, fcol = pattern["fr"], pattern["fcol"]
     fval = vals[pattern["sel"]]
     inv_mass = 1.0 / mass
     upper = _summed(fval[pattern["left"]] * fval[pattern["right"]] * inv_mass[pattern["row"]],
                     None, pattern["starts"])
     a_vals = np.concatenate([upper, upper[pattern["off"]]])
-    rhs = np.zeros((pattern["n_free"], dim))
-    np.add.at(rhs, fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr])
+    rhs = _row_sums(fcol, -(fval * inv_mass[fr])[:, None] * fixed_part[fr], pattern["n_free"])
     return pattern["rows"], pattern["cols"], a_vals, rhs
 
 
@@ -335,11 +337,9 @@ def _triharmonic_system(triangles: np.ndarray, free: np.ndarray, i: np.ndarray, 
     gv = _summed(kv[at] * scale[end, pattern["entry_row"]], g_order, g_starts)
     checkpoint()
     is_free = pattern["is_free"]
-    fixed_part = np.zeros((pattern["n_rows"], values.shape[1]))
-    np.add.at(fixed_part, gr[~is_free], gv[~is_free, None] * values[gc[~is_free]])
+    fixed_part = _row_sums(gr[~is_free], gv[~is_free, None] * values[gc[~is_free]], pattern["n_rows"])
     fr, fcol, fval = pattern["fr"], pattern["fcol"], gv[is_free]
-    rhs = np.zeros((pattern["n_free"], values.shape[1]))
-    np.add.at(rhs, fcol, -fval[:, None] * fixed_part[fr])
+    rhs = _row_sums(fcol, -fval[:, None] * fixed_part[fr], pattern["n_free"])
     pairs = pattern["pairs"]
     upper = _summed(fval[pairs["left"]] * fval[pairs["right"]], None, pairs["starts"])
     return pairs["rows"], pairs["cols"], np.concatenate([upper, upper[pairs["off"]]]), rhs

@@ -112,6 +112,9 @@ class FrontOutcome:
     #: points placed by an ear split (see ``Front._split_ear``): smoothing and relaxation leave
     #: them where they are, or the split's triangles drift back into the sliver it avoided
     pinned: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    #: the patch passed :func:`check_patch` already (smoothing that turns no triangle over keeps
+    #: it an embedded disk: the same edges, the same border, all triangles positive)
+    certified: bool = False
 
 
 @dataclass
@@ -847,6 +850,7 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
             outcome.lattice_triangles = len(inner[0].triangles)
             outcome.points = smooth_layout(outcome.points, outcome.triangles, len(rim),
                                            options.lattice_smoothing, outcome.pinned)
+            outcome.certified = True
             return outcome
     front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, rim3d=rim3d, sizes=field_)
     error = front.run(max_steps)

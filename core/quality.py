@@ -33,14 +33,12 @@ def equiangle_skewness(angles_deg: np.ndarray) -> np.ndarray:
     return np.maximum((angles_deg.max(axis=1) - 60.0) / 120.0, (60.0 - angles_deg.min(axis=1)) / 60.0)
 
 
-def triangle_skewness(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Equiangle skewness per triangle straight from the corners (as ``equiangle_skewness`` of
-    ``triangle_angles``, but with two arccosines a triangle instead of three); 1 for a
-    degenerate triangle."""
+def _extreme_angles(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smallest and largest interior angle of each triangle in degrees, from the cosines at its
+    corners (two arccosines a triangle instead of three), and which triangles are degenerate
+    (a side of length zero): those get 0° and 180°."""
     p = np.asarray(points, dtype=np.float64)
     t = np.asarray(triangles, dtype=np.int64)
-    if len(t) == 0:
-        return np.zeros(0)
     a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
     ab, bc, ca = b - a, c - b, a - c
     lab, lbc, lca = (np.einsum("ij,ij->i", e, e) for e in (ab, bc, ca))
@@ -52,8 +50,19 @@ def triangle_skewness(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     hi = np.maximum(np.maximum(cos_a, cos_b), cos_c)
     lo = np.minimum(np.minimum(cos_a, cos_b), cos_c)
     bad = ~(np.isfinite(hi) & np.isfinite(lo))
-    largest = np.degrees(np.arccos(np.clip(lo, -1.0, 1.0)))
     smallest = np.degrees(np.arccos(np.clip(hi, -1.0, 1.0)))
+    largest = np.degrees(np.arccos(np.clip(lo, -1.0, 1.0)))
+    smallest[bad], largest[bad] = 0.0, 180.0
+    return smallest, largest, bad
+
+
+def triangle_skewness(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Equiangle skewness per triangle straight from the corners (as ``equiangle_skewness`` of
+    ``triangle_angles``, but with two arccosines a triangle instead of three); 1 for a
+    degenerate triangle."""
+    if len(triangles) == 0:
+        return np.zeros(0)
+    smallest, largest, bad = _extreme_angles(points, triangles)
     skew = np.maximum((largest - 60.0) / 120.0, (60.0 - smallest) / 60.0)
     skew[bad] = 1.0
     return skew
@@ -63,10 +72,10 @@ def quality_summary(points: np.ndarray, triangles: np.ndarray) -> dict[str, floa
     """Smallest angle, mean and max skewness, and the share of triangles with skewness > 0.5."""
     if len(triangles) == 0:
         return {"min_angle_deg": None, "mean_skewness": None, "max_skewness": None, "skewed_share": None}
-    ang = triangle_angles(points, triangles)
-    skew = equiangle_skewness(ang)
+    smallest, largest, _ = _extreme_angles(points, triangles)
+    skew = np.maximum((largest - 60.0) / 120.0, (60.0 - smallest) / 60.0)
     return {
-        "min_angle_deg": float(ang.min()),
+        "min_angle_deg": float(smallest.min()),
         "mean_skewness": float(skew.mean()),
         "max_skewness": float(skew.max()),
         "skewed_share": float((skew > 0.5).mean()),
