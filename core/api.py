@@ -42,6 +42,7 @@ from .surroundings import (
     rim_chords,
     rim_triangle_judge,
 )
+from .vectors import cross
 
 Progress = Callable[[int, int], object]
 
@@ -166,7 +167,7 @@ def _flips(before: np.ndarray, after: np.ndarray, tris: np.ndarray, up: np.ndarr
     """Whether any triangle turned over between two sets of positions: its normal reversed, or
     (for a hole with a planar frame, normal ``up``) it folded over as seen along ``up``."""
     def normals(p: np.ndarray) -> np.ndarray:
-        return np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])
+        return cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])
     n_before, n_after = normals(before), normals(after)
     if np.any(np.einsum("ij,ij->i", n_before, n_after) <= 0.0):
         return True
@@ -184,7 +185,7 @@ def _faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bo
     if up is None:
         return False
     p = points[tris]
-    return bool(np.all(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ up > 0.0))
+    return bool(np.all(cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ up > 0.0))
 
 
 def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,

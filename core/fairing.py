@@ -30,6 +30,7 @@ import numpy as np
 
 from .cancel import checkpoint
 from .loops import RADIX_MAX, boundary_halfedges, lex_order, ranges, vertex_neighbours
+from .vectors import cross
 
 #: The order of the Laplacian energy each fairing mode minimises.
 FAIRING_ORDER = {"harmonic": 1, "biharmonic": 2, "triharmonic": 3}
@@ -52,17 +53,17 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
     n = len(points)
     if weights == "cotangent":
         p0, p1, p2 = points[t[:, 0]], points[t[:, 1]], points[t[:, 2]]
-        cross_vec = np.cross(p1 - p0, p2 - p0)
-        cross = np.linalg.norm(cross_vec, axis=1)
-        folded = (cross_vec @ up <= 0.0) if up is not None else np.zeros(len(t), dtype=bool)
+        normal_vec = cross(p1 - p0, p2 - p0)
+        doubled = np.linalg.norm(normal_vec, axis=1)
+        folded = (normal_vec @ up <= 0.0) if up is not None else np.zeros(len(t), dtype=bool)
         if folded.any() and (~folded).any():
-            cross[folded] = float(np.median(cross[~folded]))
+            doubled[folded] = float(np.median(doubled[~folded]))
         # degenerate faces (folded rings in real scans) must not blow the weights up
-        cross = np.maximum(cross, 1e-6 * float(np.median(cross)) + 1e-300)
+        doubled = np.maximum(doubled, 1e-6 * float(np.median(doubled)) + 1e-300)
         cots = []
         for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
             # cotangent of the angle at a, which lies opposite edge (b, c)
-            cots.append(np.einsum("ij,ij->i", b - a, c - a) / cross)
+            cots.append(np.einsum("ij,ij->i", b - a, c - a) / doubled)
         for c in cots:
             c[folded] = 1.0 / np.sqrt(3.0)
             # a sliver (a face seen edge-on in a flat layout) would weigh its edges almost
@@ -72,7 +73,7 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
         ei = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
         ej = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
         w_edges = np.maximum(w_edges, 0.0)
-        area = 0.5 * cross
+        area = 0.5 * doubled
         mass = np.bincount(t.ravel(), weights=(area[:, None] * _mixed_shares(p0, p1, p2, folded)).ravel(), minlength=n)
     else:
         ei = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
@@ -660,7 +661,7 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
 
 def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     p = points[triangles]
-    fn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    fn = cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     corner = triangles.ravel()
     vn = np.stack([np.bincount(corner, weights=np.repeat(fn[:, d], 3), minlength=len(points)) for d in range(3)], 1)
     return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)

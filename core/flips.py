@@ -13,6 +13,7 @@ import numpy as np
 from .cancel import checkpoint
 from .loops import edge_twins, in_sorted
 from .quality import triangle_skewness
+from .vectors import cross
 
 #: A flip must lower the larger skewness of its two triangles by at least this much.
 MIN_GAIN = 0.02
@@ -23,7 +24,7 @@ CREASE_COSINE = 0.94
 
 def _normals(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     p = points[tris]
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n = cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
 
 

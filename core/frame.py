@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .vectors import cross
+
 #: Share of the rim's faces that may appear flipped in a plane that is still used as the hole's
 #: frame: a few come from noise or creases, many mean the surface folds over the plane.
 FLIPPED_FACE_SHARE = 0.1
@@ -91,15 +93,15 @@ def is_simple_polygon(poly: np.ndarray, chunk: int = 512) -> bool:
 def plane_basis(normal: np.ndarray) -> np.ndarray:
     n = normal / np.linalg.norm(normal)
     helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(n, helper)
+    u = cross(n, helper)
     u /= np.linalg.norm(u)
-    v = np.cross(n, u)
+    v = cross(n, u)
     return np.stack([u, v])
 
 
 def loop_vector_area(points: np.ndarray) -> np.ndarray:
     c = points.mean(axis=0)
-    return 0.5 * np.cross(points - c, np.roll(points, -1, axis=0) - c).sum(axis=0)
+    return 0.5 * cross(points - c, np.roll(points, -1, axis=0) - c).sum(axis=0)
 
 
 def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarray:
@@ -114,7 +116,7 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     nrm = vertex_normals / np.maximum(np.linalg.norm(vertex_normals, axis=1, keepdims=True), 1e-300)
     a = e_in - (e_in * nrm).sum(axis=1, keepdims=True) * nrm
     b = e_out - (e_out * nrm).sum(axis=1, keepdims=True) * nrm
-    turn = np.arctan2((np.cross(a, b) * nrm).sum(axis=1), (a * b).sum(axis=1))
+    turn = np.arctan2((cross(a, b) * nrm).sum(axis=1), (a * b).sum(axis=1))
     # The turning falls short of 2π by the curvature inside the hole (Gauss–Bonnet). Spread the
     # shortfall along the rim in proportion to arc length, as if that curvature sat evenly
     # under it; scaling the measured angles instead was seen to fold rims around creases.
@@ -268,7 +270,7 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
             flat_but_crossing = True  # a flat rim that crosses itself: no frame can fix that
         if rim_faces is not None and len(rim_faces):
             e1, e2 = rim_faces[:, 1] - rim_faces[:, 0], rim_faces[:, 2] - rim_faces[:, 0]
-            if np.mean(np.cross(e1, e2) @ normal <= 0.0) > FLIPPED_FACE_SHARE:
+            if np.mean(cross(e1, e2) @ normal <= 0.0) > FLIPPED_FACE_SHARE:
                 continue
         if any(f.normal @ normal > math.cos(math.radians(1.0)) for f in frames):
             continue

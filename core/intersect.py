@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .loops import unique_pairs
+from .vectors import cross
 
 
 def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_cells: int = 64):
@@ -67,30 +68,23 @@ def _bbox_pairs(lo_a, hi_a, lo_b, hi_b, cell: float, max_cells: int = 64):
     return pairs
 
 
-def _cross(u, v):
-    """Row-wise cross product of (k, 3) arrays (np.cross costs more on small arrays)."""
-    return np.stack([u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1],
-                     u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
-                     u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]], axis=1)
-
-
 def _segment_crosses(p, q, a, b, c, eps):
     """Segment pq passes strictly through the interior of triangle abc (all arrays (k, 3))."""
-    n = _cross(b - a, c - a)
+    n = cross(b - a, c - a)
     nn = np.linalg.norm(n, axis=1)
     ok = nn > 0
     nn = np.where(ok, nn, 1.0)
     dp = (n * (p - a)).sum(axis=1) / nn
     dq = (n * (q - a)).sum(axis=1) / nn
-    cross = ok & (((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps)))
-    t = np.where(cross, dp / np.where(cross, dp - dq, 1.0), 0.0)
+    through = ok & (((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps)))
+    t = np.where(through, dp / np.where(through, dp - dq, 1.0), 0.0)
     x = p + t[:, None] * (q - p)
     # barycentric signs: x strictly inside abc, by more than eps (as a distance) from each edge
-    inside = cross.copy()
+    inside = through.copy()
     for s, e in ((a, b), (b, c), (c, a)):
         edge = e - s
         le = np.maximum(np.linalg.norm(edge, axis=1), 1e-300)
-        side = (_cross(edge, x - s) * n).sum(axis=1) / (nn * le)
+        side = (cross(edge, x - s) * n).sum(axis=1) / (nn * le)
         inside &= side > eps
     return inside
 
@@ -98,12 +92,12 @@ def _segment_crosses(p, q, a, b, c, eps):
 def _coplanar_overlap(t1, t2, eps):
     """Triangles (k, 3, 3) known to be nearly coplanar overlap in the plane of t1: an edge of one
     properly crosses an edge of the other, or a vertex of one lies strictly inside the other."""
-    n = np.cross(t1[:, 1] - t1[:, 0], t1[:, 2] - t1[:, 0])
+    n = cross(t1[:, 1] - t1[:, 0], t1[:, 2] - t1[:, 0])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
-    ax = np.cross(n, helper)
+    ax = cross(n, helper)
     ax /= np.linalg.norm(ax, axis=1, keepdims=True)
-    ay = np.cross(n, ax)
+    ay = cross(n, ax)
     o = t1[:, :1]
 
     def flat(t):
@@ -197,7 +191,7 @@ def _one_side(pa: np.ndarray, pb: np.ndarray, corner_shared: np.ndarray, margin:
     that ``pa`` defines is trusted: a sliver whose corners are all but in a line has a normal
     of rounding noise, its own corners far off the "plane" (no pair of it is settled here)."""
     e1, e2 = pa[:, 1] - pa[:, 0], pa[:, 2] - pa[:, 0]
-    n = _cross(e1, e2)
+    n = cross(e1, e2)
     nn = np.linalg.norm(n, axis=1)
     defined = nn > PLANE_SINE * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
     d = np.einsum("ikj,ij->ik", pb - pa[:, :1], n)  # (distances times |n|)
@@ -250,7 +244,7 @@ def _full_pair_hits(same: np.ndarray, pa: np.ndarray, pb: np.ndarray, size: np.n
         hit[m] |= crossed.reshape(6, k).any(axis=0)
 
     def plane_dist(t_from, t_to):
-        n = _cross(t_to[:, 1] - t_to[:, 0], t_to[:, 2] - t_to[:, 0])
+        n = cross(t_to[:, 1] - t_to[:, 0], t_to[:, 2] - t_to[:, 0])
         nn = np.linalg.norm(n, axis=1)
         d = np.abs(np.einsum("ikj,ij->ik", t_from - t_to[:, :1], n)).max(axis=1)
         return np.where(nn > 0, d / np.where(nn > 0, nn, 1.0), np.inf)

@@ -9,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .frame import loop_vector_area, plane_basis
+from .vectors import cross
 
 
 def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
@@ -186,12 +187,12 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
     tri = np.asarray(triangles, dtype=np.int64)
     rev = loop[::-1]
     p = v[rev]
-    vector_area = 0.5 * np.cross(p - p.mean(axis=0), np.roll(p, -1, axis=0) - p.mean(axis=0)).sum(axis=0)
+    vector_area = 0.5 * cross(p - p.mean(axis=0), np.roll(p, -1, axis=0) - p.mean(axis=0)).sum(axis=0)
     norm = np.linalg.norm(vector_area)
     if norm == 0.0:
         return False
     t = tri[rim_faces] if rim_faces is not None else tri[np.isin(tri, loop).any(axis=1)]
-    face_area_vectors = 0.5 * np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+    face_area_vectors = 0.5 * cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
     total = np.linalg.norm(face_area_vectors, axis=1).sum()
     if total == 0.0:
         return False

@@ -26,6 +26,7 @@ from .loops import (
     unique_ids,
     vertex_faces,
 )
+from .vectors import cross
 
 
 class Mesh:
@@ -41,7 +42,7 @@ class Mesh:
         if len(triangles):
             with np.errstate(invalid="ignore", over="ignore"):
                 p = vertices[triangles]
-                self.face_area_vec = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+                self.face_area_vec = 0.5 * cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
         else:
             self.face_area_vec = np.zeros((0, 3))
         #: the boundary half-edges ``(h, 2)``, and as a set of pairs
