@@ -59,6 +59,21 @@ def test_a_large_hole_gets_a_lattice_and_better_triangles_than_the_front_alone()
     assert hole.min_angle_deg > 20.0
 
 
+def test_a_lattice_patch_comes_certified_and_its_certificate_holds_after_smoothing() -> None:
+    # the engine skips its own overlap check for a certified patch: the certificate must hold for
+    # the smoothed layout the outcome carries, on a round hole and on a star
+    def mean_edge(rim: np.ndarray) -> float:
+        return float(np.mean(np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1)))
+
+    for rim in (circle(150), star(160, depth=0.35)):
+        outcome = front.advance_front(rim, mean_edge(rim), core.FillOptions())
+        assert outcome.certified and outcome.lattice_triangles > 0
+        assert front.check_patch(outcome.points, outcome.triangles, len(rim)) == ""
+    rim = circle(150)
+    plain = front.advance_front(rim, mean_edge(rim), core.FillOptions(interior="front"))
+    assert not plain.certified and plain.lattice_triangles == 0, "only the lattice path checks its patch"
+
+
 def test_a_band_the_front_cannot_fill_falls_back_to_the_front_over_the_whole_hole(monkeypatch) -> None:
     run = front.Front.run
 

@@ -210,3 +210,15 @@ def test_a_small_system_is_solved_densely_and_agrees_with_the_level_elimination(
     scale = np.abs(tridiagonal).max()
     assert np.abs(dense - tridiagonal).max() < 1e-9 * scale
     assert np.abs(fairing.solve_spd(rows, cols, vals, rhs, coords) - dense).max() == 0.0
+
+
+def test_row_sums_are_those_of_add_at_in_the_same_order() -> None:
+    # many entries per row (the order of the additions shows in the last bits), empty rows, one column
+    rng = np.random.default_rng(5)
+    rows = rng.integers(0, 300, 20000)
+    values = rng.normal(size=(20000, 3)) * 10.0 ** rng.integers(-6, 6, size=(20000, 1))
+    for cols in (3, 1):
+        expected = np.zeros((400, cols))
+        np.add.at(expected, rows, values[:, :cols])
+        assert np.array_equal(fairing._row_sums(rows, values[:, :cols], 400), expected)
+    assert fairing._row_sums(rows[:0], values[:0], 7).shape == (7, 3)
