@@ -42,7 +42,7 @@ from .surroundings import (
     rim_chords,
     rim_triangle_judge,
 )
-from .vectors import cross
+from .vectors import cross, successors
 
 Progress = Callable[[int, int], object]
 
@@ -91,7 +91,7 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     p = mesh.v[loop]
     if not np.all(np.isfinite(p)):
         return "the rim has non-finite (NaN or infinite) coordinates"
-    edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    edge = np.linalg.norm(successors(p) - p, axis=1)
     scale = float(edge.mean())
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
         k = int(np.argmin(edge))
@@ -288,7 +288,7 @@ def _chords(mesh: Mesh, loop: np.ndarray, prior: list[tuple[np.ndarray, np.ndarr
     m = len(loop)
     if m < 6 or not np.all(np.isfinite(p)):
         return []
-    reach = CHORD_MAX_EDGES * float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).mean())
+    reach = CHORD_MAX_EDGES * float(np.linalg.norm(successors(p) - p, axis=1).mean())
     found: list[np.ndarray] = []
     for lo in range(0, m, 512):  # in blocks of rows: a long rim has few short chords
         dist = np.linalg.norm(p[lo:lo + 512, None, :] - p[None, :, :], axis=2)
@@ -518,7 +518,7 @@ def _island_problems(mesh: Mesh, loop: np.ndarray, islands: dict[int, np.ndarray
     rim3d = mesh.v[loop[::-1]]
     ring = np.setdiff1d(np.unique(mesh.t[mesh.faces_of(loop)]), loop)
     surface = _quadric(frame, rim3d, mesh.v[ring])
-    mean_edge = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).mean())
+    mean_edge = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).mean())
     uv = {k: (mesh.v[isl] - frame.origin) @ frame.axes.T for k, isl in islands.items()}
     out: dict[int, str] = {}
     for k, isl in islands.items():
@@ -544,7 +544,7 @@ def _apart(a: np.ndarray, b: np.ndarray, chunk: int = 1 << 20) -> bool:
     blocks of ``a``'s, so that a block's edge pairs stay under ``chunk``)."""
     if np.any(points_inside(a, b)) or np.any(points_inside(b, a)):
         return False
-    a_end, b0, b1 = np.roll(a, -1, axis=0), b[None], np.roll(b, -1, axis=0)[None]
+    a_end, b0, b1 = successors(a), b[None], successors(b)[None]
     step = max(1, chunk // len(b))
     return not any(np.any(segments_meet(a[s:s + step, None], a_end[s:s + step, None], b0, b1))
                    for s in range(0, len(a), step))
@@ -610,7 +610,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     islands_uv = [(mesh.v[isl] - frame.origin) @ frame.axes.T for isl in islands]
     fixed_ids = np.concatenate([front_ids, *islands])
     uv = frame.uv
-    edges2d = np.linalg.norm(np.roll(uv, -1, axis=0) - uv, axis=1)
+    edges2d = np.linalg.norm(successors(uv) - uv, axis=1)
     perimeter = float(edges2d.sum())
     area = signed_area(uv)
     if area <= 1e-6 * perimeter * perimeter:
@@ -618,7 +618,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         return None
     target = float(edges2d.mean())
     if opts.target_edge_length > 0.0:
-        edges3d = np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1)
+        edges3d = np.linalg.norm(successors(rim3d) - rim3d, axis=1)
         target = opts.target_edge_length * target / float(edges3d.mean())
     target *= opts.edge_length_scale
     sizes = None

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vectors import cross
+from .vectors import cross, predecessors, successors
 
 #: Share of the rim's faces that may appear flipped in a plane that is still used as the hole's
 #: frame: a few come from noise or creases, many mean the surface folds over the plane.
@@ -46,7 +46,7 @@ class Frame:
 
 def signed_area(poly: np.ndarray) -> float:
     x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, successors(y)) - np.dot(successors(x), y))
 
 
 def is_simple_polygon(poly: np.ndarray, chunk: int = 512) -> bool:
@@ -55,7 +55,7 @@ def is_simple_polygon(poly: np.ndarray, chunk: int = 512) -> bool:
     if n < 3:
         return False
     a = poly
-    b = np.roll(poly, -1, axis=0)
+    b = successors(poly)
     scale = float(np.ptp(poly, axis=0).max()) or 1.0
     eps = 1e-12 * scale * scale
     idx = np.arange(n)
@@ -101,7 +101,7 @@ def plane_basis(normal: np.ndarray) -> np.ndarray:
 
 def loop_vector_area(points: np.ndarray) -> np.ndarray:
     c = points.mean(axis=0)
-    return 0.5 * cross(points - c, np.roll(points, -1, axis=0) - c).sum(axis=0)
+    return 0.5 * cross(points - c, successors(points) - c).sum(axis=0)
 
 
 def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarray:
@@ -111,8 +111,8 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     ``vertex_normals[i]``, the shortfall from 2π is spread along the rim, and the small closing
     gap is spread along the polygon.
     """
-    e_in = points - np.roll(points, 1, axis=0)
-    e_out = np.roll(points, -1, axis=0) - points
+    e_in = points - predecessors(points)
+    e_out = successors(points) - points
     nrm = vertex_normals / np.maximum(np.linalg.norm(vertex_normals, axis=1, keepdims=True), 1e-300)
     a = e_in - (e_in * nrm).sum(axis=1, keepdims=True) * nrm
     b = e_out - (e_out * nrm).sum(axis=1, keepdims=True) * nrm
@@ -121,7 +121,7 @@ def develop_polygon(points: np.ndarray, vertex_normals: np.ndarray) -> np.ndarra
     # shortfall along the rim in proportion to arc length, as if that curvature sat evenly
     # under it; scaling the measured angles instead was seen to fold rims around creases.
     length = np.linalg.norm(e_out, axis=1)
-    arc = 0.5 * (length + np.roll(length, 1))
+    arc = 0.5 * (length + predecessors(length))
     turn = turn + (2.0 * np.pi - turn.sum()) * arc / arc.sum()
     heading = np.concatenate([[0.0], np.cumsum(turn[1:])])
     steps = np.stack([np.cos(heading), np.sin(heading)], axis=1) * length[:, None]
@@ -150,7 +150,7 @@ def circle_frame(points: np.ndarray) -> Frame:
     polyline ``points`` laid out counter-clockwise on a circle of its own length, each edge an
     arc of its own length. A convex polygon, so simple whatever the rim's shape; like a developed
     frame it has no map back to 3D (the patch is lifted by fairing alone)."""
-    length = np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+    length = np.linalg.norm(successors(points) - points, axis=1)
     total = float(length.sum())
     angle = 2.0 * np.pi * np.concatenate([[0.0], np.cumsum(length)[:-1]]) / total
     uv = total / (2.0 * np.pi) * np.stack([np.cos(angle), np.sin(angle)], axis=1)
@@ -211,8 +211,8 @@ SQUASHED_3D = math.radians(60.0)
 def _corner_angles(points: np.ndarray) -> np.ndarray:
     """The angle (0 to pi, unsigned) between the two rim edges at each point of a closed loop,
     in 2D or 3D."""
-    a = np.roll(points, 1, axis=0) - points
-    b = np.roll(points, -1, axis=0) - points
+    a = predecessors(points) - points
+    b = successors(points) - points
     cos = (a * b).sum(axis=1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300)
     return np.arccos(np.clip(cos, -1.0, 1.0))
 

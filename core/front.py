@@ -38,6 +38,7 @@ from .options import FillOptions
 from .quality import triangle_angles
 from .report import CORRECTION_COUNTERS, FALLBACK_COUNTERS
 from .sizing import SizeField
+from .vectors import successors
 
 EAR_MAX_ANGLE = math.radians(75.0)
 BISECTOR_MAX_ANGLE = math.radians(135.0)
@@ -83,8 +84,8 @@ GRADED_MARGIN_FACTOR = 3.0
 
 def _slant(rim: np.ndarray, rim3d: np.ndarray) -> float:
     """How much longer the rim is in space than in the plane (1: seen square on)."""
-    flat = float(np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1).sum())
-    space = float(np.linalg.norm(np.roll(rim3d, -1, axis=0) - rim3d, axis=1).sum())
+    flat = float(np.linalg.norm(successors(rim) - rim, axis=1).sum())
+    space = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).sum())
     return space / flat if flat > 0.0 else 1.0
 
 
@@ -920,7 +921,7 @@ def check_patch(points: np.ndarray, triangles: np.ndarray, n_rim: int, islands: 
     border = he[~has_opposite(he[:, 0], he[:, 1], n)]
     rim_edges = np.stack([np.arange(n_rim), (np.arange(n_rim) + 1) % n_rim], axis=1)
     for ring in rings:
-        rim_edges = np.vstack([rim_edges, np.stack([np.roll(ring, -1), ring], axis=1)])
+        rim_edges = np.vstack([rim_edges, np.stack([successors(ring), ring], axis=1)])
     if len(border) != len(rim_edges) or not np.array_equal(
         np.sort(border[:, 0] * n + border[:, 1]), np.sort(rim_edges[:, 0] * n + rim_edges[:, 1])
     ):

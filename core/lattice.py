@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .loops import boundary_halfedges, edge_neighbours, label_components, unique_ids
+from .vectors import successors
 
 #: A lattice thinner than this (triangles per border edge; about the lattice's half-width in
 #: target lengths, for a round one) is not used: in a narrow channel most lattice triangles
@@ -39,7 +40,7 @@ class Lattice:
 
 def _inside(rim: np.ndarray, xs: np.ndarray, y: float) -> np.ndarray:
     """Which of the x positions on the horizontal line at y lie inside the polygon (even-odd)."""
-    a, b = rim, np.roll(rim, -1, axis=0)
+    a, b = rim, successors(rim)
     crosses = (a[:, 1] <= y) != (b[:, 1] <= y)
     if not crosses.any():
         return np.zeros(len(xs), dtype=bool)
@@ -55,7 +56,7 @@ def _near_rim(rim: np.ndarray, x0: float, y0: float, spacing: float, shape: tupl
     against the few lattice points in a fixed window around it."""
     n_rows, n_cols = shape
     row_h = spacing * np.sqrt(3.0) / 2.0
-    a, b = rim, np.roll(rim, -1, axis=0)
+    a, b = rim, successors(rim)
     pieces = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / spacing), 1).astype(np.int64)
     edge = np.repeat(np.arange(len(rim)), pieces)
     k = np.arange(len(edge)) - np.repeat(np.cumsum(pieces) - pieces, pieces)
@@ -203,9 +204,9 @@ def bridge(rim: np.ndarray, lattice: Lattice, others: list[np.ndarray] | None = 
         pairs.append(np.stack([np.broadcast_to(rows + start, idx.shape), idx], axis=2).reshape(-1, 2))
         dists.append(d2[rows, idx].ravel())
     cand = np.concatenate(pairs)[np.argsort(np.concatenate(dists), kind="stable")[:64]]
-    rim_a, rim_b = rim, np.roll(rim, -1, axis=0)
-    lat_a, lat_b = border_pts, np.roll(border_pts, -1, axis=0)
-    walls = [(poly, np.roll(poly, -1, axis=0)) for poly in others or []]
+    rim_a, rim_b = rim, successors(rim)
+    lat_a, lat_b = border_pts, successors(border_pts)
+    walls = [(poly, successors(poly)) for poly in others or []]
     if cuts:
         walls.append((np.array([a for a, _ in cuts]), np.array([b for _, b in cuts])))
     for li, ri in cand.tolist():

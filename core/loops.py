@@ -9,7 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .frame import loop_vector_area, plane_basis
-from .vectors import cross
+from .vectors import cross, successors
 
 
 def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
@@ -187,7 +187,7 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
     tri = np.asarray(triangles, dtype=np.int64)
     rev = loop[::-1]
     p = v[rev]
-    vector_area = 0.5 * cross(p - p.mean(axis=0), np.roll(p, -1, axis=0) - p.mean(axis=0)).sum(axis=0)
+    vector_area = 0.5 * cross(p - p.mean(axis=0), successors(p) - p.mean(axis=0)).sum(axis=0)
     norm = np.linalg.norm(vector_area)
     if norm == 0.0:
         return False
@@ -377,7 +377,7 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
 
     def length(loop: np.ndarray) -> float:
         p = v[loop]
-        return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+        return float(np.linalg.norm(successors(p) - p, axis=1).sum())
 
     flagged = [flag(loop) for loop in loops]
     if not any(flagged):
@@ -408,7 +408,7 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
 def points_inside(points: np.ndarray, polygon: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
     """Whether each 2D point lies inside the closed polygon (crossing number; in blocks of
     points, so that a block's points x edges stay under ``chunk``)."""
-    a, b = polygon, np.roll(polygon, -1, axis=0)
+    a, b = polygon, successors(polygon)
     step = max(1, chunk // max(len(polygon), 1))
     inside = np.zeros(len(points), dtype=bool)
     for start in range(0, len(points), step):

@@ -16,6 +16,7 @@ from .intersect import intersecting_pairs
 from .loops import label_components, nonmanifold_edges, ranges
 from .report import HoleReport
 from .surroundings import Mesh, edge_folds
+from .vectors import predecessors, successors
 
 #: Two rim vertices at least three rim edges apart both ways and nearer to each other than this
 #: share of the shortest rim edge at either are taken for one point: a pinch whose two vertices
@@ -37,7 +38,7 @@ def near_pairs(p: np.ndarray, edge: np.ndarray) -> list[tuple[int, int]]:
     point per pass of the rim through it: the work is linear in the points whatever the rim's
     shape (a straight stretch, one long edge)."""
     m = len(p)
-    local = np.minimum(edge, np.roll(edge, 1))
+    local = np.minimum(edge, predecessors(edge))
     reach = PINCH_GAP * local
     if m <= NEAR_PAIRS_BRUTE:
         gap = np.linalg.norm(p[:, None] - p[None], axis=2)
@@ -102,7 +103,7 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
     p = mesh.v[loop]
     if len(loop) < 6 or not np.all(np.isfinite(p)) or mesh.nonmanifold_vertices.intersection(loop.tolist()):
         return whole
-    edge = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    edge = np.linalg.norm(successors(p) - p, axis=1)
     scale = float(edge.mean())
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
         return whole

@@ -17,6 +17,7 @@ import numpy as np
 
 from .cancel import checkpoint
 from .loops import ranges
+from .vectors import predecessors, successors
 
 #: Rounds of [1/4, 1/2, 1/4] smoothing of the rim points' lengths along the loop: a jagged rim's
 #: alternating short and long edges are one density, not two.
@@ -24,7 +25,7 @@ RIM_SMOOTHING = 32
 
 
 def _edges(polygon: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(np.roll(polygon, -1, axis=0) - polygon, axis=1)  # edge k: k -> k+1
+    return np.linalg.norm(successors(polygon) - polygon, axis=1)  # edge k: k -> k+1
 
 
 def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = None) -> np.ndarray:
@@ -48,7 +49,7 @@ def widths(polygon: np.ndarray, reach: np.ndarray, space: np.ndarray | None = No
     edges = _edges(space)
     at = np.concatenate([[0.0], np.cumsum(edges)[:-1]])  # arc length at each point
     perimeter = float(edges.sum())
-    tangent = np.roll(polygon, -1, axis=0) - np.roll(polygon, 1, axis=0)
+    tangent = successors(polygon) - predecessors(polygon)
     inward = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)  # left of the rim: the region
     cell = float(np.max(reach))
     if not cell > 0.0 or not np.isfinite(cell):
@@ -100,7 +101,7 @@ def rim_sizes(polygon: np.ndarray, rounds: int = RIM_SMOOTHING, inside: bool = T
     ``inside`` False: the region lies outside the polygon (an island's border), whose own width
     says nothing of it."""
     edges = _edges(polygon)
-    sizes = 0.5 * (edges + np.roll(edges, 1))
+    sizes = 0.5 * (edges + predecessors(edges))
     if inside:
         # (the width in space, on the lengths' scale in the plane)
         scale = 1.0 if space is None else float(edges.sum() / max(_edges(np.asarray(space)).sum(), 1e-300))
@@ -143,7 +144,7 @@ class SizeField:
             polygon = np.asarray(polygon, dtype=np.float64)
             size = np.asarray(size, dtype=np.float64)
             edges = _edges(polygon)
-            share = 0.5 * (edges + np.roll(edges, 1))  # the rim length each point stands for
+            share = 0.5 * (edges + predecessors(edges))  # the rim length each point stands for
             keep = max(min(len(polygon), MIN_SUPPORT), round(MAX_SUPPORT * len(polygon) / max(total, 1)))
             every = max(1, -(-len(polygon) // keep))
             starts = np.arange(0, len(polygon), every)

@@ -1,12 +1,12 @@
-"""core.vectors.cross stands for np.cross everywhere in the engine: it must give the same bits,
-for every shape of operands the engine passes."""
+"""core.vectors stands for np.cross and np.roll everywhere in the engine: it must give the same
+bits, for every shape of operands the engine passes."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from core.vectors import cross
+from core.vectors import cross, predecessors, successors
 
 
 @pytest.mark.parametrize("shapes", [((500, 3), (500, 3)), ((3,), (500, 3)), ((500, 3), (3,)), ((3,), (3,)),
@@ -19,3 +19,12 @@ def test_cross_is_np_cross_bit_for_bit(shapes: tuple[tuple[int, ...], tuple[int,
     assert got.shape == expected.shape
     assert np.array_equal(got, expected)
     assert u.size == 0 or np.any(got != 0.0), "the test lost its point"
+
+
+@pytest.mark.parametrize("shape", [(7, 3), (7, 2), (7,), (1, 3), (0, 2), (0,)])
+def test_a_loops_successors_and_predecessors_are_np_roll_by_one(shape: tuple[int, ...]) -> None:
+    a = np.random.default_rng(len(shape)).normal(size=shape)
+    assert np.array_equal(successors(a), np.roll(a, -1, axis=0))
+    assert np.array_equal(predecessors(a), np.roll(a, 1, axis=0))
+    assert np.array_equal(predecessors(successors(a)), a)
+    assert shape[0] < 2 or not np.array_equal(successors(a), a), "the test lost its point"
