@@ -659,14 +659,6 @@ def fair_height(frame_points: np.ndarray, triangles: np.ndarray, free: np.ndarra
     return h
 
 
-def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    p = points[triangles]
-    fn = cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    corner = triangles.ravel()
-    vn = np.stack([np.bincount(corner, weights=np.repeat(fn[:, d], 3), minlength=len(points)) for d in range(3)], 1)
-    return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
-
-
 #: Rounds of tangential relaxation between two updates of the vertex normals.
 NORMAL_ROUNDS = 4
 
@@ -679,15 +671,25 @@ def relax_tangentially(points: np.ndarray, triangles: np.ndarray, free: np.ndarr
     n = len(points)
     i, j, deg = vertex_neighbours(triangles, n)
     # coordinates as rows (3, n): gathering one coordinate of the neighbours reads it in one
-    # run (a fifth less time on a 500-edge hole's patch; the same sums, in the same order)
+    # run (a fifth less time on a 500-edge hole's patch); the three coordinates' sums are one
+    # bincount over the rows laid end to end (each vertex's sums in the same order as three
+    # bincounts would add them: the same bits, in a third of the calls a small hole pays for)
     out = np.ascontiguousarray(points.T)
+    rows = np.arange(3)[:, None] * n
+    gather, scatter = (j + rows).ravel(), (i + rows).ravel()
+    corners = (triangles.ravel() + rows).ravel()
     moving = np.flatnonzero(free)
     for k in range(iterations):
-        centroid = np.stack([np.bincount(i, weights=out[d][j], minlength=n) for d in range(3)]) / deg
+        centroid = np.bincount(scatter, weights=out.ravel()[gather], minlength=3 * n).reshape(3, n) / deg
         move = centroid - out
         if k % NORMAL_ROUNDS == 0:
             checkpoint()
-            nrm = np.ascontiguousarray(vertex_normals(out.T, triangles).T)
+            # vertex normals (area-weighted, as rows): each corner adds its face's normal
+            p = out.T[triangles]
+            face_normals = cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+            summed = np.bincount(corners, weights=np.repeat(face_normals, 3, axis=0).T.ravel(),
+                                 minlength=3 * n).reshape(3, n)
+            nrm = summed / np.maximum(np.sqrt((summed * summed).sum(axis=0)), 1e-300)
         move -= (move * nrm).sum(axis=0) * nrm
         out[:, moving] += step * move[:, moving]
     return out.T.copy()
