@@ -93,7 +93,8 @@ def _round(points: np.ndarray, tris: np.ndarray, skew: np.ndarray, dirty: np.nda
     t1, t2 = owner[h1], owner[h2]
     new1 = np.stack([a, d, c], axis=1)
     new2 = np.stack([b, c, d], axis=1)
-    new_skew = np.maximum(triangle_skewness(points, new1), triangle_skewness(points, new2))
+    both = triangle_skewness(points, np.concatenate([new1, new2]))  # (one call: a small patch pays per call)
+    new_skew = np.maximum(both[:len(new1)], both[len(new1):])
     gain = np.maximum(skew[t1], skew[t2]) - new_skew
     ok = (gain >= MIN_GAIN) & (c != d)
     if ok.any():
