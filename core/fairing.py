@@ -60,10 +60,9 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
             doubled[folded] = float(np.median(doubled[~folded]))
         # degenerate faces (folded rings in real scans) must not blow the weights up
         doubled = np.maximum(doubled, 1e-6 * float(np.median(doubled)) + 1e-300)
-        cots = []
-        for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
-            # cotangent of the angle at a, which lies opposite edge (b, c)
-            cots.append(np.einsum("ij,ij->i", b - a, c - a) / doubled)
+        dots = corner_dots(p0, p1, p2)
+        # the cotangent of the angle at each corner, which lies opposite the edge between the other two
+        cots = [d / doubled for d in dots]
         for c in cots:
             c[folded] = 1.0 / np.sqrt(3.0)
             # a sliver (a face seen edge-on in a flat layout) would weigh its edges almost
@@ -74,7 +73,7 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
         ej = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
         w_edges = np.maximum(w_edges, 0.0)
         area = 0.5 * doubled
-        mass = np.bincount(t.ravel(), weights=(area[:, None] * _mixed_shares(p0, p1, p2, folded)).ravel(), minlength=n)
+        mass = np.bincount(t.ravel(), weights=(area[:, None] * _mixed_shares(p0, p1, p2, folded, dots)).ravel(), minlength=n)
     else:
         ei = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
         ej = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
@@ -94,7 +93,16 @@ def laplacian(points: np.ndarray, triangles: np.ndarray, weights: str, up: np.nd
     return np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([w, w]), mass
 
 
-def _mixed_shares(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, folded: np.ndarray) -> np.ndarray:
+def corner_dots(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> list[np.ndarray]:
+    """At each corner k of the triangles (p0, p1, p2), the dot product of its two edges (its
+    angle's cosine times their lengths): the cotangent weights and the mixed areas both use it."""
+    corners = (p0, p1, p2)
+    return [np.einsum("ij,ij->i", corners[(k + 1) % 3] - corners[k], corners[(k + 2) % 3] - corners[k])
+            for k in range(3)]
+
+
+def _mixed_shares(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, folded: np.ndarray,
+                  dot: list[np.ndarray] | None = None) -> np.ndarray:
     """Each corner's share ``(m, 3)`` of its triangle's area in the lumped mass: the mixed
     Voronoi areas of Meyer et al. (2003), the operator CGAL's fairing uses too. A triangle with
     no obtuse angle gives each corner the part of it nearer to that corner than to the other two
@@ -103,10 +111,7 @@ def _mixed_shares(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, folded: np.nda
     split in thirds. Measured against thirds on the benchmark's 23 ground-truth holes up to 200
     edges: the deviation's geometric mean ratio to CGAL's C1 0.784 -> 0.781, and lower on
     the elephant and the 1,000- and 2,000-edge holes."""
-    corners = (p0, p1, p2)
-    # dot[k]: the dot product of the two edges at corner k (its angle's cosine times their lengths)
-    dot = [np.einsum("ij,ij->i", corners[(k + 1) % 3] - corners[k], corners[(k + 2) % 3] - corners[k])
-           for k in range(3)]
+    dot = corner_dots(p0, p1, p2) if dot is None else dot
     sq = [np.einsum("ij,ij->i", e, e) for e in (p2 - p1, p0 - p2, p1 - p0)]  # sq[k]: the edge opposite k
     cross_sq = sq[1] * sq[2] - dot[0] ** 2  # |(p1 - p0) x (p2 - p0)|^2, four times the area squared
     shares = np.full((len(p0), 3), 1.0 / 3.0)
