@@ -30,13 +30,18 @@ def equiangle_skewness(angles_deg: np.ndarray) -> np.ndarray:
     """``max((θmax − 60°)/120°, (60° − θmin)/60°)`` per triangle: 0 equilateral, 1 degenerate."""
     if len(angles_deg) == 0:
         return np.zeros(0)
-    return np.maximum((angles_deg.max(axis=1) - 60.0) / 120.0, (60.0 - angles_deg.min(axis=1)) / 60.0)
+    return _skewness(angles_deg.min(axis=1), angles_deg.max(axis=1))
 
 
-def _extreme_angles(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _skewness(smallest: np.ndarray, largest: np.ndarray) -> np.ndarray:
+    """The equiangle skewness from each triangle's smallest and largest angle (degrees)."""
+    return np.maximum((largest - 60.0) / 120.0, (60.0 - smallest) / 60.0)
+
+
+def _extreme_angles(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Smallest and largest interior angle of each triangle in degrees, from the cosines at its
-    corners (two arccosines a triangle instead of three), and which triangles are degenerate
-    (a side of length zero): those get 0° and 180°."""
+    corners (two arccosines a triangle instead of three); a degenerate triangle (a side of length
+    zero) gets 0° and 180°, so its skewness is 1."""
     p = np.asarray(points, dtype=np.float64)
     t = np.asarray(triangles, dtype=np.int64)
     a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
@@ -53,7 +58,7 @@ def _extreme_angles(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarr
     smallest = np.degrees(np.arccos(np.clip(hi, -1.0, 1.0)))
     largest = np.degrees(np.arccos(np.clip(lo, -1.0, 1.0)))
     smallest[bad], largest[bad] = 0.0, 180.0
-    return smallest, largest, bad
+    return smallest, largest
 
 
 def triangle_skewness(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -62,18 +67,15 @@ def triangle_skewness(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     degenerate triangle."""
     if len(triangles) == 0:
         return np.zeros(0)
-    smallest, largest, bad = _extreme_angles(points, triangles)
-    skew = np.maximum((largest - 60.0) / 120.0, (60.0 - smallest) / 60.0)
-    skew[bad] = 1.0
-    return skew
+    return _skewness(*_extreme_angles(points, triangles))
 
 
 def quality_summary(points: np.ndarray, triangles: np.ndarray) -> dict[str, float | None]:
     """Smallest angle, mean and max skewness, and the share of triangles with skewness > 0.5."""
     if len(triangles) == 0:
         return {"min_angle_deg": None, "mean_skewness": None, "max_skewness": None, "skewed_share": None}
-    smallest, largest, _ = _extreme_angles(points, triangles)
-    skew = np.maximum((largest - 60.0) / 120.0, (60.0 - smallest) / 60.0)
+    smallest, largest = _extreme_angles(points, triangles)
+    skew = _skewness(smallest, largest)
     return {
         "min_angle_deg": float(smallest.min()),
         "mean_skewness": float(skew.mean()),
