@@ -188,9 +188,28 @@ def _faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bo
     return bool(np.all(cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ up > 0.0))
 
 
+#: Fairing in space takes its cotangent weights from the shape it starts from. Where that shape
+#: is no model of the surface, the result lands far from it, and the weights still carry the
+#: start's error: a height field over a plane that sees the surface almost edge-on overshoots
+#: (a hole wrapping 160° round a cylinder: 7.5 rim edges RMS off), a developed hole's flat
+#: membrane sags. So a spatial result more than ``REFAIR_TRIGGER`` rim edges (RMS over the new
+#: vertices) from its start is faired again with weights from itself, up to ``REFAIR_ROUNDS``
+#: times, until a round moves it less than ``REFAIR_SETTLED`` rim edges; each round is kept only
+#: if it passes the same test as the first. Measured on capped cylinders of radius 1 (48 x 40
+#: quads): the 160° hole 0.77 -> 0.040 rim edges RMS from the cylinder (CGAL's C1 0.27), a
+#: developed 200° one 1.43 -> 0.62 (CGAL 0.48). On the benchmark's ground-truth holes the first
+#: spatial result moves at most 0.34 rim edges (the 50- and 100-edge scaling holes), and the
+#: one that moves more (the 200-edge scaling hole, 1.34) is turned down for its triangles: no
+#: patch there changes. (More rounds drift on: the 160° hole 0.17 after ten.)
+REFAIR_TRIGGER = 1.0
+REFAIR_SETTLED = 0.25
+REFAIR_ROUNDS = 3
+
+
 def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarray, opts: FillOptions,
                    report: HoleReport, up: np.ndarray | None,
-                   height_faired: Callable[[], np.ndarray] | None, plan: dict) -> np.ndarray:
+                   height_faired: Callable[[], np.ndarray] | None, plan: dict,
+                   rim_edge: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Fair all three coordinates, with cotangent weights from the lifted patch.
 
     Fairing in space follows curved surfaces (caps, sleeves) closely, but the vertices may also
@@ -200,23 +219,65 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
     fairing its height over the frame alone (``height_faired``; the report counts
     ``fairing_height_only``), which cannot move vertices sideways. A developed hole starts from a
     flat membrane, which is no shape to hold on to: there the result is kept unless its triangles
-    degenerate.
+    degenerate. A kept result far from its start is faired again (``REFAIR_TRIGGER``; the report
+    counts the rounds as ``fairing_rounds``). Returns the shape, and the first spatial result if
+    rounds followed it (else ``None``): the caller keeps the rounds only if their shape settles
+    into triangles about as good (:func:`_settles_as_well`).
     """
-    spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights, plan)
     patch = local_tris[free[local_tris].any(axis=1)]
-    if np.all(np.isfinite(spatial)) and not _flips(positions, spatial, patch, up):
-        before = quality_summary(positions, patch)
-        after = quality_summary(spatial, patch)
-        min_before = before["min_angle_deg"] or 0.0
-        min_after = after["min_angle_deg"] or 0.0
-        if up is None and min_after >= min(min_before, 10.0):
-            return spatial
-        if min_after >= 0.8 * min(min_before, 20.0) and (after["mean_skewness"] or 1.0) <= (before["mean_skewness"] or 0.0) + 0.1:
-            return spatial
+    before = quality_summary(positions, patch)
+    spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights, plan)
+    if _keeps_shape(positions, before, spatial, patch, up):
+        first, moved = spatial, _moved(positions, spatial, free)
+        if moved > REFAIR_TRIGGER * rim_edge:
+            for _ in range(REFAIR_ROUNDS):
+                again = fair(spatial, local_tris, free, opts.fairing, opts.fairing_weights, plan)
+                if not _keeps_shape(positions, before, again, patch, up):
+                    break
+                moved, spatial = _moved(spatial, again, free), again
+                report.fallbacks["fairing_rounds"] += 1
+                if moved < REFAIR_SETTLED * rim_edge:
+                    break
+        return spatial, (first if spatial is not first else None)
     if height_faired is None:
-        return positions
+        return positions, None
     report.fallbacks["fairing_height_only"] += 1
-    return height_faired()
+    return height_faired(), None
+
+
+def _keeps_shape(start: np.ndarray, before: dict, shape: np.ndarray, patch: np.ndarray, up: np.ndarray | None) -> bool:
+    """Whether a spatially faired ``shape`` may replace ``start`` (whose ``quality_summary`` over
+    ``patch`` is ``before``): finite, no triangle turned over, and its triangles about as good."""
+    if not np.all(np.isfinite(shape)) or _flips(start, shape, patch, up):
+        return False
+    after = quality_summary(shape, patch)
+    min_before = before["min_angle_deg"] or 0.0
+    min_after = after["min_angle_deg"] or 0.0
+    if up is None and min_after >= min(min_before, 10.0):
+        return True
+    return min_after >= 0.8 * min(min_before, 20.0) and (after["mean_skewness"] or 1.0) <= (before["mean_skewness"] or 0.0) + 0.1
+
+
+def _moved(a: np.ndarray, b: np.ndarray, free: np.ndarray) -> float:
+    """How far the free vertices moved from ``a`` to ``b``: the RMS of their displacements."""
+    d = b[free] - a[free]
+    return float(np.sqrt(np.mean(np.einsum("ij,ij->i", d, d)))) if len(d) else 0.0
+
+
+#: Rounds of fairing (``REFAIR_TRIGGER``) let the vertices drift over the surface; their shape is
+#: kept only if, flipped and relaxed, its mean skewness and share of skewed triangles exceed
+#: those of the first spatial result, flipped and relaxed, by at most this. (The shark's 80-edge
+#: hole on its flank: the rounds' shape relaxed into a share of 0.21 against 0.006; its 48-edge
+#: hole: 0.005 against 0.020, and 0.13 rim edges RMS from CGAL's patch against 1.10.)
+REFAIR_QUALITY_SLACK = 0.02
+
+
+def _settles_as_well(shape: tuple[np.ndarray, np.ndarray], first: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether the settled ``(positions, triangles)`` of the fairing rounds are about as good
+    as those of the first spatial result (:data:`REFAIR_QUALITY_SLACK`)."""
+    a, b = quality_summary(*shape), quality_summary(*first)
+    return ((a["mean_skewness"] or 1.0) <= (b["mean_skewness"] or 0.0) + REFAIR_QUALITY_SLACK
+            and (a["skewed_share"] or 0.0) <= (b["skewed_share"] or 0.0) + REFAIR_QUALITY_SLACK)
 
 
 #: The tangential relaxation runs in blocks of this many rounds, the edges flipped after each:
@@ -753,16 +814,37 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         return shape, patch, changed, unflipped
 
     shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int, np.ndarray]]] = []
+    rim_edge = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).mean())  # (the scale of a fairing's moves)
+
+    def spatially_settled(fairing_opts: FillOptions, heights: Callable[[], np.ndarray] | None,
+                          solver_plan: dict) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+        """The spatially faired shape, settled; of fairing rounds (``REFAIR_TRIGGER``) and the
+        first spatial result, the rounds' unless they settle into worse triangles."""
+        rounds = report.fallbacks["fairing_rounds"]
+        shape, first = _fair_in_space(positions, local_tris, free, fairing_opts, report, up, heights, solver_plan,
+                                      rim_edge)
+        counted = dict(report.fallbacks)
+        result = settled(shape, True)
+        if first is not None:
+            # (each settled shape counts its own skipped relaxations: the report keeps the ones
+            # of the shape it keeps)
+            counted_rounds, report.fallbacks = report.fallbacks, dict(counted)
+            plain = settled(first, True)
+            if not _settles_as_well(result[:2], plain[:2]):
+                report.fallbacks["fairing_rounds"] = rounds
+                return plain
+            report.fallbacks = counted_rounds
+        return result
+
     if opts.fairing != "none" and len(uv_new):
-        shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, opts, report, up, height_faired, plan), True))
+        shapes.append(lambda: spatially_settled(opts, height_faired, plan))
         if opts.fairing == "triharmonic":
             # a curvature-continuous patch turned down below (it would cut through the mesh,
             # fold onto the rim or stray) gives way to the thin plate's, made as the default
             # makes it (over the wider local mesh, which changes its weights' floors only)
             thin = replace(opts, fairing="biharmonic")
             thin_heights = (lambda: heights_faired("biharmonic")) if lifted is not None else None
-            shapes.append(lambda: settled(_fair_in_space(positions, local_tris, free, thin, report, up, thin_heights,
-                                                         thin_plan), True))
+            shapes.append(lambda: spatially_settled(thin, thin_heights, thin_plan))
         if height_faired is not None:
             shapes.append(lambda: settled(height_faired(), False))
     shapes.append(lambda: settled(positions, True))

@@ -28,6 +28,7 @@ FALLBACK_COUNTERS = (
     "ear_clip_closure",
     "rejected_candidates",
     "fairing_height_only",
+    "fairing_rounds",
     "relaxation_skipped",
     "intersection_fallback",
     "frame_retries",

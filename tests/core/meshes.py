@@ -51,6 +51,27 @@ def uv_sphere(n_lat: int = 24, n_lon: int = 48, radius: float = 1.0):
 
 
 
+def capped_cylinder(n_around: int = 48, n_along: int = 40, radius: float = 1.0, height: float = 4.0):
+    """A closed cylinder round the z axis from z = 0 to ``height``: ``n_around`` x ``n_along``
+    vertex rings, their quads split in two, and a fan over each end, wound outward."""
+    angle = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
+    z = np.linspace(0, height, n_along)
+    a, h = np.meshgrid(angle, z, indexing="ij")
+    v = np.stack([radius * np.cos(a), radius * np.sin(a), h], -1).reshape(-1, 3)
+    v = np.vstack([v, [[0.0, 0.0, 0.0], [0.0, 0.0, height]]])
+    bottom, top = len(v) - 2, len(v) - 1
+    i, j = np.meshgrid(np.arange(n_around), np.arange(n_along - 1), indexing="ij")
+    p, q = (i * n_along + j).ravel(), (((i + 1) % n_around) * n_along + j).ravel()
+    ring = np.arange(n_around)
+    lo, lo_next = ring * n_along, ((ring + 1) % n_around) * n_along
+    f = np.concatenate([
+        np.stack([p, q, q + 1], 1), np.stack([p, q + 1, p + 1], 1),
+        np.stack([np.full(n_around, bottom), lo_next, lo], 1),
+        np.stack([np.full(n_around, top), lo + n_along - 1, lo_next + n_along - 1], 1),
+    ])
+    return v, f.astype(np.int64)
+
+
 def pinched_grid(n: int = 8):
     """An n x n grid sheet on the unit square, gently curved, with two holes of 2 x 2 cells that
     touch at one corner, the vertex there split in two copies at the same position (each keeps

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from holes import franke
-from meshes import grid, remove_faces, uv_sphere
+from meshes import capped_cylinder, grid, remove_faces, uv_sphere
 
 import core
 
@@ -80,3 +80,36 @@ def test_triharmonic_fairing_follows_a_quartic_where_biharmonic_cannot() -> None
     v, f, truth = _sheet_hole(lambda x, y: 2.0 * ((x - 0.52) ** 2 + (y - 0.47) ** 2) ** 2)
     c1, c2 = _deviations(v, f, truth, "biharmonic", "triharmonic")
     assert c2 < 0.01 and c2 < 0.2 * c1
+
+
+def _cylinder_hole(reach: float):
+    """A closed cylinder of radius 1 with the faces within ``reach`` of a point on its side
+    removed: the hole wraps further round the cylinder the larger ``reach``."""
+    v, f = capped_cylinder()
+    f = remove_faces(v, f, lambda x, y, z: (x - 1.0) ** 2 + y**2 + (z - 2.0) ** 2 < reach**2)
+    return v, f, lambda p: np.hypot(p[:, 0], p[:, 1]) - 1.0
+
+
+def test_a_hole_wrapping_round_a_cylinder_is_faired_again_until_it_follows_the_cylinder(monkeypatch) -> None:
+    """Seen from the plane of its rim, a hole 160° round a cylinder is a height field whose
+    slopes at the rim are steep: the faired height field overshoots by several rim edges, and
+    fairing in space with weights from that shape keeps part of the bulge. Fairing again with
+    weights from the result mends it. Measured (RMS over the rim edge): 0.040 with the rounds,
+    0.77 without (CGAL's C1 fairing 0.27)."""
+    v, f, truth = _cylinder_hole(1.3)
+    result = core.fill_holes(v, f)
+    assert result.holes[0].fallbacks["fairing_rounds"] >= 1
+    rounds = _deviation(v, f, truth, core.FillOptions())
+    monkeypatch.setattr(core.api, "REFAIR_ROUNDS", 0)
+    once = _deviation(v, f, truth, core.FillOptions())
+    assert rounds < 0.1
+    assert once > 5 * rounds
+
+
+def test_a_small_hole_in_a_cylinder_is_faired_once() -> None:
+    """A hole a third of the way round: the first spatial result is already close (0.019 rim
+    edges RMS), and a second round would move it away (0.052)."""
+    v, f, truth = _cylinder_hole(1.0)
+    result = core.fill_holes(v, f)
+    assert result.holes[0].fallbacks["fairing_rounds"] == 0
+    assert _deviation(v, f, truth, core.FillOptions()) < 0.05

@@ -775,3 +775,17 @@ def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_pl
         if t.status == "filled":
             assert c.min_angle_deg >= t.min_angle_deg - 0.5
     assert checks.check_patches(v, f, curved) == []
+
+
+def test_fairing_rounds_are_kept_only_where_they_settle_into_triangles_as_good():
+    """Three of the shark's holes move more than a rim edge when faired in space, so they are
+    faired again (``core.api.REFAIR_TRIGGER``). On the 48-edge hole the rounds' patch settles
+    into better triangles (share of skewness > 0.5: 0.005 against 0.020) and lies 0.13 rim edges
+    RMS from CGAL's patch against 1.10: it is kept. On the 80-edge hole on the flank the rounds'
+    shape relaxed into a share of 0.21 against 0.006: the first spatial result is kept there."""
+    v, f = generate.read_obj(Path(__file__).resolve().parents[1] / "data" / "mech-holes-shark.obj")
+    result = core.fill_holes(v, f)
+    filled = {h.boundary_edges: h for h in result.holes if h.status == core.FILLED}
+    assert filled[48].fallbacks["fairing_rounds"] >= 1 and filled[48].skewed_share < 0.01
+    assert filled[80].fallbacks["fairing_rounds"] == 0 and filled[80].skewed_share < 0.02
+    assert checks.check_patches(v, f, result) == []
