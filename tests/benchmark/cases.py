@@ -224,6 +224,48 @@ def sphere_case() -> Case:
     return Case("sphere: cap + star", "sphere", "mixed", V, F, loops, [], truth, note=f"{len(V)} vertices")
 
 
+# ------------------------------------------------------------------------------------ the cylinder
+def capped_cylinder(n_around: int = 64, n_along: int = 48, height: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
+    """A closed cylinder of radius 1 round the z axis from z = 0 to ``height``, its quads split
+    in two and a fan over each end, wound outward."""
+    angle = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
+    a, h = np.meshgrid(angle, np.linspace(0, height, n_along), indexing="ij")
+    V = np.stack([np.cos(a), np.sin(a), h], -1).reshape(-1, 3)
+    V = np.vstack([V, [[0.0, 0.0, 0.0], [0.0, 0.0, height]]])
+    bottom, top = len(V) - 2, len(V) - 1
+    i, j = np.meshgrid(np.arange(n_around), np.arange(n_along - 1), indexing="ij")
+    p, q = (i * n_along + j).ravel(), (((i + 1) % n_around) * n_along + j).ravel()
+    ring = np.arange(n_around) * n_along
+    nxt = np.roll(ring, -1)
+    F = np.concatenate([np.stack([p, q, q + 1], 1), np.stack([p, q + 1, p + 1], 1),
+                        np.stack([np.full(n_around, bottom), nxt, ring], 1),
+                        np.stack([np.full(n_around, top), ring + n_along - 1, nxt + n_along - 1], 1)])
+    return V, F.astype(np.int64)
+
+
+def cylinder_cases() -> list[Case]:
+    """Holes in the side of a capped cylinder (a sleeve: an arm, a leg, a pipe), each the faces
+    within a distance of a point on the side, so that the hole wraps 120°, 160° and 210° round
+    the axis. Truth: the distance from the axis is 1."""
+    out = []
+    rng = np.random.default_rng(5)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))  # (no axis of the mesh along a coordinate axis)
+    for reach, wrap in ((1.0, 120), (1.3, 160), (1.6, 210)):
+        V, F = capped_cylinder()
+        cen = V[F].mean(axis=1)
+        V, F = bm.remove_faces_clean(V, F, np.linalg.norm(cen - [1.0, 0.0, 2.0], axis=1) < reach)
+        loops, _ = bm.trace_loops(F)
+        V = V @ q.T
+
+        def truth(p: np.ndarray) -> np.ndarray:
+            axial = p @ q[:, 2]  # (q maps the old z axis onto q[:, 2])
+            return np.abs(np.linalg.norm(p - axial[:, None] * q[:, 2][None, :], axis=1) - 1.0)
+
+        out.append(Case(f"cylinder: {wrap}° hole", "cylinder", "ordinary", V, F, loops, [], truth,
+                        note=f"{len(V)} vertices"))
+    return out
+
+
 # ------------------------------------------------------------------------------------ ground truth
 def elephant_case() -> Case:
     V, F = bm.read_obj(TESTDATA / "elephant-with-holes.obj")
@@ -352,11 +394,13 @@ def scaling_case(edges: int, seed: int = 11) -> Case:
 
 def all_cases(quick: bool, groups: set[str] | None = None) -> list[Case]:
     out: list[Case] = []
-    want = groups or {"franke", "sphere", "truth-mesh", "scan", "scaling"}
+    want = groups or {"franke", "sphere", "cylinder", "truth-mesh", "scan", "scaling"}
     if "franke" in want:
         out += franke_cases(quick)
     if "sphere" in want:
         out.append(sphere_case())
+    if "cylinder" in want:
+        out += cylinder_cases()
     if "truth-mesh" in want:
         out.append(elephant_case())
     if "scan" in want:

@@ -6,7 +6,7 @@ Run it with ``./dev.sh bench`` (creates .venv-bench from tests/benchmark/require
     --quick            fewer cases (F1-F3 on jittered grids only, scaling up to 500 edges): ~3 min
     --methods a,b      only these methods (names: eafm, eafm-front, eafm-c2, afm, afm+c1, afm+c2, afm+c3,
                        blender, meshlab, meshlab+refine, cgal, cgal-c2)
-    --groups a,b       only these case groups (franke, sphere, truth-mesh, scan, scaling)
+    --groups a,b       only these case groups (franke, sphere, cylinder, truth-mesh, scan, scaling)
     --timeout S        per-call time limit of a method (default 120 s; a hung peer is killed)
     --out DIR          output folder (default tests/benchmark/results)
 
