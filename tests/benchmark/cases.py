@@ -1,9 +1,10 @@
 """The benchmark's cases: the thesis's Franke sheets with its three kinds of holes, ground-truth
-meshes, real scans and the scaling series. Every case is built in memory from the files in
+meshes and surfaces (a sphere, a cylinder), real scans and the scaling series. Every case is built in memory from the files in
 tests/data/ and tests/benchmark/data/, deterministically (fixed seeds)."""
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,12 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
 TESTDATA = HERE.parent / "data"
+
+# the engine tests' synthetic meshes (tests/core/meshes.py), under a name of their own
+_spec = importlib.util.spec_from_file_location("eafm_test_meshes", HERE.parent / "core" / "meshes.py")
+assert _spec is not None and _spec.loader is not None
+test_meshes = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(test_meshes)
 
 
 # ---------------------------------------------------------------------------- Franke's functions
@@ -225,24 +232,6 @@ def sphere_case() -> Case:
 
 
 # ------------------------------------------------------------------------------------ the cylinder
-def capped_cylinder(n_around: int = 64, n_along: int = 48, height: float = 4.0) -> tuple[np.ndarray, np.ndarray]:
-    """A closed cylinder of radius 1 round the z axis from z = 0 to ``height``, its quads split
-    in two and a fan over each end, wound outward."""
-    angle = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
-    a, h = np.meshgrid(angle, np.linspace(0, height, n_along), indexing="ij")
-    V = np.stack([np.cos(a), np.sin(a), h], -1).reshape(-1, 3)
-    V = np.vstack([V, [[0.0, 0.0, 0.0], [0.0, 0.0, height]]])
-    bottom, top = len(V) - 2, len(V) - 1
-    i, j = np.meshgrid(np.arange(n_around), np.arange(n_along - 1), indexing="ij")
-    p, q = (i * n_along + j).ravel(), (((i + 1) % n_around) * n_along + j).ravel()
-    ring = np.arange(n_around) * n_along
-    nxt = np.roll(ring, -1)
-    F = np.concatenate([np.stack([p, q, q + 1], 1), np.stack([p, q + 1, p + 1], 1),
-                        np.stack([np.full(n_around, bottom), nxt, ring], 1),
-                        np.stack([np.full(n_around, top), ring + n_along - 1, nxt + n_along - 1], 1)])
-    return V, F.astype(np.int64)
-
-
 def cylinder_cases() -> list[Case]:
     """Holes in the side of a capped cylinder (a sleeve: an arm, a leg, a pipe), each the faces
     within a distance of a point on the side, so that the hole wraps 120°, 160° and 210° round
@@ -251,7 +240,7 @@ def cylinder_cases() -> list[Case]:
     rng = np.random.default_rng(5)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))  # (no axis of the mesh along a coordinate axis)
     for reach, wrap in ((1.0, 120), (1.3, 160), (1.6, 210)):
-        V, F = capped_cylinder()
+        V, F = test_meshes.capped_cylinder(64, 48)
         cen = V[F].mean(axis=1)
         V, F = bm.remove_faces_clean(V, F, np.linalg.norm(cen - [1.0, 0.0, 2.0], axis=1) < reach)
         loops, _ = bm.trace_loops(F)

@@ -50,7 +50,6 @@ def uv_sphere(n_lat: int = 24, n_lon: int = 48, radius: float = 1.0):
     return v, np.asarray(f, dtype=np.int64)
 
 
-
 def capped_cylinder(n_around: int = 48, n_along: int = 40, radius: float = 1.0, height: float = 4.0):
     """A closed cylinder round the z axis from z = 0 to ``height``: ``n_around`` x ``n_along``
     vertex rings, their quads split in two, and a fan over each end, wound outward."""
