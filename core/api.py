@@ -197,10 +197,12 @@ def _faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bo
 #: times, until a round moves it less than ``REFAIR_SETTLED`` rim edges; each round is kept only
 #: if it passes the same test as the first. Measured on capped cylinders of radius 1 (48 x 40
 #: quads): the 160° hole 0.77 -> 0.040 rim edges RMS from the cylinder (CGAL's C1 0.27), a
-#: developed 210° one 1.43 -> 0.62 (CGAL 0.48). On the benchmark's ground-truth holes the first
-#: spatial result moves at most 0.34 rim edges (the 50- and 100-edge scaling holes), and the
-#: one that moves more (the 200-edge scaling hole, 1.34) is turned down for its triangles: no
-#: patch there changes. (More rounds drift on: the 160° hole 0.17 after ten.)
+#: developed 210° one 1.43 -> 0.62 (CGAL 0.48); on the benchmark's finer cylinder (64 x 48) the
+#: 160° hole 0.165 (CGAL 0.240). On its other ground-truth holes (the Franke sheets, the sphere,
+#: the elephant, the scaling series) the first spatial result moves at most 0.34 rim edges (the
+#: 50- and 100-edge scaling holes), and the one that moves more (the 200-edge scaling hole,
+#: 1.34) is turned down for its triangles: no patch there changes. (More rounds drift on: the
+#: 160° hole 0.17 after ten.)
 REFAIR_TRIGGER = 1.0
 REFAIR_SETTLED = 0.25
 REFAIR_ROUNDS = 3
