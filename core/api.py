@@ -775,6 +775,14 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     else:
         # developed frame: no height field; start from the membrane
         positions[free] = fair(positions, local_tris, free, "harmonic", "uniform")[free]
+    rounder = None
+    if frame.kind == "developed" and opts.fairing != "none" and len(uv_new):
+        # ... or from the thin plate with uniform weights, whichever settles better (see
+        # from_either_start): a membrane sags across a hole that wraps round a sleeve, and the
+        # spatial fairing's weights keep part of that (a hole 210° round a capped cylinder: 0.78
+        # rim edges RMS from it so, 0.38 from the thin plate's start, CGAL's C1 fairing 0.49)
+        rounder = positions.copy()
+        rounder[free] = fair(positions, local_tris, free, "biharmonic", "uniform")[free]
     # the patch is the first rows of local_tris; flips must not add an edge the mesh around the
     # hole already has between two rim vertices
     n_patch = len(tris)
@@ -819,11 +827,12 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     rim_edge = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).mean())  # (the scale of a fairing's moves)
 
     def spatially_settled(fairing_opts: FillOptions, heights: Callable[[], np.ndarray] | None,
-                          solver_plan: dict) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
-        """The spatially faired shape, settled; of fairing rounds (``REFAIR_TRIGGER``) and the
-        first spatial result, the rounds' unless they settle into worse triangles."""
+                          solver_plan: dict, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+        """The spatially faired shape from ``start``, settled; of fairing rounds
+        (``REFAIR_TRIGGER``) and the first spatial result, the rounds' unless they settle into
+        worse triangles."""
         rounds = report.fallbacks["fairing_rounds"]
-        shape, first = _fair_in_space(positions, local_tris, free, fairing_opts, report, up, heights, solver_plan,
+        shape, first = _fair_in_space(start, local_tris, free, fairing_opts, report, up, heights, solver_plan,
                                       rim_edge)
         counted = dict(report.fallbacks)
         result = settled(shape, True)
@@ -838,15 +847,32 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
             report.fallbacks = counted_rounds
         return result
 
+    def from_either_start(rounder: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+        """A developed hole's spatially faired shape, settled, from the thin plate's start if that
+        settles into triangles about as good as the membrane's (:func:`_settles_as_well`; the
+        shark's developed 96-edge hole keeps the membrane's: 0.048 of its triangles skewed past
+        0.5 from the other start, 0.034 from it). The report counts the shape kept."""
+        counted = dict(report.fallbacks)
+        thin_plate = spatially_settled(opts, None, plan, rounder)
+        counted_thin_plate, report.fallbacks = report.fallbacks, counted
+        membrane = spatially_settled(opts, None, plan, positions)
+        if _settles_as_well(thin_plate[:2], membrane[:2]):
+            report.fallbacks = counted_thin_plate
+            return thin_plate
+        return membrane
+
     if opts.fairing != "none" and len(uv_new):
-        shapes.append(lambda: spatially_settled(opts, height_faired, plan))
+        if rounder is not None:
+            shapes.append(lambda: from_either_start(rounder))
+        else:
+            shapes.append(lambda: spatially_settled(opts, height_faired, plan, positions))
         if opts.fairing == "triharmonic":
             # a curvature-continuous patch turned down below (it would cut through the mesh,
             # fold onto the rim or stray) gives way to the thin plate's, made as the default
             # makes it (over the wider local mesh, which changes its weights' floors only)
             thin = replace(opts, fairing="biharmonic")
             thin_heights = (lambda: heights_faired("biharmonic")) if lifted is not None else None
-            shapes.append(lambda: spatially_settled(thin, thin_heights, thin_plan))
+            shapes.append(lambda: spatially_settled(thin, thin_heights, thin_plan, positions))
         if height_faired is not None:
             shapes.append(lambda: settled(height_faired(), False))
     shapes.append(lambda: settled(positions, True))

@@ -113,3 +113,15 @@ def test_a_small_hole_in_a_cylinder_is_faired_once() -> None:
     result = core.fill_holes(v, f)
     assert result.holes[0].fallbacks["fairing_rounds"] == 0
     assert _deviation(v, f, truth, core.FillOptions()) < 0.05
+
+
+def test_a_hole_too_far_round_a_cylinder_for_any_plane_starts_from_the_thin_plate() -> None:
+    """210° round the cylinder no plane shows the rim as a simple polygon: the hole is filled
+    in a developed frame, with no height field to start from. A membrane sags across it, and
+    the spatial fairing's weights keep part of that; the thin plate with uniform weights is a
+    rounder start. Measured (RMS over the rim edge): 0.20 from the thin plate, 0.62 from the
+    membrane (with the fairing rounds: 1.43 without)."""
+    v, f, truth = _cylinder_hole(1.6)
+    result = core.fill_holes(v, f)
+    assert result.holes[0].frame == "developed"
+    assert _deviation(v, f, truth, core.FillOptions()) < 0.3

@@ -427,10 +427,12 @@ def test_the_border_of_a_loose_triangle_is_not_filled_with_a_second_face_on_it()
     assert asked.holes[0].status == core.SKIPPED and len(asked.triangles) == 0
 
 
-@pytest.mark.parametrize(("seed", "reason"), [(45, "REASON_STUCK"), (171, "REASON_CUTS")])
+@pytest.mark.parametrize(("seed", "reason"), [(45, "REASON_STUCK"), (238, "REASON_CUTS")])
 def test_a_hole_the_front_or_the_shapes_cannot_close_is_split_along_a_chord_once(seed, reason):
     # fuzz case 45 (the elephant, noisy): a twelve-edge hole where the front gets stuck in every
-    # frame; case 171 (a noisy torus): a 26-edge hole whose every shape cuts through the mesh
+    # frame; case 238 (a grid): a 28-edge hole whose every shape cuts through the mesh. (Case
+    # 171's 26-edge hole on a noisy torus was one too, until developed holes could start from the
+    # thin plate: it fills unsplit now.)
     case = generate.make_case(seed)
     options = core.FillOptions(**case.options)
 
