@@ -850,8 +850,8 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     def from_either_start(rounder: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
         """A developed hole's spatially faired shape, settled, from the thin plate's start if that
         settles into triangles about as good as the membrane's (:func:`_settles_as_well`; the
-        shark's developed 96-edge hole keeps the membrane's: 0.048 of its triangles skewed past
-        0.5 from the other start, 0.034 from it). The report counts the shape kept."""
+        shark's developed 96-edge hole keeps the membrane's: mean skewness 0.227 from the other
+        start, 0.159 from it). The report counts the shape kept."""
         counted = dict(report.fallbacks)
         thin_plate = spatially_settled(opts, None, plan, rounder)
         counted_thin_plate, report.fallbacks = report.fallbacks, counted
