@@ -220,8 +220,8 @@ def _fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarr
     triangles stay about as good as the lifted ones. Otherwise a planar hole falls back to
     fairing its height over the frame alone (``height_faired``; the report counts
     ``fairing_height_only``), which cannot move vertices sideways. A developed hole starts from a
-    flat membrane, which is no shape to hold on to: there the result is kept unless its triangles
-    degenerate. A kept result far from its start is faired again (``REFAIR_TRIGGER``; the report
+    membrane or a thin plate with uniform weights, no shape to hold on to: there the result is
+    kept unless its triangles degenerate. A kept result far from its start is faired again (``REFAIR_TRIGGER``; the report
     counts the rounds as ``fairing_rounds``). Returns the shape, and the first spatial result if
     rounds followed it (else ``None``): the caller keeps the rounds only if their shape settles
     into triangles about as good (:func:`_settles_as_well`).
@@ -280,6 +280,12 @@ def _settles_as_well(shape: tuple[np.ndarray, np.ndarray], first: tuple[np.ndarr
     a, b = quality_summary(*shape), quality_summary(*first)
     return ((a["mean_skewness"] or 1.0) <= (b["mean_skewness"] or 0.0) + REFAIR_QUALITY_SLACK
             and (a["skewed_share"] or 0.0) <= (b["skewed_share"] or 0.0) + REFAIR_QUALITY_SLACK)
+
+
+#: A shape settled by :func:`_fill_in_frame`'s flips and relaxation: positions, the patch's
+#: triangles, how many of its edges differ from the front's, and the positions to use with the
+#: front's own triangles.
+SettledShape = tuple[np.ndarray, np.ndarray, int, np.ndarray]
 
 
 #: The tangential relaxation runs in blocks of this many rounds, the edges flipped after each:
@@ -680,9 +686,9 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         report.status, report.reason = FAILED, "the rim is degenerate (its points are collinear)"
         return None
     target = float(edges2d.mean())
+    rim_edge = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).mean())  # (in space)
     if opts.target_edge_length > 0.0:
-        edges3d = np.linalg.norm(successors(rim3d) - rim3d, axis=1)
-        target = opts.target_edge_length * target / float(edges3d.mean())
+        target = opts.target_edge_length * target / rim_edge
     target *= opts.edge_length_scale
     sizes = None
     if opts.sizing == "rim" and opts.target_edge_length <= 0.0:
@@ -779,8 +785,9 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     if frame.kind == "developed" and opts.fairing != "none" and len(uv_new):
         # ... or from the thin plate with uniform weights, whichever settles better (see
         # from_either_start): a membrane sags across a hole that wraps round a sleeve, and the
-        # spatial fairing's weights keep part of that (a hole 210° round a capped cylinder: 0.78
-        # rim edges RMS from it so, 0.38 from the thin plate's start, CGAL's C1 fairing 0.49)
+        # spatial fairing's weights keep part of that (the benchmark's hole 210° round a capped
+        # cylinder: 0.78 rim edges RMS from it so, 0.38 from the thin plate's start, CGAL's C1
+        # fairing 0.49)
         rounder = positions.copy()
         rounder[free] = fair(positions, local_tris, free, "biharmonic", "uniform")[free]
     # the patch is the first rows of local_tris; flips must not add an edge the mesh around the
@@ -797,7 +804,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     front_edges = _edge_keys(front_patch, len(positions))
     flipping = opts.flip_edges and not problem  # (a patch that failed its certificate is no disk to flip)
 
-    def settled(shape: np.ndarray, relax: bool) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    def settled(shape: np.ndarray, relax: bool) -> SettledShape:
         """A shape with its edges flipped for better triangles in 3D; with ``relax``, relaxed
         tangentially over the flipped connectivity in blocks of ``RELAX_BLOCK`` rounds, flipped
         again after each (flips first: the relaxation evens out a patch far better once the
@@ -823,43 +830,37 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         changed = int(np.count_nonzero(~in_sorted(_edge_keys(patch, len(shape)), front_edges)))
         return shape, patch, changed, unflipped
 
-    shapes: list[Callable[[], tuple[np.ndarray, np.ndarray, int, np.ndarray]]] = []
-    rim_edge = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).mean())  # (the scale of a fairing's moves)
+    shapes: list[Callable[[], SettledShape]] = []
+
+    def kept_unless_worse(preferred: SettledShape, counted: dict[str, int], other: Callable[[], SettledShape]) -> SettledShape:
+        """``preferred`` (a settled shape, whose counts the report holds on top of ``counted``)
+        unless it settles into worse triangles than ``other()`` (:func:`_settles_as_well`); the
+        report then holds ``counted`` and the counts of ``other()``: those of the shape kept."""
+        counted_preferred, report.fallbacks = report.fallbacks, dict(counted)
+        fallback = other()
+        if _settles_as_well(preferred[:2], fallback[:2]):
+            report.fallbacks = counted_preferred
+            return preferred
+        return fallback
 
     def spatially_settled(fairing_opts: FillOptions, heights: Callable[[], np.ndarray] | None,
-                          solver_plan: dict, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+                          solver_plan: dict, start: np.ndarray) -> SettledShape:
         """The spatially faired shape from ``start``, settled; of fairing rounds
         (``REFAIR_TRIGGER``) and the first spatial result, the rounds' unless they settle into
         worse triangles."""
-        rounds = report.fallbacks["fairing_rounds"]
+        counted = dict(report.fallbacks)
         shape, first = _fair_in_space(start, local_tris, free, fairing_opts, report, up, heights, solver_plan,
                                       rim_edge)
-        counted = dict(report.fallbacks)
         result = settled(shape, True)
-        if first is not None:
-            # (each settled shape counts its own skipped relaxations: the report keeps the ones
-            # of the shape it keeps)
-            counted_rounds, report.fallbacks = report.fallbacks, dict(counted)
-            plain = settled(first, True)
-            if not _settles_as_well(result[:2], plain[:2]):
-                report.fallbacks["fairing_rounds"] = rounds
-                return plain
-            report.fallbacks = counted_rounds
-        return result
+        return result if first is None else kept_unless_worse(result, counted, lambda: settled(first, True))
 
-    def from_either_start(rounder: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
-        """A developed hole's spatially faired shape, settled, from the thin plate's start if that
-        settles into triangles about as good as the membrane's (:func:`_settles_as_well`; the
-        shark's developed 96-edge hole keeps the membrane's: mean skewness 0.227 from the other
-        start, 0.159 from it). The report counts the shape kept."""
+    def from_either_start(rounder: np.ndarray) -> SettledShape:
+        """A developed hole's spatially faired shape, settled, from the thin plate's start unless
+        that settles into worse triangles than the membrane's (the shark's developed 96-edge hole
+        keeps the membrane's: mean skewness 0.227 from the other start, 0.159 from it)."""
         counted = dict(report.fallbacks)
-        thin_plate = spatially_settled(opts, None, plan, rounder)
-        counted_thin_plate, report.fallbacks = report.fallbacks, counted
-        membrane = spatially_settled(opts, None, plan, positions)
-        if _settles_as_well(thin_plate[:2], membrane[:2]):
-            report.fallbacks = counted_thin_plate
-            return thin_plate
-        return membrane
+        return kept_unless_worse(spatially_settled(opts, None, plan, rounder), counted,
+                                 lambda: spatially_settled(opts, None, plan, positions))
 
     if opts.fairing != "none" and len(uv_new):
         if rounder is not None:

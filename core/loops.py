@@ -187,7 +187,7 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
     tri = np.asarray(triangles, dtype=np.int64)
     rev = loop[::-1]
     p = v[rev]
-    vector_area = 0.5 * cross(p - p.mean(axis=0), successors(p) - p.mean(axis=0)).sum(axis=0)
+    vector_area = loop_vector_area(p)
     norm = np.linalg.norm(vector_area)
     if norm == 0.0:
         return False
