@@ -35,7 +35,7 @@ class Mesh:
     def __init__(self, vertices: np.ndarray, triangles: np.ndarray) -> None:
         self.v = vertices
         self.t = triangles
-        #: per face: whether it is a patch made in this call (in a mesh grown by them, see core.api._grown)
+        #: per face: whether it is a patch made in this call (in a mesh grown by them, see core.hole._grown)
         self.patched = np.zeros(len(triangles), dtype=bool)
         n = len(vertices)
         self.vf_ptr, self.vf_faces = vertex_faces(triangles, n)
@@ -434,7 +434,7 @@ def cuts_through(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], new_pos
     """Whether the patch ``tris`` (global ids) crosses an old face or an earlier patch, or, with
     ``itself``, one of its own triangles. (A patch over a planar frame whose triangles all still
     face up along the frame's normal projects one-to-one onto the rim polygon, so it cannot
-    cross itself: see :func:`core.api._faces_up`.)"""
+    cross itself: see :func:`core.shaping.faces_up`.)"""
     at = position_lookup(mesh, prior, new_positions)
     patch = at(tris)
     lo, hi = patch.min(axis=(0, 1)), patch.max(axis=(0, 1))

@@ -100,7 +100,7 @@ def test_a_hole_wrapping_round_a_cylinder_is_faired_again_until_it_follows_the_c
     result = core.fill_holes(v, f)
     assert result.holes[0].fallbacks["fairing_rounds"] >= 1
     rounds = _deviation(v, f, truth, core.FillOptions())
-    monkeypatch.setattr(core.api, "REFAIR_ROUNDS", 0)
+    monkeypatch.setattr(core.shaping, "REFAIR_ROUNDS", 0)
     once = _deviation(v, f, truth, core.FillOptions())
     assert rounds < 0.1
     assert once > 5 * rounds

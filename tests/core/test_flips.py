@@ -78,7 +78,7 @@ def test_flips_mend_the_stretched_triangles_of_a_steep_saddle() -> None:
 
 def test_a_patch_with_no_new_vertex_is_flipped_once_and_not_relaxed(monkeypatch) -> None:
     calls = {"relax": 0, "flip": 0}
-    relax, flip = core.api.relax_tangentially, core.api.flip_edges
+    relax, flip = core.shaping.relax_tangentially, core.shaping.flip_edges
 
     def counting_relax(*args, **kwargs):
         calls["relax"] += 1
@@ -88,8 +88,8 @@ def test_a_patch_with_no_new_vertex_is_flipped_once_and_not_relaxed(monkeypatch)
         calls["flip"] += 1
         return flip(*args, **kwargs)
 
-    monkeypatch.setattr(core.api, "relax_tangentially", counting_relax)
-    monkeypatch.setattr(core.api, "flip_edges", counting_flip)
+    monkeypatch.setattr(core.shaping, "relax_tangentially", counting_relax)
+    monkeypatch.setattr(core.shaping, "flip_edges", counting_flip)
     for n, new_vertices in ((6, False), (40, True)):
         calls.update(relax=0, flip=0)
         v, f, loop = ring_mesh(circle(n))

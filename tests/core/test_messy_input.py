@@ -344,7 +344,7 @@ def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed)
                               options=replace(options, chord_split=False, circle_frame=False))
     for h in split:
         assert unsplit.holes[h.index].status == core.FAILED
-        assert unsplit.holes[h.index].reason == core.api.REASON_NO_FRAME
+        assert unsplit.holes[h.index].reason == core.hole.REASON_NO_FRAME
 
 
 @pytest.mark.parametrize(("seed", "reason"), [(164, "REASON_NO_FRAME"), (38, "REASON_CUTS")])
@@ -360,18 +360,18 @@ def test_a_hole_nothing_else_fills_is_filled_in_a_circle_frame(seed, reason):
 
     circled = [h for h in result.holes if h.fallbacks["circle_frame"]]
     assert circled and all(h.status == core.FILLED and h.frame == "circle" for h in circled)
-    assert all(h.new_vertices > 0 and h.min_angle_deg >= core.api.CIRCLE_MIN_ANGLE_DEG for h in circled)
+    assert all(h.new_vertices > 0 and h.min_angle_deg >= core.hole.CIRCLE_MIN_ANGLE_DEG for h in circled)
     without = core.fill_holes(case.vertices, case.triangles, options=replace(options, circle_frame=False))
     for h in circled:
         assert without.holes[h.index].status == core.FAILED
-        assert without.holes[h.index].reason.startswith(getattr(core.api, reason))
+        assert without.holes[h.index].reason.startswith(getattr(core.hole, reason))
 
 
 def test_a_numerical_failure_in_the_circle_frame_leaves_the_hole_s_own_reason(monkeypatch):
     case = generate.make_case(164)
     options = core.FillOptions(**case.options)
     without = core.fill_holes(case.vertices, case.triangles, options=replace(options, circle_frame=False))
-    fill_in_frame = core.api._fill_in_frame
+    fill_in_frame = core.hole._fill_in_frame
 
     def failing(mesh, loop, opts, report, first_new, prior, frame, faces, islands=None):
         if frame.kind == "circle":
@@ -379,7 +379,7 @@ def test_a_numerical_failure_in_the_circle_frame_leaves_the_hole_s_own_reason(mo
             raise np.linalg.LinAlgError("singular")
         return fill_in_frame(mesh, loop, opts, report, first_new, prior, frame, faces, islands)
 
-    monkeypatch.setattr(core.api, "_fill_in_frame", failing)
+    monkeypatch.setattr(core.hole, "_fill_in_frame", failing)
     result = core.fill_holes(case.vertices, case.triangles, options=options)
     for got, expected in zip(result.holes, without.holes, strict=True):
         assert (got.status, got.reason, got.fallbacks) == (expected.status, expected.reason, expected.fallbacks)
@@ -397,8 +397,8 @@ def test_a_rim_folded_onto_itself_gets_no_circle_patch(monkeypatch):
     monkeypatch.setattr(core.api, "on_old_faces", lambda mesh, tris: np.zeros(0, dtype=np.int64))
     hole = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
     assert hole.status == core.FAILED
-    assert hole.reason == core.api.REASON_NO_FRAME and hole.fallbacks["circle_frame"] == 0
-    monkeypatch.setattr(core.api, "CIRCLE_MIN_ANGLE_DEG", -1.0)  # the guard off: the sliver
+    assert hole.reason == core.hole.REASON_NO_FRAME and hole.fallbacks["circle_frame"] == 0
+    monkeypatch.setattr(core.hole, "CIRCLE_MIN_ANGLE_DEG", -1.0)  # the guard off: the sliver
     sliver = core.fill_holes(case.vertices, case.triangles, options=options).holes[0]
     assert sliver.status == core.FILLED and sliver.fallbacks["circle_frame"] == 1
     assert sliver.min_angle_deg < 0.5
@@ -440,7 +440,7 @@ def test_a_hole_the_front_or_the_shapes_cannot_close_is_split_along_a_chord_once
     unsplit = core.fill_holes(case.vertices, case.triangles,
                               options=replace(options, chord_split=False, circle_frame=False))
 
-    rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(getattr(core.api, reason))
+    rescued = [h for h in result.holes if unsplit.holes[h.index].reason.startswith(getattr(core.hole, reason))
                and h.status == core.FILLED]
     assert rescued and all(h.fallbacks["chord_split"] == 1 and "split along a chord" in h.reason for h in rescued)
 
@@ -760,7 +760,7 @@ def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():
     dots = np.einsum("ij,ij->i", normals(patch[ip[on_rim]]), normals(old[io[order][pos[on_rim]]]))
     assert on_rim.sum() > 100 and dots.min() > -0.95
     failed = [h for h in result.holes if h.status == core.FAILED]
-    assert all(h.reason.startswith(core.api.REASON_CUTS) for h in failed)
+    assert all(h.reason.startswith(core.hole.REASON_CUTS) for h in failed)
 
 
 def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_plates():
@@ -781,7 +781,7 @@ def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_pl
 
 def test_fairing_rounds_are_kept_only_where_they_settle_into_triangles_as_good():
     """Three of the shark's holes move more than a rim edge when faired in space, so they are
-    faired again (``core.api.REFAIR_TRIGGER``). On the 48-edge hole the rounds' patch settles
+    faired again (``core.shaping.REFAIR_TRIGGER``). On the 48-edge hole the rounds' patch settles
     into better triangles (share of skewness > 0.5: 0.005 against 0.020) and lies 0.13 rim edges
     RMS from CGAL's patch against 1.10: it is kept. On the 80-edge hole on the flank the rounds'
     shape relaxed into a share of 0.21 against 0.006: the first spatial result is kept there."""

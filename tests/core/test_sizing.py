@@ -223,14 +223,14 @@ def test_the_patch_size_estimate_is_close_to_the_patch(case):
 @pytest.mark.parametrize("squeeze", [0.0, 0.4, 0.7])
 def test_the_patch_size_bound_is_never_below_the_estimate(squeeze):
     # the limit on a patch's triangles is checked against the cheap bound first: it must hold
-    from core import api
+    from core import hole
 
     rim = graded_circle(squeeze=squeeze)
     sizes = [rim_sizes(rim)]
     target = float(np.linalg.norm(np.roll(rim, -1, axis=0) - rim, axis=1).mean())
-    bound = api._most_triangles(rim, [], target, sizes)
-    estimate = api._expected_triangles(rim, [], target, sizes)
+    bound = hole._most_triangles(rim, [], target, sizes)
+    estimate = hole._expected_triangles(rim, [], target, sizes)
     assert estimate <= bound
     if squeeze == 0.0:  # (one length everywhere: the bound is the estimate)
         assert bound == pytest.approx(estimate, rel=1e-9)
-    assert api._most_triangles(rim, [], target, [np.zeros(len(rim))]) == np.inf
+    assert hole._most_triangles(rim, [], target, [np.zeros(len(rim))]) == np.inf

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 import core.surroundings as surroundings
-from core.api import _frames
+from core.hole import _frames
 from core.loops import trace_loops
 from core.surroundings import Mesh, on_old_faces, outside_corners, rim_triangle_judge
 
