@@ -37,7 +37,8 @@ class LocalPatch:
     """The patch and the old faces around its rim, over local vertex ids: the old vertices
     first (``n_old`` of them, fixed), then the new ones (``free``)."""
 
-    #: ``(k, 3)``: the old vertices' positions and the new ones' start (the lifted layout)
+    #: ``(k, 3)``: the old vertices' positions (the new vertices' rows are unset: each shape's
+    #: start fills them, see :meth:`Shaper.candidates`)
     positions: np.ndarray
     #: the patch's triangles (the first ``n_patch`` rows, as the front made them), then the old
     #: faces around the rim
@@ -300,7 +301,9 @@ class Shaper:
 
     def candidates(self, frame: Frame, uv_new: np.ndarray, lifted: np.ndarray | None,
                    ) -> list[Callable[[], SettledShape]]:
-        """The patch's shapes in the order they are tried, each made when it is asked for.
+        """The patch's shapes in the order they are tried. Their starts (the lift and the faired
+        height field, or a developed hole's membrane and thin plate) are made here; each shape
+        is faired and settled from its start when it is asked for.
 
         ``lifted``: a planar frame's lift of the new points (``None`` for a developed frame).
         Planar: faired in space from the faired height field (the tri-harmonic mode: from the
