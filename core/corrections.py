@@ -1,6 +1,7 @@
 """The three EAFM corrections, each a function the front calls when its situation arises.
 
-Each returns candidates (existing active nodes, or new points) for the front to test in order;
+Each returns candidates (existing active nodes, or new points) for the front to test in order
+(correction 1 also the smallest angle of the sliver its candidates would avoid);
 the front counts the correction in the hole's report when one of its candidates is committed.
 Active nodes of other loops are never candidates: those regions are separate.
 """
@@ -11,7 +12,7 @@ import math
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
-from .geometry2d import circumcircle, point_in_triangle, point_segment_distance
+from .geometry2d import circumcircle, min_angle, point_in_triangle, point_segment_distance
 
 if TYPE_CHECKING:  # pragma: no cover
     from .front import Front
@@ -39,16 +40,20 @@ def _edges_near(front: Front, node: int, p: Point, radius: float) -> list[tuple[
 
 
 # --------------------------------------------------------------------------- correction 1
-def threshold_circle(front: Front, node: int, p: Point, radius: float) -> list[int]:
+def threshold_circle(front: Front, node: int, p: Point, radius: float) -> tuple[list[int], float]:
     """Correction 1: no active point lies inside the threshold circle of p.
 
     Intersect the circle with the nearby front segments. A segment the circle cuts is a part of
     the front that p would crowd without connecting to it (an *unconnected point*): its
-    endpoints become candidates, nearest to p first.
+    endpoints become candidates, nearest to p first. Also returned: the smallest angle (radians)
+    of the triangles p would later make with those segments (pi when the circle cuts none), the
+    defect the candidates are there to avoid.
     """
     a, b = front.prv[node], front.nxt[node]
     found: list[tuple[float, int]] = []
+    defect = math.pi
     for _, edge in _edges_near(front, node, p, radius):
+        defect = min(defect, min_angle(p, front.xy(edge), front.xy(front.nxt[edge])))
         for end in (edge, front.nxt[edge]):
             if end in (node, a, b):
                 continue
@@ -61,7 +66,7 @@ def threshold_circle(front: Front, node: int, p: Point, radius: float) -> list[i
         if end not in seen:
             seen.add(end)
             out.append(end)
-    return out
+    return out, defect
 
 
 # --------------------------------------------------------------------------- correction 2

@@ -617,7 +617,15 @@ class Front:
             points = []
         else:
             if opts.threshold_circle.enabled:
-                out += [([q], "threshold_circle") for q in corrections.threshold_circle(self, node, p, radius)]
+                ends, defect = corrections.threshold_circle(self, node, p, radius)
+                if ends and opts.threshold_circle.only_if_better:
+                    # a snap must give better triangles than p's own fan and the sliver p would
+                    # later make with the segment, else p is no unconnected point worth avoiding
+                    floor = min(self.fan_quality(node, [p]), defect)
+                    better = [q for q in ends if self.fan_quality(node, [q]) > floor]
+                    self.counters["rejected_candidates"] += len(ends) - len(better)
+                    ends = better
+                out += [([q], "threshold_circle") for q in ends]
             points = [p]
         final: list[tuple[list[FanItem], str | None]] = []
         if opts.overlap_check.enabled:

@@ -27,10 +27,20 @@ class ThresholdCircle:
     When no active point lies within ``radius_factor * L`` of a proposed new point, the circle is
     intersected with the nearby front segments; a segment it cuts means the new point would crowd
     that part of the front, so the segment's nearest valid endpoint is used instead.
+
+    With ``only_if_better`` (the default) an endpoint is used only if the triangles it makes have
+    a larger smallest angle than both the new point's own and the triangle the new point would
+    later make with the segment (the sliver an unconnected point leaves). A segment passing at
+    half a step from the new point leaves a well-shaped triangle to come, and snapping to its far
+    ends would only make worse ones now (measured on the benchmark's 18 thesis holes: with the
+    snap taken whenever valid, the patches are worse shaped than plain AFM's on 6; with this
+    test, on 3). Off: an endpoint is used whenever its triangles are valid (the thesis's wording;
+    with the boundary guard on, every snap must also keep its angles above ``snap_min_angle_deg``).
     """
 
     enabled: bool = True
     radius_factor: float = 0.6
+    only_if_better: bool = True
 
 
 @dataclass(frozen=True)

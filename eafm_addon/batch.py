@@ -293,6 +293,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="radius of the threshold circle in units of the edge length (default %(default)s)",
     )
     c.add_argument(
+        "--threshold-only-if-better",
+        action=argparse.BooleanOptionalAction,
+        default=d.threshold_circle.only_if_better,
+        help="snap only where the segment's endpoint gives better triangles than the new point and "
+        "the sliver it would leave",
+    )
+    c.add_argument(
         "--overlap-check",
         action=argparse.BooleanOptionalAction,
         default=d.overlap_check.enabled,
@@ -363,7 +370,9 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         lattice_min_triangles=args.lattice_min_triangles,
         lattice_smoothing=args.lattice_smoothing,
         threshold_circle=core.ThresholdCircle(
-            enabled=args.threshold_circle, radius_factor=args.threshold_radius_factor
+            enabled=args.threshold_circle,
+            radius_factor=args.threshold_radius_factor,
+            only_if_better=args.threshold_only_if_better,
         ),
         overlap_check=core.OverlapCheck(enabled=args.overlap_check),
         boundary_guard=core.BoundaryGuard(
@@ -401,6 +410,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--lattice-smoothing", str(args.lattice_smoothing),
         "--threshold-circle" if args.threshold_circle else "--no-threshold-circle",
         "--threshold-radius-factor", repr(args.threshold_radius_factor),
+        "--threshold-only-if-better" if args.threshold_only_if_better else "--no-threshold-only-if-better",
         "--overlap-check" if args.overlap_check else "--no-overlap-check",
         "--boundary-guard" if args.boundary_guard else "--no-boundary-guard",
         "--boundary-distance-factor", repr(args.boundary_distance_factor),

@@ -177,6 +177,15 @@ def _setting_properties(options: Any) -> dict[str, Any]:
             soft_min=0.2,
             soft_max=1.5,
         ),
+        "threshold_only_if_better": BoolProperty(
+            options=options,
+            name="Only If Better",
+            description=(
+                "Use a segment's endpoint only if its triangles are better shaped than the new "
+                "point's and than the sliver the new point would later make with the segment"
+            ),
+            default=True,
+        ),
         "overlap_check": BoolProperty(
             options=options,
             name="Overlap Check",
@@ -259,7 +268,9 @@ def to_options(settings: Any) -> core.FillOptions:
         fill_outer_border=not s.skip_outer_border,
         interior=str(s.interior),
         threshold_circle=core.ThresholdCircle(
-            enabled=bool(s.threshold_circle), radius_factor=_real(s.threshold_radius_factor)
+            enabled=bool(s.threshold_circle),
+            radius_factor=_real(s.threshold_radius_factor),
+            only_if_better=bool(s.threshold_only_if_better),
         ),
         overlap_check=core.OverlapCheck(enabled=bool(s.overlap_check)),
         boundary_guard=core.BoundaryGuard(

@@ -115,6 +115,7 @@ class VIEW3D_PT_eafm_threshold_circle(_CorrectionPanel):
     @classmethod
     def body(cls, layout: bpy.types.UILayout, settings: Any) -> None:
         layout.prop(settings, "threshold_radius_factor")
+        layout.prop(settings, "threshold_only_if_better")
         layout.label(text="Keeps new points away from the front")
 
 

@@ -424,7 +424,8 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
     proc = run_batch(
         src, out, "--report", rep, "--fairing", "harmonic", "--fairing-weights", "uniform",
         "--target-edge-length", "0.5", "--edge-length-scale", "0.8", "--sizing", "uniform", "--fill-outer-border",
-        "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-overlap-check",
+        "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-threshold-only-if-better",
+        "--no-overlap-check",
         "--no-boundary-guard", "--boundary-distance-factor", "0.3", "--boundary-enlarge-factor", "1.5",
         "--boundary-max-bisections", "5", "--max-hole-edges", "40", "--relax-iterations", "3",
         "--snap-min-angle", "20", "--no-check-intersections", "--interior", "front",
@@ -438,7 +439,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
         max_hole_edges=40, fill_outer_border=True, relax_iterations=3, snap_min_angle_deg=20.0,
         check_intersections=False, interior="front", lattice_margin=1.5, lattice_min_triangles=50,
         lattice_smoothing=2,
-        threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7),
+        threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7, only_if_better=False),
         overlap_check=core.OverlapCheck(enabled=False),
         boundary_guard=core.BoundaryGuard(enabled=False, distance_factor=0.3, enlarge_factor=1.5, max_bisections=5),
     )  # fmt: skip
@@ -461,6 +462,7 @@ def test_help_documents_every_engine_option_and_the_exit_statuses() -> None:
         "lattice_smoothing": "--lattice-smoothing",
         "threshold_circle.enabled": "--threshold-circle",
         "threshold_circle.radius_factor": "--threshold-radius-factor",
+        "threshold_circle.only_if_better": "--threshold-only-if-better",
         "overlap_check.enabled": "--overlap-check", "boundary_guard.enabled": "--boundary-guard",
         "boundary_guard.distance_factor": "--boundary-distance-factor",
         "boundary_guard.enlarge_factor": "--boundary-enlarge-factor",

@@ -11,7 +11,7 @@ from holes import circle, comb, resample, ring_mesh, slot, spiral, star
 
 import core
 from core.front import STEP_FACTOR, Front, advance_front, check_patch
-from core.geometry2d import point_segment_distance
+from core.geometry2d import min_angle, point_segment_distance
 
 RAW = core.FillOptions(fairing="none", relax_iterations=0, flip_edges=False)  # measure the front itself
 
@@ -23,33 +23,61 @@ def _without(**switches) -> core.FillOptions:
     return replace(RAW, **switches)
 
 
-def test_threshold_circle_connects_instead_of_leaving_an_unconnected_point():
-    # v = (0, 0) with a 90° corner; its bisector point p lands 0.45 L from the front edge
-    # e1-e2, whose endpoints both lie outside the threshold circle (radius 0.6 L).
+def _crowded_corner(height: float, near: float, far: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """A rim whose vertex v = (0, 0) has a 90° corner with front edges of length 1, and a front
+    segment e1-e2 across its bisector at ``height`` steps beyond v's bisector point p: e2
+    ``near`` steps to one side of the bisector, e1 ``far`` to the other. Returns the rim, p and
+    the step d at v."""
     d = 1.0  # the step at v, with front edges of length 1 and the target UNIT_STEP_TARGET
     p = d * np.array([math.sqrt(0.5), math.sqrt(0.5)])
-    centre = p + 0.45 * d * p / np.linalg.norm(p)
+    centre = p + height * d * p / np.linalg.norm(p)
     along = np.array([math.sqrt(0.5), -math.sqrt(0.5)])
-    e1, e2 = centre + 0.5 * d * along, centre - 0.5 * d * along
-    rim = np.array([[0.0, 0.0], [1.0, 0.0], e1, e2, [0.0, 1.0]])
+    e1, e2 = centre + far * d * along, centre - near * d * along
+    return np.array([[0.0, 0.0], [1.0, 0.0], e1, e2, [0.0, 1.0]]), p, d
 
-    def step(options):
-        front = Front(rim, UNIT_STEP_TARGET, options)
-        assert front.step_length(0) == pytest.approx(d)
-        assert front.advance(0)
-        return front
 
-    off = step(_without(threshold_circle=core.ThresholdCircle(enabled=False)))
-    # the defect: a new point near the front segment, connected to neither of its ends
+def _first_step(rim: np.ndarray, d: float, options: core.FillOptions) -> Front:
+    front = Front(rim, UNIT_STEP_TARGET, options)
+    assert front.step_length(0) == pytest.approx(d)
+    assert front.advance(0)
+    return front
+
+
+def test_threshold_circle_connects_instead_of_leaving_an_unconnected_point():
+    # p lands 0.45 L from the front segment e1-e2, whose endpoints both lie outside the threshold
+    # circle (radius 0.6 L); the segment runs on 1.5 L past p, so the triangle p would later make
+    # with it is a sliver
+    rim, p, d = _crowded_corner(0.45, 0.5, 1.5)
+    off = _first_step(rim, d, _without(threshold_circle=core.ThresholdCircle(enabled=False)))
+    # the defect: a new point near the front segment, connected to neither of its ends, and the
+    # sliver it leaves to come
     assert len(off.px) == len(rim) + 1
     new = (off.px[-1], off.py[-1])
-    assert point_segment_distance(new, tuple(e1), tuple(e2)) < 0.6 * d
+    assert point_segment_distance(new, tuple(rim[2]), tuple(rim[3])) < 0.6 * d
     assert all(3 not in t and 2 not in t for t in off.triangles)
+    assert math.degrees(min_angle(new, tuple(rim[2]), tuple(rim[3]))) < 20.0
 
-    on = step(RAW)
+    on = _first_step(rim, d, RAW)
     assert on.counters["threshold_circle"] == 1
     assert len(on.px) == len(rim), "no new point: v connects to the segment's nearest end"
-    assert any(2 in t for t in on.triangles)
+    assert any(3 in t for t in on.triangles)
+    assert min(math.degrees(min_angle(*(tuple(rim[i]) for i in t))) for t in on.triangles) > 20.0
+
+
+def test_threshold_circle_leaves_a_new_point_whose_triangle_to_come_is_well_shaped():
+    # a short segment at the same distance: the triangle p would make with it later has
+    # angles of 42° and more, and snapping to an end would make a fan with a smaller angle
+    rim, p, d = _crowded_corner(0.45, 0.5, 0.5)
+    assert math.degrees(min_angle(tuple(p), tuple(rim[2]), tuple(rim[3]))) > 40.0
+    better = _first_step(rim, d, RAW)
+    assert better.counters["threshold_circle"] == 0
+    assert len(better.px) == len(rim) + 1, "a new point"
+    always = _first_step(rim, d, _without(threshold_circle=core.ThresholdCircle(only_if_better=False)))
+    assert always.counters["threshold_circle"] == 1
+    assert len(always.px) == len(rim)
+    worst = {name: min(math.degrees(min_angle(*((f.px[i], f.py[i]) for i in t))) for t in f.triangles)
+             for name, f in (("better", better), ("always", always))}
+    assert worst["better"] > worst["always"]
 
 
 def _spike_rim() -> np.ndarray:

@@ -90,7 +90,7 @@ def test_a_patch_with_no_new_vertex_is_flipped_once_and_not_relaxed(monkeypatch)
 
     monkeypatch.setattr(core.shaping, "relax_tangentially", counting_relax)
     monkeypatch.setattr(core.shaping, "flip_edges", counting_flip)
-    for n, new_vertices in ((6, False), (40, True)):
+    for n, new_vertices in ((5, False), (40, True)):
         calls.update(relax=0, flip=0)
         v, f, loop = ring_mesh(circle(n))
         result = core.fill_holes(v, f, loops=[loop])
