@@ -28,19 +28,25 @@ class ThresholdCircle:
     intersected with the nearby front segments; a segment it cuts means the new point would crowd
     that part of the front, so the segment's nearest valid endpoint is used instead.
 
-    With ``only_if_better`` (the default) an endpoint is used only if the triangles it makes have
-    a larger smallest angle than both the new point's own and the triangle the new point would
-    later make with the segment (the sliver an unconnected point leaves). A segment passing at
-    half a step from the new point leaves a well-shaped triangle to come, and snapping to its far
-    ends would only make worse ones now (measured on the benchmark's 18 thesis holes: with the
-    snap taken whenever valid, the patches are worse shaped than plain AFM's on 6; with this
-    test, on 3). Off: an endpoint is used whenever its triangles are valid (the thesis's wording;
-    with the boundary guard on, every snap must also keep its angles above ``snap_min_angle_deg``).
+    Off (the default), an endpoint is used whenever its triangles are valid (the thesis's
+    wording; with the boundary guard on, every snap must also keep its angles above
+    ``snap_min_angle_deg``). With ``only_if_better`` an endpoint is used only if the triangles it
+    makes have a larger smallest angle than both the new point's own and the triangle the new
+    point would later make with the segment (the sliver an unconnected point leaves): a segment
+    passing half a step from the new point, short enough that the circle misses its ends, leaves
+    a well-shaped triangle to come, and snapping to an end makes worse ones now. Measured with it
+    on: the benchmark's 18 thesis holes are worse shaped than plain AFM's on 3 instead of 6, and
+    a regular hexagon gets its six equilateral triangles instead of four with a 30° angle; but
+    on the 500-edge scaling hole the lifted patch's smallest angle drops from 12.9° to 11.0°,
+    which lets the spatial fairing pass its test (see ``core.shaping.fair_in_space``) where it
+    failed before, and the patch comes out slower and worse (1.6 s against 1.0 s, skewness 0.301
+    against 0.279, 5.2 against 4.6 rim edges RMS from the true surface). Off until that choice
+    is no longer tipped by one triangle.
     """
 
     enabled: bool = True
     radius_factor: float = 0.6
-    only_if_better: bool = True
+    only_if_better: bool = False
 
 
 @dataclass(frozen=True)

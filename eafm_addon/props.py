@@ -184,7 +184,7 @@ def _setting_properties(options: Any) -> dict[str, Any]:
                 "Use a segment's endpoint only if its triangles are better shaped than the new "
                 "point's and than the sliver the new point would later make with the segment"
             ),
-            default=True,
+            default=False,
         ),
         "overlap_check": BoolProperty(
             options=options,

@@ -282,13 +282,13 @@ def test_settings_map_onto_fill_options(addon) -> None:
     s.fairing, s.fairing_weights, s.max_hole_edges, s.skip_outer_border = "harmonic", "uniform", 40, False
     s.interior, s.flip_edges, s.weld_pinches = "front", False, False
     s.threshold_circle, s.threshold_radius_factor, s.overlap_check = False, 0.9, False
-    s.threshold_only_if_better = False
+    s.threshold_only_if_better = True
     s.boundary_guard, s.guard_distance_factor, s.guard_enlarge_factor, s.guard_max_bisections = False, 0.2, 2.0, 5
     o = addon.eafm_addon.props.to_options(s)
     assert (o.target_edge_length, o.edge_length_scale) == (0.25, 0.5)
     assert (o.fairing, o.fairing_weights, o.max_hole_edges, o.fill_outer_border) == ("harmonic", "uniform", 40, True)
     assert (o.interior, o.flip_edges, o.weld_pinches) == ("front", False, False)
-    assert o.threshold_circle == addon.core.ThresholdCircle(enabled=False, radius_factor=pytest.approx(0.9), only_if_better=False)
+    assert o.threshold_circle == addon.core.ThresholdCircle(enabled=False, radius_factor=pytest.approx(0.9), only_if_better=True)
     assert o.overlap_check == addon.core.OverlapCheck(enabled=False)
     g = o.boundary_guard
     assert (g.enabled, g.max_bisections) == (False, 5)
@@ -344,11 +344,11 @@ def test_each_correction_can_be_switched_off_through_the_operator(addon, switch:
 
 
 def test_switching_the_threshold_circle_off_changes_the_patch(addon) -> None:
-    """Taking every valid snap (Only If Better off), it acts on the bunny's holes; switched off,
-    the patch comes out differently; with the default test it finds no snap there worth taking."""
+    """It acts on the bunny's holes with the defaults; without it the patch comes out differently;
+    with Only If Better it takes fewer snaps there."""
     patches, uses = {}, {}
-    for run, switches in (("always", {"threshold_only_if_better": False}), ("off", {"threshold_circle": False}),
-                          ("default", {})):
+    for run, switches in (("default", {}), ("off", {"threshold_circle": False}),
+                          ("better", {"threshold_only_if_better": True})):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         import addon_utils
 
@@ -359,9 +359,9 @@ def test_switching_the_threshold_circle_off_changes_the_patch(addon) -> None:
         mc.object_mode()
         uses[run] = settings().last_threshold_circle_uses
         patches[run] = mc.mesh_arrays(obj)
-    assert uses["always"] > 0 and uses["off"] == 0 and uses["default"] < uses["always"]
-    assert len(patches["always"].faces) != len(patches["off"].faces) or not np.array_equal(
-        patches["always"].vertices, patches["off"].vertices
+    assert uses["default"] > 0 and uses["off"] == 0 and uses["better"] < uses["default"]
+    assert len(patches["default"].faces) != len(patches["off"].faces) or not np.array_equal(
+        patches["default"].vertices, patches["off"].vertices
     )
 
 

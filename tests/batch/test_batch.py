@@ -424,7 +424,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
     proc = run_batch(
         src, out, "--report", rep, "--fairing", "harmonic", "--fairing-weights", "uniform",
         "--target-edge-length", "0.5", "--edge-length-scale", "0.8", "--sizing", "uniform", "--fill-outer-border",
-        "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--no-threshold-only-if-better",
+        "--no-threshold-circle", "--threshold-radius-factor", "0.7", "--threshold-only-if-better",
         "--no-overlap-check",
         "--no-boundary-guard", "--boundary-distance-factor", "0.3", "--boundary-enlarge-factor", "1.5",
         "--boundary-max-bisections", "5", "--max-hole-edges", "40", "--relax-iterations", "3",
@@ -439,7 +439,7 @@ def test_options_reach_the_engine_and_the_report(tmp_path: Path) -> None:
         max_hole_edges=40, fill_outer_border=True, relax_iterations=3, snap_min_angle_deg=20.0,
         check_intersections=False, interior="front", lattice_margin=1.5, lattice_min_triangles=50,
         lattice_smoothing=2,
-        threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7, only_if_better=False),
+        threshold_circle=core.ThresholdCircle(enabled=False, radius_factor=0.7, only_if_better=True),
         overlap_check=core.OverlapCheck(enabled=False),
         boundary_guard=core.BoundaryGuard(enabled=False, distance_factor=0.3, enlarge_factor=1.5, max_bisections=5),
     )  # fmt: skip

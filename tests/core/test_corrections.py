@@ -57,11 +57,13 @@ def test_threshold_circle_connects_instead_of_leaving_an_unconnected_point():
     assert all(3 not in t and 2 not in t for t in off.triangles)
     assert math.degrees(min_angle(new, tuple(rim[2]), tuple(rim[3]))) < 20.0
 
-    on = _first_step(rim, d, RAW)
-    assert on.counters["threshold_circle"] == 1
-    assert len(on.px) == len(rim), "no new point: v connects to the segment's nearest end"
-    assert any(3 in t for t in on.triangles)
-    assert min(math.degrees(min_angle(*(tuple(rim[i]) for i in t))) for t in on.triangles) > 20.0
+    # on, with every valid snap taken (the default) or only the better ones: the sliver is worse
+    for options in (RAW, _without(threshold_circle=core.ThresholdCircle(only_if_better=True))):
+        on = _first_step(rim, d, options)
+        assert on.counters["threshold_circle"] == 1
+        assert len(on.px) == len(rim), "no new point: v connects to the segment's nearest end"
+        assert any(3 in t for t in on.triangles)
+        assert min(math.degrees(min_angle(*(tuple(rim[i]) for i in t))) for t in on.triangles) > 20.0
 
 
 def test_threshold_circle_leaves_a_new_point_whose_triangle_to_come_is_well_shaped():
@@ -69,10 +71,10 @@ def test_threshold_circle_leaves_a_new_point_whose_triangle_to_come_is_well_shap
     # angles of 42° and more, and snapping to an end would make a fan with a smaller angle
     rim, p, d = _crowded_corner(0.45, 0.5, 0.5)
     assert math.degrees(min_angle(tuple(p), tuple(rim[2]), tuple(rim[3]))) > 40.0
-    better = _first_step(rim, d, RAW)
+    better = _first_step(rim, d, _without(threshold_circle=core.ThresholdCircle(only_if_better=True)))
     assert better.counters["threshold_circle"] == 0
     assert len(better.px) == len(rim) + 1, "a new point"
-    always = _first_step(rim, d, _without(threshold_circle=core.ThresholdCircle(only_if_better=False)))
+    always = _first_step(rim, d, RAW)
     assert always.counters["threshold_circle"] == 1
     assert len(always.px) == len(rim)
     worst = {name: min(math.degrees(min_angle(*((f.px[i], f.py[i]) for i in t))) for t in f.triangles)
