@@ -36,12 +36,15 @@ class ThresholdCircle:
     passing half a step from the new point, short enough that the circle misses its ends, leaves
     a well-shaped triangle to come, and snapping to an end makes worse ones now. Measured with it
     on: the benchmark's 18 thesis holes are worse shaped than plain AFM's on 3 instead of 6, and
-    a regular hexagon gets its six equilateral triangles instead of four with a 30° angle; but
-    on the 500-edge scaling hole the lifted patch's smallest angle drops from 12.9° to 11.0°,
-    which lets the spatial fairing pass its test (see ``core.shaping.fair_in_space``) where it
-    failed before, and the patch comes out slower and worse (1.6 s against 1.0 s, skewness 0.301
-    against 0.279, 5.2 against 4.6 rim edges RMS from the true surface). Off until that choice
-    is no longer tipped by one triangle.
+    a regular hexagon gets its six equilateral triangles instead of four with a 30° angle. It
+    stays off for two reasons. The test looks one step ahead only, so the patch it leaves can
+    be worse: the elephant's 12-edge hole closes without a new vertex with the snap (smallest
+    angle 29°) and with one without it (16°; of its other holes that change, four are shaped
+    as well or better). And on the 500-edge scaling hole the lifted patch's
+    smallest angle drops from 12.9° to 11.0°, which lets the spatial fairing pass its test (see
+    ``core.shaping.fair_in_space``) where it failed before, and the patch comes out slower and
+    worse (1.6 s against 1.0 s, skewness 0.301 against 0.279, 5.2 against 4.6 rim edges RMS
+    from the true surface).
     """
 
     enabled: bool = True
