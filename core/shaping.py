@@ -148,7 +148,14 @@ def fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarra
 
 def _keeps_shape(start: np.ndarray, before: dict, shape: np.ndarray, patch: np.ndarray, up: np.ndarray | None) -> bool:
     """Whether a spatially faired ``shape`` may replace ``start`` (whose ``quality_summary`` over
-    ``patch`` is ``before``): finite, no triangle turned over, and its triangles about as good."""
+    ``patch`` is ``before``): finite, no triangle turned over, and its triangles about as good.
+
+    The smallest angle is one triangle's, so on a big patch one triangle can tip the choice
+    (see ``ThresholdCircle.only_if_better``). A bar on the count of skewed triangles as well
+    (at most k + 2 (sqrt k + 1) of skewness > 0.5 where the start has k) was tried: it keeps the
+    500-edge scaling hole's choice steady, but refuses the spatial shape of the F1 sheet hole in
+    ``tests/core/test_accuracy.py`` (8 -> 17 skewed of 257), which lies 0.30 rim edges RMS from
+    the surface against 0.43 for the height-only fairing. Not used."""
     if not np.all(np.isfinite(shape)) or _flips(start, shape, patch, up):
         return False
     after = quality_summary(shape, patch)
@@ -205,7 +212,13 @@ def height_fairing(frame: Frame, start: np.ndarray, uv_new: np.ndarray, local_tr
     """For a planar frame: ``faired(mode)``, the patch ``start`` (the lifted layout) with only
     its height over the frame faired in that mode, each mode solved once. The front's layout in
     the plane stays. The solver's plan (:func:`core.fairing.solve_spd`) is ``plan`` for the
-    options' own mode, which the spatial fairing shares, else ``other_plan``."""
+    options' own mode, which the spatial fairing shares, else ``other_plan``.
+
+    Where this and the spatial fairing lie at different distances from the true surface, the
+    difference is in the heights, not in the vertices sliding sideways: moving the spatial
+    result's new vertices back to the front's layout along their tangent planes changes the
+    deviation of the benchmark's 30 ground-truth cases by at most 5 % (F3 scattered ordinary:
+    0.0585 rim edges RMS either way, 0.0291 with the heights alone)."""
     cache: dict[str, np.ndarray] = {}
 
     def faired(mode: str) -> np.ndarray:
