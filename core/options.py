@@ -40,8 +40,8 @@ class ThresholdCircle:
     stays off for two reasons. The test looks one step ahead only, so the patch it leaves can
     be worse: the elephant's 12-edge hole closes without a new vertex with the snap (smallest
     angle 29°) and with one without it (16°; of its other holes that change, four are shaped
-    as well or better). And on the 500-edge scaling hole the lifted patch's
-    smallest angle drops from 12.9° to 11.0°, which lets the spatial fairing pass its test (see
+    as well or better). And on the 500-edge scaling hole the lifted patch's smallest angle
+    drops from 12.9° to 11.0°, which lets the spatial fairing pass its test (see
     ``core.shaping.fair_in_space``) where it failed before, and the patch comes out slower and
     worse (1.6 s against 1.0 s, skewness 0.301 against 0.279, 5.2 against 4.6 rim edges RMS
     from the true surface).
