@@ -192,7 +192,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         """The mesh's own loops, split as the loops asked for are (for the outer-border test)."""
         return [part for lp in trace_loops(t, mesh.boundary_halfedges) for part, _ in split_at_coincident(mesh, lp)[0]]
 
-    border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else mesh_loops)
+    border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else mesh_loops,
+                            faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))
               if not opts.fill_outer_border else [False] * len(hole_loops))
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
     inside: dict[int, list[int]] = {}

@@ -15,14 +15,29 @@ from .vectors import cross, successors
 def boundary_halfedges(triangles: np.ndarray) -> np.ndarray:
     """Half-edges ``(a, b)`` of ``triangles`` whose opposite ``(b, a)`` no face uses.
 
-    Returns a ``(h, 2) int64`` array. An edge used twice in the same direction (inconsistent
-    winding) or by three or more faces is not a boundary here; see :func:`nonmanifold_edges`.
+    Returns a ``(h, 2) int64`` array, in the order of the faces' half-edges (first edges, then
+    second, then third). An edge that faces use only in one direction is returned once per use,
+    also when two faces use it so (inconsistent winding); one used both ways is not, however
+    many faces share it. :func:`nonmanifold_edges` lists both kinds of bad edge.
     """
+    return edge_census(triangles)[0]
+
+
+def edge_census(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`boundary_halfedges` and :func:`nonmanifold_edges` of ``triangles`` from one sort
+    of their half-edges (the sort is most of the time either takes: 0.35 s on 2M faces)."""
     tri = np.asarray(triangles, dtype=np.int64)
     if tri.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
+        return np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2), dtype=np.int64)
     he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    return he[~has_opposite(he[:, 0], he[:, 1], int(tri.max()) + 1)]
+    n = int(tri.max()) + 1
+    a, b = he[:, 0], he[:, 1]
+    order, group, keys, ups, downs = _edge_groups(a, b, n)
+    size = np.bincount(group)
+    # (a half-edge from a vertex to itself runs neither way: two of them run the same way)
+    bad = keys[(size > 2) | (ups > 1) | (downs > 1) | ((size > 1) & (ups + downs == 0))]
+    nonmanifold = np.stack([bad // n, bad % n], axis=1) if bad.size else np.zeros((0, 2), dtype=np.int64)
+    return he[~_opposite(a, b, order, group, ups, downs)], nonmanifold
 
 
 def _edge_groups(a: np.ndarray, b: np.ndarray, n: int):
@@ -47,6 +62,12 @@ def has_opposite(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     if len(a) == 0:
         return np.zeros(0, dtype=bool)
     order, group, _, ups, downs = _edge_groups(a, b, n)
+    return _opposite(a, b, order, group, ups, downs)
+
+
+def _opposite(a: np.ndarray, b: np.ndarray, order: np.ndarray, group: np.ndarray, ups: np.ndarray,
+              downs: np.ndarray) -> np.ndarray:
+    """:func:`has_opposite` from the groups of :func:`_edge_groups`."""
     up = (a < b)[order]
     out = np.empty(len(a), dtype=bool)
     out[order] = np.where(up, downs[group] > 0, ups[group] > 0) | (a == b)[order]
@@ -55,16 +76,7 @@ def has_opposite(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 def nonmanifold_edges(triangles: np.ndarray) -> np.ndarray:
     """Undirected edges ``(a, b)``, ``a < b``, used by more than two faces or twice in one direction."""
-    tri = np.asarray(triangles, dtype=np.int64)
-    if tri.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    n = int(tri.max()) + 1
-    _, group, keys, ups, downs = _edge_groups(he[:, 0], he[:, 1], n)
-    size = np.bincount(group)
-    # (a half-edge from a vertex to itself runs neither way: two of them run the same way)
-    bad = keys[(size > 2) | (ups > 1) | (downs > 1) | ((size > 1) & (ups + downs == 0))]
-    return np.stack([bad // n, bad % n], axis=1) if bad.size else np.zeros((0, 2), dtype=np.int64)
+    return edge_census(triangles)[1]
 
 
 def trace_loops(triangles: np.ndarray, boundary: np.ndarray | None = None) -> list[np.ndarray]:
@@ -356,7 +368,8 @@ def vertex_components(triangles: np.ndarray, n: int) -> np.ndarray:
 
 
 def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray],
-                  all_loops: list[np.ndarray] | Callable[[], list[np.ndarray]] | None = None) -> list[bool]:
+                  all_loops: list[np.ndarray] | Callable[[], list[np.ndarray]] | None = None,
+                  faces_by_vertex: tuple[np.ndarray, np.ndarray] | None = None) -> list[bool]:
     """Which of ``loops`` are outer borders of open sheets: of the loops that
     :func:`is_outer_border` flags, in each connected part of the mesh the longest and those at
     least ``BORDER_SHARE`` as long (a border pinched into pieces, two sheets meeting at a
@@ -366,11 +379,12 @@ def outer_borders(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.nd
     The longest is sought among every boundary loop of the mesh, ``all_loops`` (or a function
     that gives them, asked only if needed; traced here if ``None``), not among ``loops`` alone:
     a small hole asked for on its own (the one hole selected in Blender) is no border for being
-    the only loop asked for."""
+    the only loop asked for. ``faces_by_vertex``: :func:`vertex_faces` of ``triangles``, if the
+    caller has it."""
     v = np.asarray(vertices, dtype=np.float64)
     tri = np.asarray(triangles, dtype=np.int64)
     # the faces at each vertex, sorted once (a test per loop over all faces would cost loops x faces)
-    ptr, faces = vertex_faces(tri, len(v))
+    ptr, faces = vertex_faces(tri, len(v)) if faces_by_vertex is None else faces_by_vertex
 
     def flag(loop: np.ndarray) -> bool:
         return len(loop) >= 3 and is_outer_border(v, tri, loop, faces_at(ptr, faces, loop))

@@ -18,10 +18,9 @@ import numpy as np
 from .frame import Frame
 from .intersect import intersecting_pairs, pair_hits
 from .loops import (
-    boundary_halfedges,
+    edge_census,
     edge_neighbours,
     faces_at,
-    nonmanifold_edges,
     ranges,
     unique_ids,
     vertex_faces,
@@ -41,14 +40,14 @@ class Mesh:
         self.vf_ptr, self.vf_faces = vertex_faces(triangles, n)
         if len(triangles):
             with np.errstate(invalid="ignore", over="ignore"):
-                p = vertices[triangles]
-                self.face_area_vec = 0.5 * cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+                # (three gathers of the corners, not one (m, 3, 3): half the time on big meshes)
+                p0 = vertices[triangles[:, 0]]
+                self.face_area_vec = 0.5 * cross(vertices[triangles[:, 1]] - p0, vertices[triangles[:, 2]] - p0)
         else:
             self.face_area_vec = np.zeros((0, 3))
         #: the boundary half-edges ``(h, 2)``, and as a set of pairs
-        self.boundary_halfedges = boundary_halfedges(triangles)
+        self.boundary_halfedges, bad = edge_census(triangles)
         self.boundary = {(int(a), int(b)) for a, b in self.boundary_halfedges.tolist()}
-        bad = nonmanifold_edges(triangles)
         self.nonmanifold_vertices = set(bad.ravel().tolist())
         # of those, the ends of edges with just two faces that run it the same way (a face
         # wound against its neighbour, no fin): a different fix for the user
@@ -72,8 +71,9 @@ class Mesh:
         intersection test looks only at the faces whose box meets the patch's)."""
         if self._boxes is None:
             with np.errstate(invalid="ignore"):
-                corners = self.v[self.t]
-                self._boxes = corners.min(axis=1), corners.max(axis=1)
+                # (per corner, not over an (m, 3, 3) gather: a fifth of the time on 2M faces)
+                a, b, c = self.v[self.t[:, 0]], self.v[self.t[:, 1]], self.v[self.t[:, 2]]
+                self._boxes = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
         return self._boxes
 
     _cells: tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray, float] | None = None
@@ -87,18 +87,22 @@ class Mesh:
         the mesh (see :class:`Patches` for what both cost on a scan with many holes)."""
         f_lo, f_hi = self.face_boxes()
         if self._cells is None:
+            # (column by column: numpy reduces (m, 3) arrays along either axis several times
+            # slower, and with every face filed, as usual, there is nothing to gather)
             with np.errstate(invalid="ignore"):
-                extent = (f_hi - f_lo).max(axis=1)
+                d = f_hi - f_lo
+                extent = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2])
             finite = np.isfinite(extent)
             size = 4.0 * float(np.percentile(extent[finite], 99.9)) if finite.any() else 0.0
             filed = np.flatnonzero(finite & (extent <= size))
             wide = np.flatnonzero(~(finite & (extent <= size)))  # (and NaN boxes: tested every time)
-            origin = f_lo[filed].min(axis=0) if len(filed) else np.zeros(3)
-            span = f_hi[filed].max(axis=0) - origin if len(filed) else np.ones(3)
+            lo_filed, hi_filed = (f_lo, f_hi) if len(filed) == len(f_lo) else (f_lo[filed], f_hi[filed])
+            origin = np.array([lo_filed[:, k].min() for k in range(3)]) if len(filed) else np.zeros(3)
+            span = np.array([hi_filed[:, k].max() for k in range(3)]) - origin if len(filed) else np.ones(3)
             # (cells no smaller than 2^-20 of the mesh's size along each axis: their keys fit)
             size = max(size, float(span.max()) * 2.0 ** -20, 1e-300)
-            cell = np.floor((f_lo[filed] - origin) / size).astype(np.int64)
-            dims = cell.max(axis=0) + 2 if len(filed) else np.ones(3, dtype=np.int64)
+            cell = np.floor((lo_filed - origin) / size).astype(np.int64)
+            dims = np.array([cell[:, k].max() for k in range(3)]) + 2 if len(filed) else np.ones(3, dtype=np.int64)
             key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
             order = np.argsort(key, kind="stable")
             # how far below a box the low corner of a filed face that meets it can lie (a
