@@ -50,13 +50,8 @@ class MeshArrays:
         """``(n,)`` bool: vertices on a boundary half-edge (one with no opposite half-edge)."""
         if self.on_boundary is not None:
             return self.on_boundary
-        tri = self.triangles
-        n = max(len(self.vertices), 1)
-        fwd = (tri * n + np.roll(tri, -1, axis=1)).ravel()
-        rev = (np.roll(tri, -1, axis=1) * n + tri).ravel()
-        open_he = ~np.isin(fwd, rev)
         mask = np.zeros(len(self.vertices), dtype=bool)
-        mask[tri.ravel()[open_he]] = True
+        mask[core.boundary_halfedges(self.triangles)[:, 0]] = True
         return mask
 
     def near_boundary(self, rings: int = 2) -> MeshArrays:
@@ -107,12 +102,44 @@ def mesh_of(obj: bpy.types.Object | None) -> bpy.types.Mesh:
     return me
 
 
+#: Per :class:`MeshArrays` flag: the boolean attribute that holds it (absent: no element has the
+#: flag), its domain, and the elements and their property that show it one by one.
+_FLAG_ATTRIBUTES = {
+    "vertex_hidden": (".hide_vert", "POINT", "vertices", "hide"),
+    "vertex_selected": (".select_vert", "POINT", "vertices", "select"),
+    "edge_selected": (".select_edge", "EDGE", "edges", "select"),
+    "face_hidden": (".hide_poly", "FACE", "polygons", "hide"),
+    "face_selected": (".select_poly", "FACE", "polygons", "select"),
+}
+
+
+def _flags(me: bpy.types.Mesh, flat: bpy.types.Mesh | None, name: str, domain: str, elements: str,
+           prop: str) -> np.ndarray:
+    """A flag of ``me``'s elements as a bool array: from the boolean attribute ``name`` of
+    ``flat`` (``me``, or its copy in Edit Mode), or element by element if there is no ``flat``
+    or that attribute is of another kind (Blender 5.0 leaves '.select_edge' an INT32_2D array
+    after ``Mesh.update(calc_edges=True)``)."""
+    seq = getattr(me, elements)
+    count = len(seq)
+    layer = flat.attributes.get(name) if flat is not None else None
+    if flat is not None and layer is None:
+        return np.zeros(count, dtype=bool)
+    if layer is not None and layer.domain == domain and layer.data_type == "BOOLEAN" and len(layer.data) == count:
+        return _foreach(layer.data, "value", count, bool)
+    return _foreach(seq, prop, count, bool)
+
+
 def read_mesh(obj: bpy.types.Object) -> MeshArrays:
-    """Arrays of ``obj``'s mesh; in Edit Mode the edit-mesh is synced into the mesh first."""
+    """Arrays of ``obj``'s mesh; in Edit Mode the edit-mesh is synced into the mesh first.
+
+    The flags and corner vertices are read from the mesh's attribute arrays, not element by
+    element (on 2M faces, Blender 5.0: about 0.001 s each against 0.15-0.35 s). In Edit Mode the
+    mesh's attributes are the edit-mesh's layers, which hold no flags; a copy of the synced mesh
+    (whose arrays Blender shares, not copies) has them."""
     me = mesh_of(obj)
     if obj.mode == "EDIT":
         obj.update_from_editmode()
-    n, e, f = len(me.vertices), len(me.edges), len(me.polygons)
+    n = len(me.vertices)
     tris = me.loop_triangles
     t = len(tris)
     positions: Any = me.vertices
@@ -120,16 +147,24 @@ def read_mesh(obj: bpy.types.Object) -> MeshArrays:
     if obj.mode == "EDIT" and me.shape_keys is not None and 0 <= active < len(me.shape_keys.key_blocks):
         # Edit Mode shows (and edits) the active shape key: fill the shape the user sees
         positions = me.shape_keys.key_blocks[active].data
+    flat = me.copy() if obj.mode == "EDIT" or me.is_editmode else me
+    try:
+        corners = _foreach(tris, "loops", t, np.int32, 3).astype(np.int64)
+        corner_vert = flat.attributes.get(".corner_vert") if flat is not None else None
+        if corner_vert is not None and corner_vert.domain == "CORNER" and len(corner_vert.data) == len(me.loops):
+            triangles = _foreach(corner_vert.data, "value", len(me.loops), np.int32).astype(np.int64)[corners]
+        else:
+            triangles = _foreach(tris, "vertices", t, np.int32, 3).astype(np.int64)
+        flags = {key: _flags(me, flat, *where) for key, where in _FLAG_ATTRIBUTES.items()}
+    finally:
+        if flat is not None and flat is not me:
+            bpy.data.meshes.remove(flat)
     return MeshArrays(
         vertices=_foreach(positions, "co", n, np.float32, 3).astype(np.float64),
-        triangles=_foreach(tris, "vertices", t, np.int32, 3).astype(np.int64),
-        triangle_corners=_foreach(tris, "loops", t, np.int32, 3).astype(np.int64),
-        triangle_face=_foreach(tris, "polygon_index", t, np.int32).astype(np.int64),
-        vertex_hidden=_foreach(me.vertices, "hide", n, bool),
-        vertex_selected=_foreach(me.vertices, "select", n, bool),
-        edge_selected=_foreach(me.edges, "select", e, bool),
-        face_hidden=_foreach(me.polygons, "hide", f, bool),
-        face_selected=_foreach(me.polygons, "select", f, bool),
+        triangles=triangles,
+        triangle_corners=corners,
+        triangle_face=_foreach(me.loop_triangle_polygons, "value", t, np.int32).astype(np.int64),
+        **flags,
     )
 
 

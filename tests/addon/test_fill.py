@@ -724,6 +724,51 @@ def test_patch_is_marked_by_a_face_attribute(addon) -> None:
     assert len(marks) > len(before_second) and marks[len(before_second):].all()
 
 
+@pytest.mark.parametrize("mode", ["OBJECT", "EDIT"])
+def test_the_mesh_is_read_as_its_elements_show_it(addon, mode: str) -> None:
+    """read_mesh takes the flags and corner vertices from the mesh's attribute arrays (in Edit
+    Mode from a copy of the synced mesh): they must be what the elements say one by one, with
+    some vertices, edges and faces hidden and selected, and a mesh of quads and a pentagon."""
+    bridge = addon.eafm_addon.bridge
+    obj = mc.grid_with_hole(segments=12)
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bm.faces.ensure_lookup_table()
+    bmesh.ops.dissolve_edges(bm, edges=[e for e in bm.faces[5].edges if not e.is_boundary][:1])
+    bm.to_mesh(obj.data)
+    bm.free()
+    me = obj.data
+    rng = np.random.default_rng(4)
+    for seq in (me.vertices, me.edges, me.polygons):
+        for prop in ("select", "hide"):
+            flags = rng.random(len(seq)) < 0.3
+            seq.foreach_set(prop, flags)
+    me.update()
+    if mode == "EDIT":
+        bpy.context.view_layer.objects.active = obj
+        bpy.ops.object.mode_set(mode="EDIT")  # (keeping the flags set above)
+    meshes_before = len(bpy.data.meshes)
+
+    got = bridge.read_mesh(obj)
+
+    assert len(bpy.data.meshes) == meshes_before  # (the copy is gone again)
+    me = obj.data
+    if mode == "EDIT":
+        obj.update_from_editmode()
+    tris = me.loop_triangles
+    expect_tris = np.array([t.vertices[:] for t in tris])
+    assert any(len(p.vertices) > 4 for p in me.polygons)
+    assert np.array_equal(got.triangles, expect_tris)
+    assert np.array_equal(got.triangle_face, [t.polygon_index for t in tris])
+    assert np.array_equal(got.triangle_corners, np.array([t.loops[:] for t in tris]))
+    for field, seq, prop in (("vertex_hidden", me.vertices, "hide"), ("vertex_selected", me.vertices, "select"),
+                             ("edge_selected", me.edges, "select"), ("face_hidden", me.polygons, "hide"),
+                             ("face_selected", me.polygons, "select")):
+        expect = np.array([getattr(x, prop) for x in seq])
+        assert expect.any() and not expect.all(), field
+        assert np.array_equal(getattr(got, field), expect), field
+
+
 def test_loops_traced_near_the_boundary_are_the_mesh_s_loops(addon) -> None:
     """The bridge traces loops on the faces near the boundary only (fast on big scans), and
     the engine still gets the whole mesh, so the fill is the engine's own on the whole mesh."""
