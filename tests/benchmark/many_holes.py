@@ -8,6 +8,10 @@ vertex removed) 12 vertices apart, the grid grown with the number of holes, all 
 
     .venv-bench/bin/python tests/benchmark/many_holes.py            # 100, 400 and 1,600 holes
     .venv-bench/bin/python tests/benchmark/many_holes.py 100 6400
+    .venv-bench/bin/python tests/benchmark/many_holes.py --spacing 200 10   # 10 holes in 2M faces
+
+``--spacing S`` puts the holes S vertices apart instead (a big scan with few holes: then the
+time is mostly the engine's one pass over the whole mesh).
 
 Prints one line per mesh: faces, loops (the holes and the outer border), holes filled, seconds,
 milliseconds per loop.
@@ -31,23 +35,26 @@ import core  # noqa: E402
 SPACING = 12
 
 
-def holed_grid(holes: int) -> tuple[np.ndarray, np.ndarray]:
-    """A square grid, wavy in z, with ``holes`` holes: at each hole centre the 6 faces round one
-    vertex are removed, which leaves a 6-edge rim."""
-    n = int(np.ceil(np.sqrt(holes))) * SPACING + SPACING
+def holed_grid(holes: int, spacing: int = SPACING) -> tuple[np.ndarray, np.ndarray]:
+    """A square grid, wavy in z, with ``holes`` holes ``spacing`` vertices apart: at each hole
+    centre the 6 faces round one vertex are removed, which leaves a 6-edge rim."""
+    n = int(np.ceil(np.sqrt(holes))) * spacing + spacing
     x, y = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
     v = np.column_stack([x.ravel(), y.ravel(), 0.1 * np.sin(0.3 * x.ravel()) * np.cos(0.2 * y.ravel())])
     idx = np.arange(n * n).reshape(n, n)
     a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
     f = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
-    half = SPACING // 2
-    centres = [i * n + j for i in range(half, n - half, SPACING) for j in range(half, n - half, SPACING)][:holes]
+    half = spacing // 2
+    centres = [i * n + j for i in range(half, n - half, spacing) for j in range(half, n - half, spacing)][:holes]
     return v, f[~np.isin(f, centres).any(axis=1)]
 
 
 def main(argv: list[str]) -> int:
+    spacing = SPACING
+    if argv[:1] == ["--spacing"]:
+        spacing, argv = int(argv[1]), argv[2:]
     for holes in [int(a) for a in argv] or [100, 400, 1600]:
-        v, f = holed_grid(holes)
+        v, f = holed_grid(holes, spacing)
         t0 = time.perf_counter()
         result = core.fill_holes(v, f)
         seconds = time.perf_counter() - t0
