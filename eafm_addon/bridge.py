@@ -381,10 +381,12 @@ def write_result(
     # rim): their directions before, to set again after (Object Mode; see README)
     before = _encoded_corner_normals(me) if not edit else None
     bm = bmesh.from_edit_mesh(me) if edit else bmesh.new()
+    selected = True
     try:
         if not edit:
-            bm.from_mesh(me)
-        _write_bmesh(bm, mesh, result, loops, mesh.triangles if engine_triangles is None else engine_triangles)
+            selected = not _read_unselected(bm, me)
+        _write_bmesh(bm, mesh, result, loops, mesh.triangles if engine_triangles is None else engine_triangles,
+                     selected)
         if edit:
             bmesh.update_edit_mesh(me, loop_triangles=True, destructive=True)
         else:
@@ -395,6 +397,31 @@ def write_result(
             bm.free()
     if before is not None:
         keep_split_normals(me, before)
+
+
+#: The selection's attributes, which :func:`_read_unselected` leaves out.
+_SELECTION_ATTRIBUTES = (".select_vert", ".select_edge", ".select_poly")
+
+
+def _read_unselected(bm: bmesh.types.BMesh, me: bpy.types.Mesh) -> bool:
+    """Read ``me`` (Object Mode) into ``bm``, if possible without its selection, which the
+    write replaces anyway: from a copy of the mesh (Blender shares, not copies, its arrays)
+    without the selection's attributes, so that nothing is deselected element by element
+    afterwards (on 2M faces all selected: about 1 s). Not for a mesh with shape keys, whose
+    copy would bring a key of its own. Returns whether it did."""
+    copy = me.copy() if me.shape_keys is None else None
+    if copy is None:
+        bm.from_mesh(me)
+        return False
+    try:
+        for name in _SELECTION_ATTRIBUTES:
+            layer = copy.attributes.get(name)
+            if layer is not None:
+                copy.attributes.remove(layer)
+        bm.from_mesh(copy)
+    finally:
+        bpy.data.meshes.remove(copy)
+    return True
 
 
 def _encoded_corner_normals(me: bpy.types.Mesh) -> tuple[np.ndarray, np.ndarray] | None:
@@ -415,7 +442,10 @@ def _write_bmesh(
     result: core.FillResult,
     loops: list[np.ndarray],
     engine_triangles: np.ndarray,
+    selected: bool = True,
 ) -> None:
+    """Add the patch to ``bm`` (see :func:`write_result`); ``selected``: whether ``bm`` holds the
+    mesh's selection (else it was read without one)."""
     n = len(mesh.vertices)
     for seq in (bm.verts, bm.edges, bm.faces):
         seq.ensure_lookup_table()
@@ -505,7 +535,7 @@ def _write_bmesh(
 
     # Selection: clear what is selected now (only those elements, not a sweep over the mesh).
     for seq, flags in ((bm.faces, mesh.face_selected), (bm.edges, mesh.edge_selected),
-                       (bm.verts, mesh.vertex_selected)):
+                       (bm.verts, mesh.vertex_selected)) if selected else ():
         for i in np.flatnonzero(flags).tolist():
             seq[i].select = False
 

@@ -641,6 +641,8 @@ def test_one_undo_step_removes_the_whole_fill(addon) -> None:
 
 def test_fill_object_works_in_object_mode(addon) -> None:
     obj = mc.sphere_with_cap_hole()
+    for seq in (obj.data.vertices, obj.data.edges, obj.data.polygons):  # all selected before
+        seq.foreach_set("select", np.ones(len(seq), dtype=bool))
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
     calls = []
     core = addon.core
@@ -661,6 +663,14 @@ def test_fill_object_works_in_object_mode(addon) -> None:
     assert mc.boundary_edges(after.faces) == set()
     uv = mc.corner_uvs(obj)[len(obj.data.loops) - 3 * len(new):]
     assert np.isfinite(uv).all() and np.ptp(uv[:, 0]) > 0
+    # selected afterwards: the patch and its vertices only
+    me = obj.data
+    faces, verts = np.zeros(len(me.polygons), dtype=bool), np.zeros(len(me.vertices), dtype=bool)
+    me.polygons.foreach_get("select", faces)
+    me.vertices.foreach_get("select", verts)
+    assert np.array_equal(faces, np.arange(len(faces)) >= len(before.faces))
+    patch_verts = {v for p in me.polygons[len(before.faces):] for v in p.vertices}
+    assert set(np.flatnonzero(verts).tolist()) == patch_verts
 
 
 def test_fill_object_selection_only_in_object_mode(addon) -> None:
