@@ -113,18 +113,18 @@ _FLAG_ATTRIBUTES = {
 }
 
 
-def _flags(me: bpy.types.Mesh, flat: bpy.types.Mesh | None, name: str, domain: str, elements: str,
+def _flags(me: bpy.types.Mesh, flat: bpy.types.Mesh, name: str, domain: str, elements: str,
            prop: str) -> np.ndarray:
     """A flag of ``me``'s elements as a bool array: from the boolean attribute ``name`` of
-    ``flat`` (``me``, or its copy in Edit Mode), or element by element if there is no ``flat``
-    or that attribute is of another kind (Blender 5.0 leaves '.select_edge' an INT32_2D array
-    after ``Mesh.update(calc_edges=True)``)."""
+    ``flat`` (``me``, or its copy while the mesh is in Edit Mode), or element by element if
+    that attribute is of another kind (Blender 5.0 leaves '.select_edge' an INT32_2D array after
+    ``Mesh.update(calc_edges=True)``)."""
     seq = getattr(me, elements)
     count = len(seq)
-    layer = flat.attributes.get(name) if flat is not None else None
-    if flat is not None and layer is None:
+    layer = flat.attributes.get(name)
+    if layer is None:
         return np.zeros(count, dtype=bool)
-    if layer is not None and layer.domain == domain and layer.data_type == "BOOLEAN" and len(layer.data) == count:
+    if layer.domain == domain and layer.data_type == "BOOLEAN" and len(layer.data) == count:
         return _foreach(layer.data, "value", count, bool)
     return _foreach(seq, prop, count, bool)
 
@@ -133,9 +133,10 @@ def read_mesh(obj: bpy.types.Object) -> MeshArrays:
     """Arrays of ``obj``'s mesh; in Edit Mode the edit-mesh is synced into the mesh first.
 
     The flags and corner vertices are read from the mesh's attribute arrays, not element by
-    element (on 2M faces, Blender 5.0: about 0.001 s each against 0.15-0.35 s). In Edit Mode the
-    mesh's attributes are the edit-mesh's layers, which hold no flags; a copy of the synced mesh
-    (whose arrays Blender shares, not copies) has them."""
+    element (on 2M faces, Blender 5.0: about 0.001 s each against 0.15-0.35 s). While the mesh
+    is in Edit Mode (through ``obj`` or another object) its attributes are the edit-mesh's
+    layers, which hold no flags; a copy of the synced mesh (whose arrays Blender shares, not
+    copies) has them."""
     me = mesh_of(obj)
     if obj.mode == "EDIT":
         obj.update_from_editmode()
@@ -147,17 +148,17 @@ def read_mesh(obj: bpy.types.Object) -> MeshArrays:
     if obj.mode == "EDIT" and me.shape_keys is not None and 0 <= active < len(me.shape_keys.key_blocks):
         # Edit Mode shows (and edits) the active shape key: fill the shape the user sees
         positions = me.shape_keys.key_blocks[active].data
-    flat = me.copy() if obj.mode == "EDIT" or me.is_editmode else me
+    flat = cast("bpy.types.Mesh", me.copy()) if obj.mode == "EDIT" or me.is_editmode else me
     try:
         corners = _foreach(tris, "loops", t, np.int32, 3).astype(np.int64)
-        corner_vert = flat.attributes.get(".corner_vert") if flat is not None else None
+        corner_vert = flat.attributes.get(".corner_vert")
         if corner_vert is not None and corner_vert.domain == "CORNER" and len(corner_vert.data) == len(me.loops):
             triangles = _foreach(corner_vert.data, "value", len(me.loops), np.int32).astype(np.int64)[corners]
         else:
             triangles = _foreach(tris, "vertices", t, np.int32, 3).astype(np.int64)
         flags = {key: _flags(me, flat, *where) for key, where in _FLAG_ATTRIBUTES.items()}
     finally:
-        if flat is not None and flat is not me:
+        if flat is not me:
             bpy.data.meshes.remove(flat)
     return MeshArrays(
         vertices=_foreach(positions, "co", n, np.float32, 3).astype(np.float64),
@@ -407,8 +408,9 @@ def _read_unselected(bm: bmesh.types.BMesh, me: bpy.types.Mesh) -> bool:
     """Read ``me`` (Object Mode) into ``bm``, if possible without its selection, which the
     write replaces anyway: from a copy of the mesh (Blender shares, not copies, its arrays)
     without the selection's attributes, so that nothing is deselected element by element
-    afterwards (on 2M faces all selected: about 1 s). Not for a mesh with shape keys, whose
-    copy would bring a key of its own. Returns whether it did."""
+    afterwards (on 2M faces all selected: about 1 s). A mesh with shape keys is read as it is
+    (bmesh would read the copy's key, a datablock of its own, and write into the mesh's: not
+    needed for speed, so not done). Returns whether it read the copy."""
     copy = me.copy() if me.shape_keys is None else None
     if copy is None:
         bm.from_mesh(me)
@@ -638,6 +640,9 @@ def check_object(obj: bpy.types.Object) -> None:
     me = mesh_of(obj)
     if obj.mode not in {"EDIT", "OBJECT"}:
         raise FillError(f"{obj.name!r} is in {obj.mode.title()} Mode; use Edit Mode or Object Mode")
+    if obj.mode == "OBJECT" and me.is_editmode:
+        raise FillError(f"the mesh of {obj.name!r} is in Edit Mode through another object; "
+                        "fill it there or leave Edit Mode first")
     _check_patch_attribute(me)
 
 

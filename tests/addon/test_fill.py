@@ -551,11 +551,15 @@ def test_shape_keys_get_the_patch_in_object_mode_too(addon) -> None:
     up = obj.shape_key_add(name="Up")
     for point in up.data:
         point.co = point.co * 1.5
-    n = len(obj.data.vertices)
+    n, old_faces = len(obj.data.vertices), len(obj.data.polygons)
+    obj.data.polygons.foreach_set("select", np.ones(old_faces, dtype=bool))  # all selected before
 
     result = addon.eafm_addon.bridge.fill_object(obj)
 
     assert result.filled == 1
+    selected = np.zeros(len(obj.data.polygons), dtype=bool)
+    obj.data.polygons.foreach_get("select", selected)
+    assert np.array_equal(selected, np.arange(len(selected)) >= old_faces)  # the patch only
     keys = obj.data.shape_keys.key_blocks
     basis = np.linalg.norm(np.array([p.co[:] for p in keys["Basis"].data])[n:], axis=1)
     lifted = np.linalg.norm(np.array([p.co[:] for p in keys["Up"].data])[n:], axis=1)
@@ -644,6 +648,7 @@ def test_fill_object_works_in_object_mode(addon) -> None:
     for seq in (obj.data.vertices, obj.data.edges, obj.data.polygons):  # all selected before
         seq.foreach_set("select", np.ones(len(seq), dtype=bool))
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    meshes = len(bpy.data.meshes)
     calls = []
     core = addon.core
 
@@ -652,6 +657,7 @@ def test_fill_object_works_in_object_mode(addon) -> None:
     )
 
     assert obj.mode == "OBJECT"
+    assert len(bpy.data.meshes) == meshes  # (no copy of the mesh left behind)
     assert isinstance(result, core.FillResult)
     assert (result.filled, result.skipped, result.failed) == (1, 0, 0)
     assert calls[-1] == (1, 1)
@@ -688,6 +694,22 @@ def test_fill_object_selection_only_in_object_mode(addon) -> None:
     after = mc.mesh_arrays(obj)
     mc.assert_patch_sound(before, after)
     assert mc.boundary_edges(after.faces) == rims - top
+
+
+def test_fill_object_refuses_a_mesh_in_edit_mode_through_another_object(addon) -> None:
+    """Object A in Object Mode, its mesh in Edit Mode through object B: bmesh could not write
+    into it (a bare ValueError from to_mesh before); a clear refusal, the mesh as it was."""
+    a = mc.sphere_with_cap_hole()
+    b = bpy.data.objects.new("Twin", a.data)
+    bpy.context.scene.collection.objects.link(b)
+    mc.set_edit_mode(b)
+    faces = len(a.data.polygons)
+
+    with pytest.raises(addon.eafm_addon.bridge.FillError, match="in Edit Mode through another object"):
+        addon.eafm_addon.bridge.fill_object(a)
+
+    mc.object_mode()
+    assert len(a.data.polygons) == faces
 
 
 def test_fill_object_rejects_what_is_not_a_mesh(addon) -> None:
@@ -738,7 +760,7 @@ def test_patch_is_marked_by_a_face_attribute(addon) -> None:
 def test_the_mesh_is_read_as_its_elements_show_it(addon, mode: str) -> None:
     """read_mesh takes the flags and corner vertices from the mesh's attribute arrays (in Edit
     Mode from a copy of the synced mesh): they must be what the elements say one by one, with
-    some vertices, edges and faces hidden and selected, and a mesh of quads and a pentagon."""
+    some vertices, edges and faces hidden and selected, and a mesh of quads and a hexagon."""
     bridge = addon.eafm_addon.bridge
     obj = mc.grid_with_hole(segments=12)
     bm = bmesh.new()
