@@ -408,9 +408,10 @@ def _read_unselected(bm: bmesh.types.BMesh, me: bpy.types.Mesh) -> bool:
     """Read ``me`` (Object Mode) into ``bm``, if possible without its selection, which the
     write replaces anyway: from a copy of the mesh (Blender shares, not copies, its arrays)
     without the selection's attributes, so that nothing is deselected element by element
-    afterwards (on 2M faces all selected: about 1 s). A mesh with shape keys is read as it is
-    (bmesh would read the copy's key, a datablock of its own, and write into the mesh's: not
-    needed for speed, so not done). Returns whether it read the copy."""
+    afterwards (on 2M faces all selected: about 1 s). A mesh with shape keys is read as it is,
+    as before: its copy has a key of its own, which bmesh would read and then write into the
+    mesh's (that measured the same in a review, but is not tested). Returns whether it read the
+    copy."""
     copy = me.copy() if me.shape_keys is None else None
     if copy is None:
         bm.from_mesh(me)
