@@ -536,11 +536,19 @@ def _write_bmesh(
             length = np.linalg.norm(new_values[:, cols], axis=1, keepdims=True)
             new_values[:, cols] /= np.maximum(length, 1e-12)
 
-    # Selection: clear what is selected now (only those elements, not a sweep over the mesh).
-    for seq, flags in ((bm.faces, mesh.face_selected), (bm.edges, mesh.edge_selected),
-                       (bm.verts, mesh.vertex_selected)) if selected else ():
-        for i in np.flatnonzero(flags).tolist():
-            seq[i].select = False
+    # Selection: clear what is selected now: the vertices one by one (those bmesh has selected:
+    # reading a mesh whose faces alone are selected, it selects their vertices too), then the
+    # edges and faces from them (in vertex select mode a flush sets each edge and face from its
+    # vertices, so none is left; 2M faces all selected: 0.2 s against ~0.9 s one by one)
+    if selected:
+        for v in bm.verts:
+            if v.select:
+                v.select = False
+        mode = bm.select_mode
+        bm.select_mode = {"VERT"}
+        bm.select_flush_mode()
+        if mode:  # (a bmesh read from a mesh in Blender 4.2 has none, and takes none back)
+            bm.select_mode = mode
 
     new_verts: dict[int, Any] = {}
     for i in np.flatnonzero(keep_vert).tolist():

@@ -696,6 +696,28 @@ def test_fill_object_selection_only_in_object_mode(addon) -> None:
     assert mc.boundary_edges(after.faces) == rims - top
 
 
+@pytest.mark.parametrize("mode", ["VERT", "FACE"])
+def test_after_a_fill_in_edit_mode_with_everything_selected_the_patch_alone_is(addon, mode: str) -> None:
+    """Everything selected in Edit Mode: the write clears the selection through the vertices
+    and a flush in vertex mode, then selects the patch; the select mode stays the user's."""
+    obj = mc.grid_with_hole()
+    bpy.context.tool_settings.mesh_select_mode = tuple(m == mode for m in ("VERT", "EDGE", "FACE"))
+    mc.set_edit_mode(obj, select="SELECT")
+    old_faces = len(obj.data.polygons)
+
+    assert fill() == {"FINISHED"}
+
+    assert bmesh.from_edit_mesh(obj.data).select_mode == {mode}
+    mc.object_mode()
+    me = obj.data
+    faces, verts = np.zeros(len(me.polygons), dtype=bool), np.zeros(len(me.vertices), dtype=bool)
+    me.polygons.foreach_get("select", faces)
+    me.vertices.foreach_get("select", verts)
+    assert len(faces) > old_faces
+    assert np.array_equal(faces, np.arange(len(faces)) >= old_faces)
+    assert set(np.flatnonzero(verts).tolist()) == {v for p in me.polygons[old_faces:] for v in p.vertices}
+
+
 def test_fill_object_refuses_a_mesh_in_edit_mode_through_another_object(addon) -> None:
     """Object A in Object Mode, its mesh in Edit Mode through object B: bmesh could not write
     into it (a bare ValueError from to_mesh before); a clear refusal, the mesh as it was."""
