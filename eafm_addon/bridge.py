@@ -84,6 +84,7 @@ class FillRun:
     loops_found: int = 0  # boundary loops of the mesh
     loops_hidden: int = 0  # left alone because they touch hidden geometry
     loops_unselected: int = 0  # left alone because the selection does not touch them
+    selected: bool = False  # (choose_loops with selection_only) a visible vertex is selected
     notes: list[str] = field(default_factory=list)
 
 
@@ -238,10 +239,24 @@ def choose_loops(mesh: MeshArrays, *, selection_only: bool) -> tuple[list[np.nda
     chosen = visible
     if selection_only:
         selected = mesh.vertex_selected & ~mesh.vertex_hidden
-        if selected.any():
+        run.selected = bool(selected.any())
+        if run.selected:
             chosen = [loop for loop in visible if selected[loop].any()]
             run.loops_unselected = len(visible) - len(chosen)
     return chosen, run
+
+
+def leave_unselected_objects(prepared: list[PreparedFill]) -> None:
+    """Several objects in Edit Mode, read with ``selection_only``: once any of them has a
+    selection, those without one are left alone (their loops count as unselected), as Blender's
+    own operators leave them; only with nothing selected in any is every hole of every one filled."""
+    if not any(item.run.selected for item in prepared):
+        return
+    for item in prepared:
+        if not item.run.selected and item.loops:
+            item.run.loops_unselected += len(item.loops)
+            item.loops = []
+            item.split_normals = None
 
 
 def _empty_result() -> core.FillResult:

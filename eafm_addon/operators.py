@@ -187,6 +187,7 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
             for ob in objects:
                 bridge.check_object(ob)
             prepared = [bridge.prepare_fill(ob, selection_only=True) for ob in objects]
+            bridge.leave_unselected_objects(prepared)
         except Exception as exc:
             self._report_error(exc)
             return None

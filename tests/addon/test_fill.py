@@ -461,6 +461,32 @@ def test_every_mesh_in_edit_mode_is_filled(addon) -> None:
     assert settings().last_summary.startswith("2 objects: 2 filled")
 
 
+def test_with_several_objects_in_edit_mode_one_without_a_selection_is_left_alone(addon) -> None:
+    first = mc.sphere_with_cap_hole("A")
+    second = mc.sphere_with_cap_hole("B")
+    second.location.x = 3.0
+    snap_b = mc.snapshot(second)
+    for o in (first, second):
+        o.select_set(True)
+    bpy.context.view_layer.objects.active = first
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_all(action="DESELECT")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    rim = mc.boundary_edges(mc.mesh_arrays(first).faces)
+    a, b = next(iter(rim))
+    for i in (a, b):  # one rim edge of A's hole selected; nothing in B
+        first.data.vertices[i].select = True
+    bpy.ops.object.mode_set(mode="EDIT")
+
+    assert fill() == {"FINISHED"}
+
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert mc.boundary_edges(mc.mesh_arrays(first).faces) == set()
+    after_b = mc.assert_originals_untouched(snap_b, second)
+    assert after_b.counts == snap_b.counts  # (B's hole still open: no face added)
+    assert settings().last_summary.startswith("2 objects: 1 filled")
+
+
 def test_a_write_failing_after_another_object_s_keeps_and_reports_what_was_written(addon, monkeypatch) -> None:
     first = mc.sphere_with_cap_hole("A")
     second = mc.sphere_with_cap_hole("B")
