@@ -442,20 +442,30 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
     A part larger than ``leaf`` is halved at the median of its widest direction (``coords``
     are the unknowns' positions); the unknowns of the first half with a neighbour in the second
     are the separator. No edge joins the rest of the first half to the second, so the two are
-    eliminated independently and the separator last.
+    eliminated independently and the separator last. Where the positions do not halve a part
+    (all alike, as a patch's new vertices are before a developed hole's membrane is faired, or
+    most of them tied) it is halved at the median of the steps from one of its far ends through
+    the graph (:func:`_steps_within`) instead; else it would be one dense front of all its
+    unknowns (a 16,672-unknown membrane took 2.2 GB and a minute so).
     """
     n = len(coords)
     indptr, nbr = _adjacency(rows, cols, n)
     side = np.zeros(n, dtype=np.int8)  # 0: elsewhere, 1: first half, 2: second half
     nodes: list[tuple[np.ndarray, list[int]]] = []
 
+    def halves(t: np.ndarray) -> np.ndarray:
+        m = np.median(t)
+        first = t < m
+        return first if first.any() else t <= m
+
     def split(verts: np.ndarray) -> int:
         if len(verts) > leaf:
             checkpoint()
             x = coords[verts] - coords[verts].mean(axis=0)
             axis = np.linalg.eigh(x.T @ x)[1][:, -1]
-            t = x @ axis
-            first = t < np.median(t)
+            first = halves(x @ axis)
+            if not SPLIT_SHARE <= np.count_nonzero(first) / len(verts) <= 1.0 - SPLIT_SHARE:
+                first = halves(_steps_within(verts, indptr, nbr, n))
             if first.any() and not first.all():
                 side[verts] = np.where(first, 1, 2)
                 a = verts[first]
@@ -473,6 +483,38 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
 
     split(np.arange(n))
     return nodes
+
+
+#: A part's halves by position are taken if each holds at least this share of its unknowns
+#: (distinct positions split at the median give a half each); else the steps through the graph
+#: halve it (:func:`_dissect`).
+SPLIT_SHARE = 0.25
+
+
+def _steps_within(verts: np.ndarray, indptr: np.ndarray, nbr: np.ndarray, n: int) -> np.ndarray:
+    """For each of ``verts``: the steps to it through edges between ``verts`` (adjacency
+    ``indptr``, ``nbr``) from the vertex farthest from ``verts[0]`` (one of the part's far
+    ends, so the levels run across it). Vertices that cannot be reached get one step more than
+    the farthest."""
+    inside = np.zeros(n, dtype=bool)
+    inside[verts] = True
+    steps = np.full(n, -1, dtype=np.int64)
+    start = int(verts[0])
+    for _ in range(2):  # (the second sweep starts where the first ended)
+        steps[verts] = -1
+        steps[start] = 0
+        frontier = np.array([start])
+        level = 0
+        while len(frontier):
+            level += 1
+            reached = nbr[ranges(indptr[frontier], indptr[frontier + 1])]
+            reached = np.unique(reached[inside[reached] & (steps[reached] < 0)])
+            steps[reached] = level
+            frontier = reached
+        start = int(verts[np.argmax(steps[verts])])
+    out = steps[verts]
+    out[out < 0] = level
+    return out
 
 
 def _symbolic(rows: np.ndarray, cols: np.ndarray, nodes: list[tuple[np.ndarray, list[int]]], n: int) -> list[tuple]:
@@ -541,7 +583,8 @@ def solve_dissected(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, rhs: n
     for k, (own, children, _, size, idx, flat, child_pos) in enumerate(steps):
         checkpoint()
         n_own = len(own)
-        f_flat = np.bincount(flat, weights=vals[idx], minlength=size * size)
+        # (float even with no entries: a node whose halves share no edge owns none)
+        f_flat = np.bincount(flat, weights=vals[idx], minlength=size * size).astype(np.float64, copy=False)
         f = f_flat.reshape(size, size)
         g = np.zeros((size, dim))
         g[:n_own] = rhs[own]

@@ -48,9 +48,22 @@ def test_nested_dissection_and_block_tridiagonal_agree_with_the_dense_solve(orde
     assert np.abs(tridiagonal - expected).max() < 1e-8 * scale
 
 
-def test_the_separator_tree_covers_every_unknown_once_and_separates_its_halves() -> None:
+def _positions(kind: str, coords: np.ndarray) -> np.ndarray:
+    """The unknowns' positions as given, all alike (a developed hole's new vertices before its
+    membrane is faired), or four in five alike."""
+    if kind == "alike":
+        return np.zeros_like(coords)
+    if kind == "mostly tied":
+        out = coords.copy()
+        out[np.arange(len(out)) % 5 != 0] = 0.0
+        return out
+    return coords
+
+
+@pytest.mark.parametrize("kind", ["positions", "alike", "mostly tied"])
+def test_the_separator_tree_covers_every_unknown_once_and_separates_its_halves(kind: str) -> None:
     rows, cols, _, rhs, coords = _grid_system(40, 36, 2)
-    nodes = fairing._dissect(rows, cols, coords, 64)
+    nodes = fairing._dissect(rows, cols, _positions(kind, coords), 64)
     owned = np.concatenate([own for own, _ in nodes])
     assert np.array_equal(np.sort(owned), np.arange(len(rhs)))
     assert len(nodes) > 7, "a large system is cut up"
@@ -67,6 +80,21 @@ def test_the_separator_tree_covers_every_unknown_once_and_separates_its_halves()
             side[subtree(children[0])], side[subtree(children[1])] = 0, 1
             linked = (side[rows] >= 0) & (side[cols] >= 0) & (side[rows] != side[cols])
             assert not linked.any(), f"node {k}: an entry joins its two halves past the separator"
+
+
+@pytest.mark.parametrize("parts", [1, 2])
+def test_unknowns_at_one_position_are_still_dissected_into_small_fronts(parts: int) -> None:
+    # by position nothing splits; the steps through the graph do (else: one dense front of all
+    # the unknowns, gigabytes on a big developed hole). Two parts share no entry at all.
+    rows, cols, vals, rhs, _ = _grid_system(60, 50, 2)
+    n = len(rhs)
+    rows, cols = np.concatenate([rows + k * n for k in range(parts)]), np.concatenate([cols + k * n for k in range(parts)])
+    vals, rhs = np.tile(vals, parts), np.vstack([rhs] * parts)
+    plan: dict = {}
+    x = fairing.solve_dissected(rows, cols, vals, rhs, np.zeros((len(rhs), 3)), leaf=64, plan=plan)
+    expected = _dense(rows, cols, vals, rhs)
+    assert np.abs(x - expected).max() < 1e-8 * np.abs(expected).max()
+    assert max(step[3] for step in plan["steps"]) < len(rhs) / 5
 
 
 def test_a_kept_dissection_serves_only_a_system_with_the_same_entries() -> None:
