@@ -211,15 +211,15 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         if problem:
             report.status = SKIPPED if len(loop) < 3 else FAILED
             report.reason = problem
-        elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
-            report.status = SKIPPED
-            report.reason = f"the hole has {len(border_loop)} rim edges, more than the limit of {opts.max_hole_edges}"
         elif len(loop) == 3 and len(on_old_faces(mesh, loop[None])):
             report.status = SKIPPED
             report.reason = REASON_LONE_FACE
-        elif border[k]:
+        elif border[k]:  # (before the size limit: an outer border is no hole that is too large)
             report.status = SKIPPED
             report.reason = REASON_OUTER_BORDER
+        elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
+            report.status = SKIPPED
+            report.reason = f"the hole has {len(border_loop)} rim edges, more than the limit of {opts.max_hole_edges}"
         else:
             try:
                 filled = None

@@ -623,9 +623,16 @@ def _rename_mtllib(obj_path: Path, old: str, new: str) -> None:
 # Reports
 
 
-def skipped_by_policy(hole: dict[str, Any]) -> bool:
+def skipped_outer_border(hole: dict[str, Any]) -> bool:
     """A loop left open because it is an outer border and --fill-outer-border is off."""
     return hole["status"] == "skipped" and "outer border" in hole["reason"].lower()
+
+
+def skipped_by_policy(hole: dict[str, Any]) -> bool:
+    """A loop left open because it is no hole: an outer border, or the border of a single loose
+    face (filling it would lay a second face on the same corners)."""
+    return skipped_outer_border(hole) or (hole["status"] == "skipped"
+                                          and "border of a single face" in hole["reason"].lower())
 
 
 def hole_is_fine(hole: dict[str, Any]) -> bool:
@@ -643,7 +650,7 @@ def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int
         "holes": len(holes),
         "filled": len(filled),
         "skipped": sum(1 for h in holes if h["status"] == "skipped"),
-        "skipped_outer_border": sum(1 for h in holes if skipped_by_policy(h)),
+        "skipped_outer_border": sum(1 for h in holes if skipped_outer_border(h)),
         "failed": sum(1 for h in holes if h["status"] == "failed"),
         "new_vertices": sum(h["new_vertices"] for h in filled),
         "triangles": n_tri,
@@ -742,7 +749,7 @@ def progress(message: str) -> None:
 
 def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) -> dict[str, Any]:
     """Fill one file. Never raises for a bad file: the entry says what went wrong."""
-    import bpy  # noqa: F401  (before the bridge: bmesh can only be imported once bpy is)
+    import bpy  # (before the bridge: bmesh can only be imported once bpy is)
 
     from . import bridge
 
@@ -755,7 +762,8 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         for obj in objects:
             entry["objects"].append(fill_one(job, obj, bridge.fill_object, options, args.quiet))
         holes = [h for o in entry["objects"] for h in o["holes"]]
-        save(objects, job.output)
+        # every object read goes out, not only those filled (--object picks what to fill)
+        save(list(bpy.context.scene.objects), job.output)
         entry["output"] = str(job.output)
         complete = all(hole_is_fine(h) for h in holes)
         entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE

@@ -401,6 +401,41 @@ def test_outer_border_left_open_by_policy_is_success(tmp_path: Path) -> None:
     assert boundary_edge_count(f_out) == 12
 
 
+def test_an_outer_border_over_the_size_limit_and_a_loose_triangle_are_no_failures(tmp_path: Path) -> None:
+    v, f = grid_with_hole()
+    v = np.vstack([v, [[10.0, 0.0, 0.0], [11.0, 0.0, 0.0], [10.0, 1.0, 0.0]]])
+    f = [*f, (len(v) - 3, len(v) - 2, len(v) - 1)]  # a loose triangle beside the sheet
+    src, out, rep = tmp_path / "grid.obj", tmp_path / "grid_filled.obj", tmp_path / "r.json"
+    write_obj(src, v, f)
+
+    # the sheet's 12-edge border is over the limit, but it is an outer border, not a hole
+    proc = run_batch(src, out, "--max-hole-edges", "4", "--report", rep)
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    holes = report_holes(json.loads(rep.read_text()))
+    assert sorted((h["boundary_edges"], h["status"]) for h in holes) == [(3, "skipped"), (4, "filled"), (12, "skipped")]
+    assert json.loads(rep.read_text())["totals"]["skipped_outer_border"] == 1
+
+
+def test_object_fills_the_named_object_and_writes_the_others_as_they_were(tmp_path: Path) -> None:
+    v, f = octahedron_with_hole()
+    src, out = tmp_path / "two.obj", tmp_path / "two_filled.obj"
+    lines = ["o first"] + [f"v {x!r} {y!r} {z!r}" for x, y, z in v.tolist()]
+    lines += ["f " + " ".join(str(i + 1) for i in face) for face in f]
+    lines += ["o second"] + [f"v {x + 5.0!r} {y!r} {z!r}" for x, y, z in v.tolist()]
+    lines += ["f " + " ".join(str(i + 1 + len(v)) for i in face) for face in f]
+    src.write_text("\n".join(lines) + "\n")
+
+    proc = run_batch(src, out, "--object", "second")
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    v_out, f_out, _, _ = read_obj(out)
+    first = [face for face in f_out if v_out[list(face)][:, 0].max() < 2.5]
+    second = [face for face in f_out if v_out[list(face)][:, 0].min() > 2.5]
+    assert len(first) == 7 and boundary_edge_count(first) == 3  # written, hole still open
+    assert len(second) == 8 and boundary_edge_count(second) == 0  # filled
+
+
 def test_hole_over_the_size_limit_gives_status_3_and_still_writes_the_rest(tmp_path: Path) -> None:
     v, f = grid_with_hole()
     src, out, rep = tmp_path / "grid.obj", tmp_path / "grid_out.ply", tmp_path / "r.json"
