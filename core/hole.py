@@ -454,9 +454,12 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         sizes = [rim_sizes(uv, space=rim3d) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
     # the triangles the hole asks for, before any are made (a length far too short for the hole
     # would run out of memory, not fail)
+    # (any patch has at least the triangles of the rim and islands joined with no new point)
+    fewest = len(uv) + sum(len(isl) + 2 for isl in islands_uv) - 2
     if opts.max_patch_triangles and (
-            _most_triangles(uv, islands_uv, target, sizes) > opts.max_patch_triangles
-            and (expected := _expected_triangles(uv, islands_uv, target, sizes)) > opts.max_patch_triangles):
+            max(fewest, _most_triangles(uv, islands_uv, target, sizes)) > opts.max_patch_triangles
+            and (expected := max(fewest, _expected_triangles(uv, islands_uv, target, sizes)))
+            > opts.max_patch_triangles):
         report.status, report.reason = FAILED, (
             f"the patch would have about {expected:,.0f} triangles, more than the limit of "
             f"{opts.max_patch_triangles:,} (a longer edge length makes fewer)")

@@ -69,6 +69,9 @@ def test_a_patch_too_large_for_memory_fails_before_it_is_made():
     small = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(max_patch_triangles=100))
     assert small.holes[0].status == core.FAILED and "limit of 100 " in small.holes[0].reason
     assert core.fill_holes(v, f, loops=[loop]).holes[0].status == core.FILLED
+    # however a frame shows the hole: its 40 rim edges need 38 triangles at the least
+    lean = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(max_patch_triangles=37, target_edge_length=1e3))
+    assert lean.holes[0].status == core.FAILED and "limit of 37 " in lean.holes[0].reason
 
 
 def _report_for(rim_xy, mutate=None):
