@@ -763,7 +763,8 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
             entry["objects"].append(fill_one(job, obj, bridge.fill_object, options, args.quiet))
         holes = [h for o in entry["objects"] for h in o["holes"]]
         # every object read goes out, not only those filled (--object picks what to fill)
-        save(list(bpy.context.scene.objects), job.output)
+        scene = bpy.context.scene
+        save(list(scene.objects) if scene is not None else objects, job.output)
         entry["output"] = str(job.output)
         complete = all(hole_is_fine(h) for h in holes)
         entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE

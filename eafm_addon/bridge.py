@@ -84,6 +84,7 @@ class FillRun:
     loops_found: int = 0  # boundary loops of the mesh
     loops_hidden: int = 0  # left alone because they touch hidden geometry
     loops_unselected: int = 0  # left alone because the selection does not touch them
+    loops_mirrored: int = 0  # left open: seams on the plane of a Mirror modifier
     selected: bool = False  # (choose_loops with selection_only) a visible vertex is selected
     notes: list[str] = field(default_factory=list)
 
@@ -716,8 +717,38 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     # the engine gets every face, since it checks that a patch cuts through none of them.
     near = whole.near_boundary()
     loops, run = choose_loops(near, selection_only=selection_only)
+    planes = mirror_planes(obj, float(np.ptp(whole.vertices, axis=0).max()) if len(whole.vertices) else 0.0)
+    if planes:
+        seams = [on_planes(whole.vertices[loop], planes) for loop in loops]
+        run.loops_mirrored = sum(seams)
+        loops = [loop for loop, seam in zip(loops, seams, strict=True) if not seam]
     normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
     return PreparedFill(obj, whole, near, loops, run, normals)
+
+
+def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """The mirror planes of ``obj``'s Mirror modifiers shown in the viewport, in the object's own
+    space: (a point, the unit normal, the distance within which a vertex counts as on it: the
+    modifier's merge distance, at least a millionth of ``size``, the mesh's)."""
+    out: list[tuple[np.ndarray, np.ndarray, float]] = []
+    for mod in obj.modifiers:
+        if not isinstance(mod, bpy.types.MirrorModifier) or not mod.show_viewport:
+            continue
+        frame = np.eye(4)
+        if mod.mirror_object is not None:  # its axes, seen from the object
+            frame = np.array(obj.matrix_world.inverted() @ mod.mirror_object.matrix_world)
+        tolerance = max(float(mod.merge_threshold), 1e-6 * size)
+        axes: Any = mod.use_axis  # (three booleans; the stubs' array type is not indexable)
+        for axis in range(3):
+            if axes[axis]:
+                normal = frame[:3, axis] / max(float(np.linalg.norm(frame[:3, axis])), 1e-300)
+                out.append((frame[:3, 3].copy(), normal, tolerance))
+    return out
+
+
+def on_planes(points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> bool:
+    """Whether every one of ``points`` lies on one of ``planes`` (see :func:`mirror_planes`)."""
+    return any(bool(np.all(np.abs((points - at) @ normal) <= tol)) for at, normal, tol in planes)
 
 
 def compute_fill(
@@ -927,11 +958,15 @@ def summarize(results: list[core.FillResult]) -> str:
 
 def left_alone(runs: list[FillRun]) -> str:
     """The report line's part on loops not handed to the engine because they touch hidden
-    geometry ("" if none; the loops the selection left out are the user's choice)."""
+    geometry or lie on a Mirror modifier's plane ("" if none; the loops the selection left out
+    are the user's choice)."""
     hidden = sum(r.loops_hidden for r in runs)
-    if not hidden:
-        return ""
-    return f"; {hidden} hole{'s' if hidden > 1 else ''} next to hidden geometry left alone (unhide to fill)"
+    mirrored = sum(r.loops_mirrored for r in runs)
+    text = f"; {hidden} hole{'s' if hidden > 1 else ''} next to hidden geometry left alone (unhide to fill)" if hidden else ""
+    if mirrored:
+        text += (f"; {mirrored} loop{'s' if mirrored > 1 else ''} on a Mirror modifier's plane left open "
+                 "(the mirror's seam)")
+    return text
 
 
 def nothing_to_fill_message(runs: list[FillRun]) -> str:
@@ -941,4 +976,6 @@ def nothing_to_fill_message(runs: list[FillRun]) -> str:
         return "no holes found (the mesh has no open boundary)"
     if sum(r.loops_unselected for r in runs):
         return "no hole touches the selection (select a rim edge, or deselect all to fill every hole)"
+    if sum(r.loops_mirrored for r in runs):
+        return "no holes found: the open loops lie on a Mirror modifier's plane (the mirror's seam)"
     return f"no holes found: all {found} boundary loops touch hidden geometry"

@@ -1225,3 +1225,30 @@ def test_a_fill_job_writes_nothing_into_a_mesh_edited_meanwhile(addon) -> None:
         job.finish()
     for o in (first, second):  # the check comes before any write: the first object too is as it was
         assert mc.assert_originals_untouched(snaps[o.name], o).counts == snaps[o.name].counts
+
+
+def test_a_loop_on_a_mirror_modifiers_plane_is_left_open_as_its_seam(addon) -> None:
+    # the half of a sphere at x >= 0 with a small hole in its side, mirrored across x = 0
+    bm = mc.uv_sphere_bmesh()
+    assert mc.delete_faces(bm, lambda c: c.x < 0.0) > 0
+    assert mc.delete_faces(bm, lambda c: c.x > 0.9) > 0
+    obj = mc.link_object("Half", bm)
+    mirror = obj.modifiers.new("Mirror", "MIRROR")
+    mirror.use_clip = True
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    seam = {e for e in mc.boundary_edges(before.faces) if max(abs(before.vertices[list(e), 0])) < 1e-6}
+    assert seam and len(seam) < len(mc.boundary_edges(before.faces))
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    mc.assert_originals_untouched(snap, obj)
+    after = mc.mesh_arrays(obj)
+    assert mc.boundary_edges(after.faces) == seam  # the side hole closed, the seam open
+    assert "on a Mirror modifier's plane left open" in settings().last_summary
+    mirror.show_viewport = False  # a mirror switched off makes no seam
+    mc.set_edit_mode(obj)
+    assert fill() == {"FINISHED"}
+    mc.object_mode()
+    assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == set()
