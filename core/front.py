@@ -156,7 +156,10 @@ class Front:
         self.stamp: list[int] = []
         self.loop_size: dict[int, int] = {}
         self.next_loop_id = 0
-        self.inv_cell = 1.0 / self.target
+        # the grid's cells: the target's size; between a graded field's shortest and longest
+        # lengths (its rows near the rim would look through many cells of the far length's)
+        graded = self.sizes is not None and self.sizes.far is not None
+        self.inv_cell = 1.0 / (math.sqrt(self.sizes.shortest * self.sizes.longest) if graded and self.sizes else self.target)
         self.point_grid: dict[tuple[int, int], set[int]] = {}
         self.node_cell: list[tuple[int, int]] = []
         self.edge_grid: dict[tuple[int, int], set[int]] = {}
@@ -784,13 +787,14 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                   forbidden: set[tuple[int, int]] | None = None,
                   rim_triangle_ok: Callable[[tuple[int, int, int], tuple[Point2, Point2, Point2]], bool] | None = None,
                   rim3d: np.ndarray | None = None, islands: list[np.ndarray] | None = None,
-                  sizes: list[np.ndarray] | None = None) -> FrontOutcome:
+                  sizes: list[np.ndarray] | None = None, far: float | None = None) -> FrontOutcome:
     """Fill the simple counter-clockwise polygon ``rim`` ``(n, 2)`` at edge length ``target``.
 
     ``sizes``: the target edge length at each point of the rim and of each island in turn (see
     :mod:`core.sizing`), blended inward; None: ``target`` everywhere. Where those lengths vary
     by more than ``LATTICE_MAX_SIZE_RATIO``, only a large hole gets a lattice, farther from the
-    rim.
+    rim. ``far``: the lengths grade from those towards this one (``target`` then; a graded
+    :class:`core.sizing.SizeField`), and the front fills the whole hole, with no lattice.
 
     ``forbidden``: pairs ``(i, j)``, ``i < j``, of rim points the patch must not join by an edge.
     With ``options.interior == "lattice"`` a large hole gets a lattice interior (core.lattice)
@@ -806,9 +810,11 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     area = abs(signed_area(rim))
     field_ = None
     if sizes is not None:
-        field_ = SizeField([rim, *(islands or [])], sizes)
+        field_ = SizeField([rim, *(islands or [])], sizes, far)
         # steps are counted against the triangles the lengths ask for, not the mean's
         target_count = 1.0 / math.sqrt(float(np.mean(np.concatenate(sizes) ** -2.0)))
+        if far is not None:
+            target_count = min(target_count, far)
     else:
         target_count = target
     if islands:
@@ -836,7 +842,12 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     inner: tuple[Lattice, int, int] | None = None
     graded = field_ is not None and field_.ratio > LATTICE_MAX_SIZE_RATIO
     slanted = rim3d is not None and _slant(rim, rim3d) > LATTICE_MAX_SLANT
-    if options.interior == "lattice" and (not (graded or slanted) or expected >= FRONT_ALONE_MAX_TRIANGLES):
+    # (a field graded to ``far`` gets no lattice: its band would have to grade from the rim's
+    # lengths to the lattice's in one row, and measured, the front alone closed it better: a
+    # 48-edge circle at a tenth of its rim edges, smallest angle 34 deg against 10 to 14 with a
+    # lattice kept out of the graded band)
+    if options.interior == "lattice" and far is None and (
+            not (graded or slanted) or expected >= FRONT_ALONE_MAX_TRIANGLES):
         checkpoint()
         # a graded rim gets a wider band round the lattice, room to grade from its lengths to
         # the lattice's one spacing

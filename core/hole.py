@@ -377,7 +377,7 @@ STRAY_FACTOR = 2.5
 
 
 def _expected_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
-                        sizes: list[np.ndarray] | None) -> float:
+                        sizes: list[np.ndarray] | None, far: float | None = None) -> float:
     """About how many triangles the patch of the region inside ``rim`` and outside ``islands``
     (2D) will have: its area over an equilateral triangle's at the target length, the lengths
     (:mod:`core.sizing`) read at sample points inside the region (the rim's alone where none
@@ -391,7 +391,7 @@ def _expected_triangles(rim: np.ndarray, islands: list[np.ndarray], target: floa
     keep = points_inside(samples, rim)
     for isl in islands:
         keep &= ~points_inside(samples, isl)
-    lengths = (SizeField([rim, *islands], sizes).many(samples[keep]) if keep.any()
+    lengths = (SizeField([rim, *islands], sizes, far).many(samples[keep]) if keep.any()
                else np.concatenate(sizes))
     return band * float(np.mean(lengths ** -2.0)) / 0.433
 
@@ -402,15 +402,26 @@ def _band_area(rim: np.ndarray, islands: list[np.ndarray]) -> float:
 
 
 def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
-                    sizes: list[np.ndarray] | None) -> float:
+                    sizes: list[np.ndarray] | None, far: float | None = None) -> float:
     """An upper bound of :func:`_expected_triangles` without its samples: no length inside the
-    hole is shorter than the shortest on its border (the field is a weighted mean of those)."""
+    hole is shorter than the shortest on its border (the field is a weighted mean of those) or
+    than ``far``, where it grades to that."""
     band = _band_area(rim, islands)
     shortest = target if sizes is None else float(min(s.min() for s in sizes))
+    if far is not None:
+        shortest = min(shortest, far)
     if not shortest > 0.0:
         return math.inf
     return band / (0.433 * shortest * shortest)
 
+
+#: An absolute target length (``FillOptions.target_edge_length``) more than this many times
+#: longer or shorter than the rim's mean edge is graded to from the rim's lengths (see
+#: :class:`core.sizing.SizeField`); closer to it, the patch takes it everywhere. At a quarter of
+#: the rim's edges the band round a lattice still closes; further off it did not, and the front
+#: alone filled every row at the far length next to the long rim edges: a 32-edge sphere cap at
+#: 1/55 of its rim edges took over 400 s so (about 400,000 triangles), 10 s graded (27,680).
+GRADED_ABSOLUTE_RATIO = 6.0
 
 #: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.
 EXPECTED_SAMPLES = 24
@@ -448,17 +459,24 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         target = opts.target_edge_length * target / rim_edge
     target *= opts.edge_length_scale
     sizes = None
+    far = None
     if opts.sizing == "rim" and opts.target_edge_length <= 0.0:
         # the rim's local lengths, in the same proportion to the target as its mean edge
         scale = target / float(edges2d.mean())
         sizes = [rim_sizes(uv, space=rim3d) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
+    elif opts.target_edge_length > 0.0 and max(target, float(edges2d.mean())) > GRADED_ABSOLUTE_RATIO * min(
+            target, float(edges2d.mean())):
+        # an absolute length far from the rim's: the patch starts at the rim's lengths and grades
+        # to it (core.sizing.GRADING); a row of triangles cannot span both at once
+        sizes = [rim_sizes(uv, space=rim3d)] + [rim_sizes(isl, inside=False) for isl in islands_uv]
+        far = target
     # the triangles the hole asks for, before any are made (a length far too short for the hole
     # would run out of memory, not fail)
     # (any patch has at least the triangles of the rim and islands joined with no new point)
     fewest = len(uv) + sum(len(isl) + 2 for isl in islands_uv) - 2
     if opts.max_patch_triangles and (
-            max(fewest, _most_triangles(uv, islands_uv, target, sizes)) > opts.max_patch_triangles
-            and (expected := max(fewest, _expected_triangles(uv, islands_uv, target, sizes)))
+            max(fewest, _most_triangles(uv, islands_uv, target, sizes, far)) > opts.max_patch_triangles
+            and (expected := max(fewest, _expected_triangles(uv, islands_uv, target, sizes, far)))
             > opts.max_patch_triangles):
         report.status, report.reason = FAILED, (
             f"the patch would have about {expected:,.0f} triangles, more than the limit of "
@@ -470,7 +488,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     chords = rim_chords(mesh, fixed_ids, faces, prior, len(loop), [len(isl) for isl in islands])
     outcome = advance_front(uv, target, opts, chords,
                             rim_triangle_judge(mesh, fixed_ids, frame, quadric) if opts.check_intersections else None,
-                            rim3d, islands_uv, sizes)
+                            rim3d, islands_uv, sizes, far)
     for counters in (report.corrections, report.fallbacks):
         for k in counters:
             counters[k] += outcome.counters.get(k, 0)

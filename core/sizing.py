@@ -134,10 +134,20 @@ MAX_SUPPORT = 128
 MIN_SUPPORT = 8
 
 
-class SizeField:
-    """Target edge length anywhere in a hole, from lengths at points on its border loops."""
+#: How fast the lengths of a graded field (:class:`SizeField` with ``far``) change from the
+#: border's towards the hole's own: by this much per unit of distance from the border, so each
+#: row of triangles is about three quarters (or four thirds) of the one before it.
+GRADING = 0.25
 
-    def __init__(self, loops: list[np.ndarray], sizes: list[np.ndarray]) -> None:
+
+class SizeField:
+    """Target edge length anywhere in a hole, from lengths at points on its border loops.
+
+    With ``far`` (an absolute target length far from the rim's: see ``core.hole``) the lengths
+    start as the border's and grade towards ``far`` by ``GRADING`` per unit of distance from the
+    border (the nearest of its support points), reaching it where the border's lengths allow."""
+
+    def __init__(self, loops: list[np.ndarray], sizes: list[np.ndarray], far: float | None = None) -> None:
         total = sum(len(p) for p in loops)
         points, values, weights = [], [], []
         for polygon, size in zip(loops, sizes, strict=True):
@@ -156,29 +166,42 @@ class SizeField:
         self.weights = np.concatenate(weights)
         every_size = np.concatenate([np.asarray(s, dtype=np.float64) for s in sizes])
         self.mean = float(every_size.mean())
-        #: largest over smallest length on the border
-        self.ratio = float(every_size.max() / every_size.min())
+        self.far = far
+        if far is not None:
+            every_size = np.append(every_size, far)
+        #: the shortest and the longest length (on the border, and ``far``), and their ratio
+        self.shortest, self.longest = float(every_size.min()), float(every_size.max())
+        self.ratio = self.longest / self.shortest
         #: every length the same (to rounding): no interpolation needed
         self.uniform = self.ratio <= 1.0 + 1e-9
         # a point on the border gets its own length (not a division by zero)
         self._eps = (1e-6 * self.mean) ** 2
 
+    def _graded(self, base: np.ndarray, d2: np.ndarray) -> np.ndarray:
+        """The border's interpolated lengths ``base`` graded towards ``far`` at squared
+        distances ``d2`` from the border."""
+        if self.far is None:
+            return base
+        step = GRADING * np.sqrt(d2)
+        return np.where(base > self.far, np.maximum(base - step, self.far), np.minimum(base + step, self.far))
+
     def at(self, x: float, y: float) -> float:
         if self.uniform:
-            return self.mean
+            return self.mean if self.far is None else self.far
         d2 = (self.points[:, 0] - x) ** 2 + (self.points[:, 1] - y) ** 2
         w = self.weights / (d2 + self._eps)
-        return float(w @ self.sizes / w.sum())
+        base = float(w @ self.sizes / w.sum())
+        return base if self.far is None else float(self._graded(np.array([base]), np.array([d2.min()]))[0])
 
     def many(self, points: np.ndarray) -> np.ndarray:
         """Lengths at ``points`` ``(m, 2)``."""
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         if self.uniform:
-            return np.full(len(points), self.mean)
+            return np.full(len(points), self.mean if self.far is None else self.far)
         out = np.empty(len(points))
         for s in range(0, len(points), 512):  # (m x n distances in blocks)
             p = points[s:s + 512]
             d2 = ((p[:, None, :] - self.points[None, :, :]) ** 2).sum(axis=2)
             w = self.weights / (d2 + self._eps)
-            out[s:s + 512] = (w @ self.sizes) / w.sum(axis=1)
+            out[s:s + 512] = self._graded((w @ self.sizes) / w.sum(axis=1), d2.min(axis=1))
         return out

@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from holes import resample, ring_mesh, slot
+from holes import circle, resample, ring_mesh, slot
 from meshes import grid, remove_faces
 
 import core
@@ -234,3 +234,26 @@ def test_the_patch_size_bound_is_never_below_the_estimate(squeeze):
     if squeeze == 0.0:  # (one length everywhere: the bound is the estimate)
         assert bound == pytest.approx(estimate, rel=1e-9)
     assert hole._most_triangles(rim, [], target, [np.zeros(len(rim))]) == np.inf
+
+
+@pytest.mark.parametrize("fraction", [0.125, 0.1])
+def test_an_absolute_length_far_below_the_rims_is_graded_to_from_the_rim(fraction):
+    # a 48-edge circle (edges ~0.13) asked for edges an eighth or a tenth as long: next to the rim
+    # the patch keeps the rim's density, deep inside it has the length asked for
+    rim = circle(48)
+    v, f, loop = ring_mesh(rim)
+    rim_edge = float(np.linalg.norm(rim - np.roll(rim, -1, 0), axis=1).mean())
+    target = fraction * rim_edge
+    result = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=target))
+    hole = result.holes[0]
+    assert hole.status == core.FILLED and hole.min_angle_deg > 20.0
+    points = np.vstack([v, result.vertices])
+    tris = result.triangles
+    edges = np.linalg.norm(points[tris] - points[np.roll(tris, -1, axis=1)], axis=2)
+    centre = np.linalg.norm(points[tris].mean(axis=1)[:, :2], axis=1)
+    at_rim = np.isin(tris, loop).any(axis=1)
+    assert edges[at_rim].mean() > 0.6 * rim_edge  # (a patch at the target everywhere: ~ target)
+    deep = centre < 1.0 - (rim_edge - target) / sizing.GRADING - 2.0 * target
+    assert deep.any() and 0.7 * target < np.median(edges[deep]) < 1.4 * target
+    uniform = np.pi / (0.433 * target * target)  # (the triangles at the target everywhere)
+    assert hole.triangles < 0.8 * uniform
