@@ -284,7 +284,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
 
 
 def interpolate_new_values(
-    vertices: np.ndarray, triangles: np.ndarray, result: FillResult, values: np.ndarray
+    vertices: np.ndarray, triangles: np.ndarray, result: FillResult, values: np.ndarray, smooth: bool = False
 ) -> np.ndarray:
     """Values for the new vertices, interpolated harmonically from the rim.
 
@@ -294,6 +294,12 @@ def interpolate_new_values(
     UV coordinates or colours. Cotangent weights of the filled 3D patch make the interpolation
     reproduce values that vary linearly over the surface (exactly where no triangle is obtuse:
     negative weights are clamped at zero). Returns ``(k, d)``.
+
+    ``smooth``: bi-harmonic instead, with the old faces round each rim (the values of their
+    vertices are read too), as the patch itself is faired: a displacement of the mesh that is
+    affine in space (a shape key that scales, squashes or shears the part round the hole)
+    carries over to the patch about as it moves the surface, where a harmonic one would flatten
+    it across a curved patch.
     """
     v = _as_vertices(vertices)
     vals = np.asarray(values, dtype=np.float64)
@@ -302,16 +308,27 @@ def interpolate_new_values(
     n = len(v)
     out = np.zeros((len(result.vertices), vals.shape[1]))
     all_pos = np.vstack([v, result.vertices])
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if smooth and len(result.triangles):
+        # the old faces round every rim, found once for all holes
+        on_rim = np.zeros(n, dtype=bool)
+        old = result.triangles[result.triangles < n]
+        on_rim[old] = True
+        t = t[on_rim[t].any(axis=1)]
     for hole in range(len(result.holes)):
         tris = result.triangles[result.triangle_hole == hole]
         new = np.flatnonzero(result.vertex_hole == hole)
         if len(new) == 0:
             continue
+        if smooth:
+            rim = np.zeros(n, dtype=bool)
+            rim[tris[tris < n]] = True
+            tris = np.vstack([tris, t[rim[t].any(axis=1)]])
         ids, inverse = unique_ids(tris)
         local_tris = inverse.reshape(-1, 3)
         free = ids >= n
         known = np.zeros((len(ids), vals.shape[1]))
         known[~free] = vals[ids[~free]]
-        rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 1, "cotangent", values=known)
-        out[ids[free] - n] = solve_spd(rows, cols, a, rhs)
+        rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 2 if smooth else 1, "cotangent", values=known)
+        out[ids[free] - n] = solve_spd(rows, cols, a, rhs, coords=all_pos[ids][free])
     return out

@@ -619,18 +619,25 @@ def _write_bmesh(
 def _write_shape_keys(bm: bmesh.types.BMesh, mesh: MeshArrays, result: core.FillResult,
                       engine_triangles: np.ndarray, old: dict[int, Any], new_verts: dict[int, Any]) -> None:
     """Give the new vertices a place in every shape key: the patch (made on the shape being
-    filled, the vertices' ``co``) moved by each key's offset from that shape, interpolated
-    from the rim like a UV. (A new vertex's key would otherwise sit at the origin.)"""
+    filled, the vertices' ``co``) moved by each key's offset from that shape, carried in from
+    the rim and the ring round it bi-harmonically (``interpolate_new_values(smooth=True)``), so
+    a key that scales, squashes or shears the part round the hole moves the patch with it. (A
+    new vertex's key would otherwise sit at the origin.)"""
     layers = list(bm.verts.layers.shape.values())
     if not layers or not new_verts:
         return
     n = len(mesh.vertices)
     offsets = np.zeros((n, 3 * len(layers)))
-    for i, v in old.items():
+    # the rims' vertices and those of the old faces round them (the smooth interpolation reads both)
+    rim = np.zeros(n, dtype=bool)
+    rim[np.fromiter(old, dtype=np.int64, count=len(old))] = True
+    bm.verts.ensure_lookup_table()  # (the new vertices came after the table was made; old ones keep their places)
+    for i in np.unique(engine_triangles[rim[engine_triangles].any(axis=1)]).tolist():
+        v = bm.verts[i]
         co = np.array(v.co)
         for k, layer in enumerate(layers):
             offsets[i, 3 * k:3 * k + 3] = np.array(v[layer]) - co
-    moved = core.interpolate_new_values(mesh.vertices, engine_triangles, result, offsets)
+    moved = core.interpolate_new_values(mesh.vertices, engine_triangles, result, offsets, smooth=True)
     for vid, v in new_verts.items():
         for k, layer in enumerate(layers):
             v[layer] = (result.vertices[vid - n] + moved[vid - n, 3 * k:3 * k + 3]).tolist()

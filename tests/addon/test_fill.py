@@ -542,10 +542,10 @@ def test_every_shape_key_gets_the_patch(addon, active: int) -> None:
         assert len(co) > n
         radius[name] = np.linalg.norm(co[n:], axis=1)
     # the shape filled is the one shown: its patch lies on its sphere; the other key's patch
-    # follows its rim (offsets interpolated), not the origin
+    # is moved as the key moves the surface round the hole (a scaling: onto its sphere too)
     filled, other = ("Up", "Basis") if active else ("Basis", "Up")
     assert np.abs(radius[filled] - (1.5 if active else 1.0)).max() < 0.01
-    assert np.abs(radius[other] - (1.0 if active else 1.5)).max() < 0.1
+    assert np.abs(radius[other] - (1.0 if active else 1.5)).max() < 0.01
 
 
 @pytest.mark.parametrize("domain", ["CORNER", "POINT", "FACE"])

@@ -220,6 +220,21 @@ def test_new_values_interpolate_linear_data_closely():
     assert np.all(np.abs(new - expected) <= 1e-3 * span)
 
 
+def test_smooth_new_values_carry_an_affine_displacement_over_a_curved_patch():
+    # a sphere with a cap hole, displaced as a shape key squashing it would move it: the
+    # bi-harmonic interpolation moves the patch with the surface; the harmonic one flattens it
+    v, f = uv_sphere(16, 32)
+    f = remove_faces(v, f, lambda x, y, z: z > 0.8)
+    result = core.fill_holes(v, f)
+    assert len(result.vertices) > 20
+    squash = np.diag([1.0, 1.0, 0.5])
+    expected = result.vertices @ squash - result.vertices
+    smooth = core.interpolate_new_values(v, f, result, v @ squash - v, smooth=True)
+    harmonic = core.interpolate_new_values(v, f, result, v @ squash - v)
+    assert np.abs(smooth - expected).max() < 0.01
+    assert np.abs(harmonic - expected).max() > 5.0 * np.abs(smooth - expected).max()
+
+
 def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     # the CGAL terrain: 12 loops, of which 7 small holes wind like borders (slivers, folds)
     v, f = fuzz_run().generate.read_obj(DATA / "polygon_mesh.obj")
