@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import subprocess
 import sys
@@ -28,6 +29,8 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 if TYPE_CHECKING:
     from .. import core
@@ -743,6 +746,29 @@ def progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
+#: An OBJ written with an edge shorter than this (in world space) gets a warning: the exporter's
+#: six decimals move its ends by up to 5e-7, half a percent of it or more.
+OBJ_EDGE_WARNING = 1e-4
+
+
+def shortest_edge(objects: Sequence[Any]) -> float:
+    """The shortest edge of the mesh objects among ``objects``, in world space (inf if none)."""
+    shortest = math.inf
+    for obj in objects:
+        me = getattr(obj, "data", None)
+        if obj.type != "MESH" or me is None or not len(me.edges):
+            continue
+        co = np.empty(3 * len(me.vertices))
+        me.vertices.foreach_get("co", co)
+        ends = np.empty(2 * len(me.edges), dtype=np.int64)
+        me.edges.foreach_get("vertices", ends)
+        m = np.array(obj.matrix_world)
+        world = co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+        pairs = ends.reshape(-1, 2)
+        shortest = min(shortest, float(np.linalg.norm(world[pairs[:, 0]] - world[pairs[:, 1]], axis=1).min()))
+    return shortest
+
+
 # --------------------------------------------------------------------------------------------
 # Processing
 
@@ -764,7 +790,11 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         holes = [h for o in entry["objects"] for h in o["holes"]]
         # every object read goes out, not only those filled (--object picks what to fill)
         scene = bpy.context.scene
-        save(list(scene.objects) if scene is not None else objects, job.output)
+        written = list(scene.objects) if scene is not None else objects
+        save(written, job.output)
+        if _extension(job.output) == ".obj" and (short := shortest_edge(written)) < OBJ_EDGE_WARNING:
+            progress(f"batch.py: warning: {job.output}: OBJ keeps six decimals, and this model has edges "
+                     f"of {short:.1e}: their ends move by up to 5e-7 (write .ply or .blend to keep them)")
         entry["output"] = str(job.output)
         complete = all(hole_is_fine(h) for h in holes)
         entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE
@@ -871,18 +901,20 @@ def worker_environment() -> dict[str, str]:
     return env
 
 
-def run_worker(job: Job, args: argparse.Namespace, tmpdir: str, number: int) -> dict[str, Any]:
+def run_worker(job: Job, args: argparse.Namespace, tmpdir: str, number: int) -> tuple[dict[str, Any], bool]:
+    """The file's entry from a worker process, and whether the worker wrote it (and so printed
+    its error already) or it stands for a worker that ended without one."""
     report = Path(tmpdir) / f"{number}.json"
     cmd = [*self_command(), str(job.input), str(job.output), *option_argv(args), "--report", str(report)]
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, env=worker_environment(), check=False)
     try:
         data = json.loads(report.read_text(encoding="utf-8"))
         entry: dict[str, Any] = data["files"][0]
-        return entry
+        return entry, True
     except (OSError, ValueError, KeyError, IndexError):
         entry = file_entry(job)
         entry["error"] = f"{job.input}: worker process ended with status {proc.returncode} and no report"
-        return entry
+        return entry, False
 
 
 def main(argv: Sequence[str]) -> int:
@@ -910,13 +942,17 @@ def main(argv: Sequence[str]) -> int:
 
     start = time.perf_counter()
     files: list[dict[str, Any]] = []
+    told: set[int] = set()  # the files whose error a worker printed already
     with stdout_to_stderr():
         if args.jobs > 1:
             with tempfile.TemporaryDirectory(prefix="eafm-batch-") as tmpdir:
                 with ThreadPoolExecutor(max_workers=args.jobs) as pool:
                     futures = [pool.submit(run_worker, job, args, tmpdir, i) for i, job in enumerate(jobs)]
                     for i, future in enumerate(futures):
-                        files.append(future.result())
+                        entry, from_worker = future.result()
+                        files.append(entry)
+                        if from_worker:
+                            told.add(i)
                         progress(f"[{i + 1}/{len(jobs)}] {jobs[i].input.name}: {describe(files[-1])}")
         else:
             for i, job in enumerate(jobs):
@@ -924,8 +960,8 @@ def main(argv: Sequence[str]) -> int:
                 files.append(process_file(job, args, options))
                 progress(f"[{i + 1}/{len(jobs)}] {job.input.name}: {describe(files[-1])}")
         report = run_report(options, files, time.perf_counter() - start)
-        for f in files:
-            if f["error"]:
+        for i, f in enumerate(files):
+            if f["error"] and i not in told:
                 print(f"batch.py: error: {f['error']}", file=sys.stderr, flush=True)
         if args.report:
             try:

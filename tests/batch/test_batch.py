@@ -436,6 +436,16 @@ def test_object_fills_the_named_object_and_writes_the_others_as_they_were(tmp_pa
     assert len(second) == 8 and boundary_edge_count(second) == 0  # filled
 
 
+def test_an_obj_of_a_model_too_small_for_six_decimals_gets_a_warning(tmp_path: Path) -> None:
+    v, f = octahedron_with_hole()
+    for scale, warned in ((1e-6, True), (1.0, False)):
+        src, out = tmp_path / f"octa{scale}.obj", tmp_path / f"octa{scale}_filled.obj"
+        write_obj(src, v * scale, f)
+        proc = run_batch(src, out)
+        assert proc.returncode == EXIT_OK, proc.stderr
+        assert ("warning" in proc.stderr and "six decimals" in proc.stderr) == warned, proc.stderr
+
+
 def test_hole_over_the_size_limit_gives_status_3_and_still_writes_the_rest(tmp_path: Path) -> None:
     v, f = grid_with_hole()
     src, out, rep = tmp_path / "grid.obj", tmp_path / "grid_out.ply", tmp_path / "r.json"
@@ -623,11 +633,11 @@ def test_a_worker_gets_one_thread_per_numerical_library_unless_the_user_set_it(
     monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
     monkeypatch.setenv("OMP_NUM_THREADS", "3")
     args = batch.build_parser().parse_args([str(tmp_path / "scans"), str(tmp_path / "filled")])
-    entry = batch.run_worker(batch.Job(tmp_path / "a.obj", tmp_path / "b.obj"), args, str(tmp_path), 0)
+    entry, from_worker = batch.run_worker(batch.Job(tmp_path / "a.obj", tmp_path / "b.obj"), args, str(tmp_path), 0)
     assert started[0]["OPENBLAS_NUM_THREADS"] == "1" and started[0]["MKL_NUM_THREADS"] == "1"
     assert started[0]["OMP_NUM_THREADS"] == "3", "the user's own setting stays"
     assert started[0]["PATH"] == os.environ["PATH"]
-    assert "no report" in entry["error"]
+    assert "no report" in entry["error"] and not from_worker  # (so the parent prints the error)
 
 
 def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path) -> None:
@@ -641,6 +651,8 @@ def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path
 
     assert proc.returncode == EXIT_BAD_INPUT
     assert "broken.ply" in proc.stderr and "cannot read" in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("batch.py: error:")]
+    assert len(errors) == 1, errors  # (the worker's, not again the parent's)
     assert sorted(p.name for p in out.iterdir()) == ["good.obj"]
     statuses = {Path(f["input"]).name: f["status"] for f in json.loads(rep.read_text())["files"]}
     assert statuses == {"broken.ply": "error", "good.obj": "filled"}
