@@ -420,7 +420,7 @@ def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
 #: :class:`core.sizing.SizeField`); closer to it, the patch takes it everywhere. At a quarter of
 #: the rim's edges the band round a lattice still closes; further off it did not, and the front
 #: alone filled every row at the far length next to the long rim edges: a 32-edge sphere cap at
-#: 1/55 of its rim edges took over 400 s so (about 400,000 triangles), 10 s graded (27,680).
+#: 1/55 of its rim edges took over 400 s so (about 400,000 triangles), 3.3 s graded (27,680).
 GRADED_ABSOLUTE_RATIO = 6.0
 
 #: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.
