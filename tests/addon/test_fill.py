@@ -438,16 +438,26 @@ def test_colour_attributes_are_interpolated_into_the_patch(addon) -> None:
     assert np.abs(new_corner - mc.attribute_array(obj.data.attributes["CornerColour"])[0]).max() < 0.01
 
 
-def test_every_mesh_in_edit_mode_is_filled(addon) -> None:
+def _two_spheres() -> tuple[bpy.types.Object, bpy.types.Object]:
     first = mc.sphere_with_cap_hole("A")
     second = mc.sphere_with_cap_hole("B")
     second.location.x = 3.0
-    snaps = {o.name: (mc.mesh_arrays(o), mc.snapshot(o)) for o in (first, second)}
+    return first, second
+
+
+def _both_in_edit_mode(first: bpy.types.Object, second: bpy.types.Object) -> None:
+    """Both objects in Edit Mode (``first`` active), nothing selected."""
     for o in (first, second):
         o.select_set(True)
     bpy.context.view_layer.objects.active = first
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="DESELECT")
+
+
+def test_every_mesh_in_edit_mode_is_filled(addon) -> None:
+    first, second = _two_spheres()
+    snaps = {o.name: (mc.mesh_arrays(o), mc.snapshot(o)) for o in (first, second)}
+    _both_in_edit_mode(first, second)
 
     assert fill() == {"FINISHED"}
 
@@ -462,15 +472,9 @@ def test_every_mesh_in_edit_mode_is_filled(addon) -> None:
 
 
 def test_with_several_objects_in_edit_mode_one_without_a_selection_is_left_alone(addon) -> None:
-    first = mc.sphere_with_cap_hole("A")
-    second = mc.sphere_with_cap_hole("B")
-    second.location.x = 3.0
+    first, second = _two_spheres()
     snap_b = mc.snapshot(second)
-    for o in (first, second):
-        o.select_set(True)
-    bpy.context.view_layer.objects.active = first
-    bpy.ops.object.mode_set(mode="EDIT")
-    bpy.ops.mesh.select_all(action="DESELECT")
+    _both_in_edit_mode(first, second)
     bpy.ops.object.mode_set(mode="OBJECT")
     rim = mc.boundary_edges(mc.mesh_arrays(first).faces)
     a, b = next(iter(rim))
@@ -488,15 +492,9 @@ def test_with_several_objects_in_edit_mode_one_without_a_selection_is_left_alone
 
 
 def test_a_write_failing_after_another_object_s_keeps_and_reports_what_was_written(addon, monkeypatch) -> None:
-    first = mc.sphere_with_cap_hole("A")
-    second = mc.sphere_with_cap_hole("B")
-    second.location.x = 3.0
+    first, second = _two_spheres()
     snap_b = mc.snapshot(second)
-    for o in (first, second):
-        o.select_set(True)
-    bpy.context.view_layer.objects.active = first
-    bpy.ops.object.mode_set(mode="EDIT")
-    bpy.ops.mesh.select_all(action="DESELECT")
+    _both_in_edit_mode(first, second)
     real = addon.eafm_addon.bridge.apply_fill
 
     def failing_on_b(item, result):
