@@ -238,7 +238,7 @@ class FillOptions:
         if self.lattice_smoothing < 0 or self.lattice_min_triangles < 0:
             raise ValueError("lattice_smoothing and lattice_min_triangles must be >= 0")
         if not self.target_edge_length >= 0.0:
-            raise ValueError("target_edge_length must be >= 0 (0 = from the rim)")
+            raise ValueError(f"target_edge_length must be a number >= 0 (0 = from the rim), got {self.target_edge_length!r}")
         if not self.ear_split_min_angle_deg >= 0.0:
             raise ValueError("ear_split_min_angle_deg must be >= 0 (0 = off)")
         if self.relax_iterations < 0:

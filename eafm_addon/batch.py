@@ -550,7 +550,7 @@ def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
         meshes = [by_name[n] for n in names]
     meshes = [o for o in meshes if len(getattr(o.data, "polygons", ())) > 0]
     if not meshes:
-        raise BatchError(f"{path}: no mesh with faces in this file")
+        raise BatchError(f"{path}: no mesh with faces " + ("among the objects named" if names else "in this file"))
     return meshes
 
 
@@ -996,5 +996,15 @@ def _run_as_script() -> int:
     return status
 
 
+def _interruptible() -> int:
+    """:func:`_run_as_script`, with Ctrl+C ending the run with status 130 and one line instead of
+    a traceback (outputs are written to a temporary file and renamed: none is left half-written)."""
+    try:
+        return _run_as_script()
+    except KeyboardInterrupt:
+        print("batch.py: interrupted", file=sys.stderr, flush=True)
+        return 130
+
+
 if __name__ == "__main__":
-    sys.exit(_run_as_script())
+    sys.exit(_interruptible())

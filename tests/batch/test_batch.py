@@ -640,6 +640,18 @@ def test_a_worker_gets_one_thread_per_numerical_library_unless_the_user_set_it(
     assert "no report" in entry["error"] and not from_worker  # (so the parent prints the error)
 
 
+def test_ctrl_c_ends_the_run_with_status_130_and_one_line(monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    batch = _batch_module()
+
+    def interrupted() -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(batch, "_run_as_script", interrupted)
+    assert batch._interruptible() == 130
+    assert capsys.readouterr().err.strip() == "batch.py: interrupted"
+
+
 def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path) -> None:
     src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
     src.mkdir()
@@ -777,8 +789,9 @@ def test_missing_object_name_lists_the_mesh_objects(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     "args",
-    [["--frobnicate"], ["--fairing", "cubic"], ["--edge-length-scale", "0"], ["--jobs", "0"], []],
-    ids=["unknown option", "bad choice", "engine rejects value", "zero jobs", "no arguments"],
+    [["--frobnicate"], ["--fairing", "cubic"], ["--edge-length-scale", "0"], ["--target-edge-length", "nan"],
+     ["--jobs", "0"], []],
+    ids=["unknown option", "bad choice", "engine rejects value", "not a number", "zero jobs", "no arguments"],
 )
 def test_bad_usage_gives_status_2(tmp_path: Path, args: list[str]) -> None:
     src = _octa(tmp_path / "octa.obj")
