@@ -412,8 +412,36 @@ def write_result(
     finally:
         if not edit:
             bm.free()
+    if not edit and len(result.welds):
+        _follow_welds(me, len(mesh.vertices), np.asarray(result.welds, dtype=np.int64).reshape(-1, 2))
     if before is not None:
         keep_split_normals(me, before)
+
+
+def _follow_welds(me: bpy.types.Mesh, n: int, welds: np.ndarray) -> None:
+    """After a write in Object Mode that merged the pinched pairs ``welds`` (``[merge, keep]``)
+    of the ``n`` old vertices: the Hook modifiers and the vertex parents of every object using
+    ``me`` name the same vertices as before (leaving Edit Mode, Blender does this itself). Each
+    old vertex after a merged one moved up by one; a merged one is now its twin."""
+    merged = np.zeros(n, dtype=bool)
+    merged[welds[:, 0]] = True
+    new_index = np.arange(n) - np.cumsum(merged)  # (right for the vertices kept)
+    new_index[welds[:, 0]] = new_index[welds[:, 1]]
+
+    def moved(i: int) -> int:
+        return int(new_index[i]) if 0 <= i < n else i - int(merged.sum())  # (beyond n: a new vertex)
+
+    users = [ob for ob in bpy.data.objects if ob.data is me]
+    for ob in users:
+        for mod in ob.modifiers:
+            if isinstance(mod, bpy.types.HookModifier):
+                hooked: Any = mod.vertex_indices  # (the stubs' array type is not iterable)
+                if len(hooked):
+                    mod.vertex_indices_set(sorted({moved(int(i)) for i in hooked}))
+    for child in bpy.data.objects:
+        if child.parent in users and child.parent_type in {"VERTEX", "VERTEX_3"}:
+            parents: Any = child.parent_vertices
+            child.parent_vertices = cast(Any, [moved(int(i)) for i in parents])
 
 
 #: The selection's attributes, which :func:`_read_unselected` leaves out.

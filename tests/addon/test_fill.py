@@ -1250,3 +1250,36 @@ def test_a_loop_on_a_mirror_modifiers_plane_is_left_open_as_its_seam(addon) -> N
     assert fill() == {"FINISHED"}
     mc.object_mode()
     assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == set()
+
+
+@pytest.mark.parametrize("mode", ["EDIT", "OBJECT"])
+def test_hooks_and_vertex_parents_keep_their_vertices_when_a_pinch_is_welded(addon, mode: str) -> None:
+    # the weld removes a vertex, so every old one after it moves up by one: a hook on the last
+    # five and a child parented to the last must still hold the same points (leaving Edit Mode,
+    # Blender renumbers them itself; in Object Mode the bridge does)
+    v, f, _, _ = pinched_grid(8)
+    obj = mc.object_from_arrays("Pinched", v, f)
+    n = len(obj.data.vertices)
+    target = bpy.data.objects.new("Target", None)
+    bpy.context.scene.collection.objects.link(target)
+    hook = obj.modifiers.new("Hook", "HOOK")
+    hook.object = target
+    hook.vertex_indices_set(list(range(n - 5, n)))
+    child = bpy.data.objects.new("Child", None)
+    bpy.context.scene.collection.objects.link(child)
+    child.parent, child.parent_type = obj, "VERTEX_3"
+    child.parent_vertices = (n - 1, n - 2, 0)
+    co = np.array([p.co[:] for p in obj.data.vertices])
+    hooked, parents = co[n - 5:], co[[n - 1, n - 2, 0]]
+
+    if mode == "EDIT":
+        mc.set_edit_mode(obj)
+        assert fill() == {"FINISHED"}
+        mc.object_mode()
+        assert "merged 1 pinched vertex pair" in settings().last_summary
+    else:
+        assert len(addon.eafm_addon.bridge.fill_object(obj).welds) == 1
+
+    co = np.array([p.co[:] for p in obj.data.vertices])
+    assert np.allclose(co[list(hook.vertex_indices)], hooked)
+    assert np.allclose(co[list(child.parent_vertices)], parents)
