@@ -97,6 +97,20 @@ def test_unknowns_at_one_position_are_still_dissected_into_small_fronts(parts: i
     assert max(step[3] for step in plan["steps"]) < len(rhs) / 5
 
 
+def test_many_parts_at_one_position_are_dissected_whole_part_by_whole_part() -> None:
+    # 1,100 pairs of unknowns, no entry between pairs, all at one position: halving by the steps
+    # from one end would peel one pair off per level (a recursion 1,100 deep); whole parts go
+    # to each half instead
+    pairs = 1100
+    a = 2 * np.arange(pairs)
+    rows = np.concatenate([a, a + 1, a, a + 1])
+    cols = np.concatenate([a, a + 1, a + 1, a])
+    vals = np.concatenate([np.full(2 * pairs, 4.0), np.full(2 * pairs, -1.0)])
+    rhs = np.random.default_rng(1).random((2 * pairs, 3))
+    x = fairing.solve_dissected(rows, cols, vals, rhs, np.zeros((2 * pairs, 3)), leaf=64)
+    assert np.abs(x - _dense(rows, cols, vals, rhs)).max() < 1e-12
+
+
 def test_a_kept_dissection_serves_only_a_system_with_the_same_entries() -> None:
     rows, cols, vals, rhs, coords = _grid_system(48, 40, 2)
     plan: dict = {}
