@@ -788,9 +788,10 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         for obj in objects:
             entry["objects"].append(fill_one(job, obj, bridge.fill_object, options, args.quiet))
         holes = [h for o in entry["objects"] for h in o["holes"]]
-        # every object read goes out, not only those filled (--object picks what to fill)
-        scene = bpy.context.scene
-        written = list(scene.objects) if scene is not None else objects
+        # every mesh read goes out, not only those filled (--object picks what to fill); of a
+        # .blend, those in the view layer (others cannot be selected for the exporter)
+        layer = bpy.context.view_layer
+        written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)
         save(written, job.output)
         if _extension(job.output) == ".obj" and (short := shortest_edge(written)) < OBJ_EDGE_WARNING:
             progress(f"batch.py: warning: {job.output}: OBJ keeps six decimals, and this model has edges "
@@ -946,7 +947,8 @@ def main(argv: Sequence[str]) -> int:
     with stdout_to_stderr():
         if args.jobs > 1:
             with tempfile.TemporaryDirectory(prefix="eafm-batch-") as tmpdir:
-                with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+                pool = ThreadPoolExecutor(max_workers=args.jobs)
+                try:
                     futures = [pool.submit(run_worker, job, args, tmpdir, i) for i, job in enumerate(jobs)]
                     for i, future in enumerate(futures):
                         entry, from_worker = future.result()
@@ -954,6 +956,10 @@ def main(argv: Sequence[str]) -> int:
                         if from_worker:
                             told.add(i)
                         progress(f"[{i + 1}/{len(jobs)}] {jobs[i].input.name}: {describe(files[-1])}")
+                except KeyboardInterrupt:  # (the running workers got it too; start no more)
+                    pool.shutdown(wait=True, cancel_futures=True)
+                    raise
+                pool.shutdown()
         else:
             for i, job in enumerate(jobs):
                 progress(f"[{i + 1}/{len(jobs)}] {job.input} -> {job.output}")

@@ -769,15 +769,18 @@ def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, 
     for mod in obj.modifiers:
         if not isinstance(mod, bpy.types.MirrorModifier) or not mod.show_viewport:
             continue
-        frame = np.eye(4)
-        if mod.mirror_object is not None:  # its axes, seen from the object
-            frame = np.array(obj.matrix_world.inverted() @ mod.mirror_object.matrix_world)
+        # the mirror's own space: the object's, or the mirror object's; the plane is where a
+        # coordinate of that space is 0 (its normal a row of the map from the object's space)
+        to_mirror = np.eye(4)
+        if mod.mirror_object is not None:
+            to_mirror = np.array(mod.mirror_object.matrix_world.inverted() @ obj.matrix_world, dtype=np.float64)
+        origin = np.linalg.lstsq(to_mirror[:3, :3], -to_mirror[:3, 3], rcond=None)[0]  # (on every such plane)
         tolerance = max(float(mod.merge_threshold), 1e-6 * size)
         axes: Any = mod.use_axis  # (three booleans; the stubs' array type is not indexable)
         for axis in range(3):
             if axes[axis]:
-                normal = frame[:3, axis] / max(float(np.linalg.norm(frame[:3, axis])), 1e-300)
-                out.append((frame[:3, 3].copy(), normal, tolerance))
+                row = to_mirror[axis, :3]
+                out.append((origin, row / max(float(np.linalg.norm(row)), 1e-300), tolerance))
     return out
 
 

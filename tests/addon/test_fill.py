@@ -1283,3 +1283,29 @@ def test_hooks_and_vertex_parents_keep_their_vertices_when_a_pinch_is_welded(add
     co = np.array([p.co[:] for p in obj.data.vertices])
     assert np.allclose(co[list(hook.vertex_indices)], hooked)
     assert np.allclose(co[list(child.parent_vertices)], parents)
+
+
+def test_the_mirror_plane_is_where_blenders_mirror_maps_a_point_onto_itself(addon) -> None:
+    # an object scaled unevenly, mirrored across a rotated empty: the plane found must be the
+    # one Blender's own modifier mirrors across (a point on it is its own mirror image)
+    c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
+    on_plane = (-3.0 * s, c, 0.0)
+    me = bpy.data.meshes.new("Tri")
+    me.from_pydata([on_plane, (2.0, 0.0, 0.5), (2.0, 1.0, 0.5)], [], [(0, 1, 2)])
+    obj = bpy.data.objects.new("Tri", me)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.scale = (1.0, 3.0, 1.0)
+    mirror_at = bpy.data.objects.new("MirrorAt", None)
+    bpy.context.scene.collection.objects.link(mirror_at)
+    mirror_at.rotation_euler = (0.0, 0.0, np.pi / 4)
+    mirror = obj.modifiers.new("Mirror", "MIRROR")
+    mirror.mirror_object, mirror.use_mirror_merge = mirror_at, False
+    bpy.context.view_layer.update()
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    co = np.array([v.co[:] for v in evaluated.vertices])
+    assert len(co) == 6 and np.allclose(co[0], co[3], atol=1e-5)  # (Blender's own test of it)
+
+    planes = addon.eafm_addon.bridge.mirror_planes(obj, 3.0)
+
+    assert addon.eafm_addon.bridge.on_planes(np.array([on_plane]), planes)
+    assert not addon.eafm_addon.bridge.on_planes(np.array([(2.0, 0.0, 0.5)]), planes)

@@ -382,6 +382,33 @@ def test_blend_round_trip_fills_only_the_named_object(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "r.json").read_text())["files"][0]["objects"][0]["name"] == "octa"
 
 
+def test_a_blend_with_objects_outside_the_view_layer_and_no_meshes_among_them_writes_its_meshes(
+        tmp_path: Path) -> None:
+    v, f = octahedron_with_hole()
+    blend, out = tmp_path / "scene.blend", tmp_path / "scene_filled.obj"
+    script = f"""
+import bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+me = bpy.data.meshes.new("octa")
+me.from_pydata({v.tolist()!r}, [], {[list(face) for face in f]!r})
+bpy.context.scene.collection.objects.link(bpy.data.objects.new("octa", me))
+hidden = bpy.data.collections.new("Hidden")
+bpy.context.scene.collection.children.link(hidden)
+hidden.objects.link(bpy.data.objects.new("empty_in_excluded", None))
+bpy.context.view_layer.layer_collection.children["Hidden"].exclude = True
+bpy.context.scene.collection.objects.link(bpy.data.objects.new("camera", bpy.data.cameras.new("camera")))
+bpy.ops.wm.save_as_mainfile(filepath={str(blend)!r})
+"""
+    made = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+    assert made.returncode == 0 and blend.exists(), made.stderr
+
+    proc = run_batch(blend, out)
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    v_out, f_out, _, _ = read_obj(out)
+    assert len(f_out) == 8 and boundary_edge_count(f_out) == 0
+
+
 # --------------------------------------------------------------------------------------------
 # Policies, options and exit statuses
 
