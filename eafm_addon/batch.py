@@ -752,7 +752,8 @@ OBJ_EDGE_WARNING = 1e-4
 
 
 def shortest_edge(objects: Sequence[Any]) -> float:
-    """The shortest edge of the mesh objects among ``objects``, in world space (inf if none)."""
+    """The shortest edge of the mesh objects among ``objects``, in world space, of those not of
+    length 0 (which rounding cannot spoil; inf if none)."""
     shortest = math.inf
     for obj in objects:
         me = getattr(obj, "data", None)
@@ -765,7 +766,9 @@ def shortest_edge(objects: Sequence[Any]) -> float:
         m = np.array(obj.matrix_world)
         world = co.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
         pairs = ends.reshape(-1, 2)
-        shortest = min(shortest, float(np.linalg.norm(world[pairs[:, 0]] - world[pairs[:, 1]], axis=1).min()))
+        lengths = np.linalg.norm(world[pairs[:, 0]] - world[pairs[:, 1]], axis=1)
+        if (lengths > 0.0).any():
+            shortest = min(shortest, float(lengths[lengths > 0.0].min()))
     return shortest
 
 
