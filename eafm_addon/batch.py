@@ -122,10 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         type=_positive_int,
         default=1,
-        help="folder IN: process N files at a time, each in its own process, whose numpy runs on one "
-        "thread unless OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS is set (default 1)",
+        help="folder IN: process N files at a time, in worker processes that take a few files each and "
+        "whose numpy runs on one thread unless OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS "
+        "is set (default 1)",
     )
     io.add_argument("--quiet", action="store_true", help="no per-hole progress lines on stderr")
+    # (a --jobs worker's share of a folder: a JSON list of [IN, OUT] file pairs, filled in turn)
+    io.add_argument("--files-from", metavar="LIST", help=argparse.SUPPRESS)
 
     g = p.add_argument_group("patch")
     g.add_argument(
@@ -905,20 +908,42 @@ def worker_environment() -> dict[str, str]:
     return env
 
 
-def run_worker(job: Job, args: argparse.Namespace, tmpdir: str, number: int) -> tuple[dict[str, Any], bool]:
-    """The file's entry from a worker process, and whether the worker wrote it (and so printed
-    its error already) or it stands for a worker that ended without one."""
-    report = Path(tmpdir) / f"{number}.json"
-    cmd = [*self_command(), str(job.input), str(job.output), *option_argv(args), "--report", str(report)]
+#: A ``--jobs`` worker fills up to this many files, so a folder of many small ones pays a start
+#: of Blender's module (1-2 s) per this many, not per file; a folder of few gets one per worker
+#: and file, so that the workers share the work evenly (:func:`chunks`).
+FILES_PER_WORKER = 16
+
+
+def chunks(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
+    """``jobs`` in order, cut into runs for the workers: about four runs per worker, of 1 to
+    ``FILES_PER_WORKER`` files."""
+    size = max(1, min(FILES_PER_WORKER, math.ceil(len(jobs) / (4 * workers))))
+    return [list(jobs[k:k + size]) for k in range(0, len(jobs), size)]
+
+
+def run_worker(chunk: Sequence[Job], args: argparse.Namespace, tmpdir: str, number: int) -> list[tuple[dict[str, Any], bool]]:
+    """Each file's entry from a worker process that fills ``chunk`` in turn, and whether the
+    worker wrote it (and so printed its error already) or it stands for a worker that ended
+    without one."""
+    report, listing = Path(tmpdir) / f"{number}.json", Path(tmpdir) / f"{number}.files.json"
+    listing.write_text(json.dumps([[str(job.input), str(job.output)] for job in chunk]), encoding="utf-8")
+    cmd = [*self_command(), str(args.input), str(args.output), *option_argv(args), "--files-from", str(listing),
+           "--report", str(report)]
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, env=worker_environment(), check=False)
     try:
-        data = json.loads(report.read_text(encoding="utf-8"))
-        entry: dict[str, Any] = data["files"][0]
-        return entry, True
-    except (OSError, ValueError, KeyError, IndexError):
-        entry = file_entry(job)
-        entry["error"] = f"{job.input}: worker process ended with status {proc.returncode} and no report"
-        return entry, False
+        entries: list[dict[str, Any]] = json.loads(report.read_text(encoding="utf-8"))["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        entries = []
+    done = {entry.get("input"): entry for entry in entries if isinstance(entry, dict)}
+    out = []
+    for job in chunk:
+        if str(job.input) in done:
+            out.append((done[str(job.input)], True))
+        else:
+            entry = file_entry(job)
+            entry["error"] = f"{job.input}: worker process ended with status {proc.returncode} and no report"
+            out.append((entry, False))
+    return out
 
 
 def main(argv: Sequence[str]) -> int:
@@ -930,6 +955,9 @@ def main(argv: Sequence[str]) -> int:
         parser.error(str(exc))
     try:
         jobs, is_folder = plan(args.input, args.output)
+        if args.files_from:  # (a worker: its share of the folder)
+            jobs = [Job(Path(a), Path(b)) for a, b in json.loads(Path(args.files_from).read_text(encoding="utf-8"))]
+            is_folder, args.jobs = False, 1
     except BatchError as exc:
         print(f"batch.py: error: {exc}", file=sys.stderr)
         return exc.status
@@ -952,13 +980,15 @@ def main(argv: Sequence[str]) -> int:
             with tempfile.TemporaryDirectory(prefix="eafm-batch-") as tmpdir:
                 pool = ThreadPoolExecutor(max_workers=args.jobs)
                 try:
-                    futures = [pool.submit(run_worker, job, args, tmpdir, i) for i, job in enumerate(jobs)]
-                    for i, future in enumerate(futures):
-                        entry, from_worker = future.result()
-                        files.append(entry)
-                        if from_worker:
-                            told.add(i)
-                        progress(f"[{i + 1}/{len(jobs)}] {jobs[i].input.name}: {describe(files[-1])}")
+                    futures = [pool.submit(run_worker, chunk, args, tmpdir, k)
+                               for k, chunk in enumerate(chunks(jobs, args.jobs))]
+                    for future in futures:
+                        for entry, from_worker in future.result():
+                            files.append(entry)
+                            if from_worker:
+                                told.add(len(files) - 1)
+                            i = len(files) - 1
+                            progress(f"[{i + 1}/{len(jobs)}] {jobs[i].input.name}: {describe(files[-1])}")
                 except KeyboardInterrupt:  # (the running workers got it too; start no more)
                     pool.shutdown(wait=True, cancel_futures=True)
                     raise

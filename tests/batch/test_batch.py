@@ -631,6 +631,35 @@ def test_folder_run_with_two_jobs_processes_each_file_and_merges_the_reports(tmp
     )  # fmt: skip
 
 
+def test_a_folder_of_many_files_goes_to_workers_a_few_files_each(tmp_path: Path) -> None:
+    src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
+    src.mkdir()
+    v, f = octahedron_with_hole()
+    names = [f"{k:02d}_octa.obj" for k in range(9)]
+    for k, name in enumerate(names):
+        write_obj(src / name, v * (1.0 + k), f)
+    (src / "05_broken.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n")
+    assert [len(c) for c in _batch_module().chunks(sorted(src.iterdir()), 2)] == [2, 2, 2, 2, 2]
+
+    proc = run_batch(src, out, "--jobs", "2", "--report", rep)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    report = json.loads(rep.read_text())
+    assert [Path(e["input"]).name for e in report["files"]] == sorted([*names, "05_broken.ply"])
+    assert report["totals"]["files_filled"] == 9 and sorted(p.name for p in out.iterdir()) == names
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("batch.py: error:")]
+    assert len(errors) == 1 and "05_broken.ply" in errors[0]
+
+
+def test_the_files_are_cut_into_runs_of_one_to_sixteen_about_four_per_worker() -> None:
+    batch = _batch_module()
+    jobs = [batch.Job(Path(f"{k}.obj"), Path(f"out/{k}.obj")) for k in range(500)]
+    for count, workers, sizes in ((3, 2, {1}), (20, 2, {3, 2}), (500, 2, {16, 4})):
+        runs = batch.chunks(jobs[:count], workers)
+        assert [job for run in runs for job in run] == jobs[:count]  # (all, in order)
+        assert {len(run) for run in runs} == sizes
+
+
 def _batch_module():
     """eafm_addon/batch.py loaded as it loads itself when started as a script (the repository as
     the package ``eafm_hole_fill``), for a look at one function in this process."""
@@ -660,7 +689,7 @@ def test_a_worker_gets_one_thread_per_numerical_library_unless_the_user_set_it(
     monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
     monkeypatch.setenv("OMP_NUM_THREADS", "3")
     args = batch.build_parser().parse_args([str(tmp_path / "scans"), str(tmp_path / "filled")])
-    entry, from_worker = batch.run_worker(batch.Job(tmp_path / "a.obj", tmp_path / "b.obj"), args, str(tmp_path), 0)
+    [(entry, from_worker)] = batch.run_worker([batch.Job(tmp_path / "a.obj", tmp_path / "b.obj")], args, str(tmp_path), 0)
     assert started[0]["OPENBLAS_NUM_THREADS"] == "1" and started[0]["MKL_NUM_THREADS"] == "1"
     assert started[0]["OMP_NUM_THREADS"] == "3", "the user's own setting stays"
     assert started[0]["PATH"] == os.environ["PATH"]
