@@ -272,15 +272,17 @@ def _empty_result() -> core.FillResult:
 
 @dataclass
 class _Channel:
-    """One interpolated per-vertex value on the rim: a UV map, a colour attribute or free custom
-    normals (a float vector attribute ``custom_normal``, kept of unit length)."""
+    """One interpolated per-vertex value on the rim: a UV map, a colour attribute, free custom
+    normals (a float vector attribute ``custom_normal``, kept of unit length) or another float
+    or float vector attribute on points or corners."""
 
     layer: Any  # the bmesh layer
     on_corners: bool  # corner (loop) domain: the rim face's corner value; else the vertex value
-    width: int  # 2 for UVs, 4 for colours, 3 for normals
+    width: int  # 2 for UVs, 4 for colours, 3 for vectors, 1 for floats
     is_uv: bool
     offset: int = 0  # columns [offset, offset + width) of the stacked value matrix
     unit: bool = False  # normalised after interpolation (a direction)
+    scalar: bool = False  # one float, not a sequence
 
 
 #: The attribute that holds free custom normals when it is a float vector (on points, corners or
@@ -298,12 +300,16 @@ def _channels(bm: bmesh.types.BMesh) -> list[_Channel]:
     for coll in (bm.verts.layers.float_color, bm.verts.layers.color):
         for layer in coll.values():
             chans.append(_Channel(layer, False, 4, False))
-    # free custom normals: a zero vector would be no normal at all (other float vectors are
-    # generic attributes, zero on new elements)
+    # free custom normals (a zero vector would be no normal at all), and the other float and
+    # float vector attributes on points and corners (Blender's internal ones, named ".*", aside)
     for on_corners, coll in ((True, bm.loops.layers.float_vector), (False, bm.verts.layers.float_vector)):
-        layer = coll.get(CUSTOM_NORMAL)
-        if layer is not None:
-            chans.append(_Channel(layer, on_corners, 3, False, unit=True))
+        for name, layer in coll.items():
+            if not name.startswith("."):
+                chans.append(_Channel(layer, on_corners, 3, False, unit=name == CUSTOM_NORMAL))
+    for on_corners, coll in ((True, bm.loops.layers.float), (False, bm.verts.layers.float)):
+        for name, layer in coll.items():
+            if not name.startswith("."):
+                chans.append(_Channel(layer, on_corners, 1, False, scalar=True))
     offset = 0
     for chan in chans:
         chan.offset = offset
@@ -313,12 +319,16 @@ def _channels(bm: bmesh.types.BMesh) -> list[_Channel]:
 
 def _read_value(chan: _Channel, elem: Any) -> tuple[float, ...]:
     value = elem[chan.layer]
+    if chan.scalar:
+        return (float(value),)
     return tuple(value.uv) if chan.is_uv else tuple(value)
 
 
 def _write_value(chan: _Channel, elem: Any, value: Any) -> None:
     if chan.is_uv:
         elem[chan.layer].uv = value
+    elif chan.scalar:
+        elem[chan.layer] = value[0]
     else:
         elem[chan.layer] = value
 

@@ -438,6 +438,32 @@ def test_colour_attributes_are_interpolated_into_the_patch(addon) -> None:
     assert np.abs(new_corner - mc.attribute_array(obj.data.attributes["CornerColour"])[0]).max() < 0.01
 
 
+def test_float_and_vector_attributes_are_interpolated_into_the_patch(addon) -> None:
+    # a float on points that grows with x, a vector on corners that is the corner's position:
+    # the new elements continue both (not 0, a generic attribute's value on new elements)
+    obj = mc.sphere_with_cap_hole()
+    me = obj.data
+    co = np.empty(len(me.vertices) * 3, dtype=np.float32)
+    me.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    me.attributes.new("height", "FLOAT", "POINT").data.foreach_set("value", (2.0 + co[:, 0]).astype(np.float32))
+    corner_vertex = np.empty(len(me.loops), dtype=np.int32)
+    me.loops.foreach_get("vertex_index", corner_vertex)
+    me.attributes.new("where", "FLOAT_VECTOR", "CORNER").data.foreach_set(
+        "vector", co[corner_vertex].ravel().astype(np.float32))
+    before, after, snap = filled_in_edit_mode(obj)
+    n = len(before.vertices)
+    height = mc.attribute_array(obj.data.attributes["height"])[n:, 0]
+    assert np.abs(height - (2.0 + after.vertices[n:, 0])).max() < 0.05
+    corners = len(snap.attributes["where"][1])
+    where = mc.attribute_array(obj.data.attributes["where"])[corners:]
+    corner_vertex = np.empty(len(obj.data.loops), dtype=np.int32)
+    obj.data.loops.foreach_get("vertex_index", corner_vertex)
+    # (across the rim's plane a harmonic interpolation is flat: z stays the rim's, 0.83)
+    assert np.abs(where[:, :2] - after.vertices[corner_vertex[corners:], :2]).max() < 0.05
+    assert np.all(where[:, 2] > 0.8)
+
+
 def _two_spheres() -> tuple[bpy.types.Object, bpy.types.Object]:
     first = mc.sphere_with_cap_hole("A")
     second = mc.sphere_with_cap_hole("B")
