@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .cancel import checkpoint
-from .loops import RADIX_MAX, boundary_halfedges, label_components, lex_order, ranges, vertex_neighbours
+from .loops import RADIX_MAX, boundary_halfedges, lex_order, ranges, vertex_neighbours
 from .vectors import cross
 
 #: The order of the Laplacian energy each fairing mode minimises.
@@ -445,7 +445,7 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
     eliminated independently and the separator last. Where the positions do not halve a part
     (all alike, as a patch's new vertices are before a developed hole's membrane is faired, or
     most of them tied) it is halved at the median of the steps from one of its far ends through
-    the graph (:func:`_steps_within`) instead; else it would be one dense front of all its
+    the graph (:func:`_levels_within`) instead; else it would be one dense front of all its
     unknowns (a 16,672-unknown membrane took 2.2 GB and a minute so).
     """
     n = len(coords)
@@ -465,10 +465,7 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
             axis = np.linalg.eigh(x.T @ x)[1][:, -1]
             first = halves(x @ axis)
             if not SPLIT_SHARE <= np.count_nonzero(first) / len(verts) <= 1.0 - SPLIT_SHARE:
-                steps = _steps_within(verts, indptr, nbr, n)
-                # (parts that share no entry: whole ones to each half, else a deep recursion
-                # would peel them off one by one)
-                first = halves(steps) if steps.min() >= 0 else _whole_parts(verts, indptr, nbr, n)
+                first = halves(_levels_within(verts, indptr, nbr, n))
             if first.any() and not first.all():
                 side[verts] = np.where(first, 1, 2)
                 a = verts[first]
@@ -494,43 +491,17 @@ def _dissect(rows: np.ndarray, cols: np.ndarray, coords: np.ndarray, leaf: int) 
 SPLIT_SHARE = 0.25
 
 
-def _steps_within(verts: np.ndarray, indptr: np.ndarray, nbr: np.ndarray, n: int) -> np.ndarray:
-    """For each of ``verts``: the steps to it through edges between ``verts`` (adjacency
-    ``indptr``, ``nbr``) from the vertex farthest from ``verts[0]`` (one of the part's far
-    ends, so the levels run across it); -1 for those that cannot be reached."""
-    inside = np.zeros(n, dtype=bool)
-    inside[verts] = True
-    steps = np.full(n, -1, dtype=np.int64)
-    start = int(verts[0])
-    for _ in range(2):  # (the second sweep starts where the first ended)
-        steps[verts] = -1
-        steps[start] = 0
-        frontier = np.array([start])
-        level = 0
-        while len(frontier):
-            level += 1
-            reached = nbr[ranges(indptr[frontier], indptr[frontier + 1])]
-            reached = np.unique(reached[inside[reached] & (steps[reached] < 0)])
-            steps[reached] = level
-            frontier = reached
-        start = int(verts[np.argmax(steps[verts])])
-    return steps[verts]
-
-
-def _whole_parts(verts: np.ndarray, indptr: np.ndarray, nbr: np.ndarray, n: int) -> np.ndarray:
-    """A first half of ``verts`` made of whole connected parts (through edges between
-    ``verts``): the parts in the order of their smallest members, as many as fit in half, at
-    least one."""
+def _levels_within(verts: np.ndarray, indptr: np.ndarray, nbr: np.ndarray, n: int) -> np.ndarray:
+    """:func:`_bfs_levels` of the part ``verts`` alone (the entries between them; adjacency
+    ``indptr``, ``nbr``): steps from one of its far ends, its pieces that share no entry one
+    after the other, so that a median halves it across, or into whole pieces."""
     local = np.full(n, -1, dtype=np.int64)
     local[verts] = np.arange(len(verts))
     starts, ends = indptr[verts], indptr[verts + 1]
     src = np.repeat(np.arange(len(verts)), ends - starts)
     dst = local[nbr[ranges(starts, ends)]]
-    keep = dst >= 0
-    label = label_components(src[keep], dst[keep], len(verts))
-    labels, counts = np.unique(label, return_counts=True)
-    taken = labels[:max(1, int(np.searchsorted(np.cumsum(counts), len(verts) / 2, side="right")))]
-    return np.isin(label, taken)
+    inside = dst >= 0
+    return _bfs_levels(src[inside], dst[inside], len(verts))
 
 
 def _symbolic(rows: np.ndarray, cols: np.ndarray, nodes: list[tuple[np.ndarray, list[int]]], n: int) -> list[tuple]:

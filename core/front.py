@@ -158,8 +158,10 @@ class Front:
         self.next_loop_id = 0
         # the grid's cells: the target's size; between a graded field's shortest and longest
         # lengths (its rows near the rim would look through many cells of the far length's)
-        graded = self.sizes is not None and self.sizes.far is not None
-        self.inv_cell = 1.0 / (math.sqrt(self.sizes.shortest * self.sizes.longest) if graded and self.sizes else self.target)
+        cell = self.target
+        if self.sizes is not None and self.sizes.far is not None:
+            cell = math.sqrt(self.sizes.shortest * self.sizes.longest)
+        self.inv_cell = 1.0 / cell
         self.point_grid: dict[tuple[int, int], set[int]] = {}
         self.node_cell: list[tuple[int, int]] = []
         self.edge_grid: dict[tuple[int, int], set[int]] = {}
