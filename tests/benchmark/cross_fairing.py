@@ -35,7 +35,7 @@ for p in (HERE.parents[1], HERE):
 
 import measures  # noqa: E402
 from cases import Case, elephant_case, franke_cases, scaling_case, sphere_case  # noqa: E402
-from methods import _write_off  # noqa: E402
+from methods import _write_off, polyhedron_arrays  # noqa: E402
 
 import core  # noqa: E402
 
@@ -50,24 +50,6 @@ def _polyhedron(V: np.ndarray, F: np.ndarray):
     for i, v in enumerate(P.vertices()):
         v.set_id(i)
     return P
-
-
-def _arrays(P, n: int) -> tuple[np.ndarray, np.ndarray]:
-    V = np.zeros((n, 3))
-    for v in P.vertices():
-        p = v.point()
-        V[v.id()] = (p.x(), p.y(), p.z())
-    F = []
-    for f in P.facets():
-        h0 = h = f.halfedge()
-        ids = []
-        while True:
-            ids.append(h.vertex().id())
-            h = h.next()
-            if h == h0:
-                break
-        F.append(ids)
-    return V, np.asarray(F, dtype=np.int64).reshape(-1, 3)
 
 
 def cgal_patch(V: np.ndarray, F: np.ndarray, loops: list[np.ndarray], fair: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -92,7 +74,7 @@ def cgal_patch(V: np.ndarray, F: np.ndarray, loops: list[np.ndarray], fair: bool
         for v in verts:
             v.set_id(n)
             n += 1
-    return _arrays(P, n)
+    return polyhedron_arrays(P, n)
 
 
 def cgal_fair(V: np.ndarray, F: np.ndarray, free: np.ndarray) -> np.ndarray:
@@ -102,7 +84,7 @@ def cgal_fair(V: np.ndarray, F: np.ndarray, free: np.ndarray) -> np.ndarray:
     P = _polyhedron(V, F)
     vs = list(P.vertices())
     pmp.fair(P, [vs[i] for i in np.flatnonzero(free)], 1)
-    return _arrays(P, len(V))[0]
+    return polyhedron_arrays(P, len(V))[0]
 
 
 def deviation(c: Case, V: np.ndarray, F: np.ndarray) -> float:

@@ -174,6 +174,28 @@ def _write_off(path: str, V: np.ndarray, F: np.ndarray) -> None:
         np.savetxt(fh, np.hstack([np.full((len(F), 1), 3), F]), fmt="%d")
 
 
+def polyhedron_arrays(P: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A CGAL polyhedron whose vertices have ids 0..n-1 as arrays: positions ``(n, 3)`` and
+    triangles (its facets, fanned)."""
+    V = np.zeros((n, 3))
+    for v in P.vertices():
+        p = v.point()
+        V[v.id()] = (p.x(), p.y(), p.z())
+    F = []
+    for f in P.facets():
+        h0 = f.halfedge()
+        h = h0
+        ids = []
+        while True:
+            ids.append(h.vertex().id())
+            h = h.next()
+            if h == h0 or len(ids) > 64:
+                break
+        for k in range(1, len(ids) - 1):
+            F.append([ids[0], ids[k], ids[k + 1]])
+    return V, np.asarray(F, dtype=np.int64).reshape(-1, 3)
+
+
 def fill_cgal(method: str, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray], default_policy: bool) -> dict:
     from CGAL import CGAL_Polygon_mesh_processing as pmp
     from CGAL.CGAL_Polyhedron_3 import Polyhedron_3
@@ -212,25 +234,10 @@ def fill_cgal(method: str, V: np.ndarray, F: np.ndarray, loops: list[np.ndarray]
         for v in verts:
             v.set_id(next_id)
             next_id += 1
-    V_out = np.zeros((next_id, 3))
-    for v in P.vertices():
-        p = v.point()
-        V_out[v.id()] = (p.x(), p.y(), p.z())
-    F_list = []
-    for f in P.facets():
-        h0 = f.halfedge()
-        h = h0
-        ids = []
-        while True:
-            ids.append(h.vertex().id())
-            h = h.next()
-            if h == h0 or len(ids) > 64:
-                break
-        for k in range(1, len(ids) - 1):
-            F_list.append([ids[0], ids[k], ids[k + 1]])
+    V_out, F_out = polyhedron_arrays(P, next_id)
     return {
         "V_out": V_out,
-        "F_out": np.asarray(F_list, dtype=np.int64).reshape(-1, 3),
+        "F_out": F_out,
         "seconds": seconds,
         "error": "",
         "notes": {"holes_patched": fair_ok, "not_found": failed},
