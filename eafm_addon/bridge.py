@@ -4,7 +4,7 @@
 Edit Mode (through the edit-mesh) and in Object Mode (through a temporary bmesh). The geometry is
 computed by ``core``; this module only reads arrays from the mesh, chooses which boundary loops
 to fill (selection, hidden geometry) and writes the result back, carrying materials, shading,
-UVs and colour attributes over to the new faces. Original elements are never modified, apart
+UVs and the other attributes over to the new elements. Original elements are never modified, apart
 from their selection state.
 """
 
@@ -317,6 +317,49 @@ def _channels(bm: bmesh.types.BMesh) -> list[_Channel]:
     return chans
 
 
+#: Face attributes Blender keeps under an internal ("."-prefixed) name that new faces should
+#: carry on from their neighbours all the same: sculpt face sets.
+CARRIED_INTERNAL = (".sculpt_face_set",)
+
+
+@dataclass
+class _Carried:
+    """A value the patch takes over whole from the rim, not interpolated: an integer, boolean or
+    string attribute on points or corners (the rim's most common value), or any attribute on
+    faces (the rim faces' most common value; for floats, vectors and colours their mean)."""
+
+    layer: Any  # the bmesh layer
+    domain: str  # "POINT", "CORNER" or "FACE"
+    averaged: bool  # the mean of the rim's values, not the most common one
+
+
+def _carried(bm: bmesh.types.BMesh, skip: Sequence[str]) -> list[_Carried]:
+    """The attributes :class:`_Carried` describes; ``skip``: face attributes written otherwise.
+    (On edges new elements keep Blender's defaults: a new edge is no seam, not sharp, not creased.)"""
+    out: list[_Carried] = []
+    discrete = ("int", "bool", "string")  # (no "bool" on Blender 4.2)
+    for domain, layers in (("POINT", bm.verts.layers), ("CORNER", bm.loops.layers)):
+        for kind in discrete:
+            for name, layer in getattr(layers, kind, {}).items():
+                if not name.startswith("."):
+                    out.append(_Carried(layer, domain, False))
+    for kind in (*discrete, "float", "float_vector", "float_color", "color"):
+        for name, layer in getattr(bm.faces.layers, kind, {}).items():
+            if (not name.startswith(".") or name in CARRIED_INTERNAL) and name not in skip:
+                out.append(_Carried(layer, "FACE", kind not in discrete))
+    return out
+
+
+def _typical(carried: _Carried, values: list[Any]) -> Any:
+    """The value new elements take from the rim's ``values`` (``None`` without any)."""
+    if not values:
+        return None
+    if not carried.averaged:
+        return _mode(values, None)
+    mean = np.mean([v if isinstance(v, float) else tuple(v) for v in values], axis=0)
+    return float(mean) if mean.ndim == 0 else mean.tolist()
+
+
 def _read_value(chan: _Channel, elem: Any) -> tuple[float, ...]:
     value = elem[chan.layer]
     if chan.scalar:
@@ -527,6 +570,9 @@ def _write_bmesh(
     hole_smooth: dict[int, bool] = {}
     face_normals = bm.faces.layers.float_vector.get(CUSTOM_NORMAL)  # free custom normals per face
     hole_normal: dict[int, list[float]] = {}
+    carried = _carried(bm, (PATCH_ATTRIBUTE, CUSTOM_NORMAL))
+    hole_carried: dict[int, list[Any]] = {}  # per hole: each carried attribute's value for new elements
+    rim_corner_carried: list[dict[int, Any]] = [{} for _ in carried]  # per attribute: rim vertex -> corner value
     for hole in result.holes:
         if hole.status != core.FILLED:
             continue
@@ -557,6 +603,17 @@ def _write_bmesh(
         in_faces = [bm.faces[int(f)] for f in mesh.triangle_face[arriving // 3]]
         corners_out = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), out_faces, strict=True)]
         corners_in = [_corner(face, old[vid]) for vid, face in zip(loop.tolist(), in_faces, strict=True)]
+        typical = []
+        for number, item in enumerate(carried):
+            if item.domain == "FACE":
+                rim_values = [f[item.layer] for f in faces]
+            elif item.domain == "POINT":
+                rim_values = [c.vert[item.layer] for c in corners_out]
+            else:
+                rim_values = [c[item.layer] for c in corners_out]
+                rim_corner_carried[number].update(zip(loop.tolist(), rim_values, strict=True))
+            typical.append(_typical(item, rim_values))
+        hole_carried[hole.index] = typical
         for chan in chans:
             cols = slice(chan.offset, chan.offset + chan.width)
             if chan.is_uv:
@@ -605,8 +662,12 @@ def _write_bmesh(
             bm.select_mode = mode
 
     new_verts: dict[int, Any] = {}
+    on_points = [(number, item.layer) for number, item in enumerate(carried) if item.domain == "POINT"]
     for i in np.flatnonzero(keep_vert).tolist():
-        new_verts[n + i] = bm.verts.new(result.vertices[i].tolist())
+        new_verts[n + i] = vertex = bm.verts.new(result.vertices[i].tolist())
+        for number, layer in on_points:
+            if (value := hole_carried[int(vert_hole[i])][number]) is not None:
+                vertex[layer] = value
     _write_shape_keys(bm, mesh, result, engine_triangles, old, new_verts)
     _write_vertex_groups(bm, mesh, result, engine_triangles, old, new_verts)
     # Pinched vertices that the kept patches treat as one (the engine checked that merging them
@@ -629,6 +690,15 @@ def _write_bmesh(
         face[patch_layer] = 1
         if face_normals is not None:
             face[face_normals] = hole_normal.get(h, [0.0, 0.0, 1.0])
+        for number, item in enumerate(carried):
+            value = hole_carried[h][number]
+            if item.domain == "FACE" and value is not None:
+                face[item.layer] = value
+            elif item.domain == "CORNER":
+                for corner, vid in zip(face.loops, ids, strict=True):
+                    # (at a rim vertex the rim corner's own value, else the hole's)
+                    if (own := rim_corner_carried[number].get(vid, value)) is not None:
+                        corner[item.layer] = own
         for corner, vid in zip(face.loops, ids, strict=True):
             for chan in chans:
                 if vid < n:

@@ -464,6 +464,32 @@ def test_float_and_vector_attributes_are_interpolated_into_the_patch(addon) -> N
     assert np.all(where[:, 2] > 0.8)
 
 
+def test_discrete_and_face_attributes_carry_on_into_the_patch(addon) -> None:
+    # integers and booleans on points and corners, and attributes on faces (sculpt face sets
+    # among them), cannot be interpolated: new elements take the rim's most common value (the
+    # mean for a float on faces), not 0
+    obj = mc.sphere_with_cap_hole()
+    me = obj.data
+    faces, points, corners = len(me.polygons), len(me.vertices), len(me.loops)
+    face_set = np.full(faces, 4, dtype=np.int32)
+    face_set[::7] = 6  # (a few rim faces in another set: the most common one wins)
+    me.attributes.new(".sculpt_face_set", "INT", "FACE").data.foreach_set("value", face_set)
+    me.attributes.new("part", "INT", "FACE").data.foreach_set("value", np.full(faces, 9, dtype=np.int32))
+    me.attributes.new("wear", "FLOAT", "FACE").data.foreach_set("value", np.full(faces, 0.25, dtype=np.float32))
+    if bpy.app.version >= (5, 0, 0):  # (Blender 4.2's bmesh has no boolean layers: they read as 0)
+        me.attributes.new("keep", "BOOLEAN", "POINT").data.foreach_set("value", np.ones(points, dtype=bool))
+    me.attributes.new("label", "INT", "CORNER").data.foreach_set("value", np.full(corners, 3, dtype=np.int32))
+    before, after, snap = filled_in_edit_mode(obj)
+    attrs = obj.data.attributes
+    new_faces = slice(len(before.faces), None)
+    assert set(mc.attribute_array(attrs[".sculpt_face_set"])[new_faces, 0]) == {4}
+    assert set(mc.attribute_array(attrs["part"])[new_faces, 0]) == {9}
+    assert np.allclose(mc.attribute_array(attrs["wear"])[new_faces, 0], 0.25)
+    if bpy.app.version >= (5, 0, 0):
+        assert mc.attribute_array(attrs["keep"])[len(before.vertices):].all()
+    assert set(mc.attribute_array(attrs["label"])[len(snap.attributes["label"][1]):, 0]) == {3}
+
+
 def _two_spheres() -> tuple[bpy.types.Object, bpy.types.Object]:
     first = mc.sphere_with_cap_hole("A")
     second = mc.sphere_with_cap_hole("B")
