@@ -20,12 +20,13 @@ import contextlib
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -122,13 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         type=_positive_int,
         default=1,
-        help="folder IN: process N files at a time, in worker processes that take a few files each and "
-        "whose numpy runs on one thread unless OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS "
-        "is set (default 1)",
+        help="folder IN: process N files at a time, in N worker processes that take the next file when "
+        "they are free and whose numpy runs on one thread unless OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or "
+        "MKL_NUM_THREADS is set (default 1)",
     )
     io.add_argument("--quiet", action="store_true", help="no per-hole progress lines on stderr")
-    # (a --jobs worker's share of a folder: a JSON list of [IN, OUT] file pairs, filled in turn)
-    io.add_argument("--files-from", metavar="LIST", help=argparse.SUPPRESS)
+    # (a --jobs worker: files to fill come as JSON [IN, OUT] lines on stdin, entries go to stdout)
+    io.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
 
     g = p.add_argument_group("patch")
     g.add_argument(
@@ -522,16 +523,18 @@ def load(path: Path) -> None:
     # Absolute, so that texture paths are absolute too and the exporters can make them relative to OUT.
     filepath = str(path.resolve())
     try:
-        if ext == ".blend":
-            bpy.ops.wm.open_mainfile(filepath=filepath, load_ui=False)
-        else:
-            _reset_scene()
-            if ext == ".obj":
-                bpy.ops.wm.obj_import(filepath=filepath)
-            elif ext == ".ply":
-                bpy.ops.wm.ply_import(filepath=filepath)
+        # (a reset or a load interrupted leaves Blender's add-ons half registered: Ctrl+C waits for its end)
+        with interrupts_deferred():
+            if ext == ".blend":
+                bpy.ops.wm.open_mainfile(filepath=filepath, load_ui=False)
             else:
-                bpy.ops.wm.stl_import(filepath=filepath)
+                _reset_scene()
+                if ext == ".obj":
+                    bpy.ops.wm.obj_import(filepath=filepath)
+                elif ext == ".ply":
+                    bpy.ops.wm.ply_import(filepath=filepath)
+                else:
+                    bpy.ops.wm.stl_import(filepath=filepath)
     except RuntimeError as exc:
         # Blender's message starts with "Error: " and may span lines.
         message = " ".join(str(exc).replace("Error: ", "", 1).split())
@@ -908,42 +911,96 @@ def worker_environment() -> dict[str, str]:
     return env
 
 
-#: A ``--jobs`` worker fills up to this many files, so a folder of many small ones pays a start
-#: of Blender's module (1-2 s) per this many, not per file; a folder of few gets one per worker
-#: and file, so that the workers share the work evenly (:func:`chunks`).
-FILES_PER_WORKER = 16
+#: Marks the lines a ``--jobs`` worker writes back (one file's entry as JSON) among anything
+#: else that reaches its standard output (Blender's own start-up lines).
+ENTRY_MARK = "eafm-batch-entry "
 
 
-def chunks(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
-    """``jobs`` in order, cut into runs for the workers: about four runs per worker, of 1 to
-    ``FILES_PER_WORKER`` files."""
-    size = max(1, min(FILES_PER_WORKER, math.ceil(len(jobs) / (4 * workers))))
-    return [list(jobs[k:k + size]) for k in range(0, len(jobs), size)]
+def serve(args: argparse.Namespace, options: core.FillOptions, requests: Iterator[str], answers: Any) -> None:
+    """A ``--jobs`` worker: fill each file named on a line of ``requests`` (JSON ``[IN, OUT]``)
+    and write its entry to ``answers`` before reading the next, until the requests end."""
+    for line in requests:
+        if line.strip():
+            source, target = json.loads(line)
+            entry = process_file(Job(Path(source), Path(target)), args, options)
+            try:
+                answers.write(ENTRY_MARK + json.dumps(entry) + "\n")
+                answers.flush()
+            except BrokenPipeError:  # (the run was stopped: nobody asks any more)
+                return
 
 
-def run_worker(chunk: Sequence[Job], args: argparse.Namespace, tmpdir: str, number: int) -> list[tuple[dict[str, Any], bool]]:
-    """Each file's entry from a worker process that fills ``chunk`` in turn, and whether the
-    worker wrote it (and so printed its error already) or it stands for a worker that ended
-    without one."""
-    report, listing = Path(tmpdir) / f"{number}.json", Path(tmpdir) / f"{number}.files.json"
-    listing.write_text(json.dumps([[str(job.input), str(job.output)] for job in chunk]), encoding="utf-8")
-    cmd = [*self_command(), str(args.input), str(args.output), *option_argv(args), "--files-from", str(listing),
-           "--report", str(report)]
-    proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, env=worker_environment(), check=False)
-    try:
-        entries: list[dict[str, Any]] = json.loads(report.read_text(encoding="utf-8"))["files"]
-    except (OSError, ValueError, KeyError, TypeError):
-        entries = []
-    done = {entry.get("input"): entry for entry in entries if isinstance(entry, dict)}
-    out = []
-    for job in chunk:
-        if str(job.input) in done:
-            out.append((done[str(job.input)], True))
-        else:
-            entry = file_entry(job)
-            entry["error"] = f"{job.input}: worker process ended with status {proc.returncode} and no report"
-            out.append((entry, False))
-    return out
+class Workers:
+    """The files of a ``--jobs`` run, handed out one at a time to worker processes (each a start
+    of this script with ``--serve``, which pays Blender's start once) as each is free, so a big file
+    holds no other back. A worker that ends in the middle of a file (a crash in an importer) leaves
+    an error entry for that file, and a new worker takes the next one. :meth:`stop` (Ctrl+C) hands
+    out no more."""
+
+    def __init__(self, jobs: Sequence[Job], command: list[str], done: Callable[[int, dict[str, Any]], None]) -> None:
+        self.jobs, self.command, self.done = list(jobs), command, done
+        self._next = 0
+        self._lock = threading.Lock()
+        self._stopped = threading.Event()
+
+    def stop(self) -> None:
+        self._stopped.set()
+
+    def _take(self) -> int | None:
+        with self._lock:
+            if self._stopped.is_set() or self._next >= len(self.jobs):
+                return None
+            self._next += 1
+            return self._next - 1
+
+    def run(self, count: int) -> None:
+        """Fill every file with ``count`` workers. On Ctrl+C (which the running workers got too)
+        no more files are handed out; the files being filled end first, then it is raised again."""
+        threads = [threading.Thread(target=self._work) for _ in range(count)]
+        try:
+            for thread in threads:
+                thread.start()
+            for thread in threads:
+                while thread.is_alive():
+                    thread.join(0.2)  # (in short waits: Ctrl+C reaches the main thread)
+        finally:
+            self.stop()
+            for thread in threads:
+                if thread.ident is not None:  # (started)
+                    thread.join()
+
+    def _work(self) -> None:
+        proc: subprocess.Popen[str] | None = None
+        try:
+            while (index := self._take()) is not None:
+                if proc is None:
+                    proc = subprocess.Popen(self.command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                            env=worker_environment(), text=True, encoding="utf-8")
+                entry = self._ask(proc, self.jobs[index])
+                if entry is None:
+                    entry = file_entry(self.jobs[index])
+                    entry["error"] = f"{self.jobs[index].input}: worker process ended with status {proc.wait()} while filling it"
+                    proc = None
+                self.done(index, entry)
+        finally:
+            if proc is not None:
+                with contextlib.suppress(OSError):
+                    proc.communicate()  # (closes its input: the worker ends)
+
+    @staticmethod
+    def _ask(proc: subprocess.Popen[str], job: Job) -> dict[str, Any] | None:
+        """The worker's entry for ``job``, or None if it ended without one."""
+        assert proc.stdin is not None and proc.stdout is not None  # (both are pipes)
+        try:
+            proc.stdin.write(json.dumps([str(job.input), str(job.output)]) + "\n")
+            proc.stdin.flush()
+            for line in proc.stdout:
+                if line.startswith(ENTRY_MARK):
+                    entry: dict[str, Any] = json.loads(line[len(ENTRY_MARK):])
+                    return entry
+        except (OSError, ValueError):
+            pass
+        return None
 
 
 def main(argv: Sequence[str]) -> int:
@@ -953,11 +1010,13 @@ def main(argv: Sequence[str]) -> int:
         options = fill_options(args)
     except ValueError as exc:
         parser.error(str(exc))
+    if args.serve:  # (a --jobs worker: the entries go to stdout, the importers' chatter to stderr)
+        answers = os.fdopen(os.dup(1), "w", encoding="utf-8")
+        with stdout_to_stderr():
+            serve(args, options, iter(sys.stdin.readline, ""), answers)
+        return EXIT_OK
     try:
         jobs, is_folder = plan(args.input, args.output)
-        if args.files_from:  # (a worker: its share of the folder)
-            jobs = [Job(Path(a), Path(b)) for a, b in json.loads(Path(args.files_from).read_text(encoding="utf-8"))]
-            is_folder, args.jobs = False, 1
     except BatchError as exc:
         print(f"batch.py: error: {exc}", file=sys.stderr)
         return exc.status
@@ -974,33 +1033,31 @@ def main(argv: Sequence[str]) -> int:
 
     start = time.perf_counter()
     files: list[dict[str, Any]] = []
-    told: set[int] = set()  # the files whose error a worker printed already
     with stdout_to_stderr():
         if args.jobs > 1:
-            with tempfile.TemporaryDirectory(prefix="eafm-batch-") as tmpdir:
-                pool = ThreadPoolExecutor(max_workers=args.jobs)
-                try:
-                    futures = [pool.submit(run_worker, chunk, args, tmpdir, k)
-                               for k, chunk in enumerate(chunks(jobs, args.jobs))]
-                    for future in futures:
-                        for entry, from_worker in future.result():
-                            files.append(entry)
-                            if from_worker:
-                                told.add(len(files) - 1)
-                            i = len(files) - 1
-                            progress(f"[{i + 1}/{len(jobs)}] {jobs[i].input.name}: {describe(files[-1])}")
-                except KeyboardInterrupt:  # (the running workers got it too; start no more)
-                    pool.shutdown(wait=True, cancel_futures=True)
-                    raise
-                pool.shutdown()
+            entries: list[dict[str, Any] | None] = [None] * len(jobs)
+            finished = 0
+            lock = threading.Lock()
+
+            def done(index: int, entry: dict[str, Any]) -> None:
+                nonlocal finished
+                with lock:
+                    entries[index] = entry
+                    finished += 1
+                    progress(f"[{finished}/{len(jobs)}] {jobs[index].input.name}: {describe(entry)}")
+
+            workers = Workers(jobs, [*self_command(), str(args.input), str(args.output), *option_argv(args), "--serve"],
+                              done)
+            workers.run(min(args.jobs, len(jobs)))
+            files = [entry for entry in entries if entry is not None]
         else:
             for i, job in enumerate(jobs):
                 progress(f"[{i + 1}/{len(jobs)}] {job.input} -> {job.output}")
                 files.append(process_file(job, args, options))
                 progress(f"[{i + 1}/{len(jobs)}] {job.input.name}: {describe(files[-1])}")
         report = run_report(options, files, time.perf_counter() - start)
-        for i, f in enumerate(files):
-            if f["error"] and i not in told:
+        for f in files:
+            if f["error"]:
                 print(f"batch.py: error: {f['error']}", file=sys.stderr, flush=True)
         if args.report:
             try:
@@ -1023,7 +1080,8 @@ def _run_as_script() -> int:
     import importlib
     import types
 
-    import bpy  # noqa: F401  (first: the add-on's modules import bmesh, which needs bpy loaded)
+    with interrupts_deferred():
+        import bpy  # noqa: F401  (first: the add-on's modules import bmesh, which needs bpy loaded)
 
     if SCRIPT_PACKAGE not in sys.modules:
         package = types.ModuleType(SCRIPT_PACKAGE, "The EAFM Hole Fill repository, loaded by batch.py")
@@ -1035,13 +1093,32 @@ def _run_as_script() -> int:
     return status
 
 
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Ctrl+C in the block is raised at its end: Blender's module, interrupted while it starts,
+    prints a traceback for each of its add-ons it was registering and goes on."""
+    if threading.current_thread() is not threading.main_thread():  # (signals reach the main thread only)
+        yield
+        return
+    noted: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: noted.append(number))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if noted:
+        raise KeyboardInterrupt
+
+
 def _interruptible() -> int:
     """:func:`_run_as_script`, with Ctrl+C ending the run with status 130 and one line instead of
-    a traceback (outputs are written to a temporary file and renamed: none is left half-written)."""
+    a traceback (outputs are written to a temporary file and renamed: none is left half-written;
+    a ``--jobs`` worker, which gets the Ctrl+C too, ends without a line)."""
     try:
         return _run_as_script()
     except KeyboardInterrupt:
-        print("batch.py: interrupted", file=sys.stderr, flush=True)
+        if "--serve" not in sys.argv:
+            print("batch.py: interrupted", file=sys.stderr, flush=True)
         return 130
 
 

@@ -10,9 +10,11 @@ import json
 import math
 import os
 import shutil
+import signal
 import struct
 import subprocess
 import sys
+import time
 from collections import Counter
 from dataclasses import fields
 from pathlib import Path
@@ -631,7 +633,7 @@ def test_folder_run_with_two_jobs_processes_each_file_and_merges_the_reports(tmp
     )  # fmt: skip
 
 
-def test_a_folder_of_many_files_goes_to_workers_a_few_files_each(tmp_path: Path) -> None:
+def test_a_folder_of_many_files_is_shared_by_the_workers_in_order(tmp_path: Path) -> None:
     src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
     src.mkdir()
     v, f = octahedron_with_hole()
@@ -639,7 +641,6 @@ def test_a_folder_of_many_files_goes_to_workers_a_few_files_each(tmp_path: Path)
     for k, name in enumerate(names):
         write_obj(src / name, v * (1.0 + k), f)
     (src / "05_broken.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n")
-    assert [len(c) for c in _batch_module().chunks(sorted(src.iterdir()), 2)] == [2, 2, 2, 2, 2]
 
     proc = run_batch(src, out, "--jobs", "2", "--report", rep)
 
@@ -651,13 +652,51 @@ def test_a_folder_of_many_files_goes_to_workers_a_few_files_each(tmp_path: Path)
     assert len(errors) == 1 and "05_broken.ply" in errors[0]
 
 
-def test_the_files_are_cut_into_runs_of_one_to_sixteen_about_four_per_worker() -> None:
+#: A stand-in for a ``--serve`` worker (the hand-out is the parent's; this answers as the real
+#: one does, with Blender-like chatter between the entries): ``crash.obj`` ends it with status 3,
+#: ``slow.obj`` waits until ``last.obj`` (the last file of the run) has been answered by another.
+FAKE_WORKER = r"""
+import json, os, sys, time
+from pathlib import Path
+for line in iter(sys.stdin.readline, ""):
+    source, target = json.loads(line)
+    name, release = Path(source).name, Path(source).with_name("release")
+    if name == "crash.obj":
+        sys.exit(3)
+    while name == "slow.obj" and not release.exists():
+        time.sleep(0.02)
+    if name == "last.obj":
+        release.touch()
+    print("Blender 5.0 (chatter)")
+    env = {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "PATH")}
+    print("eafm-batch-entry " + json.dumps({"input": source, "pid": os.getpid(), "env": env}), flush=True)
+"""
+
+
+def test_workers_take_the_next_file_when_free_and_a_crash_costs_one_file(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # one worker is held by a slow file until the other has done every other file (with files
+    # cut into fixed runs it would wait for its run's share); a worker that dies mid-file gives
+    # that file an error and a new worker goes on
     batch = _batch_module()
-    jobs = [batch.Job(Path(f"{k}.obj"), Path(f"out/{k}.obj")) for k in range(500)]
-    for count, workers, sizes in ((3, 2, {1}), (20, 2, {3, 2}), (500, 2, {16, 4})):
-        runs = batch.chunks(jobs[:count], workers)
-        assert [job for run in runs for job in run] == jobs[:count]  # (all, in order)
-        assert {len(run) for run in runs} == sizes
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    names = ["slow", *(f"a{k}" for k in range(5)), "crash", "b0", "last"]
+    jobs = [batch.Job(tmp_path / f"{name}.obj", tmp_path / "out" / f"{name}.obj") for name in names]
+    entries: dict[int, dict] = {}
+    batch.Workers(jobs, [sys.executable, "-c", FAKE_WORKER], entries.__setitem__).run(2)
+
+    assert sorted(entries) == list(range(len(jobs)))
+    crash = entries[names.index("crash")]
+    assert crash["status"] == "error" and "status 3" in crash["error"] and "crash.obj" in crash["error"]
+    served = [entries[k] for k in range(len(jobs)) if k != names.index("crash")]
+    assert [Path(e["input"]).stem for e in served] == [n for n in names if n != "crash"]
+    pids = [e["pid"] for e in served]
+    assert pids.count(pids[0]) == 1, "the slow file's worker took no other"
+    assert len(set(pids)) == 3  # (the slow one's, and the other's before and after the crash)
+    env = served[0]["env"]
+    assert env["OPENBLAS_NUM_THREADS"] == "1" and env["OMP_NUM_THREADS"] == "3", "one thread unless the user set it"
+    assert env["PATH"] == os.environ["PATH"]
 
 
 def _batch_module():
@@ -675,27 +714,6 @@ def _batch_module():
     return importlib.import_module("eafm_hole_fill.eafm_addon.batch")
 
 
-def test_a_worker_gets_one_thread_per_numerical_library_unless_the_user_set_it(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    batch = _batch_module()
-    started: list[dict[str, str]] = []
-
-    def worker(cmd: list[str], **kwargs: object) -> subprocess.CompletedProcess[str]:
-        started.append(kwargs["env"])  # type: ignore[arg-type]
-        return subprocess.CompletedProcess(cmd, 1)  # (a worker that wrote no report)
-
-    monkeypatch.setattr(batch.subprocess, "run", worker)
-    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
-    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
-    monkeypatch.setenv("OMP_NUM_THREADS", "3")
-    args = batch.build_parser().parse_args([str(tmp_path / "scans"), str(tmp_path / "filled")])
-    [(entry, from_worker)] = batch.run_worker([batch.Job(tmp_path / "a.obj", tmp_path / "b.obj")], args, str(tmp_path), 0)
-    assert started[0]["OPENBLAS_NUM_THREADS"] == "1" and started[0]["MKL_NUM_THREADS"] == "1"
-    assert started[0]["OMP_NUM_THREADS"] == "3", "the user's own setting stays"
-    assert started[0]["PATH"] == os.environ["PATH"]
-    assert "no report" in entry["error"] and not from_worker  # (so the parent prints the error)
-
-
 def test_ctrl_c_ends_the_run_with_status_130_and_one_line(monkeypatch: pytest.MonkeyPatch,
                                                           capsys: pytest.CaptureFixture[str]) -> None:
     batch = _batch_module()
@@ -706,6 +724,19 @@ def test_ctrl_c_ends_the_run_with_status_130_and_one_line(monkeypatch: pytest.Mo
     monkeypatch.setattr(batch, "_run_as_script", interrupted)
     assert batch._interruptible() == 130
     assert capsys.readouterr().err.strip() == "batch.py: interrupted"
+
+
+def test_ctrl_c_while_blender_loads_or_starts_waits_for_the_end_of_it() -> None:
+    # (interrupted inside, Blender's module prints a traceback per add-on and goes on half set up)
+    batch = _batch_module()
+    reached_end = False
+    with pytest.raises(KeyboardInterrupt):
+        with batch.interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            reached_end = True
+    assert reached_end
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path) -> None:
