@@ -911,40 +911,65 @@ def worker_environment() -> dict[str, str]:
     return env
 
 
-#: Marks the lines a ``--jobs`` worker writes back (one file's entry as JSON) among anything
-#: else that reaches its standard output (Blender's own start-up lines).
+#: Mark the lines a ``--jobs`` worker writes back among anything else that reaches its standard
+#: output (Blender's own start-up lines): that it is ready (its imports done, so Ctrl+C finds it
+#: where it ends cleanly), then one file's entry as JSON per line.
+READY_MARK = "eafm-batch-ready"
 ENTRY_MARK = "eafm-batch-entry "
 
 
 def serve(args: argparse.Namespace, options: core.FillOptions, requests: Iterator[str], answers: Any) -> None:
-    """A ``--jobs`` worker: fill each file named on a line of ``requests`` (JSON ``[IN, OUT]``)
-    and write its entry to ``answers`` before reading the next, until the requests end."""
-    for line in requests:
-        if line.strip():
-            source, target = json.loads(line)
-            entry = process_file(Job(Path(source), Path(target)), args, options)
-            try:
+    """A ``--jobs`` worker: say it is ready, then fill each file named on a line of ``requests``
+    (JSON ``[IN, OUT]``) and write its entry to ``answers`` before reading the next, until the
+    requests end."""
+    try:
+        answers.write(READY_MARK + "\n")
+        answers.flush()
+        for line in requests:
+            if line.strip():
+                source, target = json.loads(line)
+                entry = process_file(Job(Path(source), Path(target)), args, options)
                 answers.write(ENTRY_MARK + json.dumps(entry) + "\n")
                 answers.flush()
-            except BrokenPipeError:  # (the run was stopped: nobody asks any more)
-                return
+    except BrokenPipeError:  # (the run was stopped: nobody asks any more)
+        pass
+
+
+@dataclass
+class _Worker:
+    proc: subprocess.Popen[str]
+    ready: bool = False  # it said so (READY_MARK)
 
 
 class Workers:
     """The files of a ``--jobs`` run, handed out one at a time to worker processes (each a start
     of this script with ``--serve``, which pays Blender's start once) as each is free, so a big file
-    holds no other back. A worker that ends in the middle of a file (a crash in an importer) leaves
-    an error entry for that file, and a new worker takes the next one. :meth:`stop` (Ctrl+C) hands
-    out no more."""
+    holds no other back. A worker that ends in the middle of a file (a crash in an importer) or
+    answers what cannot be read leaves an error entry for that file, and a new worker takes the
+    next one; so does a worker that cannot be started, so every file gets its entry.
+
+    The workers run in a session of their own, so a Ctrl+C at the terminal reaches the parent
+    alone; :meth:`stop` then hands out no more files and passes the Ctrl+C on to the workers that
+    are ready (one in the middle of a file leaves it unwritten, as a one-job run does) and ends
+    those still starting (which have written nothing)."""
 
     def __init__(self, jobs: Sequence[Job], command: list[str], done: Callable[[int, dict[str, Any]], None]) -> None:
         self.jobs, self.command, self.done = list(jobs), command, done
         self._next = 0
         self._lock = threading.Lock()
         self._stopped = threading.Event()
+        self._running: list[_Worker] = []
 
     def stop(self) -> None:
         self._stopped.set()
+        with self._lock:
+            running = list(self._running)
+        for worker in running:
+            with contextlib.suppress(OSError):
+                if worker.ready and os.name == "posix":
+                    worker.proc.send_signal(signal.SIGINT)
+                else:  # (elsewhere a worker cannot be sent a Ctrl+C of its own)
+                    worker.proc.kill()
 
     def _take(self) -> int | None:
         with self._lock:
@@ -954,8 +979,8 @@ class Workers:
             return self._next - 1
 
     def run(self, count: int) -> None:
-        """Fill every file with ``count`` workers. On Ctrl+C (which the running workers got too)
-        no more files are handed out; the files being filled end first, then it is raised again."""
+        """Fill every file with ``count`` workers. On Ctrl+C, :meth:`stop`, wait for the workers,
+        and raise it again."""
         threads = [threading.Thread(target=self._work) for _ in range(count)]
         try:
             for thread in threads:
@@ -969,35 +994,72 @@ class Workers:
                 if thread.ident is not None:  # (started)
                     thread.join()
 
+    def _start(self) -> _Worker:
+        new_group = {"start_new_session": True} if os.name == "posix" else {
+            "creationflags": getattr(subprocess, "CREATE_NEW_PROCESS_GROUP", 0)}
+        proc = subprocess.Popen(self.command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=worker_environment(),
+                                text=True, encoding="utf-8", errors="replace", **new_group)
+        worker = _Worker(proc)
+        with self._lock:
+            self._running.append(worker)
+        return worker
+
+    def _end(self, worker: _Worker) -> int:
+        """End ``worker`` (its input closed; killed if it is still running) and its status."""
+        with contextlib.suppress(OSError, ValueError):
+            if worker.proc.stdin is not None:
+                worker.proc.stdin.close()
+        if worker.proc.poll() is None:
+            with contextlib.suppress(OSError):
+                worker.proc.kill()
+        status = worker.proc.wait()
+        with self._lock:
+            self._running.remove(worker)
+        return status
+
     def _work(self) -> None:
-        proc: subprocess.Popen[str] | None = None
+        worker: _Worker | None = None
         try:
             while (index := self._take()) is not None:
-                if proc is None:
-                    proc = subprocess.Popen(self.command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                            env=worker_environment(), text=True, encoding="utf-8")
-                entry = self._ask(proc, self.jobs[index])
+                job, problem = self.jobs[index], ""
+                entry: dict[str, Any] | None = None
+                try:
+                    worker = worker or self._start()
+                    entry = self._ask(worker, job)
+                except (OSError, subprocess.SubprocessError) as exc:  # (no process could be started)
+                    problem = f"{job.input}: cannot start a worker process: {exc}"
                 if entry is None:
-                    entry = file_entry(self.jobs[index])
-                    entry["error"] = f"{self.jobs[index].input}: worker process ended with status {proc.wait()} while filling it"
-                    proc = None
+                    if worker is not None:
+                        ready, status = worker.ready, self._end(worker)
+                        worker = None
+                        if self._stopped.is_set():
+                            return  # (stopped: the file it was filling is no error of its own)
+                        problem = (f"{job.input}: worker process ended with status {status} while filling it" if ready
+                                   else f"{job.input}: worker process ended with status {status} before it was ready")
+                    entry = file_entry(job)
+                    entry["error"] = problem
                 self.done(index, entry)
         finally:
-            if proc is not None:
-                with contextlib.suppress(OSError):
-                    proc.communicate()  # (closes its input: the worker ends)
+            if worker is not None:
+                with contextlib.suppress(OSError, ValueError):
+                    worker.proc.communicate()  # (closes its input: the worker ends)
+                with self._lock:
+                    self._running.remove(worker)
 
     @staticmethod
-    def _ask(proc: subprocess.Popen[str], job: Job) -> dict[str, Any] | None:
-        """The worker's entry for ``job``, or None if it ended without one."""
+    def _ask(worker: _Worker, job: Job) -> dict[str, Any] | None:
+        """The worker's entry for ``job``, or None if it ended or answered what is no entry."""
+        proc = worker.proc
         assert proc.stdin is not None and proc.stdout is not None  # (both are pipes)
         try:
             proc.stdin.write(json.dumps([str(job.input), str(job.output)]) + "\n")
             proc.stdin.flush()
             for line in proc.stdout:
-                if line.startswith(ENTRY_MARK):
-                    entry: dict[str, Any] = json.loads(line[len(ENTRY_MARK):])
-                    return entry
+                if line.startswith(READY_MARK):
+                    worker.ready = True
+                elif line.startswith(ENTRY_MARK):
+                    entry = json.loads(line[len(ENTRY_MARK):])
+                    return entry if isinstance(entry, dict) else None
         except (OSError, ValueError):
             pass
         return None
@@ -1049,7 +1111,7 @@ def main(argv: Sequence[str]) -> int:
             workers = Workers(jobs, [*self_command(), str(args.input), str(args.output), *option_argv(args), "--serve"],
                               done)
             workers.run(min(args.jobs, len(jobs)))
-            files = [entry for entry in entries if entry is not None]
+            files = [entry for entry in entries if entry is not None]  # (all of them: a stop raised)
         else:
             for i, job in enumerate(jobs):
                 progress(f"[{i + 1}/{len(jobs)}] {job.input} -> {job.output}")
@@ -1097,17 +1159,20 @@ def _run_as_script() -> int:
 def interrupts_deferred() -> Iterator[None]:
     """Ctrl+C in the block is raised at its end: Blender's module, interrupted while it starts,
     prints a traceback for each of its add-ons it was registering and goes on."""
-    if threading.current_thread() is not threading.main_thread():  # (signals reach the main thread only)
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or not callable(previous):
+        # (signals reach the main thread only; an ignored Ctrl+C stays ignored, and a handler
+        # set outside Python cannot be put back)
         yield
         return
     noted: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda number, frame: noted.append(number))
+    signal.signal(signal.SIGINT, lambda number, frame: noted.append(number))
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
-    if noted:
-        raise KeyboardInterrupt
+        if noted:  # (also when the block failed: the Ctrl+C is not lost in its error)
+            raise KeyboardInterrupt
 
 
 def _interruptible() -> int:

@@ -653,50 +653,75 @@ def test_a_folder_of_many_files_is_shared_by_the_workers_in_order(tmp_path: Path
 
 
 #: A stand-in for a ``--serve`` worker (the hand-out is the parent's; this answers as the real
-#: one does, with Blender-like chatter between the entries): ``crash.obj`` ends it with status 3,
-#: ``slow.obj`` waits until ``last.obj`` (the last file of the run) has been answered by another.
+#: one does, with Blender-like chatter between its lines): ``crash.obj`` ends it with status 3,
+#: ``garbage.obj`` gets bytes that are no UTF-8 and an entry that is no JSON, after which it waits
+#: for more, and ``slow.obj`` waits until ``last.obj`` (the run's last file) has been answered by
+#: another worker (for 30 s at most: a hand-out that holds it back fails, it does not hang).
 FAKE_WORKER = r"""
 import json, os, sys, time
 from pathlib import Path
+print("Blender 5.0 (chatter)")
+print("eafm-batch-ready", flush=True)
 for line in iter(sys.stdin.readline, ""):
     source, target = json.loads(line)
     name, release = Path(source).name, Path(source).with_name("release")
     if name == "crash.obj":
         sys.exit(3)
-    while name == "slow.obj" and not release.exists():
+    if name == "garbage.obj":
+        sys.stdout.buffer.write(b"Read prefs: /home/j\xf6rg\neafm-batch-entry {not json\n")
+        sys.stdout.flush()
+        continue
+    deadline = time.time() + 30.0
+    while name == "slow.obj" and not release.exists() and time.time() < deadline:
         time.sleep(0.02)
     if name == "last.obj":
         release.touch()
-    print("Blender 5.0 (chatter)")
     env = {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "PATH")}
     print("eafm-batch-entry " + json.dumps({"input": source, "pid": os.getpid(), "env": env}), flush=True)
 """
 
 
-def test_workers_take_the_next_file_when_free_and_a_crash_costs_one_file(
+def test_workers_take_the_next_file_when_free_and_a_broken_worker_costs_one_file(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # one worker is held by a slow file until the other has done every other file (with files
-    # cut into fixed runs it would wait for its run's share); a worker that dies mid-file gives
-    # that file an error and a new worker goes on
+    # cut into fixed runs it would wait for its run's share); a worker that dies mid-file, or
+    # answers what cannot be read, gives that file an error and a new worker goes on
     batch = _batch_module()
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     monkeypatch.setenv("OMP_NUM_THREADS", "3")
-    names = ["slow", *(f"a{k}" for k in range(5)), "crash", "b0", "last"]
+    names = ["slow", *(f"a{k}" for k in range(5)), "crash", "b0", "garbage", "c0", "last"]
     jobs = [batch.Job(tmp_path / f"{name}.obj", tmp_path / "out" / f"{name}.obj") for name in names]
     entries: dict[int, dict] = {}
     batch.Workers(jobs, [sys.executable, "-c", FAKE_WORKER], entries.__setitem__).run(2)
 
     assert sorted(entries) == list(range(len(jobs)))
     crash = entries[names.index("crash")]
-    assert crash["status"] == "error" and "status 3" in crash["error"] and "crash.obj" in crash["error"]
-    served = [entries[k] for k in range(len(jobs)) if k != names.index("crash")]
-    assert [Path(e["input"]).stem for e in served] == [n for n in names if n != "crash"]
+    assert crash["status"] == "error" and "crash.obj: worker process ended with status 3 while filling it" in crash["error"]
+    garbage = entries[names.index("garbage")]
+    assert garbage["status"] == "error" and "garbage.obj: worker process ended" in garbage["error"]
+    broken = {names.index("crash"), names.index("garbage")}
+    served = [entries[k] for k in range(len(jobs)) if k not in broken]
+    assert [Path(e["input"]).stem for e in served] == [n for n in names if n not in {"crash", "garbage"}]
     pids = [e["pid"] for e in served]
     assert pids.count(pids[0]) == 1, "the slow file's worker took no other"
-    assert len(set(pids)) == 3  # (the slow one's, and the other's before and after the crash)
+    assert len(set(pids)) == 4  # (the slow one's; the other's before the crash, between, after the garbage)
     env = served[0]["env"]
     assert env["OPENBLAS_NUM_THREADS"] == "1" and env["OMP_NUM_THREADS"] == "3", "one thread unless the user set it"
     assert env["PATH"] == os.environ["PATH"]
+
+
+@pytest.mark.parametrize("command, expected", [
+    (["/nonexistent/blender"], "cannot start a worker process"),
+    ([sys.executable, "-c", "import sys; sys.exit(4)"], "worker process ended with status 4 before it was ready"),
+], ids=["no such program", "ends while starting"])
+def test_workers_that_cannot_start_give_every_file_an_error(tmp_path: Path, command: list[str], expected: str) -> None:
+    batch = _batch_module()
+    jobs = [batch.Job(tmp_path / f"{k}.obj", tmp_path / "out" / f"{k}.obj") for k in range(5)]
+    entries: dict[int, dict] = {}
+    batch.Workers(jobs, command, entries.__setitem__).run(2)
+    assert sorted(entries) == list(range(5))
+    assert all(e["status"] == "error" and expected in e["error"] and e["input"] == str(jobs[k].input)
+               for k, e in entries.items())
 
 
 def _batch_module():
@@ -737,6 +762,48 @@ def test_ctrl_c_while_blender_loads_or_starts_waits_for_the_end_of_it() -> None:
             reached_end = True
     assert reached_end
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with pytest.raises(KeyboardInterrupt):  # (a load that fails after the Ctrl+C: it is not lost)
+        with batch.interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            raise RuntimeError("cannot read")
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:  # (a run started with Ctrl+C ignored, as in the background of a script, keeps it so)
+        with batch.interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_in_a_run_with_jobs_stops_it_with_one_line_and_nothing_half_written(tmp_path: Path) -> None:
+    # Ctrl+C at a terminal reaches the run's process group: the parent alone (its workers have a
+    # session of their own), which stops the workers; none prints a traceback or an error
+    src, out = tmp_path / "scans", tmp_path / "filled"
+    src.mkdir()
+    v, f = octahedron_with_hole()
+    write_obj(src / "a_octa.obj", v, f)
+    for k in range(6):
+        shutil.copy(ROOT / "tests" / "data" / "elephant-with-holes.obj", src / f"z{k}_elephant.obj")
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    proc = subprocess.Popen([sys.executable, str(SCRIPT), src, out, "--jobs", "2", "--quiet"], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    assert proc.stderr is not None
+    lines = []
+    for line in proc.stderr:  # (until the first file is done: the workers are filling the next)
+        lines.append(line)
+        if line.startswith("[1/7]"):
+            break
+    os.killpg(proc.pid, signal.SIGINT)
+    rest, err = proc.communicate(timeout=120)
+    err = "".join(lines) + err
+    assert proc.returncode == 130, err[-2000:]
+    assert err.count("batch.py: interrupted") == 1 and "Traceback" not in err and "status 130" not in err, err[-2000:]
+    written = sorted(p.name for p in out.iterdir())
+    assert not [name for name in written if ".tmp" in name], written
+    assert len([name for name in written if name.endswith(".obj")]) < 7
 
 
 def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path) -> None:
