@@ -784,6 +784,20 @@ def check_object(obj: bpy.types.Object) -> None:
         raise FillError(f"the mesh of {obj.name!r} is in Edit Mode through another object; "
                         "fill it there or leave Edit Mode first")
     _check_patch_attribute(me)
+    _check_matrix_attributes(me)
+
+
+def _check_matrix_attributes(me: bpy.types.Mesh) -> None:
+    """Refuse a mesh with a 4 x 4 matrix attribute (Geometry Nodes' Store Named Attribute writes
+    them): Blender's bmesh crashes adding vertices to a mesh with one on points, and faces with
+    one on faces next to another face attribute (Blender 5.0.1 and 4.2; its own Fill Holes, which
+    runs in C, does not)."""
+    matrices = [f"{a.name!r} on {a.domain.lower()}s" for a in me.attributes if a.data_type == "FLOAT4X4"]
+    if matrices:
+        raise FillError(
+            f"the mesh has a 4x4 matrix attribute ({', '.join(matrices)}); Blender crashes when a script adds "
+            "faces to such a mesh, so remove the attribute (or apply the modifier that stores it) to fill"
+        )
 
 
 @dataclass

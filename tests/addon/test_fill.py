@@ -1111,6 +1111,22 @@ def test_a_user_error_is_reported_and_leaves_the_mesh_alone(addon) -> None:
     assert after.counts == snap.counts
 
 
+@pytest.mark.parametrize("domain", ["POINT", "FACE"])
+def test_a_matrix_attribute_is_refused_before_blender_would_crash(addon, domain: str) -> None:
+    # (with a 4x4 matrix attribute on points, bmesh crashes adding a vertex; on faces, adding a
+    # face next to another face attribute: the process ended with status -11 before this check)
+    obj = mc.sphere_with_cap_hole()
+    obj.data.attributes.new("xform", "FLOAT4X4", domain)
+    before = mc.mesh_arrays(obj)
+    mc.set_edit_mode(obj)
+    with pytest.raises(RuntimeError, match=f"4x4 matrix attribute \\('xform' on {domain.lower()}s\\)"):
+        fill()
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    assert np.array_equal(after.vertices, before.vertices) and len(after.faces) == len(before.faces)
+    assert mc.boundary_edges(after.faces) == mc.boundary_edges(before.faces)
+
+
 def test_an_unusable_object_among_several_stops_the_fill_before_any_change(addon) -> None:
     good = mc.sphere_with_cap_hole("Good")
     bad = mc.sphere_with_cap_hole("Bad")
