@@ -85,6 +85,7 @@ class FillRun:
     loops_hidden: int = 0  # left alone because they touch hidden geometry
     loops_unselected: int = 0  # left alone because the selection does not touch them
     loops_mirrored: int = 0  # left open: seams on the plane of a Mirror modifier
+    loops_onto_mirror: int = 0  # left open: holes with a rim edge on that plane (they open onto the seam)
     selected: bool = False  # (choose_loops with selection_only) a visible vertex is selected
     notes: list[str] = field(default_factory=list)
 
@@ -849,8 +850,11 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     planes = mirror_planes(obj, float(np.ptp(whole.vertices, axis=0).max()) if len(whole.vertices) else 0.0)
     if planes:
         seams = [on_planes(whole.vertices[loop], planes) for loop in loops]
-        run.loops_mirrored = sum(seams)
-        loops = [loop for loop, seam in zip(loops, seams, strict=True) if not seam]
+        # a hole that runs into the seam: its patch would cap the seam's stretch as well, and
+        # the mirror would double that cap onto the other half (edges with four faces)
+        opening = [not seam and along_planes(whole.vertices[loop], planes) for loop, seam in zip(loops, seams, strict=True)]
+        run.loops_mirrored, run.loops_onto_mirror = sum(seams), sum(opening)
+        loops = [loop for loop, seam, out in zip(loops, seams, opening, strict=True) if not (seam or out)]
     normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
     return PreparedFill(obj, whole, near, loops, run, normals)
 
@@ -881,6 +885,16 @@ def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, 
 def on_planes(points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> bool:
     """Whether every one of ``points`` lies on one of ``planes`` (see :func:`mirror_planes`)."""
     return any(bool(np.all(np.abs((points - at) @ normal) <= tol)) for at, normal, tol in planes)
+
+
+def along_planes(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> bool:
+    """Whether two points one after the other round the loop ``loop_points`` lie on one of
+    ``planes``: the loop has an edge on that plane."""
+    for at, normal, tol in planes:
+        on = np.abs((loop_points - at) @ normal) <= tol
+        if (on & np.roll(on, -1)).any():
+            return True
+    return False
 
 
 def compute_fill(
@@ -1098,6 +1112,10 @@ def left_alone(runs: list[FillRun]) -> str:
     if mirrored:
         text += (f"; {mirrored} loop{'s' if mirrored > 1 else ''} on a Mirror modifier's plane left open "
                  "(the mirror's seam)")
+    onto = sum(r.loops_onto_mirror for r in runs)
+    if onto:
+        text += (f"; {onto} hole{'s' if onto > 1 else ''} opening onto a Mirror modifier's plane left open "
+                 "(filling would cap the seam too; apply the modifier to fill)")
     return text
 
 
@@ -1108,6 +1126,9 @@ def nothing_to_fill_message(runs: list[FillRun]) -> str:
         return "no holes found (the mesh has no open boundary)"
     if sum(r.loops_unselected for r in runs):
         return "no hole touches the selection (select a rim edge, or deselect all to fill every hole)"
+    if sum(r.loops_onto_mirror for r in runs):
+        return ("no hole filled: the holes open onto a Mirror modifier's plane, and filling would cap the "
+                "seam too (apply the modifier to fill)")
     if sum(r.loops_mirrored for r in runs):
         return "no holes found: the open loops lie on a Mirror modifier's plane (the mirror's seam)"
     return f"no holes found: all {found} boundary loops touch hidden geometry"

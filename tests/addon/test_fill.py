@@ -1320,6 +1320,27 @@ def test_a_loop_on_a_mirror_modifiers_plane_is_left_open_as_its_seam(addon) -> N
     assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == set()
 
 
+def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_left_open_with_a_message(addon) -> None:
+    # the half sphere without its top: the hole and the seam make one loop, whose patch would
+    # cap the seam's stretch too and cross the plane (the mirror then doubles it: edges with
+    # four faces)
+    bm = mc.uv_sphere_bmesh()
+    assert mc.delete_faces(bm, lambda c: c.x < 0.0) > 0
+    assert mc.delete_faces(bm, lambda c: c.z > 0.8) > 0
+    obj = mc.link_object("Half", bm)
+    obj.modifiers.new("Mirror", "MIRROR")
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"CANCELLED"}  # (nothing to fill: a WARNING)
+    assert "open onto a Mirror modifier's plane" in settings().last_summary
+
+    mc.object_mode()
+    assert mc.assert_originals_untouched(snap, obj).counts == snap.counts
+    assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == mc.boundary_edges(before.faces)
+    assert "apply the modifier to fill" in settings().last_summary
+
+
 @pytest.mark.parametrize("mode", ["EDIT", "OBJECT"])
 def test_hooks_and_vertex_parents_keep_their_vertices_when_a_pinch_is_welded(addon, mode: str) -> None:
     # the weld removes a vertex, so every old one after it moves up by one: a hook on the last
