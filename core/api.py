@@ -87,7 +87,8 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     repeats = np.flatnonzero(np.all(rounded[order][1:] == rounded[order][:-1], axis=1))
     if len(repeats):
         k = int(order[repeats[0]])
-        return f"coincident rim points (vertex {int(loop[k])} lies on another rim vertex)"
+        return (f"coincident rim points (vertex {int(loop[k])} lies on another rim vertex: an unmerged seam? "
+                "merging by distance joins it)")
     touching = [int(x) for x in loop.tolist() if x in mesh.nonmanifold_vertices]
     if touching:
         miswound = [x for x in touching if x in mesh.miswound_vertices]
@@ -171,8 +172,13 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     split: list[tuple[np.ndarray, str]] = []
     pinches: list[tuple[list[int], list[tuple[int, int]]]] = []  # per split loop: its parts, its pairs
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
+    unzipped: dict[int, np.ndarray] = {}  # hole -> its loop before a seam was zipped (core.pinches.zip_seams)
+    seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
     for loop in given:
         parts, pairs, closing = split_at_coincident(mesh, loop)
+        if len(parts) == 1 and len(parts[0][0]) < len(loop):
+            unzipped[len(split)] = loop
+            seam_pairs[len(split)] = pairs
         if pairs:
             pinches.append((list(range(len(split), len(split) + len(parts))), pairs))
         seams.update({len(split) + n: seam for n, seam in closing.items()})
@@ -253,6 +259,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         if report.status != FILLED:  # (figures a failed attempt may have left)
             report.new_vertices = report.triangles = report.lattice_triangles = 0
             report.min_angle_deg = report.mean_skewness = report.max_skewness = report.skewed_share = None
+            if k in unzipped:  # (left open, its seam too: the loop as the mesh has it)
+                report.loop, report.boundary_edges = unzipped[k].tolist(), len(unzipped[k])
+                notes[k] = notes[k].replace("running out of the hole is zipped (its twin vertices merged)",
+                                            "runs out of this loop (merging by distance joins its twin vertices)")
         if notes[k]:
             report.reason = f"{report.reason} ({notes[k]})" if report.reason else notes[k]
         report.seconds = time.perf_counter() - t0
@@ -273,6 +283,13 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
     if opts.weld_pinches:
         list_welds(mesh, pinches, hole_loops, patch_of, reports)
+    for k, pairs in seam_pairs.items():  # (a zipped seam whose twins are not merged stays a slit)
+        welded = {(a, b) for a, b in reports[k].welds}
+        if reports[k].status == FILLED and any((max(p), min(p)) not in welded for p in pairs):
+            why = ("weld_pinches is off" if not opts.weld_pinches
+                   else "merging its twin vertices would not leave a clean mesh")
+            reports[k].reason = reports[k].reason.replace(
+                "is zipped (its twin vertices merged)", f"is left out of the patch; the seam stays open: {why}")
     return FillResult(
         vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
         triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),

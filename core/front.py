@@ -82,6 +82,20 @@ FRONT_ALONE_MAX_TRIANGLES = 10_000
 GRADED_MARGIN_FACTOR = 3.0
 
 
+#: A hole is a crack when its area is below this share of what the fewest triangles of its rim
+#: (its points joined with no new one) would cover as equilateral triangles of its mean edge
+#: length: there is no room for new points, and every triangle across it is as thin as the crack
+#: forces, so it gets the triangles of its rim alone, best ear first (:meth:`Front.clip_ears`).
+#: (A crack a fifth of its edges wide, 0.22 of that area: as small an angle, 11.3°, as the front
+#: gave it with 27 new points; a twentieth wide and narrower, the front was stuck: every triangle
+#: left a front angle below ``MIN_FRONT_ANGLE``.) A round hole of n >= 6 edges has n / 5.4 of it.
+#: A crack has two long sides: at least ``CRACK_MIN_POINTS`` rim points. (A thin part of 5 points
+#: that a chord split cut from a fuzz hole on a torus, seed 38, would take a 4° triangle where
+#: the front, stuck there, let the hole go on to the circle frame: 14.6°.)
+CRACK_SHARE = 0.25
+CRACK_MIN_POINTS = 8
+
+
 def _slant(rim: np.ndarray, rim3d: np.ndarray) -> float:
     """How much longer the rim is in space than in the plane (1: seen square on)."""
     flat = float(np.linalg.norm(successors(rim) - rim, axis=1).sum())
@@ -394,11 +408,12 @@ class Front:
         ids.append(self.node_point[self.prv[node]])
         return coords, ids
 
-    def is_valid(self, node: int, items: list[FanItem], check_front: bool) -> bool:
+    def is_valid(self, node: int, items: list[FanItem], check_front: bool, cusps: bool = False) -> bool:
         """Orientation and area of every fan triangle; with ``check_front`` also that no new
         edge touches a front edge and no active point lies in a new triangle. A fan that only
-        the front test rejects is an overlap prevented, counted for correction 2."""
-        if not self._well_oriented(node, items):
+        the front test rejects is an overlap prevented, counted for correction 2. ``cusps``: the
+        fan may leave a front angle below ``MIN_FRONT_ANGLE`` (the last resort's, in a crack)."""
+        if not self._well_oriented(node, items, cusps):
             return False
         if not check_front:
             return True
@@ -408,7 +423,7 @@ class Front:
             self.counters["overlap_check"] += 1
         return False
 
-    def _well_oriented(self, node: int, items: list[FanItem]) -> bool:
+    def _well_oriented(self, node: int, items: list[FanItem], cusps: bool = False) -> bool:
         v = self.xy(node)
         coords, ids = self.fan_coords(node, items)
         if len(set(i for i in ids if i >= 0)) != sum(1 for i in ids if i >= 0):
@@ -439,7 +454,7 @@ class Front:
             new_edges = [(vid, i) for i in ids[1:-1]] + list(zip(ids, ids[1:], strict=False))
             if any((min(p, q), max(p, q)) in self.forbidden for p, q in new_edges):
                 return False
-        return self._leaves_no_cusp(node, items, coords)
+        return cusps or self._leaves_no_cusp(node, items, coords)
 
     def _leaves_no_cusp(self, node: int, items: list[FanItem], coords: list[tuple[float, float]]) -> bool:
         """The front angles the fan leaves at its ends (and at a point it connects to) must stay
@@ -726,7 +741,9 @@ class Front:
         return True
 
     def cut_best_ear(self) -> bool:
-        """Last resort when a whole pass committed nothing: the best valid ear anywhere stuck."""
+        """Last resort when a whole pass committed nothing: the best valid ear anywhere stuck.
+        (Allowing cusps here as well was tried: a fuzz hole on a torus, seed 38, then closed in a
+        developed frame with a smallest angle of 4.0° instead of 14.6° in the circle frame.)"""
         pool = {n for n in self.deferred if self.alive[n]}
         loops = {self.loop[n] for n in pool}
         for candidates in (pool, {n for n in range(len(self.alive)) if self.alive[n] and self.loop[n] in loops}):
@@ -766,6 +783,48 @@ class Front:
             else:
                 self.counters["deferred"] += 1
                 self.deferred.add(node)
+        return ""
+
+    def clip_ears(self) -> str:
+        """Fill the front's loop with its own points, no new one: the best ear first (the
+        largest smallest angle), with cusps allowed (a crack forces them). Cutting an ear changes
+        the ears of its two neighbours; an ear refused (a point inside it, a rim triangle the
+        judge turns down) is tried again once the heap has run dry, until a whole round cuts none.
+        Returns an error message, or "" on success."""
+        heap: list[tuple[float, int, int]] = []
+
+        def push(n: int) -> None:
+            self.stamp[n] += 1
+            if self.angle(n) < math.pi:
+                heapq.heappush(heap, (-self.fan_quality(n, []), n, self.stamp[n]))
+
+        for n in range(len(self.alive)):
+            if self.alive[n]:
+                push(n)
+        refused: list[int] = []
+        cut = False
+        while self.loop_size:
+            if not heap:
+                if not cut:
+                    return "the front is stuck: no valid triangle can be added"
+                cut = False
+                for n in refused:
+                    if self.alive[n]:
+                        push(n)
+                refused.clear()
+                continue
+            _, n, stamp = heapq.heappop(heap)
+            if not self.alive[n] or stamp != self.stamp[n]:
+                continue
+            if not self.is_valid(n, [], True, cusps=True):
+                refused.append(n)
+                continue
+            a, b = self.prv[n], self.nxt[n]
+            self.commit(n, [])
+            cut = True
+            for s in (a, b):
+                if self.alive[s]:
+                    push(s)
         return ""
 
     def _requeue_deferred(self) -> None:
@@ -839,6 +898,11 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
                       sizes=field_)
         max_steps = int(options.max_steps_factor * (band / (0.433 * target_count ** 2) + n_fixed)) + 1000
         return front.outcome(front.run(max_steps))
+    rim_edge = float(np.linalg.norm(successors(rim) - rim, axis=1).mean())
+    # (not with lengths graded to a far shorter one: a crack of the rim's may have room for those)
+    if far is None and len(rim) >= CRACK_MIN_POINTS and area < CRACK_SHARE * (len(rim) - 2) * 0.433 * rim_edge ** 2:
+        front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, rim3d=rim3d, sizes=field_)
+        return front.outcome(front.clip_ears())
     expected = area / (0.433 * target_count ** 2) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner: tuple[Lattice, int, int] | None = None

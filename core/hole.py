@@ -450,7 +450,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     edges2d = np.linalg.norm(successors(uv) - uv, axis=1)
     perimeter = float(edges2d.sum())
     area = signed_area(uv)
-    if area <= 1e-6 * perimeter * perimeter:
+    if area <= 1e-9 * perimeter * perimeter:
         report.status, report.reason = FAILED, "the rim is degenerate (its points are collinear)"
         return None
     target = float(edges2d.mean())

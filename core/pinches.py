@@ -108,6 +108,13 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
         return whole
     keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
+    zipped, seam_pairs = zip_seams(loop, keys)
+    if seam_pairs:
+        # (then the rest as for any loop: it may pass twice through another point too)
+        note = (f"an unmerged seam of {len(seam_pairs)} edge{'s' if len(seam_pairs) > 1 else ''} running out of "
+                "the hole is zipped (its twin vertices merged)")
+        parts, pairs, closing = split_at_coincident(mesh, zipped) if len(zipped) >= 3 else ([(zipped, "")], [], {})
+        return [(part, f"{note}; {said}" if said else note) for part, said in parts], seam_pairs + pairs, closing
     # one label per place: the coincident points share their rounded position, near ones join
     places = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()
     near = [(i, j) for i, j in near_pairs(p, edge)
@@ -120,6 +127,38 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
             return parted
     # (near pairs that cannot all be split apart: at least the coincident ones)
     return _split_at_places(mesh, loop, keys, scale, places) or whole
+
+
+def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]]) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """A rim that runs out along an unmerged seam and back over the twins of the same points
+    (..., a, tip, a', ...: ``a`` and ``a'`` distinct vertices with one rounded position in
+    ``keys``): the seam is a slit of no width, which no patch can fill and a merge closes. Zip
+    it from its tip: drop the tip and ``a'``, pair ``a'`` with ``a`` for welding, and go on
+    while the next twins meet (a seam of k edges, k pairs). Returns the zipped loop and the
+    pairs (``loop`` and none if there is no such seam)."""
+    m = len(loop)
+    ids = loop.tolist()
+    # start where no seam can straddle the start: at a point whose position is its own and whose
+    # neighbours are no twins (not a seam's tip)
+    count: dict[tuple[int, ...], int] = {}
+    for k in keys:
+        count[k] = count.get(k, 0) + 1
+    if all(c == 1 for c in count.values()):
+        return loop, []
+    start = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] != keys[(i + 1) % m]), None)
+    if start is None:
+        return loop, []
+    kept: list[int] = []  # positions of loop
+    pairs: list[tuple[int, int]] = []
+    for i in [(start + j) % m for j in range(m)]:
+        if len(kept) >= 2 and keys[kept[-2]] == keys[i] and ids[kept[-2]] != ids[i]:
+            kept.pop()  # (the tip)
+            pairs.append((ids[i], ids[kept[-1]]))
+            continue
+        kept.append(i)
+    if not pairs:
+        return loop, []
+    return loop[np.array(sorted(kept))], pairs  # (sorted: the loop's own order, from its own start)
 
 
 def sliver_fold(mesh: Mesh, ids: np.ndarray) -> float:
@@ -258,12 +297,16 @@ def weld_is_clean(mesh: Mesh, pairs: list[tuple[int, int]], patches: np.ndarray)
 def list_welds(mesh: Mesh, pinches: list[tuple[list[int], list[tuple[int, int]]]], hole_loops: list[np.ndarray],
                 patch_of: dict[int, np.ndarray], reports: list[HoleReport]) -> None:
     """Put each pinched pair a filled part closes over into that part's report (``welds``),
-    for every group of coincident vertices whose merge leaves a clean mesh around it."""
+    for every group of coincident vertices whose merge leaves a clean mesh around it. A pair no
+    part's loop holds is one further along a zipped seam (:func:`zip_seams`): the loop's filled
+    parts report it."""
     wanted: list[tuple[tuple[int, int], list[int]]] = []
     for part_ids, pair_list in pinches:
         filled_parts = [k for k in part_ids if k in patch_of]
         for pair in pair_list:
             users = [k for k in filled_parts if np.isin(hole_loops[k], pair).any()]
+            if not any(np.isin(hole_loops[k], pair).any() for k in part_ids):
+                users = filled_parts
             if users:
                 wanted.append((pair, users))
     if not wanted:

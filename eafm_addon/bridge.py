@@ -183,6 +183,10 @@ class HalfEdges:
         self.keys = keys[order]
         self.triangle = (order // 3).astype(np.int64)
         self.corner = (order % 3).astype(np.int64)
+        # (the same half-edges by their end vertex: keys end * n + start, positions into the above)
+        ends = (self.keys % self.n) * self.n + self.keys // self.n
+        self.by_end = np.argsort(ends, kind="stable")
+        self.end_keys = ends[self.by_end]
 
     def find(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Flat index (triangle * 3 + corner) of each half-edge ``a[i] -> b[i]``; -1 where absent."""
@@ -195,7 +199,9 @@ class HalfEdges:
     def find_via_twins(self, loop: np.ndarray, flat: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """``flat`` with each missing step ``loop[i] -> loop[i + 1]`` replaced by the half-edge
         from ``loop[i]`` to a vertex at the same position as ``loop[i + 1]`` (the engine splits a
-        loop at unwelded vertices sharing a position, and a part then closes across the pair)."""
+        loop at unwelded vertices sharing a position, and a part then closes across the pair),
+        or else by the half-edge to ``loop[i + 1]`` from a vertex at the position of ``loop[i]``
+        (a zipped seam: the loop goes on from a vertex whose twin the mesh's boundary leaves)."""
         out = flat.copy()
         for i in np.flatnonzero(flat < 0).tolist():
             a, b = int(loop[i]), int(loop[(i + 1) % len(loop)])
@@ -203,6 +209,14 @@ class HalfEdges:
             for pos in range(int(lo), int(hi)):
                 end = int(self.keys[pos] % self.n)
                 if np.array_equal(positions[end], positions[b]):
+                    out[i] = self.triangle[pos] * 3 + self.corner[pos]
+                    break
+            if out[i] >= 0:
+                continue
+            lo, hi = np.searchsorted(self.end_keys, [b * self.n, (b + 1) * self.n])
+            for k in range(int(lo), int(hi)):
+                pos = int(self.by_end[k])
+                if np.array_equal(positions[int(self.keys[pos] // self.n)], positions[a]):
                     out[i] = self.triangle[pos] * 3 + self.corner[pos]
                     break
         return out

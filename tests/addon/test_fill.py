@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.addon import meshcheck as mc
-from tests.core.meshes import grid, pinched_grid, remove_faces
+from tests.core.meshes import grid, pinched_grid, remove_faces, seamed_grid
 
 
 def fill(**props) -> set[str]:
@@ -1012,6 +1012,26 @@ def test_a_pinch_whose_two_copies_lie_apart_is_closed_without_moving_them(addon)
     assert sum(1 for face in after.faces[len(before.faces):] if {vertex, copy} <= set(face)) == 2
     line = settings().last_summary
     assert line.startswith("2 filled, 1 skipped") and "merged" not in line, line
+
+
+@pytest.mark.parametrize("seam", [1, 3])
+def test_an_unmerged_seam_running_out_of_a_hole_is_zipped_and_the_hole_closed(addon, seam: int) -> None:
+    # (a scan exported in patches: before, the hole failed for its coincident rim points)
+    v, f, pairs = seamed_grid(seam)
+    obj = mc.object_from_arrays("Seamed", v, f)
+    before = mc.mesh_arrays(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    for _, original in pairs:  # (each twin merged into its original)
+        assert np.sum(np.all(after.vertices == before.vertices[original], axis=1)) == 1
+    assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
+    assert len(mc.boundary_edges(after.faces)) == 48  # (the grid's border alone: the seam and the hole closed)
+    line = settings().last_summary
+    assert line.startswith("1 filled") and f"merged {seam} pinched vertex pair" in line, line
 
 
 @pytest.mark.parametrize("join", [True, False])

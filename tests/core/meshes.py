@@ -23,6 +23,51 @@ def grid(nx: int, ny: int, size: float = 1.0, height=None, jitter: float = 0.0, 
     return v, f
 
 
+def cracked_grid(nx: int, ny: int, width: float, ends: int = 4, height=None):
+    """A grid of (nx) x (ny) cells on [0, nx] x [0, ny] (edges of length 1) with a straight crack
+    along its middle row: the row's points between columns ``ends`` and ``nx - ends`` have a
+    twin ``width`` above them, which the cells above use. The crack is a hole of
+    ``2 * (nx - 2 * ends)`` edges, ``width`` wide, pointed at both ends. z = height(x, y)."""
+    mid = ny // 2
+    xs, ys = np.meshgrid(np.arange(nx + 1.0), np.arange(ny + 1.0), indexing="xy")
+    v = [np.column_stack([xs.ravel(), ys.ravel()])]
+    idx = np.arange((nx + 1) * (ny + 1)).reshape(ny + 1, nx + 1)
+    upper = idx[mid].copy()
+    inner = np.arange(ends + 1, nx - ends)
+    upper[inner] = (nx + 1) * (ny + 1) + np.arange(len(inner))
+    v.append(np.column_stack([inner.astype(float), np.full(len(inner), mid + width)]))
+    pts = np.vstack(v)
+    z = np.zeros(len(pts)) if height is None else height(pts[:, 0], pts[:, 1])
+    below = idx.copy()
+    below[mid] = upper  # (the cells above the crack start from the twins)
+    a, b = below[:-1, :-1].copy(), below[:-1, 1:].copy()
+    a[mid - 1], b[mid - 1] = idx[mid - 1, :-1], idx[mid - 1, 1:]  # (the row below keeps its own top)
+    c, d = idx[1:, 1:].copy(), idx[1:, :-1].copy()
+    c[mid - 1], d[mid - 1] = idx[mid, 1:], idx[mid, :-1]
+    f = np.concatenate([np.stack([a.ravel(), b.ravel(), c.ravel()], 1), np.stack([a.ravel(), c.ravel(), d.ravel()], 1)])
+    return np.column_stack([pts, z]), f
+
+
+def seamed_grid(seam: int, n: int = 12):
+    """A grid of n x n unit cells with a hole of 2 x 2 cells in its middle and an unmerged seam of
+    ``seam`` edges running up from the hole's top along x = n / 2: the seam's points but its tip
+    have a twin at the same position, which the faces right of the seam use (as a scan exported
+    in patches has). Returns the vertices, the faces and the (twin, original) pairs."""
+    v, f = grid(n, n, size=float(n))
+    c = v[f].mean(axis=1)
+    m = n / 2
+    f = f[~((abs(c[:, 0] - m) < 1) & (abs(c[:, 1] - m) < 1))]
+    right = v[f].mean(axis=1)[:, 0] > m
+    pairs = []
+    for j in range(seam):
+        original = int(round(m + 1 + j)) * (n + 1) + int(round(m))
+        twin = len(v)
+        v = np.vstack([v, v[original]])
+        f[right[:, None] & (f == original)] = twin
+        pairs.append((twin, original))
+    return v, f, pairs
+
+
 def remove_faces(v, f, inside):
     """Drop faces whose centroid satisfies ``inside(x, y, z)``; returns the new faces."""
     c = v[f].mean(axis=1)

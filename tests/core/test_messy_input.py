@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from checks import fuzz_run
-from meshes import grid, pinched_grid, remove_faces
+from meshes import cracked_grid, grid, pinched_grid, remove_faces, seamed_grid
 
 import core
 import core.pinches
@@ -791,3 +791,44 @@ def test_fairing_rounds_are_kept_only_where_they_settle_into_triangles_as_good()
     assert filled[48].fallbacks["fairing_rounds"] >= 1 and filled[48].skewed_share < 0.01
     assert filled[80].fallbacks["fairing_rounds"] == 0 and filled[80].skewed_share < 0.02
     assert checks.check_patches(v, f, result) == []
+
+
+@pytest.mark.parametrize("width", [0.05, 0.005, 1e-5])
+@pytest.mark.parametrize("curved", [False, True], ids=["flat", "curved"])
+def test_a_crack_gets_the_triangles_its_rim_forces_and_no_new_point(width, curved):
+    # a crack a twentieth of its edges wide and narrower (an unmerged seam pulled apart, a scan
+    # gap): every triangle across it is as thin as the crack. The front was stuck at 0.05 and
+    # 0.005 (each left a front angle below 3 deg) and took 1e-5 for a collinear rim
+    height = (lambda x, y: 0.3 * np.sin(x / 3.0) + 0.02 * y * y) if curved else None
+    v, f = cracked_grid(30, 8, width, height=height)
+
+    result = fill_clean(v, f)
+
+    [crack] = [h for h in result.holes if h.boundary_edges == 44]
+    assert crack.status == core.FILLED, crack.reason
+    assert crack.new_vertices == 0 and crack.triangles == 42
+    forced = np.degrees(np.arctan(width))  # (a cell's side over the crack's width)
+    assert 0.9 * forced <= crack.min_angle_deg <= 1.1 * forced
+
+
+@pytest.mark.parametrize("seam", [1, 2, 5])
+def test_an_unmerged_seam_running_out_of_a_hole_is_zipped_and_the_hole_filled(seam):
+    # the rim runs out along the seam and back over its twins: before, the hole failed for its
+    # coincident rim points; now the seam's twins are welded and the rest filled
+    v, f, pairs = seamed_grid(seam)
+
+    result = fill_clean(v, f)
+
+    [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert hole.status == core.FILLED and "unmerged seam of" in hole.reason
+    assert hole.boundary_edges == 8  # (the hole's own rim, the seam zipped)
+    assert sorted(map(tuple, hole.welds)) == sorted(pairs)
+    # welded, the mesh is closed round the hole: every edge off the outer border has two faces
+    merged = np.vstack([f, result.triangles])
+    for twin, original in pairs:
+        merged[merged == twin] = original
+    edges = np.sort(np.concatenate([merged[:, [0, 1]], merged[:, [1, 2]], merged[:, [2, 0]]]), axis=1)
+    keys, counts = np.unique(edges, axis=0, return_counts=True)
+    open_edges = keys[counts == 1]
+    assert len(open_edges) == 48 and np.all(np.isin(open_edges, np.flatnonzero(
+        (v[:, 0] % 12 == 0) | (v[:, 1] % 12 == 0))))  # (the grid's outer border alone)

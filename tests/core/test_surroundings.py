@@ -111,6 +111,6 @@ def test_coincident_rim_points_are_named_by_their_first_vertex():
         _, first, counts = np.unique(rim, axis=0, return_index=True, return_counts=True)
         message = _rim_problem(mesh, loop)
         if np.any(counts > 1):
-            assert message == f"coincident rim points (vertex {int(first[counts > 1][0])} lies on another rim vertex)"
+            assert message.startswith(f"coincident rim points (vertex {int(first[counts > 1][0])} lies on another rim vertex")
         else:
             assert message == ""

@@ -68,7 +68,7 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
                 continue
             pairs = loop * n + np.roll(loop, -1)
             on = np.isin(pairs, boundary)
-            if v is not None and "split at coincident vertices" in h.reason:
+            if v is not None and ("split at coincident vertices" in h.reason or "unmerged seam of" in h.reason):
                 # the engine split the loop at unwelded vertices sharing a position: a part may
                 # step from a vertex to the twin of the boundary's next vertex
                 size = float(np.ptp(v[loop], axis=0).max()) or 1.0
@@ -76,8 +76,13 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
                     a, b = int(loop[k]), int(loop[(k + 1) % len(loop)])
                     ends = boundary[boundary // n == a] % n
                     twins = ends[np.linalg.norm(v[ends] - v[b], axis=1) <= 1e-6 * size]
+                    starts = boundary[boundary % n == b] // n  # (or from the twin of a: a zipped seam)
+                    twins_a = starts[np.linalg.norm(v[starts] - v[a], axis=1) <= 1e-6 * size]
                     if len(twins):
                         pairs[k] = a * n + int(twins[0])
+                        on[k] = True
+                    elif len(twins_a):
+                        pairs[k] = int(twins_a[0]) * n + b
                         on[k] = True
             chord = np.zeros(len(loop), dtype=bool)
             if "split at near-coincident vertices" in h.reason:
@@ -100,6 +105,23 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
             too_often = wc > multiplicity[np.searchsorted(boundary, w).clip(0, len(boundary) - 1)]
             if np.any(too_often):
                 out.append(f"{int(too_often.sum())} boundary half-edges are walked by more than one loop")
+        # (the half-edges of a zipped seam, see core.pinches.zip_seams, are in no loop: the
+        # welds close them, each meeting its twin's the other way round)
+        alias = {int(a): int(b) for a, b in np.asarray(result.welds, dtype=np.int64).reshape(-1, 2).tolist()}
+        if alias:
+            ends = np.vectorize(lambda x: alias.get(int(x), int(x)), otypes=[np.int64])
+            welded = ends(boundary // n) * n + ends(boundary % n)
+            closed = np.isin((welded % n) * n + welded // n, welded)
+            covered.append(boundary[closed])
+        if v is not None and any("the seam stays open" in h.reason for h in result.holes):
+            # (a zipped seam whose twins were not merged: a slit of no width, each half-edge
+            # running back along a twin of the other, left open as it came)
+            rounded = np.round(v / (1e-9 * (float(np.ptp(v, axis=0).max()) or 1.0))).astype(np.int64)
+            place = np.unique(rounded, axis=0, return_inverse=True)[1].ravel()
+            a, b = place[boundary // n], place[boundary % n]
+            m = int(place.max()) + 1
+            slit = np.isin(b * m + a, a * m + b) & (a != b)
+            covered.append(boundary[slit])
         if not np.isin(boundary, np.concatenate(covered) if covered else []).all():
             out.append("some boundary half-edges are in no reported loop")
     return out
