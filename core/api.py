@@ -286,10 +286,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     for k, pairs in seam_pairs.items():  # (a zipped seam whose twins are not merged stays a slit)
         welded = {(a, b) for a, b in reports[k].welds}
         if reports[k].status == FILLED and any((max(p), min(p)) not in welded for p in pairs):
-            why = ("weld_pinches is off" if not opts.weld_pinches
-                   else "merging its twin vertices would not leave a clean mesh")
+            cause = ("weld_pinches is off" if not opts.weld_pinches
+                     else "merging its twin vertices would not leave a clean mesh")
             reports[k].reason = reports[k].reason.replace(
-                "is zipped (its twin vertices merged)", f"is left out of the patch; the seam stays open: {why}")
+                "is zipped (its twin vertices merged)", f"is left out of the patch; the seam stays open: {cause}")
     return FillResult(
         vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
         triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),
