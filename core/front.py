@@ -31,6 +31,7 @@ from . import corrections
 from .cancel import checkpoint
 from .frame import signed_area
 from .geometry2d import min_angle, orient, point_in_triangle, segments_touch
+from .intersect import intersecting_pairs
 from .lattice import Lattice, bridge
 from .lattice import build as build_lattice
 from .loops import has_opposite, lex_order, vertex_neighbours
@@ -902,7 +903,14 @@ def advance_front(rim: np.ndarray, target: float, options: FillOptions,
     # (not with lengths graded to a far shorter one: a crack of the rim's may have room for those)
     if far is None and len(rim) >= CRACK_MIN_POINTS and area < CRACK_SHARE * (len(rim) - 2) * 0.433 * rim_edge ** 2:
         front = Front(rim, float(target), options, forbidden or set(), rim_triangle_ok, rim3d=rim3d, sizes=field_)
-        return front.outcome(front.clip_ears())
+        error = front.clip_ears()
+        outcome = front.outcome(error)
+        # a crack narrower than its curved sides sag: the ears stand on edge, and in a frame that
+        # is no projection (a developed one) neighbouring ones can cross in space; then the
+        # front as for any hole (which finds no room either, and the hole fails)
+        if not error and (rim3d is None or not len(intersecting_pairs(rim3d, outcome.triangles,
+                                                                      np.arange(len(outcome.triangles))))):
+            return outcome
     expected = area / (0.433 * target_count ** 2) + len(rim)
     max_steps = int(options.max_steps_factor * expected) + 1000
     inner: tuple[Lattice, int, int] | None = None

@@ -108,13 +108,15 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
         return whole
     keys = [tuple(k) for k in np.round(p / (1e-7 * scale)).astype(np.int64).tolist()]
-    zipped, seam_pairs = zip_seams(loop, keys)
-    if seam_pairs:
-        # (then the rest as for any loop: it may pass twice through another point too)
-        note = (f"an unmerged seam of {len(seam_pairs)} edge{'s' if len(seam_pairs) > 1 else ''} running out of "
-                "the hole is zipped (its twin vertices merged)")
-        parts, pairs, closing = split_at_coincident(mesh, zipped) if len(zipped) >= 3 else ([(zipped, "")], [], {})
-        return [(part, f"{note}; {said}" if said else note) for part, said in parts], seam_pairs + pairs, closing
+    zipped, seam_pairs, seams = zip_seams(loop, keys, mesh.v[loop])
+    if seam_pairs and (len(zipped) < 3 or len(split_at_coincident(mesh, zipped)[0]) == 1):
+        # (a zipped loop that would still split, at a pinch elsewhere, is split as it is: which
+        # part a seam's welds belong to is then no longer clear)
+        edges = f"{len(seam_pairs)} edge{'s' if len(seam_pairs) > 1 else ''}"
+        note = (f"an unmerged seam of {edges} running out of the hole is zipped (its twin vertices merged)"
+                if seams == 1 else f"{seams} unmerged seams ({edges}) running out of the hole are zipped "
+                "(their twin vertices merged)")
+        return [(zipped, note)], seam_pairs, {}
     # one label per place: the coincident points share their rounded position, near ones join
     places = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()
     near = [(i, j) for i, j in near_pairs(p, edge)
@@ -129,13 +131,14 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
     return _split_at_places(mesh, loop, keys, scale, places) or whole
 
 
-def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]]) -> tuple[np.ndarray, list[tuple[int, int]]]:
+def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
+              ) -> tuple[np.ndarray, list[tuple[int, int]], int]:
     """A rim that runs out along an unmerged seam and back over the twins of the same points
-    (..., a, tip, a', ...: ``a`` and ``a'`` distinct vertices with one rounded position in
-    ``keys``): the seam is a slit of no width, which no patch can fill and a merge closes. Zip
-    it from its tip: drop the tip and ``a'``, pair ``a'`` with ``a`` for welding, and go on
-    while the next twins meet (a seam of k edges, k pairs). Returns the zipped loop and the
-    pairs (``loop`` and none if there is no such seam)."""
+    (..., a, tip, a', ...: ``a`` and ``a'`` distinct vertices at exactly one position, ``points``,
+    which ``keys`` rounds): the seam is a slit of no width, which no patch can fill and a merge
+    closes. Zip it from its tip: drop the tip and ``a'``, pair ``a'`` with ``a`` for welding, and
+    go on while the next twins meet (a seam of k edges, k pairs). Returns the zipped loop, the
+    pairs and how many seams they zip (``loop``, none and 0 if there is no such seam)."""
     m = len(loop)
     ids = loop.tolist()
     # start where no seam can straddle the start: at a point whose position is its own and whose
@@ -144,21 +147,25 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]]) -> tuple[np.ndarray
     for k in keys:
         count[k] = count.get(k, 0) + 1
     if all(c == 1 for c in count.values()):
-        return loop, []
+        return loop, [], 0
     start = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] != keys[(i + 1) % m]), None)
     if start is None:
-        return loop, []
+        return loop, [], 0
     kept: list[int] = []  # positions of loop
     pairs: list[tuple[int, int]] = []
+    seams, survivor = 0, -1
     for i in [(start + j) % m for j in range(m)]:
-        if len(kept) >= 2 and keys[kept[-2]] == keys[i] and ids[kept[-2]] != ids[i]:
-            kept.pop()  # (the tip)
-            pairs.append((ids[i], ids[kept[-1]]))
+        if (len(kept) >= 2 and keys[kept[-2]] == keys[i] and ids[kept[-2]] != ids[i]
+                and np.array_equal(points[kept[-2]], points[i])):
+            tip = kept.pop()
+            seams += tip != survivor  # (a tip that no zip left behind starts a seam of its own)
+            survivor = kept[-1]
+            pairs.append((ids[i], ids[survivor]))
             continue
         kept.append(i)
     if not pairs:
-        return loop, []
-    return loop[np.array(sorted(kept))], pairs  # (sorted: the loop's own order, from its own start)
+        return loop, [], 0
+    return loop[np.array(sorted(kept))], pairs, seams  # (sorted: the loop's own order, from its own start)
 
 
 def sliver_fold(mesh: Mesh, ids: np.ndarray) -> float:

@@ -832,3 +832,30 @@ def test_an_unmerged_seam_running_out_of_a_hole_is_zipped_and_the_hole_filled(se
     open_edges = keys[counts == 1]
     assert len(open_edges) == 48 and np.all(np.isin(open_edges, np.flatnonzero(
         (v[:, 0] % 12 == 0) | (v[:, 1] % 12 == 0))))  # (the grid's outer border alone)
+
+
+@pytest.mark.parametrize("shift", [0.5, 0.25])
+def test_a_crack_whose_ears_would_cross_in_space_is_not_filled_with_them(shift):
+    # the curved crack a hundred-thousandth wide, its upper side's points half or a quarter of an
+    # edge along from the lower's: the ears stand on edge and, in a developed frame, neighbouring
+    # ones cross (38 crossing pairs before this was checked); such a hole fails, as before cracks
+    # were filled, and nothing crosses
+    height = lambda x, y: 0.3 * np.sin(x / 3.0) + 0.02 * y * y  # noqa: E731
+    v, f = cracked_grid(30, 8, 1e-5, height=height)
+    twins = np.arange(31 * 9, len(v))
+    v[twins, 0] += shift
+    v[:, 2] = height(v[:, 0], v[:, 1])
+
+    result = fill_clean(v, f)  # (asserts that no triangle crosses another)
+
+    [crack] = [h for h in result.holes if h.boundary_edges == 44]
+    assert crack.status == core.FILLED or "stuck" in crack.reason
+
+
+def test_seam_twins_nudged_apart_are_not_welded():
+    # twins 1e-9 apart round to one position but are not at one: no weld may join them
+    v, f, pairs = seamed_grid(3)
+    for twin, _ in pairs:
+        v[twin, 0] += 1e-9
+    result = fill_clean(v, f)  # (asserts that every weld joins vertices at one position)
+    assert not any(tuple(w) in {(a, b) for a, b in pairs} for w in result.welds.tolist())

@@ -68,7 +68,7 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
                 continue
             pairs = loop * n + np.roll(loop, -1)
             on = np.isin(pairs, boundary)
-            if v is not None and ("split at coincident vertices" in h.reason or "unmerged seam of" in h.reason):
+            if v is not None and ("split at coincident vertices" in h.reason or "unmerged seam" in h.reason):
                 # the engine split the loop at unwelded vertices sharing a position: a part may
                 # step from a vertex to the twin of the boundary's next vertex
                 size = float(np.ptp(v[loop], axis=0).max()) or 1.0
@@ -81,7 +81,7 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
                     if len(twins):
                         pairs[k] = a * n + int(twins[0])
                         on[k] = True
-                    elif len(twins_a):
+                    elif len(twins_a) and "unmerged seam" in h.reason:
                         pairs[k] = int(twins_a[0]) * n + b
                         on[k] = True
             chord = np.zeros(len(loop), dtype=bool)
@@ -113,15 +113,25 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
             welded = ends(boundary // n) * n + ends(boundary % n)
             closed = np.isin((welded % n) * n + welded // n, welded)
             covered.append(boundary[closed])
-        if v is not None and any("the seam stays open" in h.reason for h in result.holes):
+        open_seams = [h for h in result.holes if "the seam stays open" in h.reason]
+        if v is not None and open_seams:
             # (a zipped seam whose twins were not merged: a slit of no width, each half-edge
-            # running back along a twin of the other, left open as it came)
+            # running back along a twin of the other, left open as it came; only the slit
+            # half-edges reached from the hole's own rim points)
             rounded = np.round(v / (1e-9 * (float(np.ptp(v, axis=0).max()) or 1.0))).astype(np.int64)
             place = np.unique(rounded, axis=0, return_inverse=True)[1].ravel()
             a, b = place[boundary // n], place[boundary % n]
             m = int(place.max()) + 1
-            slit = np.isin(b * m + a, a * m + b) & (a != b)
-            covered.append(boundary[slit])
+            slit = np.flatnonzero(np.isin(b * m + a, a * m + b) & (a != b))
+            reached = set(place[np.concatenate([np.asarray(h.loop, dtype=np.int64) for h in open_seams])].tolist())
+            taken = np.zeros(len(slit), dtype=bool)
+            grown = True
+            while grown:
+                new = ~taken & (np.isin(a[slit], list(reached)) | np.isin(b[slit], list(reached)))
+                grown = bool(new.any())
+                taken |= new
+                reached |= set(a[slit][new].tolist()) | set(b[slit][new].tolist())
+            covered.append(boundary[slit[taken]])
         if not np.isin(boundary, np.concatenate(covered) if covered else []).all():
             out.append("some boundary half-edges are in no reported loop")
     return out
