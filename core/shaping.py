@@ -23,7 +23,7 @@ from .flips import flip_edges
 from .frame import Frame
 from .loops import in_sorted, unique_edges
 from .options import FillOptions
-from .quality import quality_summary
+from .quality import quality_summary, triangle_angles
 from .report import HoleReport
 from .vectors import cross
 
@@ -78,13 +78,22 @@ def edge_keys(tris: np.ndarray, n: int) -> np.ndarray:
     return e[:, 0] * n + e[:, 1]
 
 
+#: A triangle with an angle above this is a needle, whose normal's sign says little: a patch
+#: with one is not taken to face up (:func:`faces_up`). (A crack's chord-split part of 5 needles,
+#: angles to 179.1°, all facing up, had two folded onto each other across their shared edge.)
+NEEDLE_DEG = 170.0
+
+
 def faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> bool:
     """Whether every triangle faces along ``up`` (a planar frame's normal): then the patch, a disk
-    whose border is the rim, projects one-to-one onto the rim's polygon and cannot cross itself."""
+    whose border is the rim, projects one-to-one onto the rim's polygon and cannot cross itself.
+    Not for a patch with a needle (``NEEDLE_DEG``)."""
     if up is None:
         return False
     p = points[tris]
-    return bool(np.all(cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ up > 0.0))
+    if not np.all(cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]) @ up > 0.0):
+        return False
+    return not len(tris) or float(triangle_angles(points, tris).max()) <= NEEDLE_DEG
 
 
 #: Fairing in space takes its cotangent weights from the shape it starts from. Where that shape

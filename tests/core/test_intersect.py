@@ -158,3 +158,19 @@ def test_the_patches_made_so_far_answer_as_their_plain_list_does():
         assert len(near) <= len(every)
         reached += int(meets.any())
     assert reached > 10, "the boxes reach some patches"
+
+
+def test_a_patch_with_a_needle_is_not_vouched_for_by_facing_up():
+    # a patch whose triangles all face up along a planar frame's normal cannot cross itself, in
+    # exact arithmetic; a needle's normal is too uncertain for that (a crack's chord-split part
+    # of needles to 179.1 deg, all facing up, had two folded onto each other), so its patch is
+    # tested against itself
+    from core.quality import triangle_angles
+    from core.shaping import NEEDLE_DEG, faces_up
+
+    up = np.array([0.0, 0.0, 1.0])
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.8, 0.0], [0.5, 0.004, 0.0]])
+    assert faces_up(points, np.array([[0, 1, 2]]), up)
+    needle = np.array([[0, 1, 3]])
+    assert triangle_angles(points, needle).max() > NEEDLE_DEG
+    assert not faces_up(points, needle, up)
