@@ -225,7 +225,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.reason = REASON_OUTER_BORDER
         elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
             report.status = SKIPPED
-            report.reason = f"the hole has {len(border_loop)} rim edges, more than the limit of {opts.max_hole_edges}"
+            seam = f" ({len(unzipped[k])} with the seam running out of it)" if k in unzipped else ""
+            report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
         else:
             try:
                 filled = None

@@ -859,3 +859,16 @@ def test_seam_twins_nudged_apart_are_not_welded():
         v[twin, 0] += 1e-9
     result = fill_clean(v, f)  # (asserts that every weld joins vertices at one position)
     assert not any(tuple(w) in {(a, b) for a, b in pairs} for w in result.welds.tolist())
+
+
+def test_a_seamed_hole_left_open_reports_its_loop_as_the_mesh_has_it():
+    # skipped for size, the hole's report gives the loop with its seam (its rim edges selected
+    # in Blender are those the mesh has) and says both counts
+    v, f, pairs = seamed_grid(2)
+
+    result = fill_clean(v, f, options=core.FillOptions(max_hole_edges=6))
+
+    [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert hole.status == core.SKIPPED and hole.boundary_edges == 12 and len(hole.loop) == 12
+    assert "the hole has 8 rim edges (12 with the seam running out of it)" in hole.reason
+    assert not len(result.welds)
