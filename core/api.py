@@ -99,6 +99,13 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     return ""
 
 
+#: What became of the unmerged seams a hole's rim runs out along (core.pinches.zip_seams), after
+#: the note that names them: zipped, the twins merged; the hole filled but the twins not merged
+#: (then the cause); the hole not filled.
+SEAM_ZIPPED = ": zipped, the twin vertices merged"
+SEAM_OPEN = ": left out of the patch, the seam stays open: "
+SEAM_LEFT = "; merging by distance joins the twin vertices"
+
 #: The reason a 3-edge loop that is the border of one face is not filled.
 REASON_LONE_FACE = ("the loop is the border of a single face (a loose triangle, joined to the mesh at its corners "
                     "at most): filling it would lay a second face on the same three corners")
@@ -225,7 +232,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.reason = REASON_OUTER_BORDER
         elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
             report.status = SKIPPED
-            seam = f" ({len(unzipped[k])} with the seam running out of it)" if k in unzipped else ""
+            seam = f" ({len(unzipped[k])} along the mesh's boundary)" if k in unzipped else ""
             report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
         else:
             try:
@@ -262,13 +269,20 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.min_angle_deg = report.mean_skewness = report.max_skewness = report.skewed_share = None
             if k in unzipped:  # (left open, its seam too: the loop as the mesh has it)
                 report.loop, report.boundary_edges = unzipped[k].tolist(), len(unzipped[k])
-                notes[k] = notes[k].replace("running out of the hole is zipped (its twin vertices merged)",
-                                            "runs out of this loop (merging by distance joins its twin vertices)")
+                notes[k] += SEAM_LEFT
         if notes[k]:
             report.reason = f"{report.reason} ({notes[k]})" if report.reason else notes[k]
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))
+    if opts.weld_pinches:
+        list_welds(mesh, pinches, hole_loops, patch_of, reports)
+    for k, pairs in seam_pairs.items():  # (what became of a filled hole's zipped seam: see split_at_coincident)
+        if reports[k].status == FILLED:
+            welded = {(a, b) for a, b in reports[k].welds}
+            reports[k].reason += (SEAM_ZIPPED if all((max(p), min(p)) in welded for p in pairs)
+                                  else SEAM_OPEN + ("weld_pinches is off" if not opts.weld_pinches
+                                                    else "merging the twin vertices would not leave a clean mesh"))
     for k, j in island_in.items():
         if k in joined:
             reports[k].status = FILLED
@@ -282,15 +296,6 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             if not_joined.get(k):
                 note += f" (joining it failed: {not_joined[k]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
-    if opts.weld_pinches:
-        list_welds(mesh, pinches, hole_loops, patch_of, reports)
-    for k, pairs in seam_pairs.items():  # (a zipped seam whose twins are not merged stays a slit)
-        welded = {(a, b) for a, b in reports[k].welds}
-        if reports[k].status == FILLED and any((max(p), min(p)) not in welded for p in pairs):
-            cause = ("weld_pinches is off" if not opts.weld_pinches
-                     else "merging its twin vertices would not leave a clean mesh")
-            reports[k].reason = reports[k].reason.replace(
-                "is zipped (its twin vertices merged)", f"is left out of the patch; the seam stays open: {cause}")
     return FillResult(
         vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
         triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),

@@ -112,10 +112,10 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
     if seam_pairs and (len(zipped) < 3 or len(split_at_coincident(mesh, zipped)[0]) == 1):
         # (a zipped loop that would still split, at a pinch elsewhere, is split as it is: which
         # part a seam's welds belong to is then no longer clear)
+        # (what became of the seam, core.api says: ZIPPED and the rest)
         edges = f"{len(seam_pairs)} edge{'s' if len(seam_pairs) > 1 else ''}"
-        note = (f"an unmerged seam of {edges} running out of the hole is zipped (its twin vertices merged)"
-                if seams == 1 else f"{seams} unmerged seams ({edges}) running out of the hole are zipped "
-                "(their twin vertices merged)")
+        note = (f"an unmerged seam of {edges} runs out of the hole" if seams == 1
+                else f"{seams} unmerged seams ({edges}) run out of the hole")
         return [(zipped, note)], seam_pairs, {}
     # one label per place: the coincident points share their rounded position, near ones join
     places = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()

@@ -820,7 +820,7 @@ def test_an_unmerged_seam_running_out_of_a_hole_is_zipped_and_the_hole_filled(se
     result = fill_clean(v, f)
 
     [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
-    assert hole.status == core.FILLED and "unmerged seam of" in hole.reason
+    assert hole.status == core.FILLED and "unmerged seam of" in hole.reason and core.api.SEAM_ZIPPED in hole.reason
     assert hole.boundary_edges == 8  # (the hole's own rim, the seam zipped)
     assert sorted(map(tuple, hole.welds)) == sorted(pairs)
     # welded, the mesh is closed round the hole: every edge off the outer border has two faces
@@ -870,5 +870,16 @@ def test_a_seamed_hole_left_open_reports_its_loop_as_the_mesh_has_it():
 
     [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
     assert hole.status == core.SKIPPED and hole.boundary_edges == 12 and len(hole.loop) == 12
-    assert "the hole has 8 rim edges (12 with the seam running out of it)" in hole.reason
+    assert "the hole has 8 rim edges (12 along the mesh's boundary)" in hole.reason and "merging by distance" in hole.reason
     assert not len(result.welds)
+
+
+def test_a_zipped_seam_whose_twins_are_not_merged_stays_open_and_says_so():
+    # weld_pinches off: the hole is filled without the seam, which stays a slit of no width
+    v, f, pairs = seamed_grid(2)
+
+    result = fill_clean(v, f, options=core.FillOptions(weld_pinches=False))
+
+    [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert hole.status == core.FILLED and hole.boundary_edges == 8 and not len(result.welds)
+    assert hole.reason.endswith(core.api.SEAM_OPEN + "weld_pinches is off")
