@@ -453,8 +453,9 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     if area <= 1e-9 * perimeter * perimeter:
         report.status, report.reason = FAILED, "the rim is degenerate (its points are collinear)"
         return None
-    target = float(edges2d.mean())
+    mean_edge = float(edges2d.mean())  # (in the frame)
     rim_edge = float(np.linalg.norm(successors(rim3d) - rim3d, axis=1).mean())  # (in space)
+    target = mean_edge
     if opts.target_edge_length > 0.0:
         target = opts.target_edge_length * target / rim_edge
     target *= opts.edge_length_scale
@@ -462,10 +463,9 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     far = None
     if opts.sizing == "rim" and opts.target_edge_length <= 0.0:
         # the rim's local lengths, in the same proportion to the target as its mean edge
-        scale = target / float(edges2d.mean())
+        scale = target / mean_edge
         sizes = [rim_sizes(uv, space=rim3d) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
-    elif opts.target_edge_length > 0.0 and max(target, float(edges2d.mean())) > GRADED_ABSOLUTE_RATIO * min(
-            target, float(edges2d.mean())):
+    elif opts.target_edge_length > 0.0 and max(target, mean_edge) > GRADED_ABSOLUTE_RATIO * min(target, mean_edge):
         # an absolute length far from the rim's: the patch starts at the rim's lengths and grades
         # to it (core.sizing.GRADING); a row of triangles cannot span both at once
         sizes = [rim_sizes(uv, space=rim3d)] + [rim_sizes(isl, inside=False) for isl in islands_uv]
