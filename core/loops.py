@@ -218,6 +218,20 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
 BORDER_SHARE = 0.25
 
 
+def plane_contact(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> str:
+    """How the loop ``loop_points`` meets ``planes`` (each a point, a unit normal and the
+    distance within which a point is on it; a mirror's, say): ``"all"`` when every point lies on
+    one of them, ``"edge"`` when two points in a row do (the loop has an edge there), else ``""``."""
+    contact = ""
+    for at, normal, tol in planes:
+        on = np.abs((loop_points - at) @ normal) <= tol
+        if on.all():
+            return "all"
+        if (on & np.roll(on, -1)).any():
+            contact = "edge"
+    return contact
+
+
 def label_components(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     """A label per item 0..n-1: items joined by the pairs (a[i], b[i]) share the smallest id
     among them. Each round hooks the label (the root) of both ends of every pair onto the smaller

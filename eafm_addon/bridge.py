@@ -863,12 +863,12 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     loops, run = choose_loops(near, selection_only=selection_only)
     planes = mirror_planes(obj, float(np.ptp(whole.vertices, axis=0).max()) if len(whole.vertices) else 0.0)
     if planes:
-        seams = [on_planes(whole.vertices[loop], planes) for loop in loops]
-        # a hole that runs into the seam: its patch would cap the seam's stretch as well, and
-        # the mirror would double that cap onto the other half (edges with four faces)
-        opening = [not seam and along_planes(whole.vertices[loop], planes) for loop, seam in zip(loops, seams, strict=True)]
-        run.loops_mirrored, run.loops_onto_mirror = sum(seams), sum(opening)
-        loops = [loop for loop, seam, out in zip(loops, seams, opening, strict=True) if not (seam or out)]
+        # a loop on the plane is the mirror's seam; a hole that runs into the seam (an edge on the
+        # plane) is left too: its patch would cap the seam's stretch as well, and the mirror
+        # would double that cap onto the other half (edges with four faces)
+        contact = [core.loops.plane_contact(whole.vertices[loop], planes) for loop in loops]
+        run.loops_mirrored, run.loops_onto_mirror = contact.count("all"), contact.count("edge")
+        loops = [loop for loop, c in zip(loops, contact, strict=True) if not c]
     normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
     return PreparedFill(obj, whole, near, loops, run, normals)
 
@@ -894,21 +894,6 @@ def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, 
                 row = to_mirror[axis, :3]
                 out.append((origin, row / max(float(np.linalg.norm(row)), 1e-300), tolerance))
     return out
-
-
-def on_planes(points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> bool:
-    """Whether every one of ``points`` lies on one of ``planes`` (see :func:`mirror_planes`)."""
-    return any(bool(np.all(np.abs((points - at) @ normal) <= tol)) for at, normal, tol in planes)
-
-
-def along_planes(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> bool:
-    """Whether two points one after the other round the loop ``loop_points`` lie on one of
-    ``planes``: the loop has an edge on that plane."""
-    for at, normal, tol in planes:
-        on = np.abs((loop_points - at) @ normal) <= tol
-        if (on & np.roll(on, -1)).any():
-            return True
-    return False
 
 
 def compute_fill(

@@ -1416,5 +1416,5 @@ def test_the_mirror_plane_is_where_blenders_mirror_maps_a_point_onto_itself(addo
 
     planes = addon.eafm_addon.bridge.mirror_planes(obj, 3.0)
 
-    assert addon.eafm_addon.bridge.on_planes(np.array([on_plane]), planes)
-    assert not addon.eafm_addon.bridge.on_planes(np.array([(2.0, 0.0, 0.5)]), planes)
+    assert addon.core.loops.plane_contact(np.array([on_plane]), planes) == "all"
+    assert addon.core.loops.plane_contact(np.array([(2.0, 0.0, 0.5)]), planes) == ""

@@ -114,3 +114,17 @@ def test_coincident_rim_points_are_named_by_their_first_vertex():
             assert message.startswith(f"coincident rim points (vertex {int(first[counts > 1][0])} lies on another rim vertex")
         else:
             assert message == ""
+
+
+def test_a_loop_meets_a_plane_all_along_at_an_edge_or_not():
+    # (the add-on's test of a loop against a Mirror modifier's planes)
+    from core.loops import plane_contact
+
+    x0 = (np.zeros(3), np.array([1.0, 0.0, 0.0]), 1e-6)
+    y0 = (np.zeros(3), np.array([0.0, 1.0, 0.0]), 1e-6)
+    seam = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
+    opening = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])  # (one edge on x = 0)
+    touching = np.array([[0.0, 0.5, 0.0], [1.0, 1.0, 0.0], [1.0, 2.0, 0.0]])  # (one point on it)
+    assert plane_contact(seam, [y0, x0]) == "all"
+    assert plane_contact(opening, [x0]) == "edge" and plane_contact(opening, [y0]) == ""
+    assert plane_contact(touching, [x0]) == ""
