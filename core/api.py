@@ -16,6 +16,7 @@ from .loops import (
     trace_loops,
     unique_ids,
 )
+from .mirror import Plane, fill_with_planes
 from .options import FillOptions
 from .pinches import SLIVER_FOLD, list_welds, sliver_fold, split_at_coincident
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
@@ -142,6 +143,7 @@ def fill_holes(
     options: FillOptions | None = None,
     progress: Progress | None = None,
     cancel: Callable[[], bool] | None = None,
+    planes: Sequence[Plane] | None = None,
 ) -> FillResult:
     """Fill holes of a triangle mesh with the EAFM advancing front.
 
@@ -158,6 +160,14 @@ def fill_holes(
         cancel: asked (no arguments) between holes and at checkpoints inside each; once it
             returns ``True`` the fill stops and raises :class:`core.Cancelled`, returning nothing
             (see :mod:`core.cancel`). It may be called from the thread the fill runs in.
+        planes: mirror planes of a model built as one part and mirrored (Blender's Mirror
+            modifier), each ``(a point on it (3,), its normal (3,), the distance within which a
+            vertex is on it)``. A loop on a plane is the mirror's seam: skipped. A hole that
+            opens onto one plane (a rim edge on it) is filled as the mirrored mesh has it, and its
+            patch cut at the plane: the half on the mesh's side is returned, its border on the
+            plane new vertices that the mirror joins to their images (see :mod:`core.mirror`).
+            Every other hole is filled as the mirrored mesh has it too, so that its patch is
+            checked against the mirror's half as well. One report per loop, in order.
 
     Returns:
         A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
@@ -165,7 +175,29 @@ def fill_holes(
         skipped or failed. Arrays of the wrong shape or dtype raise ``ValueError``.
     """
     with watching(cancel):
+        if planes:
+            v = _as_vertices(vertices)
+            t = _as_triangles(triangles, len(v))
+            return fill_with_planes(v, t, None if loops is None else _as_loops(loops, len(v)),
+                                    _as_planes(planes), options or FillOptions(), progress, _fill_holes)
         return _fill_holes(vertices, triangles, loops, options, progress)
+
+
+def _as_planes(planes: Sequence[Plane]) -> list[Plane]:
+    out = []
+    for k, plane in enumerate(planes):
+        try:
+            at, normal, tol = plane
+            at = np.asarray(at, dtype=np.float64).reshape(3)
+            normal = np.asarray(normal, dtype=np.float64).reshape(3)
+            tol = float(tol)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"plane {k} must be (a point (3,), a normal (3,), a distance), got {plane!r}") from exc
+        length = float(np.linalg.norm(normal))
+        if not (np.all(np.isfinite(at)) and np.isfinite(length) and length > 0.0 and tol >= 0.0):
+            raise ValueError(f"plane {k} needs a finite point, a non-zero normal and a distance >= 0")
+        out.append((at, normal / length, tol))
+    return out
 
 
 def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Sequence[int] | np.ndarray] | None,

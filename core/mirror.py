@@ -1,0 +1,452 @@
+"""Holes that open onto a mirror plane: filled up to the plane.
+
+A model built as one half with a mirror (Blender's Mirror modifier) has its seam on the plane: a
+boundary the mirror closes. A hole whose rim runs into the seam is one loop with it: the seam's
+stretch along the plane and the hole's rim off it. Filled as it is, the patch would cap the seam
+too, and the mirror would double that cap onto the other half. Filled here instead:
+
+1. the mesh is mirrored across the plane (the vertices on it shared), so the seam closes and the
+   hole is whole: its rim off the plane and that rim's mirror image (:func:`mirrored`);
+2. the whole hole is filled like any other (:func:`core.api.fill_holes` on the mirrored mesh, so
+   the outer-border rule, the checks against the mesh and the fairing all see the surface the
+   mirror makes);
+3. the patch is cut at the plane and the half on the model's side kept (:func:`cut_at_plane`):
+   its border is the rim off the plane and a new row of vertices on the plane, which the mirror
+   joins to their images.
+
+Holes that do not touch a plane, in the same call, are filled in the mirrored mesh too, so that
+their patches are checked against the mirror's half as well.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .hole import set_quality
+from .loops import plane_contact, trace_loops, unique_ids
+from .options import FillOptions
+from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
+
+#: A plane: a point on it, its unit normal and the distance within which a vertex is on it (a
+#: Mirror modifier's merge distance, say).
+Plane = tuple[np.ndarray, np.ndarray, float]
+
+#: A new vertex of the patch nearer to the plane than this share of the rim's mean edge length
+#: is moved onto it before the cut (unless that would turn a triangle over): the cut then runs
+#: through it instead of leaving a sliver beside it.
+PLANE_SNAP = 0.3
+
+REASON_SEAM = "the loop lies on a mirror plane: the mirror's seam, which the mirror closes"
+REASON_CROSSES = "the mesh reaches across the mirror plane it opens onto (the mirror would overlap it)"
+REASON_ACROSS = "the patch would reach across a mirror plane (the mirror would lay its image over it)"
+REASON_FOLD = ("the patch would touch the mirror plane inside itself, not along its border (the mirror would "
+               "give an edge there four faces)")
+REASON_TWO_PLANES = "the hole opens onto more than one mirror plane"
+NOTE_FILLED = "filled up to the mirror plane: {on} on it, which the mirror joins to their images"
+NOTE_BORDER_LEFT = "{what} of the loop off the plane left open: {why}"
+NOTE_MIRRORED = " (counted over the whole hole, the rim with its mirror image)"
+
+
+@dataclass
+class Mirrored:
+    """A mesh with its mirror image across one plane: the vertices on the plane shared."""
+
+    vertices: np.ndarray  # (n + m, 3): the mesh's, then the images of the m off the plane
+    triangles: np.ndarray  # the mesh's, then their images (wound the other way)
+    image: np.ndarray  # (n,) the image of each of the mesh's vertices (itself on the plane)
+    side: np.ndarray  # (n + m,) signed distance from the plane, positive on the mesh's side
+    n: int
+    sign: float  # +1 if the mesh lies on the side the plane's normal points to, else -1
+    crosses: bool  # the mesh has vertices on both sides of the plane
+
+    def rim_edge(self, ids: np.ndarray) -> float:
+        """The mean length of the mesh's edges between the vertices ``ids`` in a row (a rim)."""
+        p = self.vertices[ids]
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).mean()) if len(p) > 1 else 1.0
+
+
+def mirrored(vertices: np.ndarray, triangles: np.ndarray, plane: Plane) -> Mirrored:
+    """The mesh and its mirror image across ``plane`` (see :class:`Mirrored`)."""
+    at, normal, tol = plane
+    n = len(vertices)
+    d = (vertices - at) @ normal
+    on = np.abs(d) <= tol
+    sign = _mesh_side(vertices, plane)
+    crosses = bool(np.any(d[~on] * sign < 0.0))
+    off = np.flatnonzero(~on)
+    image = np.arange(n)
+    image[off] = n + np.arange(len(off))
+    reflected = vertices[off] - 2.0 * d[off, None] * normal
+    v = np.vstack([vertices, reflected])
+    t = np.vstack([triangles, image[triangles][:, ::-1]])
+    side = np.concatenate([np.where(on, 0.0, d * sign), -d[off] * sign])
+    return Mirrored(v, t, image, side, n, sign, crosses)
+
+
+def detours(loop: np.ndarray, on: np.ndarray) -> list[np.ndarray]:
+    """The stretches of ``loop`` off the plane: each maximal run of its edges not on the plane
+    (an edge is on it when both its ends are, ``on`` per loop point), from a point on the plane
+    to the next, both included."""
+    m = len(loop)
+    edge_on = on & np.roll(on, -1)
+    if edge_on.all() or not edge_on.any():
+        return []
+    start = int(np.flatnonzero(edge_on)[0]) + 1  # (the first point after an edge on the plane)
+    out: list[np.ndarray] = []
+    run: list[int] = []
+    for j in range(m):
+        i = (start + j) % m
+        if edge_on[i]:
+            if run:
+                out.append(loop[np.array(run + [i])])
+                run = []
+            continue
+        run.append(i)
+    if run:
+        out.append(loop[np.array(run + [(start + m) % m])])
+    return out
+
+
+def closed_over(chain: np.ndarray, mirror: Mirrored) -> np.ndarray:
+    """The whole hole in the mirrored mesh: the stretch off the plane (from a point on it to
+    another) and its image back, in the direction of the mirrored mesh's boundary half-edges."""
+    return np.concatenate([chain, mirror.image[chain[1:-1][::-1]]])
+
+
+def cut_at_plane(points: np.ndarray, tris: np.ndarray, side: np.ndarray, movable: np.ndarray,
+                 normal: np.ndarray, rim_edge: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The part of the patch ``tris`` (ids into ``points``) on the positive side of the plane.
+
+    ``side``: the signed distance of each point (0 on the plane); ``movable``: the patch's own
+    new points, which may be moved onto the plane first (``PLANE_SNAP``). Returns the points
+    (the kept ones moved, then one new point per patch edge the plane crosses), the kept
+    triangles over them, wound as before, and a flag per point of whether it lies on the plane.
+    Triangles across the plane are cut: a kept corner and two crossings make one triangle, two
+    kept corners and two crossings two, split along the shorter diagonal.
+
+    Only points next to the cut (with a neighbour across the plane) are moved onto it. The kept
+    part must meet the plane along its border alone: an edge on the plane with kept triangles on
+    both sides would get the mirror's image triangles too (four faces). If moving points made
+    one, the cut is made again without moving any; ``None`` if even that has one."""
+    he = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    across = np.zeros(len(points), dtype=bool)
+    across[he[side[he[:, 1]] < 0.0, 0]] = True
+    for snap in (PLANE_SNAP, 0.0):
+        near = movable & across & (np.abs(side) > 0.0) & (np.abs(side) < snap * rim_edge)
+        out = _cut(points, tris, side, near, normal)
+        if _meets_plane_on_border(out[1], out[2]):
+            return out
+    return None
+
+
+def _meets_plane_on_border(tris: np.ndarray, on: np.ndarray) -> bool:
+    """Whether no edge with both ends on the plane has a triangle on both sides."""
+    he = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    flat = he[on[he[:, 0]] & on[he[:, 1]]]
+    if not len(flat):
+        return True
+    keys = set(map(tuple, flat.tolist()))
+    return not any((b, a) in keys for a, b in keys)
+
+
+def _cut(points: np.ndarray, tris: np.ndarray, side: np.ndarray, near: np.ndarray,
+         normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`cut_at_plane` with the points ``near`` moved onto the plane (unless that turns a
+    triangle over)."""
+    p = points.copy()
+    d = side.copy()
+    near = near.copy()
+    before = _normals(p, tris)
+    for _ in range(3):
+        trial_p, trial_d = p.copy(), d.copy()
+        trial_p[near] -= trial_d[near, None] * normal
+        trial_d[near] = 0.0
+        kept = (trial_d[tris] >= 0.0).all(axis=1) & (trial_d[tris] > 0.0).any(axis=1)
+        bad = kept & (np.einsum("ij,ij->i", _normals(trial_p, tris), before) <= 0.0)
+        if not bad.any():
+            p, d = trial_p, trial_d
+            break
+        near[tris[bad].ravel()] = False  # (those stay where they are)
+    crossing: dict[tuple[int, int], int] = {}
+    extra: list[np.ndarray] = []
+    out: list[tuple[int, int, int]] = []
+
+    def cross(a: int, b: int) -> int:
+        key = (min(a, b), max(a, b))
+        if key not in crossing:
+            s = d[a] / (d[a] - d[b])
+            q = p[a] + s * (p[b] - p[a])
+            crossing[key] = len(p) + len(extra)
+            extra.append(q)
+        return crossing[key]
+
+    signs = np.sign(d[tris])
+    for t, s in zip(tris.tolist(), signs.tolist(), strict=True):
+        if min(s) >= 0.0:
+            if max(s) > 0.0:
+                out.append((t[0], t[1], t[2]))
+            continue
+        if max(s) <= 0.0:
+            continue
+        poly: list[int] = []
+        for k in range(3):
+            a, b = t[k], t[(k + 1) % 3]
+            if d[a] >= 0.0:
+                poly.append(a)
+            if d[a] * d[b] < 0.0:
+                poly.append(cross(a, b))
+        if len(poly) == 3:
+            out.append((poly[0], poly[1], poly[2]))
+        elif len(poly) == 4:
+            at = np.vstack([p, np.array(extra)]) if extra else p
+            if np.linalg.norm(at[poly[0]] - at[poly[2]]) <= np.linalg.norm(at[poly[1]] - at[poly[3]]):
+                out += [(poly[0], poly[1], poly[2]), (poly[0], poly[2], poly[3])]
+            else:
+                out += [(poly[1], poly[2], poly[3]), (poly[1], poly[3], poly[0])]
+    on = np.concatenate([d == 0.0, np.ones(len(extra), dtype=bool)])
+    if extra:
+        p = np.vstack([p, np.array(extra)])
+    return p, np.array(out, dtype=np.int64).reshape(-1, 3), on
+
+
+def _normals(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    return np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])
+
+
+FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Callable[[int, int], object] | None],
+                    FillResult]
+
+
+def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray] | None,
+                     planes: Sequence[Plane], opts: FillOptions, progress: Callable[[int, int], object] | None,
+                     fill: FillCall) -> FillResult:
+    """:func:`core.api.fill_holes` for a mesh mirrored across ``planes`` (see the module's
+    notes); ``fill`` is the fill itself, given the loops. One report per loop, in order: a loop
+    on a plane is skipped (the mirror's seam); one that opens onto a plane is filled up to it,
+    or fails as a whole if any of its stretches off the plane does. The mesh is mirrored across
+    one plane: the first that a hole opens onto, else the first a rim touches at a point (that
+    hole's patch is cut at it too: the hole and its image meet there). A patch that would
+    reach across a plane otherwise fails."""
+    given = trace_loops(triangles) if loops is None else loops
+    contact = [_contact(vertices[loop], planes) for loop in given]
+    touches = [[i for i, (at, normal, tol) in enumerate(planes) if np.any(np.abs((vertices[loop] - at) @ normal) <= tol)]
+               for loop in given]
+    onto = [c for c in contact if isinstance(c, int)]
+    chosen = onto[0] if onto else next((t[0] for t in touches if t), None)
+    mirror = None
+    if chosen is not None:
+        mirror = mirrored(vertices, triangles, planes[chosen])
+        if mirror.crosses:
+            mirror = None  # (the mesh reaches across the plane: no mirror image to fill in)
+    sub_loops: list[np.ndarray] = []
+    owner: dict[int, list[int]] = {}
+    chains: dict[int, np.ndarray] = {}  # inner loop -> the rim it closes on the mesh's side, to cut at the plane
+    failed: dict[int, str] = {}
+    for k, (loop, c) in enumerate(zip(given, contact, strict=True)):
+        if c == "all":
+            continue
+        if c == "two" or (isinstance(c, int) and c != chosen):
+            failed[k] = REASON_TWO_PLANES + "; apply the mirrors to fill it"
+            continue
+        if isinstance(c, int) and mirror is None:
+            failed[k] = REASON_CROSSES
+            continue
+        owner[k] = []
+        if isinstance(c, int) and mirror is not None:
+            for chain in detours(loop, np.abs(mirror.side[loop]) == 0.0):
+                owner[k].append(len(sub_loops))
+                chains[len(sub_loops)] = chain
+                sub_loops.append(closed_over(chain, mirror))
+            continue
+        if mirror is not None and chosen in touches[k]:
+            chains[len(sub_loops)] = loop
+        owner[k].append(len(sub_loops))
+        sub_loops.append(loop)
+    inner_v, inner_t = (mirror.vertices, mirror.triangles) if mirror is not None else (vertices, triangles)
+    inner = fill(inner_v, inner_t, sub_loops, opts, _progress(progress, sorted(owner), len(given), owner))
+    # a patch not cut at the chosen plane must keep to the mesh's side of every plane
+    sides = [_mesh_side(vertices, pl) for pl in planes]
+    for k, parts in owner.items():
+        for j in parts:
+            if j in chains or inner.holes[j].status != FILLED:
+                continue
+            new = inner.vertices[inner.vertex_hole == j]
+            if any(np.any(((new - at) @ normal) * sign < -tol) for (at, normal, tol), sign in zip(planes, sides, strict=True)):
+                failed[k] = REASON_ACROSS
+    return _renumbered(inner, vertices, given, owner, contact, mirror,
+                       planes[chosen] if chosen is not None else None, chains, failed)
+
+
+def _mesh_side(vertices: np.ndarray, plane: Plane) -> float:
+    """+1 if most of the mesh's vertices off ``plane`` lie on the side its normal points to, else -1."""
+    at, normal, tol = plane
+    d = (vertices - at) @ normal
+    return 1.0 if np.count_nonzero(d > tol) >= np.count_nonzero(d < -tol) else -1.0
+
+
+def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
+    """``"all"`` (on a plane), ``""`` (no edge on one), the index of the one plane the loop has
+    an edge on, or ``"two"``."""
+    kinds = [plane_contact(points, [pl]) for pl in planes]
+    if "all" in kinds:
+        return "all"
+    touched = [i for i, kind in enumerate(kinds) if kind == "edge"]
+    return "" if not touched else touched[0] if len(touched) == 1 else "two"
+
+
+def _progress(progress: Callable[[int, int], object] | None, order: list[int], total: int,
+              owner: dict[int, list[int]] | None = None) -> Callable[[int, int], object] | None:
+    """The inner fill's progress (over its loops) as loops of the call done."""
+    if progress is None:
+        return None
+    last_inner = {}  # the inner loop after which each loop of the call is done
+    if owner is None:
+        last_inner = {k: j for j, k in enumerate(order)}
+    else:
+        last_inner = {k: max(owner[k]) for k in order if owner[k]}
+    done_after = sorted(last_inner.values())
+    shown = [0]
+    skipped = total - len(done_after)  # (seams, loops failed before the fill: done at once)
+
+    def inner(done: int, _total: int) -> object:
+        count = skipped + int(np.searchsorted(done_after, done - 1, side="right"))
+        if count > shown[0] and (count < total or done == _total):
+            shown[0] = count
+            progress(count, total)
+        return None
+
+    if not done_after:
+        progress(total, total)
+    return inner
+
+
+def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray], owner: dict[int, list[int]],
+                contact: list, mirror: Mirrored | None, plane: Plane | None, chains: dict[int, np.ndarray],
+                failed: dict[int, str]) -> FillResult:
+    """The inner fill's result over the call's own loops and vertices: one report per loop, the
+    patches of stretches off a plane cut at it, no id of the mirrored mesh's images left."""
+    n = len(vertices)
+    inner_points = np.vstack([mirror.vertices if mirror is not None else vertices, inner.vertices])
+    n_inner = len(inner_points) - len(inner.vertices)
+    reports: list[HoleReport] = []
+    new_v: list[np.ndarray] = []
+    new_t: list[np.ndarray] = []
+    t_hole: list[np.ndarray] = []
+    v_hole: list[np.ndarray] = []
+    next_id = n
+    for k, loop in enumerate(given):
+        report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(loop), loop=loop.tolist())
+        reports.append(report)
+        if contact[k] == "all":
+            report.status, report.reason = SKIPPED, REASON_SEAM
+            continue
+        if k in failed:
+            report.reason = failed[k]
+            continue
+        # a loop fails as a whole if one of its parts fails; a part that is an outer border in
+        # the mirrored mesh (a half sheet's border, with its image) is left open, the others filled
+        left = [j for j in owner[k] if inner.holes[j].status == SKIPPED]
+        parts = [j for j in owner[k] if j not in left]
+        subs = [inner.holes[j] for j in parts]
+        bad = next((h for h in subs if h.status != FILLED), None)
+        if bad is not None or not subs:
+            one = bad if bad is not None else inner.holes[left[0]]
+            report.status, report.reason = one.status, one.reason
+            if isinstance(contact[k], int) and not one.reason.startswith(REASON_OUTER_BORDER):
+                report.reason += NOTE_MIRRORED
+            continue
+        old_parts: list[np.ndarray] = []  # per part: its triangles, old ids >= 0, new points -1 - i
+        new_parts: list[np.ndarray] = []
+        on_plane = 0
+        for j in parts:
+            tris = inner.triangles[inner.triangle_hole == j]
+            if j in chains and mirror is not None and plane is not None:
+                cut = _cut_part(tris, inner_points, mirror, plane, n, chains[j])
+                if cut is None:
+                    old_parts = []
+                    break
+                mixed, points, on = cut
+                on_plane += on
+            else:
+                fresh = np.unique(tris[tris >= n_inner])
+                mixed = np.where(tris >= n_inner, -1 - np.searchsorted(fresh, tris), tris)
+                points = inner_points[fresh]
+            shift = sum(len(p) for p in new_parts)
+            old_parts.append(np.where(mixed >= 0, mixed, mixed - shift))
+            new_parts.append(points)
+        if not old_parts:
+            report.reason = REASON_FOLD
+            continue
+        mixed = np.vstack(old_parts)
+        points = np.vstack(new_parts)
+        tris_k = np.where(mixed >= 0, mixed, next_id - 1 - mixed)
+        new_v.append(points)
+        new_t.append(tris_k)
+        t_hole.append(np.full(len(tris_k), k, dtype=np.int64))
+        v_hole.append(np.full(len(points), k, dtype=np.int64))
+        next_id += len(points)
+        # one report from the parts: the first's notes, counts summed, figures over the whole
+        first = subs[0]
+        report.status, report.reason, report.frame = FILLED, first.reason, first.frame
+        report.lattice_triangles = sum(h.lattice_triangles for h in subs)
+        for h in subs:
+            for key in report.corrections:
+                report.corrections[key] += h.corrections.get(key, 0)
+            for key in report.fallbacks:
+                report.fallbacks[key] += h.fallbacks.get(key, 0)
+            report.welds += [w for w in h.welds if max(w) < n]
+        report.seconds = sum(h.seconds for h in subs)
+        report.new_vertices, report.triangles = len(points), len(tris_k)
+        ids, local = np.unique(mixed, return_inverse=True)
+        at = np.empty((len(ids), 3))
+        old = ids >= 0
+        at[old] = inner_points[ids[old]]
+        at[~old] = points[-1 - ids[~old]]
+        set_quality(report, at, local.reshape(-1, 3))
+        notes = [report.reason] if report.reason else []
+        if on_plane:
+            notes.append(NOTE_FILLED.format(on="1 new vertex" if on_plane == 1 else f"{on_plane} new vertices"))
+        if left:
+            what = "another stretch" if len(left) == 1 else f"{len(left)} other stretches"
+            notes.append(NOTE_BORDER_LEFT.format(what=what, why=inner.holes[left[0]].reason))
+        report.reason = "; ".join(notes)
+    return FillResult(
+        vertices=np.vstack(new_v) if new_v else np.zeros((0, 3)),
+        triangles=np.vstack(new_t) if new_t else np.zeros((0, 3), dtype=np.int64),
+        triangle_hole=np.concatenate(t_hole) if t_hole else np.zeros(0, dtype=np.int64),
+        vertex_hole=np.concatenate(v_hole) if v_hole else np.zeros(0, dtype=np.int64),
+        holes=reports,
+        seconds=inner.seconds,
+    )
+
+
+def _cut_part(tris: np.ndarray, inner_points: np.ndarray, mirror: Mirrored, plane: Plane, n: int,
+              chain: np.ndarray) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """A whole hole's patch (ids into ``inner_points``: the mirrored mesh's, then the inner
+    fill's new vertices) cut at the plane: its triangles with the mesh's vertices as their ids
+    and new points as ``-1 - i``, the new points, and how many of them lie on the plane; ``None``
+    if the cut part would meet the plane inside itself (:func:`cut_at_plane`)."""
+    at, normal, _ = plane
+    ids, local = unique_ids(tris)
+    points = inner_points[ids]
+    fresh = ids >= len(mirror.vertices)
+    side = np.empty(len(ids))
+    side[~fresh] = mirror.side[ids[~fresh]]
+    side[fresh] = ((points[fresh] - at) @ normal) * mirror.sign
+    cut = cut_at_plane(points, local.reshape(-1, 3), side, fresh, normal, mirror.rim_edge(chain))
+    if cut is None:
+        return None
+    cut_points, cut_tris, on = cut
+    kept_old = np.zeros(len(cut_points), dtype=bool)
+    kept_old[:len(ids)] = ~fresh
+    used = np.unique(cut_tris)
+    if np.any(kept_old[used] & (np.concatenate([ids, np.full(len(cut_points) - len(ids), -1)])[used] >= n)):
+        raise ValueError("a cut patch kept a vertex of the mirror image")  # (side < 0: never kept)
+    new_pts = used[~kept_old[used]]
+    code = np.full(len(cut_points), 0, dtype=np.int64)
+    code[:len(ids)][~fresh] = ids[~fresh]
+    code[new_pts] = -1 - np.arange(len(new_pts))
+    return code[cut_tris], cut_points[new_pts], int(np.count_nonzero(on[new_pts]))

@@ -1,0 +1,158 @@
+"""Holes that open onto a mirror plane (core.mirror): filled up to the plane, as the mirror needs."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+import core
+from core.mirror import REASON_CROSSES, REASON_SEAM, cut_at_plane
+
+from .meshes import grid, uv_sphere
+
+X0 = (np.zeros(3), np.array([1.0, 0.0, 0.0]), 1e-6)
+
+
+def half(v: np.ndarray, f: np.ndarray, keep_face) -> tuple[np.ndarray, np.ndarray]:
+    """The faces whose vertices all have x >= 0 and whose centroid passes ``keep_face``, compacted."""
+    v = v.copy()
+    v[np.abs(v[:, 0]) < 1e-9, 0] = 0.0
+    f = f[(v[f][:, :, 0] >= 0.0).all(axis=1)]
+    f = f[keep_face(v[f].mean(axis=1))]
+    used, inverse = np.unique(f, return_inverse=True)
+    return v[used], inverse.reshape(-1, 3)
+
+
+def half_sphere_with_cap_hole() -> tuple[np.ndarray, np.ndarray]:
+    v, f = uv_sphere(16, 32)
+    return half(v, f, lambda c: c[:, 2] < 0.8)
+
+
+def mirror_across_x(v: np.ndarray, f: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """What a Mirror modifier on X with merging makes of (v, f): the half and its image, the
+    vertices on the plane merged."""
+    n = len(v)
+    off = np.flatnonzero(np.abs(v[:, 0]) > tol)
+    image = np.arange(n)
+    image[off] = n + np.arange(len(off))
+    vv = np.vstack([v, v[off] * [-1.0, 1.0, 1.0]])
+    return vv, np.vstack([f, image[f][:, ::-1]])
+
+
+def edge_counts(f: np.ndarray) -> tuple[int, int, int]:
+    """(boundary edges, edges with more than two faces, directed edges used twice)."""
+    he = Counter(map(tuple, np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]).tolist()))
+    und = Counter()
+    for (a, b), k in he.items():
+        und[(min(a, b), max(a, b))] += k
+    return (sum(1 for k in und.values() if k == 1), sum(1 for k in und.values() if k > 2),
+            sum(1 for k in he.values() if k > 1))
+
+
+def test_a_hole_opening_onto_the_plane_is_filled_up_to_it_and_the_mirror_closes_it():
+    v, f = half_sphere_with_cap_hole()
+    result = core.fill_holes(v, f, planes=[X0])
+    assert len(result.holes) == 1
+    hole = result.holes[0]
+    assert hole.status == core.FILLED, hole.reason
+    assert "filled up to the mirror plane" in hole.reason
+    new = result.vertices
+    assert new[:, 0].min() >= -1e-12  # nothing on the mirror's side
+    on_plane = int(np.count_nonzero(np.abs(new[:, 0]) <= 1e-12))
+    assert f"{on_plane} new vertices on it" in hole.reason and on_plane >= 3
+    # the cap follows the sphere (bi-harmonic fairing continues it) and rises to the pole
+    radius = np.linalg.norm(new, axis=1)
+    assert np.abs(radius - 1.0).max() < 0.03 and new[:, 2].max() > 0.98
+    assert hole.min_angle_deg is not None and hole.min_angle_deg > 15.0
+    all_v = np.vstack([v, new])
+    assert hole.min_angle_deg == pytest.approx(core.quality_summary(all_v, result.triangles)["min_angle_deg"])
+    # mirrored and merged, the sphere is closed: no border, no edge with three faces, one winding
+    assert edge_counts(mirror_across_x(all_v, np.vstack([f, result.triangles]))[1]) == (0, 0, 0)
+    # without the plane the loop (the seam and the hole) gets one patch, which the mirror doubles
+    plain = core.fill_holes(v, f)
+    all_plain = np.vstack([v, plain.vertices])
+    assert edge_counts(mirror_across_x(all_plain, np.vstack([f, plain.triangles]))[1])[1] > 0
+
+
+def test_the_seam_alone_is_left_open_and_a_hole_off_the_plane_is_filled_as_before():
+    v, f = uv_sphere(16, 32)
+    v, f = half(v, f, lambda c: ~((np.abs(c[:, 1]) < 0.3) & (np.abs(c[:, 2]) < 0.3)))  # (a hole at +x)
+    result = core.fill_holes(v, f, planes=[X0])
+    by_reason = {h.reason: h for h in result.holes}
+    assert by_reason[REASON_SEAM].status == core.SKIPPED
+    holes = [h for h in result.holes if h.reason != REASON_SEAM]
+    assert len(holes) == 3 and all(h.status == core.FILLED for h in holes)  # (a 16-edge hole, two lone faces)
+    plain = core.fill_holes(v, f, loops=[np.array(h.loop) for h in holes])
+    assert np.allclose(plain.vertices, result.vertices)
+    assert [h.min_angle_deg for h in plain.holes] == pytest.approx([h.min_angle_deg for h in holes])
+
+
+def test_a_half_sheet_keeps_its_border_open_and_fills_the_hole_on_its_seam():
+    v, f = grid(12, 12, size=1.0)
+    c = v[f].mean(axis=1)
+    f = f[~((c[:, 0] < 0.25) & (np.abs(c[:, 1] - 0.5) < 0.17))]  # (a hole opening onto x = 0)
+    result = core.fill_holes(v, f, planes=[X0])
+    assert len(result.holes) == 1  # (the sheet's border and the hole are one loop)
+    hole = result.holes[0]
+    assert hole.status == core.FILLED, hole.reason
+    assert "another stretch of the loop off the plane left open: outer border" in hole.reason
+    all_v = np.vstack([v, result.vertices])
+    # only the hole is covered: the patch lies within it, flat, and the mirror closes it
+    assert np.all(result.vertices[:, 0] <= 0.25 + 1e-9) and np.abs(result.vertices[:, 2]).max() < 1e-9
+    area = 0.5 * np.linalg.norm(np.cross(all_v[result.triangles[:, 1]] - all_v[result.triangles[:, 0]],
+                                         all_v[result.triangles[:, 2]] - all_v[result.triangles[:, 0]]), axis=1)
+    assert area.sum() == pytest.approx(0.25 * (4 / 12), rel=1e-6)
+    mv, mf = mirror_across_x(all_v, np.vstack([f, result.triangles]))
+    boundary, nonmanifold, twice = edge_counts(mf)
+    assert nonmanifold == 0 and twice == 0 and boundary == 2 * 24 + 2 * 12  # (the mirrored sheet's own border)
+
+
+def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing():
+    v, f = half_sphere_with_cap_hole()
+    v = v.copy()
+    v[np.argmin(v[:, 2]), 0] = -0.2  # (the south pole pulled over to the mirror's side)
+    result = core.fill_holes(v, f, planes=[X0])
+    assert [h.reason for h in result.holes] == [REASON_CROSSES]
+    assert result.holes[0].status == core.FAILED and len(result.triangles) == 0
+
+
+def test_progress_counts_the_loops_of_the_call():
+    v, f = uv_sphere(16, 32)
+    v, f = half(v, f, lambda c: (c[:, 2] < 0.8) & ~((np.abs(c[:, 1]) < 0.3) & (np.abs(c[:, 2]) < 0.3)))
+    calls: list[tuple[int, int]] = []
+    result = core.fill_holes(v, f, planes=[X0], progress=lambda done, total: calls.append((done, total)))
+    total = len(result.holes)
+    assert total == 4 and result.filled == 4  # (the cap opening onto the plane, a hole off it, two lone faces)
+    assert calls[-1] == (total, total) and all(a[0] < b[0] for a, b in zip(calls, calls[1:], strict=False))
+    assert all(t == total for _, t in calls)
+
+
+def test_planes_are_checked():
+    v, f = half_sphere_with_cap_hole()
+    with pytest.raises(ValueError, match="plane 0"):
+        core.fill_holes(v, f, planes=[(np.zeros(3), np.zeros(3), 1e-6)])
+    with pytest.raises(ValueError, match="plane 0"):
+        core.fill_holes(v, f, planes=[(np.zeros(2), np.ones(3))])
+
+
+def test_the_cut_keeps_the_side_moves_near_points_onto_the_plane_and_keeps_the_winding():
+    # a fan of 6 triangles round a centre at x = 0.05 (near the plane x = 0), rim points on both sides
+    angles = np.linspace(0.0, 2 * np.pi, 7)[:-1]
+    rim = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(6)])
+    points = np.vstack([rim, [[0.05, 0.0, 0.0]]])
+    tris = np.array([[6, k, (k + 1) % 6] for k in range(6)])
+    side = points[:, 0].copy()
+    movable = np.zeros(7, dtype=bool)
+    movable[6] = True
+    cut_points, cut_tris, on = cut_at_plane(points, tris, side, movable, np.array([1.0, 0.0, 0.0]), 1.0)
+    assert cut_points[6, 0] == 0.0  # (the centre, 0.05 from the plane, moved onto it)
+    used = np.unique(cut_tris)
+    assert cut_points[used, 0].min() >= 0.0
+    normals = np.cross(cut_points[cut_tris[:, 1]] - cut_points[cut_tris[:, 0]],
+                       cut_points[cut_tris[:, 2]] - cut_points[cut_tris[:, 0]])
+    assert np.all(normals[:, 2] > 0.0)  # (wound as the fan was)
+    # the kept part is the hexagon's half with x >= 0: half its area
+    assert 0.5 * normals[:, 2].sum() == pytest.approx(0.5 * 6 * 0.5 * np.sin(np.pi / 3), rel=1e-9)
+    assert on[6] and all(on[len(points):]) and len(cut_points) == 7 + 2  # (two edges of the rim crossed)
