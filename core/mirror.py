@@ -74,8 +74,10 @@ def mirrored(vertices: np.ndarray, triangles: np.ndarray, plane: Plane) -> Mirro
     n = len(vertices)
     d = (vertices - at) @ normal
     on = np.abs(d) <= tol
-    sign = _mesh_side(vertices, plane)
-    crosses = bool(np.any(d[~on] * sign < 0.0))
+    used = np.zeros(n, dtype=bool)
+    used[triangles] = True  # (loose vertices are no part of the surface the mirror doubles)
+    sign = _mesh_side(vertices[used], plane)
+    crosses = bool(np.any(d[used & ~on] * sign < 0.0))
     off = np.flatnonzero(~on)
     image = np.arange(n)
     image[off] = n + np.arange(len(off))
@@ -268,7 +270,7 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     inner_v, inner_t = (mirror.vertices, mirror.triangles) if mirror is not None else (vertices, triangles)
     inner = fill(inner_v, inner_t, sub_loops, opts, _progress(progress, sorted(owner), len(given), owner))
     # a patch not cut at the chosen plane must keep to the mesh's side of every plane
-    sides = [_mesh_side(vertices, pl) for pl in planes]
+    sides = [_mesh_side(vertices[np.unique(triangles)], pl) for pl in planes]
     for k, parts in owner.items():
         for j in parts:
             if j in chains or inner.holes[j].status != FILLED:

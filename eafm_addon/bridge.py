@@ -85,7 +85,6 @@ class FillRun:
     loops_hidden: int = 0  # left alone because they touch hidden geometry
     loops_unselected: int = 0  # left alone because the selection does not touch them
     loops_mirrored: int = 0  # left open: seams on the plane of a Mirror modifier
-    loops_onto_mirror: int = 0  # left open: holes with a rim edge on that plane (they open onto the seam)
     selected: bool = False  # (choose_loops with selection_only) a visible vertex is selected
     notes: list[str] = field(default_factory=list)
 
@@ -827,6 +826,8 @@ class PreparedFill:
     #: in Edit Mode, the corner normals (and edges' sharp marks) of a mesh with encoded custom
     #: split normals, to set again in Object Mode after the write (:func:`keep_split_normals`)
     split_normals: tuple[np.ndarray, np.ndarray] | None = None
+    #: the planes of the object's Mirror modifiers (:func:`mirror_planes`), for the engine
+    planes: list[tuple[np.ndarray, np.ndarray, float]] = field(default_factory=list)
 
 
 def keep_split_normals(me: bpy.types.Mesh, before: tuple[np.ndarray, np.ndarray]) -> None:
@@ -863,14 +864,13 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     loops, run = choose_loops(near, selection_only=selection_only)
     planes = mirror_planes(obj, float(np.ptp(whole.vertices, axis=0).max()) if len(whole.vertices) else 0.0)
     if planes:
-        # a loop on the plane is the mirror's seam; a hole that runs into the seam (an edge on the
-        # plane) is left too: its patch would cap the seam's stretch as well, and the mirror
-        # would double that cap onto the other half (edges with four faces)
+        # a loop on the plane is the mirror's seam, left open; a hole that runs into the seam (an
+        # edge on the plane) the engine fills up to the plane (core.mirror), given the planes
         contact = [core.loops.plane_contact(whole.vertices[loop], planes) for loop in loops]
-        run.loops_mirrored, run.loops_onto_mirror = contact.count("all"), contact.count("edge")
-        loops = [loop for loop, c in zip(loops, contact, strict=True) if not c]
+        run.loops_mirrored = contact.count("all")
+        loops = [loop for loop, c in zip(loops, contact, strict=True) if c != "all"]
     normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
-    return PreparedFill(obj, whole, near, loops, run, normals)
+    return PreparedFill(obj, whole, near, loops, run, normals, planes)
 
 
 def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
@@ -910,7 +910,7 @@ def compute_fill(
     # core's annotation says Sequence[Sequence[int]]; it takes int arrays as they are.
     return core.fill_holes(
         prepared.whole.vertices, prepared.whole.triangles, loops=cast("list[Sequence[int]]", prepared.loops),
-        options=options, progress=progress, cancel=cancel,
+        options=options, progress=progress, cancel=cancel, planes=prepared.planes or None,
     )
 
 
@@ -1111,10 +1111,6 @@ def left_alone(runs: list[FillRun]) -> str:
     if mirrored:
         text += (f"; {mirrored} loop{'s' if mirrored > 1 else ''} on a Mirror modifier's plane left open "
                  "(the mirror's seam)")
-    onto = sum(r.loops_onto_mirror for r in runs)
-    if onto:
-        text += (f"; {onto} hole{'s' if onto > 1 else ''} opening onto a Mirror modifier's plane left open "
-                 "(filling would cap the seam too; apply the modifier to fill)")
     return text
 
 
@@ -1125,9 +1121,6 @@ def nothing_to_fill_message(runs: list[FillRun]) -> str:
         return "no holes found (the mesh has no open boundary)"
     if sum(r.loops_unselected for r in runs):
         return "no hole touches the selection (select a rim edge, or deselect all to fill every hole)"
-    if sum(r.loops_onto_mirror for r in runs):
-        return ("no hole filled: the holes open onto a Mirror modifier's plane, and filling would cap the "
-                "seam too (apply the modifier to fill)")
     if sum(r.loops_mirrored for r in runs):
         return "no holes found: the open loops lie on a Mirror modifier's plane (the mirror's seam)"
     return f"no holes found: all {found} boundary loops touch hidden geometry"

@@ -6,6 +6,8 @@ and the original vertices, faces, UVs and attributes unchanged.
 
 from __future__ import annotations
 
+from collections import Counter
+
 import bmesh
 import bpy
 import numpy as np
@@ -1340,10 +1342,11 @@ def test_a_loop_on_a_mirror_modifiers_plane_is_left_open_as_its_seam(addon) -> N
     assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == set()
 
 
-def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_left_open_with_a_message(addon) -> None:
-    # the half sphere without its top: the hole and the seam make one loop, whose patch would
-    # cap the seam's stretch too and cross the plane (the mirror then doubles it: edges with
-    # four faces)
+def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_filled_up_to_it(addon) -> None:
+    # the half sphere without its top: the hole and the seam make one loop. Its patch stops at the
+    # plane, where the mirror joins it to its image: the mirrored sphere is closed. (Filled as one
+    # loop, the patch would cap the seam's stretch too and cross the plane; the mirror then gave
+    # edges with four faces.)
     bm = mc.uv_sphere_bmesh()
     assert mc.delete_faces(bm, lambda c: c.x < 0.0) > 0
     assert mc.delete_faces(bm, lambda c: c.z > 0.8) > 0
@@ -1352,13 +1355,19 @@ def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_left_open_with_a_messag
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
     mc.set_edit_mode(obj)
 
-    assert fill() == {"CANCELLED"}  # (nothing to fill: a WARNING)
-    assert "open onto a Mirror modifier's plane" in settings().last_summary
+    assert fill() == {"FINISHED"}
+    assert settings().last_summary.startswith("1 filled, 0 skipped, 0 failed")
 
     mc.object_mode()
-    assert mc.assert_originals_untouched(snap, obj).counts == snap.counts
-    assert mc.boundary_edges(mc.mesh_arrays(obj).faces) == mc.boundary_edges(before.faces)
-    assert "apply the modifier to fill" in settings().last_summary
+    mc.assert_originals_untouched(snap, obj)
+    after = mc.mesh_arrays(obj)
+    new = after.vertices[len(before.vertices):]
+    assert len(new) and new[:, 0].min() >= -1e-6 and new[:, 2].max() > 0.95  # (on the mesh's side, up to the pole)
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    faces = [tuple(p.vertices) for p in evaluated.polygons]
+    edges = Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
+    obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
+    assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
 
 
 @pytest.mark.parametrize("mode", ["EDIT", "OBJECT"])

@@ -116,6 +116,10 @@ def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing()
     result = core.fill_holes(v, f, planes=[X0])
     assert [h.reason for h in result.holes] == [REASON_CROSSES]
     assert result.holes[0].status == core.FAILED and len(result.triangles) == 0
+    # a loose vertex across the plane is no part of the surface: the hole fills
+    v, f = half_sphere_with_cap_hole()
+    result = core.fill_holes(np.vstack([v, [[-0.5, 0.0, 0.0]]]), f, planes=[X0])
+    assert result.holes[0].status == core.FILLED, result.holes[0].reason
 
 
 def test_progress_counts_the_loops_of_the_call():
