@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .hole import set_quality
-from .loops import plane_contact, trace_loops, unique_ids
+from .loops import islands, plane_contact, trace_loops, unique_ids
 from .options import FillOptions
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
@@ -243,7 +243,12 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
         mirror = mirrored(vertices, triangles, planes[chosen])
         if mirror.crosses:
             mirror = None  # (the mesh reaches across the plane: no mirror image to fill in)
-    sub_loops: list[np.ndarray] = []
+    # the inner fill's loop k is the call's loop k (an empty one, which it skips at once, where
+    # the call's loop is a seam, fails first or opens onto the plane): so the indices its notes
+    # give (islands, the holes they lie in) stay right; the whole holes over the stretches off
+    # the plane follow
+    empty = np.zeros(0, dtype=np.int64)
+    sub_loops: list[np.ndarray] = [empty] * len(given)
     owner: dict[int, list[int]] = {}
     chains: dict[int, np.ndarray] = {}  # inner loop -> the rim it closes on the mesh's side, to cut at the plane
     failed: dict[int, str] = {}
@@ -252,23 +257,34 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             continue
         if c == "two" or (isinstance(c, int) and c != chosen):
             failed[k] = REASON_TWO_PLANES + "; apply the mirrors to fill it"
-            continue
-        if isinstance(c, int) and mirror is None:
+        elif isinstance(c, int) and mirror is None:
             failed[k] = REASON_CROSSES
-            continue
-        owner[k] = []
-        if isinstance(c, int) and mirror is not None:
+        elif isinstance(c, int) and mirror is not None:
+            owner[k] = []
             for chain in detours(loop, np.abs(mirror.side[loop]) == 0.0):
                 owner[k].append(len(sub_loops))
                 chains[len(sub_loops)] = chain
                 sub_loops.append(closed_over(chain, mirror))
-            continue
-        if mirror is not None and chosen in touches[k]:
-            chains[len(sub_loops)] = loop
-        owner[k].append(len(sub_loops))
-        sub_loops.append(loop)
+        else:
+            if mirror is not None and chosen in touches[k]:
+                chains[k] = loop
+            owner[k] = [k]
+            sub_loops[k] = loop
+    images = _island_images(mirror, given, owner, chains, sub_loops) if mirror is not None and chains else []
     inner_v, inner_t = (mirror.vertices, mirror.triangles) if mirror is not None else (vertices, triangles)
-    inner = fill(inner_v, inner_t, sub_loops, opts, _progress(progress, sorted(owner), len(given), owner))
+    inner = fill(inner_v, inner_t, sub_loops + images, opts, _progress(progress, len(given), owner))
+    # (the images' own reports go; so do the notes naming them)
+    mentions = tuple(f"(its border is loop {j})" for j in range(len(sub_loops), len(sub_loops) + len(images)))
+    for h in inner.holes[:len(sub_loops)]:
+        if mentions and any(m in h.reason for m in mentions):
+            h.reason = "; ".join(part for part in h.reason.split("; ") if not any(m in part for m in mentions))
+        h.islands = [i for i in h.islands if i < len(given)]
+    for j in chains:  # (an island's note names the hole it lies in)
+        k = next(key for key, parts in owner.items() if j in parts)
+        if j != k:
+            for h in inner.holes:
+                h.reason = h.reason.replace(f"inside hole {j},", f"inside hole {k},").replace(
+                    f"inside hole {j})", f"inside hole {k})")
     # a patch not cut at the chosen plane must keep to the mesh's side of every plane
     sides = [_mesh_side(vertices[np.unique(triangles)], pl) for pl in planes]
     for k, parts in owner.items():
@@ -280,6 +296,21 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
                 failed[k] = REASON_ACROSS
     return _renumbered(inner, vertices, given, owner, contact, mirror,
                        planes[chosen] if chosen is not None else None, chains, failed)
+
+
+def _island_images(mirror: Mirrored, given: list[np.ndarray], owner: dict[int, list[int]],
+                   chains: dict[int, np.ndarray], sub_loops: list[np.ndarray]) -> list[np.ndarray]:
+    """The mirror images of the call's loops that ring an island inside a whole hole over the
+    plane: that hole's patch must join the image as well as the island (a piece of surface in
+    a hole on the centre line has its image in the same hole), or it would pass over it."""
+    whole = [j for j in chains if j >= len(given)]
+    others = [k for k, parts in owner.items() if parts == [k] and k not in chains]
+    if not whole or not others:
+        return []
+    images = [mirror.image[given[k]][::-1] for k in others]  # (the image's boundary runs the other way)
+    loops = [sub_loops[j] for j in whole] + images
+    found = islands(mirror.vertices, mirror.triangles, loops, [False] * len(whole) + [True] * len(images))
+    return [images[i - len(whole)] for i in sorted(found)]
 
 
 def _mesh_side(vertices: np.ndarray, plane: Plane) -> float:
@@ -299,29 +330,22 @@ def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
     return "" if not touched else touched[0] if len(touched) == 1 else "two"
 
 
-def _progress(progress: Callable[[int, int], object] | None, order: list[int], total: int,
-              owner: dict[int, list[int]] | None = None) -> Callable[[int, int], object] | None:
-    """The inner fill's progress (over its loops) as loops of the call done."""
+def _progress(progress: Callable[[int, int], object] | None, total: int,
+              owner: dict[int, list[int]]) -> Callable[[int, int], object] | None:
+    """The inner fill's progress (over its loops) as loops of the call done: loop k once the
+    inner fill is past ``owner[k]`` (past k itself if it has none)."""
     if progress is None:
         return None
-    last_inner = {}  # the inner loop after which each loop of the call is done
-    if owner is None:
-        last_inner = {k: j for j, k in enumerate(order)}
-    else:
-        last_inner = {k: max(owner[k]) for k in order if owner[k]}
-    done_after = sorted(last_inner.values())
+    done_after = sorted(max(owner.get(k) or [k]) for k in range(total))
     shown = [0]
-    skipped = total - len(done_after)  # (seams, loops failed before the fill: done at once)
 
     def inner(done: int, _total: int) -> object:
-        count = skipped + int(np.searchsorted(done_after, done - 1, side="right"))
-        if count > shown[0] and (count < total or done == _total):
+        count = int(np.searchsorted(done_after, done - 1, side="right"))
+        if count > shown[0]:
             shown[0] = count
             progress(count, total)
         return None
 
-    if not done_after:
-        progress(total, total)
     return inner
 
 
@@ -401,6 +425,7 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
                 report.fallbacks[key] += h.fallbacks.get(key, 0)
             report.welds += [w for w in h.welds if max(w) < n]
         report.seconds = sum(h.seconds for h in subs)
+        report.islands = sorted({i for h in subs for i in h.islands})
         report.new_vertices, report.triangles = len(points), len(tris_k)
         ids, local = np.unique(mixed, return_inverse=True)
         at = np.empty((len(ids), 3))

@@ -109,6 +109,25 @@ def test_a_half_sheet_keeps_its_border_open_and_fills_the_hole_on_its_seam():
     assert nonmanifold == 0 and twice == 0 and boundary == 2 * 24 + 2 * 12  # (the mirrored sheet's own border)
 
 
+def test_an_island_in_a_hole_on_the_seam_is_joined_with_its_image():
+    # a piece of surface inside the hole has its image in the same (mirrored) hole: the patch
+    # joins both, or it would pass over the image (and fail for cutting through it)
+    v, f = grid(20, 20, size=1.0)
+    c = v[f].mean(axis=1)
+    hole = (c[:, 0] < 0.4) & (np.abs(c[:, 1] - 0.5) < 0.3)
+    island = (np.abs(c[:, 0] - 0.2) < 0.06) & (np.abs(c[:, 1] - 0.5) < 0.06)
+    f = f[~hole | island]
+    result = core.fill_holes(v, f, planes=[X0])
+    rim, isle = result.holes
+    assert rim.status == core.FILLED and rim.islands == [1], rim.reason
+    assert isle.status == core.FILLED and "inside hole 0, whose patch joins it" in isle.reason
+    assert "loop 2" not in rim.reason  # (the image's loop is the engine's own, not the call's)
+    all_v = np.vstack([v, result.vertices])
+    _, mf = mirror_across_x(all_v, np.vstack([f, result.triangles]))
+    boundary, nonmanifold, twice = edge_counts(mf)
+    assert (boundary, nonmanifold, twice) == (2 * 40 + 2 * 20, 0, 0)  # (the mirrored sheet's border alone)
+
+
 def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing():
     v, f = half_sphere_with_cap_hole()
     v = v.copy()
