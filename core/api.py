@@ -106,6 +106,7 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
 SEAM_ZIPPED = ": zipped, the twin vertices merged"
 SEAM_OPEN = ": left out of the patch, the seam stays open: "
 SEAM_LEFT = "; merging by distance joins the twin vertices"
+SLIT_OPEN = ": left open: "
 
 #: The reason a 3-edge loop that is the border of one face is not filled.
 REASON_LONE_FACE = ("the loop is the border of a single face (a loose triangle, joined to the mesh at its corners "
@@ -252,8 +253,14 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         border_loop = seams[k][1] if k in seams else loop
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(border_loop), loop=border_loop.tolist())
         reports.append(report)
-        problem = _rim_problem(mesh, loop)
-        if problem:
+        problem = "" if k in unzipped and len(loop) < 3 else _rim_problem(mesh, loop)
+        if k in unzipped and len(loop) < 3:
+            # a slit: the loop is nothing but an unmerged seam, which merging its twins closes (no
+            # patch; the welds are listed below, with the other pinches')
+            report.loop, report.boundary_edges = unzipped[k].tolist(), len(unzipped[k])
+            report.status = FILLED
+            patch_of[k] = np.zeros((0, 3), dtype=np.int64)
+        elif problem:
             report.status = SKIPPED if len(loop) < 3 else FAILED
             report.reason = problem
         elif len(loop) == 3 and len(on_old_faces(mesh, loop[None])):
@@ -312,9 +319,14 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     for k, pairs in seam_pairs.items():  # (what became of a filled hole's zipped seam: see split_at_coincident)
         if reports[k].status == FILLED:
             welded = {(a, b) for a, b in reports[k].welds}
-            reports[k].reason += (SEAM_ZIPPED if all((max(p), min(p)) in welded for p in pairs)
-                                  else SEAM_OPEN + ("weld_pinches is off" if not opts.weld_pinches
-                                                    else "merging the twin vertices would not leave a clean mesh"))
+            cause = "weld_pinches is off" if not opts.weld_pinches else "merging the twin vertices would not leave a clean mesh"
+            zipped = all((max(p), min(p)) in welded for p in pairs)
+            if len(hole_loops[k]) < 3 and not zipped:  # (a slit: nothing else was done)
+                reports[k].status = SKIPPED if not opts.weld_pinches else FAILED
+                reports[k].welds = []
+                reports[k].reason += SLIT_OPEN + cause
+            else:
+                reports[k].reason += SEAM_ZIPPED if zipped else SEAM_OPEN + cause
     for k, j in island_in.items():
         if k in joined:
             reports[k].status = FILLED

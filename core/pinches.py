@@ -101,7 +101,7 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
     whole: tuple[list[tuple[np.ndarray, str]], list[tuple[int, int]], dict[int, tuple[np.ndarray, np.ndarray]]] = (
         [(loop, "")], [], {})
     p = mesh.v[loop]
-    if len(loop) < 6 or not np.all(np.isfinite(p)) or mesh.nonmanifold_vertices.intersection(loop.tolist()):
+    if len(loop) < 4 or not np.all(np.isfinite(p)) or mesh.nonmanifold_vertices.intersection(loop.tolist()):
         return whole
     edge = np.linalg.norm(successors(p) - p, axis=1)
     scale = float(edge.mean())
@@ -116,7 +116,11 @@ def split_at_coincident(mesh: Mesh, loop: np.ndarray,
         edges = f"{len(seam_pairs)} edge{'s' if len(seam_pairs) > 1 else ''}"
         note = (f"an unmerged seam of {edges} runs out of the hole" if seams == 1
                 else f"{seams} unmerged seams ({edges}) run out of the hole")
+        if len(zipped) < 3:
+            note = f"the loop is an unmerged seam (a slit of {len(loop) // 2} edges)"
         return [(zipped, note)], seam_pairs, {}
+    if len(loop) < 6:  # (a slit of two edges zips above; no pair is three rim edges apart both ways)
+        return whole
     # one label per place: the coincident points share their rounded position, near ones join
     places = np.unique(np.array(keys, dtype=np.int64).reshape(len(loop), -1), axis=0, return_inverse=True)[1].ravel()
     near = [(i, j) for i, j in near_pairs(p, edge)
@@ -150,7 +154,15 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
         return loop, [], 0
     start = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] != keys[(i + 1) % m]), None)
     if start is None:
-        return loop, [], 0
+        # a loop that is nothing but a seam (a slit: out from one tip along the seam to the
+        # other and back over the twins) zips from a tip down to one edge, which the merge
+        # closes: no patch needed
+        tips = [i for i in range(m) if count[keys[i]] == 1]
+        half = m // 2
+        if (len(tips) != 2 or m % 2 or (tips[0] + half) % m != tips[1]
+                or any(keys[(tips[0] + j) % m] != keys[tips[0] - j] for j in range(1, half))):
+            return loop, [], 0
+        start = tips[0]
     kept: list[int] = []  # positions of loop
     pairs: list[tuple[int, int]] = []
     seams, survivor = 0, -1

@@ -68,6 +68,24 @@ def seamed_grid(seam: int, n: int = 12):
     return v, f, pairs
 
 
+def slit_grid(length: int, n: int = 8):
+    """A grid of n x n unit cells cut along its middle row over ``length`` edges from x = 2 (an
+    edge split along a path, as Blender's Rip leaves it): the points between the two tips have a
+    twin at the same position, which the cells below the cut use. Returns the vertices, the
+    faces and the (twin, original) pairs."""
+    v, f = grid(n, n, size=float(n))
+    mid = n // 2
+    below = v[f].mean(axis=1)[:, 1] < mid
+    pairs = []
+    for x in range(3, 2 + length):
+        original = mid * (n + 1) + x
+        twin = len(v)
+        v = np.vstack([v, v[original]])
+        f[below[:, None] & (f == original)] = twin
+        pairs.append((twin, original))
+    return v, f, pairs
+
+
 def remove_faces(v, f, inside):
     """Drop faces whose centroid satisfies ``inside(x, y, z)``; returns the new faces."""
     c = v[f].mean(axis=1)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from checks import fuzz_run
-from meshes import cracked_grid, grid, pinched_grid, remove_faces, seamed_grid
+from meshes import cracked_grid, grid, pinched_grid, remove_faces, seamed_grid, slit_grid
 
 import core
 import core.pinches
@@ -850,6 +850,29 @@ def test_a_crack_whose_ears_would_cross_in_space_is_not_filled_with_them(shift):
 
     [crack] = [h for h in result.holes if h.boundary_edges == 44]
     assert crack.status == core.FILLED or "stuck" in crack.reason
+
+
+@pytest.mark.parametrize("length", [2, 5])
+def test_a_loop_that_is_only_an_unmerged_seam_is_zipped_without_a_patch(length):
+    # a slit (the mesh cut along a path, both tips shared): before, it failed for its coincident
+    # rim points; merging its twins closes it, and nothing else is needed
+    v, f, pairs = slit_grid(length)
+
+    result = fill_clean(v, f)
+
+    [slit] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert slit.status == core.FILLED and slit.triangles == 0 and not len(result.triangles)
+    assert slit.reason == f"the loop is an unmerged seam (a slit of {length} edges)" + core.api.SEAM_ZIPPED
+    assert slit.boundary_edges == 2 * length and len(slit.loop) == 2 * length
+    assert sorted(map(tuple, slit.welds)) == sorted(pairs)
+    merged = f.copy()
+    for twin, original in pairs:
+        merged[merged == twin] = original
+    assert len(core.boundary_halfedges(merged)) == 4 * 8  # (the grid's outer border alone)
+    # without welding there is nothing to do: the slit is left, and says why
+    result = fill_clean(v, f, options=core.FillOptions(weld_pinches=False))
+    [slit] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert slit.status == core.SKIPPED and not slit.welds and slit.reason.endswith(": left open: weld_pinches is off")
 
 
 def test_seam_twins_nudged_apart_are_not_welded():

@@ -137,6 +137,22 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
     return out
 
 
+def _zipped_slits(result) -> list[str]:
+    """The holes filled with no triangles (slits zipped by their welds alone): merged, each rim
+    half-edge must meet its reverse."""
+    out = []
+    joined = {k for h in result.holes for k in h.islands}  # (an island's loop: its patch is another hole's)
+    for h in result.holes:
+        if h.status != "filled" or h.triangles or h.index in joined:
+            continue
+        merge = {int(a): int(b) for a, b in h.welds}
+        ring = [merge.get(int(x), int(x)) for x in h.loop]
+        steps = {(a, b) for a, b in zip(ring, ring[1:] + ring[:1], strict=True)}
+        if not h.welds or any((b, a) not in steps for a, b in steps):
+            out.append(f"hole {h.index} is filled with no triangles, but its welds do not close its loop")
+    return out
+
+
 def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
     out = []
     n = len(v)
@@ -145,7 +161,7 @@ def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
     if nv.shape != (len(nv), 3) or nt.shape != (len(nt), 3):
         return [f"bad result shapes {nv.shape}, {nt.shape}"]
     if len(nt) == 0:
-        return out
+        return out + _zipped_slits(result)
     if not np.all(np.isfinite(nv)):
         out.append(f"{int((~np.isfinite(nv).all(axis=1)).sum())} new vertices are NaN or infinite")
     if nt.min() < 0 or nt.max() >= n + len(nv):
@@ -166,6 +182,8 @@ def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
             out.append(f"hole {h.index}: report says {h.triangles} triangles, result has {len(tris)}")
         if h.index in joined:
             continue  # its border is checked with the patch that joins it
+        if not len(tris):
+            continue  # (a slit zipped by its welds alone: _zipped_slits)
         # a patch that joins an island inside the hole is bounded by the island's loop too
         rings = [np.asarray(h.loop)] + [np.asarray(result.holes[k].loop) for k in h.islands]
         loop = np.concatenate(rings)
@@ -198,7 +216,7 @@ def check_patches(v: np.ndarray, f: np.ndarray, result) -> list[str]:
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
         out.append(f"non-manifold: edge {[int(uniq[k] // m), int(uniq[k] % m)]} has {int(counts[k])} faces after the fill")
-    return out
+    return out + _zipped_slits(result)
 
 
 # --------------------------------------------------------------------------- intersections
