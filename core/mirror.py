@@ -122,7 +122,7 @@ def cut_at_plane(points: np.ndarray, tris: np.ndarray, side: np.ndarray, movable
                  normal: np.ndarray, rim_edge: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The part of the patch ``tris`` (ids into ``points``) on the positive side of the plane.
 
-    ``side``: the signed distance of each point (0 on the plane); ``movable``: the patch's own
+    ``side``: the signed distance of each point along ``normal`` (0 on the plane); ``movable``: the patch's own
     new points, which may be moved onto the plane first (``PLANE_SNAP``). Returns the points
     (the kept ones moved, then one new point per patch edge the plane crosses), the kept
     triangles over them, wound as before, and a flag per point of whether it lies on the plane.
@@ -463,7 +463,8 @@ def _cut_part(tris: np.ndarray, inner_points: np.ndarray, mirror: Mirrored, plan
     side = np.empty(len(ids))
     side[~fresh] = mirror.side[ids[~fresh]]
     side[fresh] = ((points[fresh] - at) @ normal) * mirror.sign
-    cut = cut_at_plane(points, local.reshape(-1, 3), side, fresh, normal, mirror.rim_edge(chain))
+    # (the normal towards the mesh's side, along which ``side`` is measured)
+    cut = cut_at_plane(points, local.reshape(-1, 3), side, fresh, normal * mirror.sign, mirror.rim_edge(chain))
     if cut is None:
         return None
     cut_points, cut_tris, on = cut

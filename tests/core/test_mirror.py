@@ -76,6 +76,27 @@ def test_a_hole_opening_onto_the_plane_is_filled_up_to_it_and_the_mirror_closes_
     assert edge_counts(mirror_across_x(all_plain, np.vstack([f, plain.triangles]))[1])[1] > 0
 
 
+@pytest.mark.parametrize("flip", ["mesh", "normal"])
+def test_a_half_on_the_side_the_normal_points_away_from_is_filled_the_same(flip):
+    # the half at x <= 0 (or the plane's normal turned round): the cut keeps that side, and the
+    # points moved onto the plane move towards it (before, away from it: new vertices up to 0.06
+    # across the plane, and a seam the mirror could not close)
+    v, f = half_sphere_with_cap_hole()
+    plane = X0
+    if flip == "mesh":
+        v = v * [-1.0, 1.0, 1.0]
+        f = f[:, ::-1]
+    else:
+        plane = (np.zeros(3), np.array([-1.0, 0.0, 0.0]), 1e-6)
+    result = core.fill_holes(v, f, planes=[plane])
+    assert result.holes[0].status == core.FILLED
+    x = result.vertices[:, 0] * (-1.0 if flip == "mesh" else 1.0)
+    assert x.min() >= -1e-12
+    assert np.count_nonzero(np.abs(x) <= 1e-12) >= 3
+    all_v = np.vstack([v, result.vertices])
+    assert edge_counts(mirror_across_x(all_v, np.vstack([f, result.triangles]))[1]) == (0, 0, 0)
+
+
 def test_the_seam_alone_is_left_open_and_a_hole_off_the_plane_is_filled_as_before():
     v, f = uv_sphere(16, 32)
     v, f = half(v, f, lambda c: ~((np.abs(c[:, 1]) < 0.3) & (np.abs(c[:, 2]) < 0.3)))  # (a hole at +x)
