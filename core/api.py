@@ -396,6 +396,43 @@ def interpolate_new_values(
         free = ids >= n
         known = np.zeros((len(ids), vals.shape[1]))
         known[~free] = vals[ids[~free]]
+        for chain in _open_border(result.triangles[result.triangle_hole == hole], n):
+            # new points on the patch's own border (where it was cut at a mirror plane): values
+            # along it from one old end to the other, so that the mirror's image meets them
+            at = all_pos[chain]
+            run = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(at, axis=0), axis=1))])
+            share = run / run[-1] if run[-1] > 0.0 else np.linspace(0.0, 1.0, len(chain))
+            where = np.searchsorted(ids, chain[1:-1])
+            known[where] = (1.0 - share[1:-1, None]) * vals[chain[0]] + share[1:-1, None] * vals[chain[-1]]
+            free[where] = False
+        if not free.any():
+            out[ids[ids >= n] - n] = known[ids >= n]
+            continue
         rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 2 if smooth else 1, "cotangent", values=known)
         out[ids[free] - n] = solve_spd(rows, cols, a, rhs, coords=all_pos[ids][free])
+        fixed_new = (~free) & (ids >= n)
+        out[ids[fixed_new] - n] = known[fixed_new]
     return out
+
+
+def _open_border(tris: np.ndarray, n: int) -> list[np.ndarray]:
+    """The runs of a patch's border through its own new vertices (ids ``>= n``) from one old
+    vertex to another: where the patch was cut at a mirror plane (a patch's border is otherwise
+    its rim). Each run in order, both old ends included."""
+    if not len(tris):
+        return []
+    he = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    pairs = set(map(tuple, he.tolist()))
+    border = [(a, b) for a, b in pairs if (b, a) not in pairs and (a >= n or b >= n)]
+    if not border:
+        return []
+    step = dict(border)
+    runs = []
+    for a, b in border:
+        if a < n:  # (a run starts at an old vertex)
+            run = [a, b]
+            while run[-1] >= n and run[-1] in step and len(run) <= len(border) + 1:
+                run.append(step[run[-1]])
+            if run[-1] < n:
+                runs.append(np.array(run, dtype=np.int64))
+    return runs

@@ -220,16 +220,21 @@ BORDER_SHARE = 0.25
 
 def plane_contact(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> str:
     """How the loop ``loop_points`` meets ``planes`` (each a point, a unit normal and the
-    distance within which a point is on it; a mirror's, say): ``"all"`` when every point lies on
-    one of them, ``"edge"`` when two points in a row do (the loop has an edge there), else ``""``."""
-    contact = ""
+    distance within which a point is on it; a mirror's, say): ``"all"`` when each of its edges
+    lies on one of them (a mirror's seam; with two mirrors it may run along both), ``"edge"``
+    when some edge does, else ``""``."""
+    on_edge = edges_on_planes(loop_points, planes)
+    return "all" if on_edge.all() else "edge" if on_edge.any() else ""
+
+
+def edges_on_planes(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.ndarray, float]]) -> np.ndarray:
+    """Per edge of the loop (from point i to the next): whether both its ends lie on one of
+    ``planes`` (see :func:`plane_contact`)."""
+    out = np.zeros(len(loop_points), dtype=bool)
     for at, normal, tol in planes:
         on = np.abs((loop_points - at) @ normal) <= tol
-        if on.all():
-            return "all"
-        if (on & np.roll(on, -1)).any():
-            contact = "edge"
-    return contact
+        out |= on & np.roll(on, -1)
+    return out
 
 
 def label_components(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .hole import set_quality
-from .loops import islands, plane_contact, trace_loops, unique_ids
+from .loops import edges_on_planes, islands, trace_loops, unique_ids
 from .options import FillOptions
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
@@ -88,15 +88,14 @@ def mirrored(vertices: np.ndarray, triangles: np.ndarray, plane: Plane) -> Mirro
     return Mirrored(v, t, image, side, n, sign, crosses)
 
 
-def detours(loop: np.ndarray, on: np.ndarray) -> list[np.ndarray]:
-    """The stretches of ``loop`` off the plane: each maximal run of its edges not on the plane
-    (an edge is on it when both its ends are, ``on`` per loop point), from a point on the plane
-    to the next, both included."""
+def detours(loop: np.ndarray, edge_on: np.ndarray) -> list[np.ndarray]:
+    """The stretches of ``loop`` off the planes: each maximal run of its edges not on a plane
+    (``edge_on`` per edge, from point i to the next: :func:`core.loops.edges_on_planes`), from a
+    point on a plane to the next, both included."""
     m = len(loop)
-    edge_on = on & np.roll(on, -1)
     if edge_on.all() or not edge_on.any():
         return []
-    start = int(np.flatnonzero(edge_on)[0]) + 1  # (the first point after an edge on the plane)
+    start = int(np.flatnonzero(edge_on)[0]) + 1  # (the first point after an edge on a plane)
     out: list[np.ndarray] = []
     run: list[int] = []
     for j in range(m):
@@ -261,7 +260,7 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             failed[k] = REASON_CROSSES
         elif isinstance(c, int) and mirror is not None:
             owner[k] = []
-            for chain in detours(loop, np.abs(mirror.side[loop]) == 0.0):
+            for chain in detours(loop, edges_on_planes(vertices[loop], list(planes))):
                 owner[k].append(len(sub_loops))
                 chains[len(sub_loops)] = chain
                 sub_loops.append(closed_over(chain, mirror))
@@ -289,10 +288,12 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     sides = [_mesh_side(vertices[np.unique(triangles)], pl) for pl in planes]
     for k, parts in owner.items():
         for j in parts:
-            if j in chains or inner.holes[j].status != FILLED:
+            if inner.holes[j].status != FILLED:
                 continue
             new = inner.vertices[inner.vertex_hole == j]
-            if any(np.any(((new - at) @ normal) * sign < -tol) for (at, normal, tol), sign in zip(planes, sides, strict=True)):
+            if any(np.any(((new - at) @ normal) * sign < -tol)
+                   for i, ((at, normal, tol), sign) in enumerate(zip(planes, sides, strict=True))
+                   if not (j in chains and i == chosen)):  # (the plane a patch is cut at it may cross)
                 failed[k] = REASON_ACROSS
     return _renumbered(inner, vertices, given, owner, contact, mirror,
                        planes[chosen] if chosen is not None else None, chains, failed)
@@ -321,13 +322,23 @@ def _mesh_side(vertices: np.ndarray, plane: Plane) -> float:
 
 
 def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
-    """``"all"`` (on a plane), ``""`` (no edge on one), the index of the one plane the loop has
-    an edge on, or ``"two"``."""
-    kinds = [plane_contact(points, [pl]) for pl in planes]
-    if "all" in kinds:
+    """``"all"`` (a seam: each edge on a plane), ``""`` (no edge on one), the index of the plane
+    every stretch of the loop off the planes opens onto (both its ends on it), or ``"two"`` (a
+    stretch between two planes, or stretches onto different ones)."""
+    edge_on = edges_on_planes(points, list(planes))
+    if edge_on.all():
         return "all"
-    touched = [i for i, kind in enumerate(kinds) if kind == "edge"]
-    return "" if not touched else touched[0] if len(touched) == 1 else "two"
+    if not edge_on.any():
+        return ""
+    ends = [chain[[0, -1]] for chain in detours(np.arange(len(points)), edge_on)]
+    onto: set[int] = set()
+    for a, b in ends:
+        common = [i for i, (at, normal, tol) in enumerate(planes)
+                  if abs(float((points[a] - at) @ normal)) <= tol and abs(float((points[b] - at) @ normal)) <= tol]
+        if not common:
+            return "two"
+        onto.add(common[0])
+    return onto.pop() if len(onto) == 1 else "two"
 
 
 def _progress(progress: Callable[[int, int], object] | None, total: int,

@@ -875,8 +875,8 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
 
 def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
     """The mirror planes of ``obj``'s Mirror modifiers shown in the viewport, in the object's own
-    space: (a point, the unit normal, the distance within which a vertex counts as on it: the
-    modifier's merge distance, at least a millionth of ``size``, the mesh's)."""
+    space: (a point, the unit normal, the distance within which a vertex counts as on it: half
+    the modifier's merge distance, at least a millionth of ``size``, the mesh's)."""
     out: list[tuple[np.ndarray, np.ndarray, float]] = []
     for mod in obj.modifiers:
         if not isinstance(mod, bpy.types.MirrorModifier) or not mod.show_viewport:
@@ -887,7 +887,9 @@ def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, 
         if mod.mirror_object is not None:
             to_mirror = np.array(mod.mirror_object.matrix_world.inverted() @ obj.matrix_world, dtype=np.float64)
         origin = np.linalg.lstsq(to_mirror[:3, :3], -to_mirror[:3, 3], rcond=None)[0]  # (on every such plane)
-        tolerance = max(float(mod.merge_threshold), 1e-6 * size)
+        # (the mirror merges a vertex with its image when the two are nearer than its merge
+        # distance: a vertex within half of it from the plane)
+        tolerance = max(0.5 * float(mod.merge_threshold), 1e-6 * size)
         axes: Any = mod.use_axis  # (three booleans; the stubs' array type is not indexable)
         for axis in range(3):
             if axes[axis]:

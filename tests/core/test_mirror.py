@@ -130,6 +130,20 @@ def test_a_half_sheet_keeps_its_border_open_and_fills_the_hole_on_its_seam():
     assert nonmanifold == 0 and twice == 0 and boundary == 2 * 24 + 2 * 12  # (the mirrored sheet's own border)
 
 
+def test_values_carried_into_a_cut_patch_meet_the_plane_as_the_rim_does():
+    # UVs, say, with u = x on a flat half sheet: on the seam every old vertex has u = 0, and so
+    # must the patch's new vertices on the plane, or a mirror of the UVs would split there (before
+    # they floated to u = 0.026..0.063 over a hole 0.075 wide)
+    v, f = grid(12, 12, size=1.0)
+    c = v[f].mean(axis=1)
+    f = f[~((c[:, 0] < 0.25) & (np.abs(c[:, 1] - 0.5) < 0.17))]
+    result = core.fill_holes(v, f, planes=[X0])
+    values = core.interpolate_new_values(v, f, result, v[:, [0, 1]])
+    on_plane = np.abs(result.vertices[:, 0]) <= 1e-12
+    assert on_plane.sum() >= 3 and np.abs(values[on_plane, 0]).max() <= 1e-12
+    assert np.abs(values - result.vertices[:, :2]).max() < 0.02  # (linear values carried over, near enough)
+
+
 def test_an_island_in_a_hole_on_the_seam_is_joined_with_its_image():
     # a piece of surface inside the hole has its image in the same (mirrored) hole: the patch
     # joins both, or it would pass over the image (and fail for cutting through it)
@@ -147,6 +161,27 @@ def test_an_island_in_a_hole_on_the_seam_is_joined_with_its_image():
     _, mf = mirror_across_x(all_v, np.vstack([f, result.triangles]))
     boundary, nonmanifold, twice = edge_counts(mf)
     assert (boundary, nonmanifold, twice) == (2 * 40 + 2 * 20, 0, 0)  # (the mirrored sheet's border alone)
+
+
+def test_with_two_mirrors_the_seam_along_both_is_left_and_a_hole_onto_one_is_filled():
+    # a quarter sphere (x >= 0, y >= 0) mirrored on X and Y: its seam runs along both planes
+    # (before, it was taken for a hole opening onto two planes, and failed); a hole next to the
+    # plane x = 0 alone opens onto that plane and is filled up to it
+    y0 = (np.zeros(3), np.array([0.0, 1.0, 0.0]), 1e-6)
+    v, f = uv_sphere(16, 32)
+    v[np.abs(v[:, 1]) < 1e-9, 1] = 0.0
+    v, f = half(v, f, lambda c: c[:, 1] >= 0.0)
+    assert [h.reason for h in core.fill_holes(v, f, planes=[X0, y0]).holes] == [REASON_SEAM]
+    c = v[f].mean(axis=1)
+    f = f[~((c[:, 0] < 0.3) & (c[:, 1] > 0.5) & (np.abs(c[:, 2]) < 0.3))]
+    result = core.fill_holes(v, f, planes=[X0, y0])
+    assert result.filled == len(result.holes)  # (the hole, and a lone face the cut took too)
+    assert "filled up to the mirror plane" in result.holes[0].reason
+    assert result.vertices[:, 0].min() >= -1e-12 and result.vertices[:, 1].min() > 0.0
+    all_v, all_f = mirror_across_x(np.vstack([v, result.vertices]), np.vstack([f, result.triangles]))
+    swap = all_v[:, [1, 0, 2]]  # (and across y = 0: x and y swapped, mirrored on x, swapped back)
+    full_v, full_f = mirror_across_x(swap, all_f[:, ::-1])
+    assert edge_counts(full_f) == (0, 0, 0)
 
 
 def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing():
