@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tests.addon import meshcheck as mc
-from tests.core.meshes import grid, pinched_grid, remove_faces, seamed_grid
+from tests.core.meshes import grid, pinched_grid, remove_faces, seamed_grid, slit_grid
 
 
 def fill(**props) -> set[str]:
@@ -1034,6 +1034,29 @@ def test_an_unmerged_seam_running_out_of_a_hole_is_zipped_and_the_hole_closed(ad
     assert len(mc.boundary_edges(after.faces)) == 48  # (the grid's border alone: the seam and the hole closed)
     line = settings().last_summary
     assert line.startswith("1 filled") and f"merged {seam} pinched vertex pair" in line, line
+
+
+@pytest.mark.parametrize("mode", ["EDIT", "OBJECT"])
+def test_a_slit_is_zipped_without_a_patch(addon, mode: str) -> None:
+    # a grid cut along a path (both tips shared), as an edge split or Rip leaves it: before, the
+    # loop failed for its coincident rim points; now its twins are merged and nothing else added
+    v, f, pairs = slit_grid(4)
+    obj = mc.object_from_arrays("Slit", v, f)
+    before = mc.mesh_arrays(obj)
+    if mode == "EDIT":
+        mc.set_edit_mode(obj)
+        assert fill() == {"FINISHED"}
+        line = settings().last_summary
+        assert line.startswith("1 filled") and "+0 triangles" in line and f"merged {len(pairs)} pinched" in line, line
+        mc.object_mode()
+    else:
+        result = addon.eafm_addon.bridge.fill_object(obj, addon.core.FillOptions(), selection_only=False)
+        assert result is not None and result.filled == 1 and len(result.welds) == len(pairs)
+    after = mc.mesh_arrays(obj)
+    assert len(after.vertices) == len(before.vertices) - len(pairs) and len(after.faces) == len(before.faces)
+    for _, original in pairs:  # (each twin merged into its original, which stays where it was)
+        assert np.sum(np.all(after.vertices == before.vertices[original], axis=1)) == 1
+    assert len(mc.boundary_edges(after.faces)) == 32  # (the grid's border alone)
 
 
 @pytest.mark.parametrize("join", [True, False])
