@@ -923,20 +923,21 @@ def test_loops_traced_near_the_boundary_are_the_mesh_s_loops(addon) -> None:
 
 
 def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
-    """A zero-width slit (split edges: coincident rim points) fails; its rim stays selected."""
+    """A hole with a zero-length rim edge (one rim vertex moved onto the next) fails; its rim
+    stays selected, and the other hole is filled."""
     bm = bmesh.new()
     bmesh.ops.create_grid(bm, x_segments=10, y_segments=10, size=1.0)
     cell = 2.0 / 10
     mc.delete_faces(bm, lambda c: abs(c.x - 0.5) < cell * 1.01 and abs(c.y - 0.5) < cell * 1.01)
-    slit = [e for e in bm.edges if all(abs(v.co.y + 0.4) < 1e-6 and abs(v.co.x) < 0.5 for v in e.verts)]
-    assert len(slit) == 4
-    bmesh.ops.split_edges(bm, edges=slit)
-    obj = mc.link_object("Slit", bm)
+    mc.delete_faces(bm, lambda c: abs(c.x + 0.4) < cell * 1.01 and abs(c.y + 0.4) < cell * 1.01)
+    bm.verts.ensure_lookup_table()
+    corner = next(v for v in bm.verts if abs(v.co.x + 0.6) < 1e-6 and abs(v.co.y + 0.6) < 1e-6)
+    corner.co = next(v.co.copy() for v in bm.verts if abs(v.co.x + 0.4) < 1e-6 and abs(v.co.y + 0.6) < 1e-6)
+    obj = mc.link_object("Degenerate", bm)
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
     rims = mc.boundary_edges(before.faces)
-    slit_rim = {e for e in rims if np.abs(before.vertices[list(e), 1] + 0.4).max() < 1e-6
-                and np.abs(before.vertices[list(e), 0]).max() < 0.5}
-    assert len(slit_rim) == 8
+    bad_rim = {e for e in rims if np.abs(before.vertices[list(e), :2] + 0.4).max() < 0.25}
+    assert len(bad_rim) == 8
     mc.set_edit_mode(obj)
 
     assert fill() == {"FINISHED"}
@@ -946,12 +947,33 @@ def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
     mc.assert_originals_untouched(snap, obj)
     mc.assert_patch_sound(before, after)
     line = settings().last_summary
-    # Filled: the square hole. Skipped: the outer border (and, on 4.2, where split_edges leaves
-    # two-edge loops at the slit's ends). Failed: the slit.
-    assert line.startswith("1 filled,") and ", 1 failed;" in line, line
-    assert "failed: coincident rim points" in line
-    assert slit_rim <= mc.boundary_edges(after.faces)
-    assert slit_rim <= after.edge_selected_keys
+    # filled: the square hole; skipped: the outer border; failed: the hole with the zero-length edge
+    assert line.startswith("1 filled, 1 skipped, 1 failed;"), line
+    assert "failed: zero-length rim edge" in line
+    assert bad_rim <= mc.boundary_edges(after.faces)
+    assert bad_rim <= after.edge_selected_keys
+
+
+def test_a_slit_split_along_edges_is_zipped(addon) -> None:
+    """Edges split along a path (bmesh split_edges, as Rip or Edge Split leave them): the slit is
+    zipped by merging the twins; nothing else changes."""
+    bm = bmesh.new()
+    bmesh.ops.create_grid(bm, x_segments=10, y_segments=10, size=1.0)
+    slit = [e for e in bm.edges if all(abs(v.co.y + 0.4) < 1e-6 and abs(v.co.x) < 0.5 for v in e.verts)]
+    assert len(slit) == 4
+    bmesh.ops.split_edges(bm, edges=slit)
+    obj = mc.link_object("Slit", bm)
+    before = mc.mesh_arrays(obj)
+    assert len(mc.boundary_edges(before.faces)) == 40 + 8
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    assert len(after.faces) == len(before.faces) and len(after.vertices) == len(before.vertices) - 3
+    assert len(mc.boundary_edges(after.faces)) == 40  # (the grid's border alone)
+    assert "merged 3 pinched vertex pairs" in settings().last_summary
 
 
 @pytest.mark.parametrize(("weld", "mode"), [(True, "VERT"), (True, "EDGE"), (True, "FACE"), (False, "VERT")])
