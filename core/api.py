@@ -202,7 +202,9 @@ def _as_planes(planes: Sequence[Plane]) -> list[Plane]:
 
 
 def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Sequence[int] | np.ndarray] | None,
-                options: FillOptions | None, progress: Progress | None) -> FillResult:
+                options: FillOptions | None, progress: Progress | None, origin: list[int] | None = None) -> FillResult:
+    """:func:`fill_holes` without planes. ``origin``, if given, gets for each report the index of
+    the loop it came from (a loop split at coincident vertices gives several)."""
     start = time.perf_counter()
     opts = options or FillOptions()
     v = _as_vertices(vertices)
@@ -214,6 +216,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
     unzipped: dict[int, np.ndarray] = {}  # hole -> its loop before a seam was zipped (core.pinches.zip_seams)
     seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
+    origin_loops: list[np.ndarray] = []
     for loop in given:
         parts, pairs, closing = split_at_coincident(mesh, loop)
         if len(parts) == 1 and len(parts[0][0]) < len(loop):
@@ -223,6 +226,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             pinches.append((list(range(len(split), len(split) + len(parts))), pairs))
         seams.update({len(split) + n: seam for n, seam in closing.items()})
         split += parts
+        if origin is not None:
+            origin += [len(origin_loops)] * len(parts)
+        origin_loops.append(loop)
     hole_loops = [loop for loop, _ in split]
     notes = [note for _, note in split]
     patch_of: dict[int, np.ndarray] = {}
@@ -396,7 +402,15 @@ def interpolate_new_values(
         free = ids >= n
         known = np.zeros((len(ids), vals.shape[1]))
         known[~free] = vals[ids[~free]]
-        for chain in _open_border(result.triangles[result.triangle_hole == hole], n):
+        chains = _open_border(result.triangles[result.triangle_hole == hole], n)
+        loose = None
+        if chains and smooth and vals.shape[1] % 3 == 0:
+            # (displacements: along the border only their part across the plane is pinned, the
+            # rest is as the solve without pins gives it, which follows the surface better)
+            rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 2, "cotangent", values=known)
+            loose = known.copy()
+            loose[free] = solve_spd(rows, cols, a, rhs, coords=all_pos[ids][free])
+        for chain in chains:
             # new points on the patch's own border (where it was cut at a mirror plane): values
             # along it from one old end to the other, so that the mirror's image meets them
             at = all_pos[chain]
@@ -404,6 +418,12 @@ def interpolate_new_values(
             share = run / run[-1] if run[-1] > 0.0 else np.linspace(0.0, 1.0, len(chain))
             where = np.searchsorted(ids, chain[1:-1])
             known[where] = (1.0 - share[1:-1, None]) * vals[chain[0]] + share[1:-1, None] * vals[chain[-1]]
+            across = _chain_plane_normal(at) if loose is not None else None
+            if loose is not None and across is not None:
+                blocks = known[where].reshape(len(where), -1, 3)
+                free_blocks = loose[where].reshape(len(where), -1, 3)
+                along = np.einsum("ijk,k->ij", blocks - free_blocks, across)
+                known[where] = (free_blocks + along[:, :, None] * across).reshape(len(where), -1)
             free[where] = False
         if not free.any():
             out[ids[ids >= n] - n] = known[ids >= n]
@@ -413,6 +433,16 @@ def interpolate_new_values(
         fixed_new = (~free) & (ids >= n)
         out[ids[fixed_new] - n] = known[fixed_new]
     return out
+
+
+def _chain_plane_normal(points: np.ndarray) -> np.ndarray | None:
+    """The normal of the plane a border run lies in (a mirror's), or ``None`` if the run is too
+    straight to tell."""
+    centred = points - points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+    if len(sv) < 3 or sv[1] <= 1e-6 * sv[0]:
+        return None
+    return vt[2]
 
 
 def _open_border(tris: np.ndarray, n: int) -> list[np.ndarray]:

@@ -20,6 +20,7 @@ their patches are checked against the mirror's half as well.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -44,6 +45,9 @@ REASON_CROSSES = "the mesh reaches across the mirror plane it opens onto (the mi
 REASON_ACROSS = "the patch would reach across a mirror plane (the mirror would lay its image over it)"
 REASON_FOLD = ("the patch would touch the mirror plane inside itself, not along its border (the mirror would "
                "give an edge there four faces)")
+REASON_EMPTY = "the patch lies wholly beyond the mirror plane"
+REASON_OTHER_PLANE = ("the hole opens onto another mirror plane than the first such hole in this fill (one plane "
+                      "per fill): fill it on its own")
 REASON_TWO_PLANES = "the hole opens onto more than one mirror plane"
 NOTE_FILLED = "filled up to the mirror plane: {on} on it, which the mirror joins to their images"
 NOTE_BORDER_LEFT = "{what} of the loop off the plane left open: {why}"
@@ -217,8 +221,8 @@ def _normals(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
     return np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])
 
 
-FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Callable[[int, int], object] | None],
-                    FillResult]
+FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Callable[[int, int], object] | None,
+                     list[int]], FillResult]
 
 
 def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray] | None,
@@ -254,8 +258,10 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     for k, (loop, c) in enumerate(zip(given, contact, strict=True)):
         if c == "all":
             continue
-        if c == "two" or (isinstance(c, int) and c != chosen):
+        if c == "two":
             failed[k] = REASON_TWO_PLANES + "; apply the mirrors to fill it"
+        elif isinstance(c, int) and c != chosen:
+            failed[k] = REASON_OTHER_PLANE
         elif isinstance(c, int) and mirror is None:
             failed[k] = REASON_CROSSES
         elif isinstance(c, int) and mirror is not None:
@@ -271,32 +277,41 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             sub_loops[k] = loop
     images = _island_images(mirror, given, owner, chains, sub_loops) if mirror is not None and chains else []
     inner_v, inner_t = (mirror.vertices, mirror.triangles) if mirror is not None else (vertices, triangles)
-    inner = fill(inner_v, inner_t, sub_loops + images, opts, _progress(progress, len(given), owner))
-    # (the images' own reports go; so do the notes naming them)
-    mentions = tuple(f"(its border is loop {j})" for j in range(len(sub_loops), len(sub_loops) + len(images)))
-    for h in inner.holes[:len(sub_loops)]:
-        if mentions and any(m in h.reason for m in mentions):
+    origin: list[int] = []  # per inner report, the inner loop it came from (one loop may give several)
+    inner = fill(inner_v, inner_t, sub_loops + images, opts, _progress(progress, len(given), owner, origin), origin)
+    # from here on in the inner fill's reports: the call's loop k owns the reports of its loops
+    loop_of = {j: k for k, parts in owner.items() for j in parts}
+    owner = {k: [r for r, j in enumerate(origin) if loop_of.get(j) == k] for k in owner}
+    cut = {r: chains[j] for r, j in enumerate(origin) if j in chains}
+
+    def call_index(match: re.Match) -> str:
+        r = int(match.group(2))
+        k = loop_of.get(origin[r], r) if r < len(origin) else r
+        return f"{match.group(1)}{k}"
+
+    image_reports = {r for r, j in enumerate(origin) if j >= len(sub_loops)}
+    mentions = tuple(f"(its border is loop {r})" for r in image_reports)
+    for r, h in enumerate(inner.holes):
+        if r in image_reports:
+            continue
+        if mentions and any(m in h.reason for m in mentions):  # (the images' own reports go, and notes naming them)
             h.reason = "; ".join(part for part in h.reason.split("; ") if not any(m in part for m in mentions))
-        h.islands = [i for i in h.islands if i < len(given)]
-    for j in chains:  # (an island's note names the hole it lies in)
-        k = next(key for key, parts in owner.items() if j in parts)
-        if j != k:
-            for h in inner.holes:
-                h.reason = h.reason.replace(f"inside hole {j},", f"inside hole {k},").replace(
-                    f"inside hole {j})", f"inside hole {k})")
+        # (notes name holes and loops by the inner fill's reports; the call's are its loops)
+        h.reason = re.sub(r"(inside hole |its border is loop )(\d+)", call_index, h.reason)
+        h.islands = sorted({loop_of[origin[i]] for i in h.islands if i not in image_reports and origin[i] in loop_of})
     # a patch not cut at the chosen plane must keep to the mesh's side of every plane
     sides = [_mesh_side(vertices[np.unique(triangles)], pl) for pl in planes]
     for k, parts in owner.items():
-        for j in parts:
-            if inner.holes[j].status != FILLED:
+        for r in parts:
+            if inner.holes[r].status != FILLED:
                 continue
-            new = inner.vertices[inner.vertex_hole == j]
+            new = inner.vertices[inner.vertex_hole == r]
             if any(np.any(((new - at) @ normal) * sign < -tol)
                    for i, ((at, normal, tol), sign) in enumerate(zip(planes, sides, strict=True))
-                   if not (j in chains and i == chosen)):  # (the plane a patch is cut at it may cross)
+                   if not (r in cut and i == chosen)):  # (the plane a patch is cut at it may cross)
                 failed[k] = REASON_ACROSS
     return _renumbered(inner, vertices, given, owner, contact, mirror,
-                       planes[chosen] if chosen is not None else None, chains, failed)
+                       planes[chosen] if chosen is not None else None, cut, failed)
 
 
 def _island_images(mirror: Mirrored, given: list[np.ndarray], owner: dict[int, list[int]],
@@ -325,6 +340,8 @@ def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
     """``"all"`` (a seam: each edge on a plane), ``""`` (no edge on one), the index of the plane
     every stretch of the loop off the planes opens onto (both its ends on it), or ``"two"`` (a
     stretch between two planes, or stretches onto different ones)."""
+    if len(points) < 3:
+        return ""  # (too few points: the fill says so)
     edge_on = edges_on_planes(points, list(planes))
     if edge_on.all():
         return "all"
@@ -341,17 +358,21 @@ def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
     return onto.pop() if len(onto) == 1 else "two"
 
 
-def _progress(progress: Callable[[int, int], object] | None, total: int,
-              owner: dict[int, list[int]]) -> Callable[[int, int], object] | None:
-    """The inner fill's progress (over its loops) as loops of the call done: loop k once the
-    inner fill is past ``owner[k]`` (past k itself if it has none)."""
+def _progress(progress: Callable[[int, int], object] | None, total: int, owner: dict[int, list[int]],
+              origin: list[int]) -> Callable[[int, int], object] | None:
+    """The inner fill's progress (over its reports) as loops of the call done: loop k once the
+    inner fill is past the reports of the inner loops ``owner[k]`` (past inner loop k itself if
+    it has none). ``origin``: the inner loop of each inner report, filled in by the inner fill
+    before its first report."""
     if progress is None:
         return None
-    done_after = sorted(max(owner.get(k) or [k]) for k in range(total))
+    last_loop = {k: max(owner.get(k) or [k]) for k in range(total)}
     shown = [0]
 
     def inner(done: int, _total: int) -> object:
-        count = int(np.searchsorted(done_after, done - 1, side="right"))
+        # (reports come in the order of their loops: those before the next report's are done)
+        passed = origin[done] if done < len(origin) else max(origin, default=-1) + 1
+        count = sum(1 for last in last_loop.values() if last < passed)
         if count > shown[0]:
             shown[0] = count
             progress(count, total)
@@ -385,19 +406,20 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
             continue
         # a loop fails as a whole if one of its parts fails; a part that is an outer border in
         # the mirrored mesh (a half sheet's border, with its image) is left open, the others filled
-        left = [j for j in owner[k] if inner.holes[j].status == SKIPPED]
+        left = [j for j in owner[k] if inner.holes[j].status == SKIPPED and inner.holes[j].reason.startswith(REASON_OUTER_BORDER)]
         parts = [j for j in owner[k] if j not in left]
         subs = [inner.holes[j] for j in parts]
         bad = next((h for h in subs if h.status != FILLED), None)
         if bad is not None or not subs:
             one = bad if bad is not None else inner.holes[left[0]]
             report.status, report.reason = one.status, one.reason
-            if isinstance(contact[k], int) and not one.reason.startswith(REASON_OUTER_BORDER):
+            if isinstance(contact[k], int) and one.reason.startswith(("the hole has", "the patch would have about")):
                 report.reason += NOTE_MIRRORED
             continue
         old_parts: list[np.ndarray] = []  # per part: its triangles, old ids >= 0, new points -1 - i
         new_parts: list[np.ndarray] = []
         on_plane = 0
+        notes: list[str] = []  # (those of the parts with triangles on the mesh's side: the others' are the image's)
         for j in parts:
             tris = inner.triangles[inner.triangle_hole == j]
             if j in chains and mirror is not None and plane is not None:
@@ -414,8 +436,11 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
             shift = sum(len(p) for p in new_parts)
             old_parts.append(np.where(mixed >= 0, mixed, mixed - shift))
             new_parts.append(points)
-        if not old_parts:
-            report.reason = REASON_FOLD
+            note = inner.holes[j].reason if j not in chains else _own_side(inner.holes[j], n)
+            if (len(mixed) or j not in chains) and note:
+                notes.append(note)
+        if not old_parts or not sum(len(p) for p in old_parts) and any(j in chains for j in parts):
+            report.reason = REASON_FOLD if not old_parts else REASON_EMPTY
             continue
         mixed = np.vstack(old_parts)
         points = np.vstack(new_parts)
@@ -427,14 +452,14 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         next_id += len(points)
         # one report from the parts: the first's notes, counts summed, figures over the whole
         first = subs[0]
-        report.status, report.reason, report.frame = FILLED, first.reason, first.frame
+        report.status, report.reason, report.frame = FILLED, "; ".join(dict.fromkeys(notes)), first.frame
         report.lattice_triangles = sum(h.lattice_triangles for h in subs)
         for h in subs:
             for key in report.corrections:
                 report.corrections[key] += h.corrections.get(key, 0)
             for key in report.fallbacks:
                 report.fallbacks[key] += h.fallbacks.get(key, 0)
-            report.welds += [w for w in h.welds if max(w) < n]
+            report.welds += [w for w in h.welds if max(w) < n and w not in report.welds]
         report.seconds = sum(h.seconds for h in subs)
         report.islands = sorted({i for h in subs for i in h.islands})
         report.new_vertices, report.triangles = len(points), len(tris_k)
@@ -451,6 +476,12 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
             what = "another stretch" if len(left) == 1 else f"{len(left)} other stretches"
             notes.append(NOTE_BORDER_LEFT.format(what=what, why=inner.holes[left[0]].reason))
         report.reason = "; ".join(notes)
+    # an island whose hole was not filled after all (a part of it failed) is no joined island
+    joined = {i for r in reports if r.status == FILLED for i in r.islands}
+    for r in reports:
+        if r.status == FILLED and r.triangles == 0 and not r.welds and r.index not in joined:
+            r.status = SKIPPED
+            r.reason = REASON_OUTER_BORDER + " (the border of an island in a hole that was not filled)"
     return FillResult(
         vertices=np.vstack(new_v) if new_v else np.zeros((0, 3)),
         triangles=np.vstack(new_t) if new_t else np.zeros((0, 3), dtype=np.int64),
@@ -459,6 +490,20 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         holes=reports,
         seconds=inner.seconds,
     )
+
+
+def _own_side(hole: HoleReport, n: int) -> str:
+    """A whole hole's notes as they concern the mesh's side: notes naming a vertex of the
+    image (an id from ``n`` on) dropped, seams counted by the pairs merged on this side."""
+    kept = []
+    for part in hole.reason.split("; "):
+        if any(int(x) >= n for x in re.findall(r"vert(?:ex|ices) (\d+)(?: and (\d+))?", part) for x in x if x):
+            continue
+        pairs = len([w for w in hole.welds if max(w) < n])
+        part = re.sub(r"\d+ unmerged seams \(\d+ edges\) run out of the hole",
+                      f"unmerged seams ({pairs} edges on this side of the plane) run out of the hole", part)
+        kept.append(part)
+    return "; ".join(kept)
 
 
 def _cut_part(tris: np.ndarray, inner_points: np.ndarray, mirror: Mirrored, plane: Plane, n: int,

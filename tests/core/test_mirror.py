@@ -10,7 +10,7 @@ import pytest
 import core
 from core.mirror import REASON_CROSSES, REASON_SEAM, cut_at_plane
 
-from .meshes import grid, uv_sphere
+from .meshes import grid, pinched_grid, uv_sphere
 
 X0 = (np.zeros(3), np.array([1.0, 0.0, 0.0]), 1e-6)
 
@@ -144,6 +144,20 @@ def test_values_carried_into_a_cut_patch_meet_the_plane_as_the_rim_does():
     assert np.abs(values - result.vertices[:, :2]).max() < 0.02  # (linear values carried over, near enough)
 
 
+def test_displacements_carried_into_a_cut_patch_stay_on_the_plane_and_follow_the_surface():
+    # a shape key that stretches the half sphere's cap upwards (offset z/2 in z): carried in
+    # bi-harmonically, the patch's new vertices on the plane keep off-plane offsets at 0 (the
+    # mirror still merges them in the key) and their offsets near the true ones
+    v, f = half_sphere_with_cap_hole()
+    result = core.fill_holes(v, f, planes=[X0])
+    offsets = np.column_stack([np.zeros(len(v)), np.zeros(len(v)), 0.5 * v[:, 2]])
+    carried = core.interpolate_new_values(v, f, result, offsets, smooth=True)
+    on_plane = np.abs(result.vertices[:, 0]) <= 1e-12
+    assert on_plane.sum() >= 3 and np.abs(carried[on_plane, 0]).max() <= 1e-12
+    truth = 0.5 * result.vertices[:, 2]
+    assert np.abs(carried[:, 2] - truth).max() < 0.05
+
+
 def test_an_island_in_a_hole_on_the_seam_is_joined_with_its_image():
     # a piece of surface inside the hole has its image in the same (mirrored) hole: the patch
     # joins both, or it would pass over the image (and fail for cutting through it)
@@ -182,6 +196,37 @@ def test_with_two_mirrors_the_seam_along_both_is_left_and_a_hole_onto_one_is_fil
     swap = all_v[:, [1, 0, 2]]  # (and across y = 0: x and y swapped, mirrored on x, swapped back)
     full_v, full_f = mirror_across_x(swap, all_f[:, ::-1])
     assert edge_counts(full_f) == (0, 0, 0)
+
+
+def test_a_loop_split_at_a_pinch_keeps_its_parts_together_with_planes():
+    # the inner fill gives a loop split at coincident vertices two reports: both parts belong to
+    # the loop (before, the second was taken for the next loop's: half the patch dropped, or
+    # put on the sheet's border), whether or not the plane is anywhere near
+    v, f, _, _ = pinched_grid(8)
+    plain = core.fill_holes(v, f)
+    far = core.fill_holes(v, f, planes=[(np.array([5.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), 1e-6)])
+    assert len(far.triangles) == len(plain.triangles) and far.filled + far.skipped == len(far.holes)
+    assert sorted(map(tuple, far.welds.tolist())) == sorted(map(tuple, plain.welds.tolist()))
+    for h in far.holes:
+        assert h.triangles == int(np.count_nonzero(far.triangle_hole == h.index))
+        assert (h.status == core.SKIPPED) == (h.reason == core.REASON_OUTER_BORDER)
+
+
+def test_an_island_is_not_reported_joined_when_its_hole_fails():
+    # the loop with the island also has a stretch whose rim has a NaN: the loop fails as a whole,
+    # so the island is no joined island (before, it was reported filled by a patch not there)
+    v, f = grid(20, 20, size=1.0)
+    c = v[f].mean(axis=1)
+    hole = (c[:, 0] < 0.4) & (np.abs(c[:, 1] - 0.3) < 0.2)
+    island = (np.abs(c[:, 0] - 0.2) < 0.06) & (np.abs(c[:, 1] - 0.3) < 0.06)
+    other = (c[:, 0] < 0.2) & (np.abs(c[:, 1] - 0.8) < 0.1)
+    f = f[~(hole | other) | island]
+    v = v.copy()
+    v[np.flatnonzero((np.abs(v[:, 0] - 0.2) < 1e-9) & (np.abs(v[:, 1] - 0.8) < 1e-9))[0]] = np.nan
+    result = core.fill_holes(v, f, planes=[X0])
+    rim, isle = result.holes
+    assert rim.status == core.FAILED and not len(result.triangles)
+    assert isle.status == core.SKIPPED and "in a hole that was not filled" in isle.reason
 
 
 def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing():
