@@ -11,6 +11,7 @@ from .cancel import checkpoint, watching
 from .fairing import solve_spd, system
 from .hole import fill_one, fill_with_islands, set_quality
 from .loops import (
+    boundary_halfedges,
     islands,
     outer_borders,
     trace_loops,
@@ -346,14 +347,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             if not_joined.get(k):
                 note += f" (joining it failed: {not_joined[k]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
-    return FillResult(
-        vertices=np.vstack(new_vertices) if new_vertices else np.zeros((0, 3)),
-        triangles=np.vstack(new_triangles) if new_triangles else np.zeros((0, 3), dtype=np.int64),
-        triangle_hole=np.concatenate(tri_hole) if tri_hole else np.zeros(0, dtype=np.int64),
-        vertex_hole=np.concatenate(vert_hole) if vert_hole else np.zeros(0, dtype=np.int64),
-        holes=reports,
-        seconds=time.perf_counter() - start,
-    )
+    return FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
 
 
 def interpolate_new_values(
@@ -451,9 +445,7 @@ def _open_border(tris: np.ndarray, n: int) -> list[np.ndarray]:
     its rim). Each run in order, both old ends included."""
     if not len(tris):
         return []
-    he = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    pairs = set(map(tuple, he.tolist()))
-    border = [(a, b) for a, b in pairs if (b, a) not in pairs and (a >= n or b >= n)]
+    border = [(a, b) for a, b in boundary_halfedges(tris).tolist() if a >= n or b >= n]
     if not border:
         return []
     step = dict(border)

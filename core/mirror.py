@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .hole import set_quality
-from .loops import edges_on_planes, islands, trace_loops, unique_ids
+from .loops import edges_on_planes, has_opposite, islands, trace_loops, unique_ids
 from .options import FillOptions
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
@@ -151,10 +151,7 @@ def _meets_plane_on_border(tris: np.ndarray, on: np.ndarray) -> bool:
     """Whether no edge with both ends on the plane has a triangle on both sides."""
     he = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
     flat = he[on[he[:, 0]] & on[he[:, 1]]]
-    if not len(flat):
-        return True
-    keys = set(map(tuple, flat.tolist()))
-    return not any((b, a) in keys for a, b in keys)
+    return not has_opposite(flat[:, 0], flat[:, 1], len(on)).any()
 
 
 def _cut(points: np.ndarray, tris: np.ndarray, side: np.ndarray, near: np.ndarray,
@@ -482,14 +479,7 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         if r.status == FILLED and r.triangles == 0 and not r.welds and r.index not in joined:
             r.status = SKIPPED
             r.reason = REASON_OUTER_BORDER + " (the border of an island in a hole that was not filled)"
-    return FillResult(
-        vertices=np.vstack(new_v) if new_v else np.zeros((0, 3)),
-        triangles=np.vstack(new_t) if new_t else np.zeros((0, 3), dtype=np.int64),
-        triangle_hole=np.concatenate(t_hole) if t_hole else np.zeros(0, dtype=np.int64),
-        vertex_hole=np.concatenate(v_hole) if v_hole else np.zeros(0, dtype=np.int64),
-        holes=reports,
-        seconds=inner.seconds,
-    )
+    return FillResult.assembled(new_v, new_t, t_hole, v_hole, reports, inner.seconds)
 
 
 def _own_side(hole: HoleReport, n: int) -> str:

@@ -122,6 +122,19 @@ class FillResult:
         The triangles reference both vertices of a pair, as the mesh around each one does."""
         return weld_pairs(h for h in self.holes if h.status == FILLED)
 
+    @classmethod
+    def assembled(cls, vertices: list[np.ndarray], triangles: list[np.ndarray], triangle_hole: list[np.ndarray],
+                  vertex_hole: list[np.ndarray], holes: list[HoleReport], seconds: float) -> FillResult:
+        """A result from the patches' pieces, hole by hole (each list may be empty)."""
+        return cls(
+            vertices=np.vstack(vertices) if vertices else np.zeros((0, 3)),
+            triangles=np.vstack(triangles) if triangles else np.zeros((0, 3), dtype=np.int64),
+            triangle_hole=np.concatenate(triangle_hole) if triangle_hole else np.zeros(0, dtype=np.int64),
+            vertex_hole=np.concatenate(vertex_hole) if vertex_hole else np.zeros(0, dtype=np.int64),
+            holes=holes,
+            seconds=seconds,
+        )
+
     def count(self, status: str) -> int:
         return sum(1 for h in self.holes if h.status == status)
 
