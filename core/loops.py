@@ -223,7 +223,7 @@ def plane_contact(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.nda
     distance within which a point is on it; a mirror's, say): ``"all"`` when each of its edges
     lies on one of them (a mirror's seam; with two mirrors it may run along both), ``"edge"``
     when some edge does, else ``""``."""
-    if len(loop_points) < 2:
+    if len(loop_points) == 0:
         return ""
     on_edge = edges_on_planes(loop_points, planes)
     return "all" if on_edge.all() else "edge" if on_edge.any() else ""
