@@ -146,6 +146,7 @@ def fill_holes(
     progress: Progress | None = None,
     cancel: Callable[[], bool] | None = None,
     planes: Sequence[Plane] | None = None,
+    through: Sequence[int] | np.ndarray | None = None,
 ) -> FillResult:
     """Fill holes of a triangle mesh with the EAFM advancing front.
 
@@ -170,6 +171,9 @@ def fill_holes(
             plane new vertices that the mirror joins to their images (see :mod:`core.mirror`).
             Every other hole is filled as the mirrored mesh has it too, so that its patch is
             checked against the mirror's half as well. One report per loop, in order.
+        through: with ``planes``, vertex ids (a selection): a loop that opens onto a plane is the
+            seam and every hole on it, so only its stretches off the plane that pass through one
+            of these are filled (the others are left open and its report says so).
 
     Returns:
         A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
@@ -181,7 +185,8 @@ def fill_holes(
             v = _as_vertices(vertices)
             t = _as_triangles(triangles, len(v))
             return fill_with_planes(v, t, None if loops is None else _as_loops(loops, len(v)),
-                                    _as_planes(planes), options or FillOptions(), progress, _fill_holes)
+                                    _as_planes(planes), options or FillOptions(), progress, _fill_holes,
+                                    None if through is None else np.asarray(through, dtype=np.int64).ravel())
         return _fill_holes(vertices, triangles, loops, options, progress)
 
 

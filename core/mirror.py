@@ -45,6 +45,9 @@ REASON_CROSSES = "the mesh reaches across the mirror plane it opens onto (the mi
 REASON_ACROSS = "the patch would reach across a mirror plane (the mirror would lay its image over it)"
 REASON_FOLD = ("the patch would touch the mirror plane inside itself, not along its border (the mirror would "
                "give an edge there four faces)")
+REASON_UNSELECTED = ("no stretch of the loop off the mirror plane is selected (the loop is the seam and the holes "
+                     "on it; select a rim edge of a hole, off the plane)")
+NOTE_UNSELECTED = "{what} of the loop off the plane not selected, left open"
 REASON_EMPTY = "the patch lies wholly beyond the mirror plane"
 REASON_OTHER_PLANE = ("the hole opens onto another mirror plane than the first such hole in this fill (one plane "
                       "per fill): fill it on its own")
@@ -224,14 +227,15 @@ FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Call
 
 def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray] | None,
                      planes: Sequence[Plane], opts: FillOptions, progress: Callable[[int, int], object] | None,
-                     fill: FillCall) -> FillResult:
+                     fill: FillCall, through: np.ndarray | None = None) -> FillResult:
     """:func:`core.api.fill_holes` for a mesh mirrored across ``planes`` (see the module's
     notes); ``fill`` is the fill itself, given the loops. One report per loop, in order: a loop
     on a plane is skipped (the mirror's seam); one that opens onto a plane is filled up to it,
     or fails as a whole if any of its stretches off the plane does. The mesh is mirrored across
     one plane: the first that a hole opens onto, else the first a rim touches at a point (that
     hole's patch is cut at it too: the hole and its image meet there). A patch that would
-    reach across a plane otherwise fails."""
+    reach across a plane otherwise fails. ``through``: if given (vertex ids), of a loop that
+    opens onto the plane only the stretches off it that pass through one of them are filled."""
     given = trace_loops(triangles) if loops is None else loops
     contact = [_contact(vertices[loop], planes) for loop in given]
     touches = [[i for i, (at, normal, tol) in enumerate(planes) if np.any(np.abs((vertices[loop] - at) @ normal) <= tol)]
@@ -252,6 +256,8 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     owner: dict[int, list[int]] = {}
     chains: dict[int, np.ndarray] = {}  # inner loop -> the rim it closes on the mesh's side, to cut at the plane
     failed: dict[int, str] = {}
+    passed_over: dict[int, int] = {}  # loop -> its stretches off the plane that ``through`` misses
+    unselected: list[int] = []  # loops none of whose stretches it meets
     for k, (loop, c) in enumerate(zip(given, contact, strict=True)):
         if c == "all":
             continue
@@ -263,7 +269,17 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             failed[k] = REASON_CROSSES
         elif isinstance(c, int) and mirror is not None:
             owner[k] = []
-            for chain in detours(loop, edges_on_planes(vertices[loop], list(planes))):
+            stretches = detours(loop, edges_on_planes(vertices[loop], list(planes)))
+            if through is not None:
+                chosen_ones = [ch for ch in stretches if np.isin(ch[1:-1], through).any()]
+                if len(chosen_ones) < len(stretches):
+                    passed_over[k] = len(stretches) - len(chosen_ones)
+                stretches = chosen_ones
+                if not stretches:
+                    del owner[k]
+                    unselected.append(k)
+                    continue
+            for chain in stretches:
                 owner[k].append(len(sub_loops))
                 chains[len(sub_loops)] = chain
                 sub_loops.append(closed_over(chain, mirror))
@@ -307,8 +323,17 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
                    for i, ((at, normal, tol), sign) in enumerate(zip(planes, sides, strict=True))
                    if not (r in cut and i == chosen)):  # (the plane a patch is cut at it may cross)
                 failed[k] = REASON_ACROSS
-    return _renumbered(inner, vertices, given, owner, contact, mirror,
-                       planes[chosen] if chosen is not None else None, cut, failed)
+    for k in unselected:
+        failed[k] = REASON_UNSELECTED
+    result = _renumbered(inner, vertices, given, owner, contact, mirror,
+                         planes[chosen] if chosen is not None else None, cut, failed)
+    for k in unselected:
+        result.holes[k].status = SKIPPED
+    for k, count in passed_over.items():
+        h = result.holes[k]
+        note = NOTE_UNSELECTED.format(what="another stretch" if count == 1 else f"{count} other stretches")
+        h.reason = f"{h.reason}; {note}" if h.reason else note
+    return result
 
 
 def _island_images(mirror: Mirrored, given: list[np.ndarray], owner: dict[int, list[int]],

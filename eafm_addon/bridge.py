@@ -828,6 +828,9 @@ class PreparedFill:
     split_normals: tuple[np.ndarray, np.ndarray] | None = None
     #: the planes of the object's Mirror modifiers (:func:`mirror_planes`), for the engine
     planes: list[tuple[np.ndarray, np.ndarray, float]] = field(default_factory=list)
+    #: with a selection, the selected vertices: of the loop a Mirror's seam and the holes on it
+    #: make, only the holes they touch are filled (``core.fill_holes(through=...)``)
+    through: np.ndarray | None = None
 
 
 def keep_split_normals(me: bpy.types.Mesh, before: tuple[np.ndarray, np.ndarray]) -> None:
@@ -870,7 +873,8 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
         run.loops_mirrored = contact.count("all")
         loops = [loop for loop, c in zip(loops, contact, strict=True) if c != "all"]
     normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
-    return PreparedFill(obj, whole, near, loops, run, normals, planes)
+    through = np.flatnonzero(near.vertex_selected & ~near.vertex_hidden) if selection_only and run.selected else None
+    return PreparedFill(obj, whole, near, loops, run, normals, planes, through)
 
 
 def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
@@ -913,6 +917,7 @@ def compute_fill(
     return core.fill_holes(
         prepared.whole.vertices, prepared.whole.triangles, loops=cast("list[Sequence[int]]", prepared.loops),
         options=options, progress=progress, cancel=cancel, planes=prepared.planes or None,
+        through=prepared.through if prepared.planes else None,
     )
 
 

@@ -1415,6 +1415,30 @@ def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_filled_up_to_it(addon) 
     assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
 
 
+def test_a_selection_on_one_hole_on_a_mirror_seam_fills_that_hole_alone(addon) -> None:
+    # the half sphere open at both poles, mirrored: the seam and both holes are one loop; one
+    # selected rim edge of the top hole fills the top alone (before, both)
+    bm = mc.uv_sphere_bmesh()
+    assert mc.delete_faces(bm, lambda c: c.x < 0.0) > 0
+    assert mc.delete_faces(bm, lambda c: abs(c.z) > 0.8) > 0
+    obj = mc.link_object("Half", bm)
+    obj.modifiers.new("Mirror", "MIRROR")
+    before = mc.mesh_arrays(obj)
+    top = [e for e in mc.boundary_edges(before.faces)
+           if before.vertices[list(e), 2].min() > 0.7 and before.vertices[list(e), 0].min() > 1e-4]
+    mc.set_edit_mode(obj)
+    mc.select_edge(obj, *top[0])
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    new = after.vertices[len(before.vertices):]
+    assert len(new) and new[:, 2].min() > 0.7  # (the top cap alone)
+    bottom = {e for e in mc.boundary_edges(before.faces) if before.vertices[list(e), 2].max() < -0.7}
+    assert bottom and bottom <= mc.boundary_edges(after.faces)
+
+
 @pytest.mark.parametrize("mode", ["EDIT", "OBJECT"])
 def test_hooks_and_vertex_parents_keep_their_vertices_when_a_pinch_is_welded(addon, mode: str) -> None:
     # the weld removes a vertex, so every old one after it moves up by one: a hook on the last

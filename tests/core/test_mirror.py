@@ -229,6 +229,26 @@ def test_an_island_is_not_reported_joined_when_its_hole_fails():
     assert isle.status == core.SKIPPED and "in a hole that was not filled" in isle.reason
 
 
+def test_with_vertices_given_only_the_holes_on_the_seam_through_them_are_filled():
+    # a half sphere open at both poles: the seam and the two holes are one loop; a selection on
+    # the top hole's rim fills that hole alone (before, both)
+    v, f = uv_sphere(16, 32)
+    v, f = half(v, f, lambda c: np.abs(c[:, 2]) < 0.8)
+    [loop] = core.trace_loops(f)
+    top = loop[v[loop, 2] > 0.7]
+    top = top[np.abs(v[top, 0]) > 1e-6][:1]
+    result = core.fill_holes(v, f, planes=[X0], through=top)
+    [hole] = result.holes
+    assert hole.status == core.FILLED and "another stretch of the loop off the plane not selected" in hole.reason
+    assert result.vertices[:, 2].min() > 0.7  # (the top cap alone)
+    seam = loop[np.abs(v[loop, 0]) <= 1e-6][:1]
+    nothing = core.fill_holes(v, f, planes=[X0], through=seam)
+    assert nothing.holes[0].status == core.SKIPPED and not len(nothing.triangles)
+    assert "no stretch of the loop off the mirror plane is selected" in nothing.holes[0].reason
+    both = core.fill_holes(v, f, planes=[X0])
+    assert both.vertices[:, 2].min() < -0.7 and both.vertices[:, 2].max() > 0.7
+
+
 def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing():
     v, f = half_sphere_with_cap_hole()
     v = v.copy()
