@@ -94,6 +94,8 @@ CHORD_DEPTH = 2
 REASON_NO_FRAME = "the rim does not flatten to a simple polygon (self-intersecting or folded rim)"
 REASON_STUCK = "the front is stuck"
 REASON_CUTS = "the patch would cut through the mesh"
+REASON_ONE_TRIANGLE = ("the one triangle that closes this 3-edge hole would fold back over the faces beside it or "
+                       "cut through the mesh (the surface is folded there)")
 
 #: A hole of at most this many rim edges whose every shape would cut through the mesh is split
 #: along a chord too (two smaller patches bulge less); larger ones rarely gain and cost most.
@@ -247,6 +249,8 @@ def fill_one(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport
             report.__dict__.update(saved)
         else:
             report.fallbacks["circle_frame"] += 1
+    if filled is None and depth == 0 and len(loop) == 3 and report.reason.startswith(CIRCLE_REASONS):
+        report.reason = REASON_ONE_TRIANGLE  # (what "stuck" or "cuts" means for a triangle)
     return filled
 
 

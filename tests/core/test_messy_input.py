@@ -906,3 +906,13 @@ def test_a_zipped_seam_whose_twins_are_not_merged_stays_open_and_says_so():
     [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
     assert hole.status == core.FILLED and hole.boundary_edges == 8 and not len(result.welds)
     assert hole.reason.endswith(core.api.SEAM_OPEN + "weld_pinches is off")
+
+
+def test_a_three_edge_hole_whose_one_triangle_would_fold_says_so():
+    # fuzz seed 10070 (a zero-length edge collapsed next to a noisy rim): the only triangle on the
+    # hole's three corners lies folded back over the faces beside it (their normals 172-179 deg
+    # from its); before, the report said the front was stuck, which tells a user nothing
+    case = generate.make_case(10070)
+    result = fill_clean(case.vertices, case.triangles, options=core.FillOptions(**case.options))
+    assert result.holes[11].boundary_edges == 3 and result.holes[11].status == core.FAILED
+    assert result.holes[11].reason == core.hole.REASON_ONE_TRIANGLE
