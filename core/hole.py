@@ -249,7 +249,7 @@ def fill_one(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport
             report.__dict__.update(saved)
         else:
             report.fallbacks["circle_frame"] += 1
-    if filled is None and depth == 0 and len(loop) == 3 and report.reason.startswith(CIRCLE_REASONS):
+    if filled is None and depth == 0 and len(loop) == 3 and report.reason.startswith((REASON_STUCK, REASON_CUTS)):
         report.reason = REASON_ONE_TRIANGLE  # (what "stuck" or "cuts" means for a triangle)
     return filled
 
