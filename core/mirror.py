@@ -459,9 +459,11 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
             old_parts.append(np.where(mixed >= 0, mixed, mixed - shift))
             new_parts.append(points)
             note = inner.holes[j].reason if j not in chains else _own_side(inner.holes[j], n)
-            if (len(mixed) or j not in chains) and note:
+            if (len(mixed) or j not in chains or not inner.holes[j].triangles) and note:
                 notes.append(note)
-        if not old_parts or not sum(len(p) for p in old_parts) and any(j in chains for j in parts):
+        # (a part with no patch of its own, a joined island's border, keeps its report)
+        had_patch = any(j in chains and inner.holes[j].triangles for j in parts)
+        if not old_parts or not sum(len(p) for p in old_parts) and had_patch:
             report.reason = REASON_FOLD if not old_parts else REASON_EMPTY
             continue
         mixed = np.vstack(old_parts)

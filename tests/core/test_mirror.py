@@ -212,6 +212,23 @@ def test_a_loop_split_at_a_pinch_keeps_its_parts_together_with_planes():
         assert (h.status == core.SKIPPED) == (h.reason == core.REASON_OUTER_BORDER)
 
 
+def test_an_island_on_the_plane_inside_a_hole_on_it_is_reported_joined():
+    # the island's own border opens onto the plane too: its whole hole (with the image) is an
+    # island of the big one, joined with no patch of its own (before, it was reported failed,
+    # 'the patch lies wholly beyond the mirror plane', while the big hole's report joined it)
+    v, f = grid(20, 20, size=1.0)
+    c = v[f].mean(axis=1)
+    hole = (c[:, 0] < 0.4) & (np.abs(c[:, 1] - 0.5) < 0.4)
+    island = (c[:, 0] < 0.15) & (np.abs(c[:, 1] - 0.5) < 0.1)
+    f = f[~hole | island]
+    result = core.fill_holes(v, f, planes=[X0])
+    rim, isle = result.holes
+    assert rim.status == core.FILLED and rim.islands == [1]
+    assert isle.status == core.FILLED and isle.reason.startswith("the border of an island inside hole 0")
+    _, mf = mirror_across_x(np.vstack([v, result.vertices]), np.vstack([f, result.triangles]))
+    assert edge_counts(mf) == (2 * 40 + 2 * 20, 0, 0)
+
+
 def test_an_island_is_not_reported_joined_when_its_hole_fails():
     # the loop with the island also has a stretch whose rim has a NaN: the loop fails as a whole,
     # so the island is no joined island (before, it was reported filled by a patch not there)
