@@ -865,7 +865,8 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     # the engine gets every face, since it checks that a patch cuts through none of them.
     near = whole.near_boundary()
     loops, run = choose_loops(near, selection_only=selection_only)
-    planes = mirror_planes(obj, float(np.ptp(whole.vertices, axis=0).max()) if len(whole.vertices) else 0.0)
+    planes = mirror_planes(obj, float(np.ptp(whole.vertices, axis=0).max()) if len(whole.vertices) else 0.0,
+                           whole.vertices[np.unique(whole.triangles)] if len(whole.triangles) else None)
     if planes:
         # a loop on the plane is the mirror's seam, left open; a hole that runs into the seam (an
         # edge on the plane) the engine fills up to the plane (core.mirror), given the planes
@@ -877,10 +878,14 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     return PreparedFill(obj, whole, near, loops, run, normals, planes, through)
 
 
-def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
+def mirror_planes(obj: bpy.types.Object, size: float, points: np.ndarray | None = None,
+                  ) -> list[tuple[np.ndarray, np.ndarray, float]]:
     """The mirror planes of ``obj``'s Mirror modifiers shown in the viewport, in the object's own
     space: (a point, the unit normal, the distance within which a vertex counts as on it: half
-    the modifier's merge distance, at least a millionth of ``size``, the mesh's)."""
+    the modifier's merge distance, at least a millionth of ``size``, the mesh's). An axis with
+    Bisect on whose plane the mesh's ``points`` lie on both sides of is left out: the modifier
+    cuts the mesh there (the patch with it) rather than laying an image over it, so the holes
+    are filled as the mesh has them."""
     out: list[tuple[np.ndarray, np.ndarray, float]] = []
     for mod in obj.modifiers:
         if not isinstance(mod, bpy.types.MirrorModifier) or not mod.show_viewport:
@@ -895,10 +900,16 @@ def mirror_planes(obj: bpy.types.Object, size: float) -> list[tuple[np.ndarray, 
         # distance: a vertex within half of it from the plane)
         tolerance = max(0.5 * float(mod.merge_threshold), 1e-6 * size)
         axes: Any = mod.use_axis  # (three booleans; the stubs' array type is not indexable)
+        bisect: Any = mod.use_bisect_axis
         for axis in range(3):
             if axes[axis]:
                 row = to_mirror[axis, :3]
-                out.append((origin, row / max(float(np.linalg.norm(row)), 1e-300), tolerance))
+                normal = row / max(float(np.linalg.norm(row)), 1e-300)
+                if bisect[axis] and points is not None:
+                    d = (points - origin) @ normal
+                    if (d > tolerance).any() and (d < -tolerance).any():
+                        continue
+                out.append((origin, normal, tolerance))
     return out
 
 

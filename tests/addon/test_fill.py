@@ -1415,6 +1415,28 @@ def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_filled_up_to_it(addon) 
     assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
 
 
+def test_a_mirror_that_bisects_the_mesh_lets_a_hole_across_its_plane_be_filled(addon) -> None:
+    # a whole sphere with Mirror X and Bisect X (the modifier cuts at the plane and mirrors the
+    # kept half): a cap hole across x = 0 is filled as the mesh has it (before, it failed: 'the
+    # patch would reach across a mirror plane'), and the evaluated mesh is closed
+    bm = mc.uv_sphere_bmesh()
+    assert mc.delete_faces(bm, lambda c: c.z > 0.75) > 0
+    obj = mc.link_object("Whole", bm)
+    mirror = obj.modifiers.new("Mirror", "MIRROR")
+    mirror.use_bisect_axis = (True, False, False)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+    assert settings().last_summary.startswith("1 filled, 0 skipped, 0 failed"), settings().last_summary
+
+    mc.object_mode()
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    faces = [tuple(p.vertices) for p in evaluated.polygons]
+    edges = Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
+    obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
+    assert min(edges.values()) == 2 and max(edges.values()) == 2
+
+
 def test_a_selection_on_one_hole_on_a_mirror_seam_fills_that_hole_alone(addon) -> None:
     # the half sphere open at both poles, mirrored: the seam and both holes are one loop; one
     # selected rim edge of the top hole fills the top alone (before, both)
