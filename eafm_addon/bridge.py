@@ -431,6 +431,36 @@ def _mode(values: list[Any], default: Any) -> Any:
     return Counter(values).most_common(1)[0][0] if values else default
 
 
+def _welds_that_keep_shape_keys(bm: bmesh.types.BMesh, result: core.FillResult) -> None:
+    """Drop the welds whose two vertices part in a shape key: merged, one of them would follow
+    the other's offset there and the key would change (a key that opens a slit would no longer
+    open it). A slit (a hole with no patch, closed by its welds alone) whose twins part in a key
+    fails; another hole keeps its patch and the zero-width seam at those pairs stays open."""
+    layers = list(bm.verts.layers.shape.values())
+    if not layers or not len(result.welds):
+        return
+    for hole in result.holes:
+        if hole.status != core.FILLED or not hole.welds:
+            continue
+        parted: list[str] = []
+        kept = []
+        for merge, keep in hole.welds:
+            a, b = bm.verts[int(merge)], bm.verts[int(keep)]
+            names = [layer.name for layer in layers if (a[layer] - b[layer]).length > 0.0]
+            if names:
+                parted += [name for name in names if name not in parted]
+            else:
+                kept.append([merge, keep])
+        if not parted:
+            continue
+        keys = ", ".join(repr(name) for name in parted)
+        if hole.triangles == 0:
+            _fail_hole(hole, f"the slit's twin vertices part in shape key {keys}: merging them would change the key")
+        else:
+            hole.welds = kept
+            hole.reason += f"; twin vertices that part in shape key {keys} are not merged (the seam stays open there)"
+
+
 def _fail_hole(hole: core.HoleReport, reason: str) -> None:
     hole.status = core.FAILED
     hole.reason = reason
@@ -573,6 +603,7 @@ def _write_bmesh(
     vert_hole = np.asarray(result.vertex_hole, dtype=np.int64)
     halfedges = HalfEdges(mesh)
     patch_layer = _patch_layer(bm)  # may refuse: before anything is changed
+    _welds_that_keep_shape_keys(bm, result)
 
     # Per hole: the rim faces' corners (for UVs and colours) and their material and shading.
     old_ids = np.unique(np.concatenate([tris[tris < n], result.welds.ravel(), *loops]))

@@ -954,6 +954,24 @@ def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
     assert bad_rim <= after.edge_selected_keys
 
 
+def test_a_slit_that_a_shape_key_opens_is_not_zipped(addon) -> None:
+    # merged, the twins would share one offset in the key, which would then drag the other side
+    # along instead of opening the slit: the slit fails with the key's name, the mesh as it was
+    v, f, pairs = slit_grid(4)
+    obj = mc.object_from_arrays("Slit", v, f)
+    obj.shape_key_add(name="Basis")
+    key = obj.shape_key_add(name="Open")
+    for twin, _ in pairs:
+        key.data[twin].co.y -= 0.02
+    before = mc.mesh_arrays(obj)
+    result = addon.eafm_addon.bridge.fill_object(obj, addon.core.FillOptions(), selection_only=False)
+    [slit] = [h for h in result.holes if h.reason != addon.core.REASON_OUTER_BORDER]
+    assert slit.status == addon.core.FAILED and "part in shape key 'Open'" in slit.reason and not slit.welds
+    after = mc.mesh_arrays(obj)
+    assert len(after.vertices) == len(before.vertices) and len(after.faces) == len(before.faces)
+    assert np.allclose([key.data[t].co.y for t, _ in pairs], [v[t, 1] - 0.02 for t, _ in pairs])
+
+
 def test_a_slit_split_along_edges_is_zipped(addon) -> None:
     """Edges split along a path (bmesh split_edges, as Rip or Edge Split leave them): the slit is
     zipped by merging the twins; nothing else changes."""
