@@ -141,8 +141,9 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
     (..., a, tip, a', ...: ``a`` and ``a'`` distinct vertices at exactly one position, ``points``,
     which ``keys`` rounds): the seam is a slit of no width, which no patch can fill and a merge
     closes. Zip it from its tip: drop the tip and ``a'``, pair ``a'`` with ``a`` for welding, and
-    go on while the next twins meet (a seam of k edges, k pairs). Returns the zipped loop, the
-    pairs and how many seams they zip (``loop``, none and 0 if there is no such seam)."""
+    go on while the next twins meet (a seam of k edges, k pairs). A loop that is nothing but
+    such seams (a slit, straight or branching) zips down to two points. Returns the zipped loop,
+    the pairs and how many seams they zip (``loop``, none and 0 if there is no such seam)."""
     m = len(loop)
     ids = loop.tolist()
     # start where no seam can straddle the start: at a point whose position is its own and whose
@@ -154,15 +155,16 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
         return loop, [], 0
     start = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] != keys[(i + 1) % m]), None)
     if start is None:
-        # a loop that is nothing but a seam (a slit: out from one tip along the seam to the
-        # other and back over the twins) zips from a tip down to one edge, which the merge
-        # closes: no patch needed
-        tips = [i for i in range(m) if count[keys[i]] == 1]
-        half = m // 2
-        if (len(tips) != 2 or m % 2 or (tips[0] + half) % m != tips[1]
-                or any(keys[(tips[0] + j) % m] != keys[tips[0] - j] for j in range(1, half))):
+        # a loop that may be nothing but a seam (a slit: out from one tip along the seam to the
+        # other and back over the twins; or a branching one, round a tree of cuts): zipped from
+        # a tip it comes down to one edge, which the merge closes (no patch needed); kept only
+        # if it does
+        start = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] == keys[(i + 1) % m]), None)
+        if start is None:
             return loop, [], 0
-        start = tips[0]
+        whole_slit = True
+    else:
+        whole_slit = False
     kept: list[int] = []  # positions of loop
     pairs: list[tuple[int, int]] = []
     seams, survivor = 0, -1
@@ -175,7 +177,7 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
             pairs.append((ids[i], ids[survivor]))
             continue
         kept.append(i)
-    if not pairs:
+    if not pairs or (whole_slit and len(kept) >= 3):
         return loop, [], 0
     return loop[np.array(sorted(kept))], pairs, seams  # (sorted: the loop's own order, from its own start)
 

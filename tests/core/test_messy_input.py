@@ -875,6 +875,35 @@ def test_a_loop_that_is_only_an_unmerged_seam_is_zipped_without_a_patch(length):
     assert slit.status == core.SKIPPED and not slit.welds and slit.reason.endswith(": left open: weld_pinches is off")
 
 
+def test_a_branching_slit_is_zipped_whole():
+    # a T-shaped cut in a grid (along y = 4 from x = 2 to 6, and down x = 4 to y = 2): three
+    # regions meet at the junction, which has two twins; the loop round the cut is nothing but
+    # seam, and zipping it from a tip closes it all
+    v, f = grid(8, 8, size=8.0)
+    c = v[f].mean(axis=1)
+    region = np.where(c[:, 1] > 4, 0, np.where(c[:, 0] < 4, 1, 2))  # above; below left; below right
+    at = {tuple(p): i for i, p in enumerate(v[:, :2].round().astype(int).tolist())}
+    twins = {(3, 4): [1], (5, 4): [2], (4, 4): [1, 2], (4, 3): [2]}  # point -> the regions given a twin
+    pairs = []
+    for point, regions in twins.items():
+        original = at[point]
+        for r in regions:
+            twin = len(v)
+            v = np.vstack([v, v[original]])
+            f[(region == r)[:, None] & (f == original)] = twin
+            pairs.append((twin, original))
+
+    result = fill_clean(v, f)
+
+    [slit] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert slit.status == core.FILLED and slit.triangles == 0
+    assert slit.reason == "the loop is an unmerged seam (a slit of 6 edges)" + core.api.SEAM_ZIPPED
+    merged = f.copy()
+    for merge, keep in result.welds:
+        merged[merged == merge] = keep
+    assert len(core.boundary_halfedges(merged)) == 4 * 8 and len(slit.welds) == len(pairs)
+
+
 def test_seam_twins_nudged_apart_are_not_welded():
     # twins 1e-9 apart round to one position but are not at one: no weld may join them
     v, f, pairs = seamed_grid(3)

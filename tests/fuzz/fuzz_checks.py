@@ -23,6 +23,7 @@ import re
 import numpy as np
 
 from core.intersect import intersecting_pairs
+from core.report import weld_pairs
 
 STATUSES = ("filled", "skipped", "failed")
 
@@ -145,7 +146,7 @@ def _zipped_slits(result) -> list[str]:
     for h in result.holes:
         if h.status != "filled" or h.triangles or h.index in joined:
             continue
-        merge = {int(a): int(b) for a, b in h.welds}
+        merge = {int(a): int(b) for a, b in weld_pairs([h]).tolist()}  # (a group merged into its smallest)
         ring = [merge.get(int(x), int(x)) for x in h.loop]
         steps = {(a, b) for a, b in zip(ring, ring[1:] + ring[:1], strict=True)}
         if not h.welds or any((b, a) not in steps for a, b in steps):
