@@ -272,7 +272,7 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             stretches = detours(loop, edges_on_planes(vertices[loop], list(planes)))
             if through is not None:
                 chosen_ones = [ch for ch in stretches if np.isin(ch[1:-1], through).any()]
-                if len(chosen_ones) < len(stretches):
+                if chosen_ones and len(chosen_ones) < len(stretches):
                     passed_over[k] = len(stretches) - len(chosen_ones)
                 stretches = chosen_ones
                 if not stretches:
@@ -512,6 +512,8 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
 def _own_side(hole: HoleReport, n: int) -> str:
     """A whole hole's notes as they concern the mesh's side: notes naming a vertex of the
     image (an id from ``n`` on) dropped, seams counted by the pairs merged on this side."""
+    if not any(x >= n for x in hole.loop):  # (a hole of the mesh's own, merely cut at the plane)
+        return hole.reason
     kept = []
     for part in hole.reason.split("; "):
         if any(int(x) >= n for x in re.findall(r"vert(?:ex|ices) (\d+)(?: and (\d+))?", part) for x in x if x):
@@ -519,6 +521,7 @@ def _own_side(hole: HoleReport, n: int) -> str:
         pairs = len([w for w in hole.welds if max(w) < n])
         part = re.sub(r"\d+ unmerged seams \(\d+ edges\) run out of the hole",
                       f"unmerged seams ({pairs} edges on this side of the plane) run out of the hole", part)
+        part = re.sub(r"\(a slit of \d+ edges\)", f"(a slit, {pairs} twin pairs on this side of the plane)", part)
         kept.append(part)
     return "; ".join(kept)
 

@@ -458,6 +458,7 @@ def _welds_that_keep_shape_keys(bm: bmesh.types.BMesh, result: core.FillResult) 
             _fail_hole(hole, f"the slit's twin vertices part in shape key {keys}: merging them would change the key")
         else:
             hole.welds = kept
+            hole.reason = hole.reason.replace(core.api.SEAM_ZIPPED, ": zipped where no shape key parts the twins")
             hole.reason += f"; twin vertices that part in shape key {keys} are not merged (the seam stays open there)"
 
 
@@ -909,12 +910,18 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
     return PreparedFill(obj, whole, near, loops, run, normals, planes, through)
 
 
+#: A Mirror axis with Bisect on is left to the modifier (not handed to the engine as a plane)
+#: when the mesh reaches this share of its size across the plane on both sides.
+BISECT_ACROSS = 0.05
+
+
 def mirror_planes(obj: bpy.types.Object, size: float, points: np.ndarray | None = None,
                   ) -> list[tuple[np.ndarray, np.ndarray, float]]:
     """The mirror planes of ``obj``'s Mirror modifiers shown in the viewport, in the object's own
     space: (a point, the unit normal, the distance within which a vertex counts as on it: half
     the modifier's merge distance, at least a millionth of ``size``, the mesh's). An axis with
-    Bisect on whose plane the mesh's ``points`` lie on both sides of is left out: the modifier
+    Bisect on whose plane the mesh's ``points`` lie well on both sides of (``BISECT_ACROSS``) is
+    left out: the modifier
     cuts the mesh there (the patch with it) rather than laying an image over it, so the holes
     are filled as the mesh has them."""
     out: list[tuple[np.ndarray, np.ndarray, float]] = []
@@ -936,9 +943,11 @@ def mirror_planes(obj: bpy.types.Object, size: float, points: np.ndarray | None 
             if axes[axis]:
                 row = to_mirror[axis, :3]
                 normal = row / max(float(np.linalg.norm(row)), 1e-300)
-                if bisect[axis] and points is not None:
+                if bisect[axis] and points is not None and len(points):
+                    # (a mesh well across the plane: a seam nudged off it, which Bisect also
+                    # trims, keeps the plane and its rules)
                     d = (points - origin) @ normal
-                    if (d > tolerance).any() and (d < -tolerance).any():
+                    if d.max() > BISECT_ACROSS * size and d.min() < -BISECT_ACROSS * size:
                         continue
                 out.append((origin, normal, tolerance))
     return out

@@ -1455,6 +1455,28 @@ def test_a_mirror_that_bisects_the_mesh_lets_a_hole_across_its_plane_be_filled(a
     assert min(edges.values()) == 2 and max(edges.values()) == 2
 
 
+def test_a_bisecting_mirror_keeps_its_seam_when_the_seam_is_only_nudged_across(addon) -> None:
+    # a half sphere whose seam has three vertices 0.002 across the plane (what Bisect is often
+    # switched on to trim): the plane stays a plane, so the seam is never capped as a hole (the
+    # review's probe: without BISECT_ACROSS, a wall of about 200 triangles on the centre line)
+    bm = mc.uv_sphere_bmesh()
+    assert mc.delete_faces(bm, lambda c: c.x < 0.0) > 0
+    bmesh.ops.delete(bm, geom=[v for v in bm.verts if not v.link_faces], context="VERTS")
+    seam = [v for v in bm.verts if abs(v.co.x) < 1e-6 and abs(v.co.z) < 0.9]
+    for v in seam[:3]:
+        v.co.x = -0.002
+    obj = mc.link_object("Half", bm)
+    mirror = obj.modifiers.new("Mirror", "MIRROR")
+    mirror.use_bisect_axis = (True, False, False)
+    before = mc.mesh_arrays(obj)
+    mc.set_edit_mode(obj)
+
+    fill()
+
+    mc.object_mode()
+    assert len(mc.mesh_arrays(obj).faces) == len(before.faces)
+
+
 def test_a_selection_on_one_hole_on_a_mirror_seam_fills_that_hole_alone(addon) -> None:
     # the half sphere open at both poles, mirrored: the seam and both holes are one loop; one
     # selected rim edge of the top hole fills the top alone (before, both)
