@@ -54,6 +54,7 @@ REASON_OTHER_PLANE = ("the hole opens onto another mirror plane than the first s
 REASON_TWO_PLANES = "the hole opens onto more than one mirror plane"
 NOTE_FILLED = "filled up to the mirror plane: {on} on it, which the mirror joins to their images"
 NOTE_BORDER_LEFT = "{what} of the loop off the plane left open: {why}"
+NOTE_PART_OPEN = "{what} of the loop {status}, left open: {why}"
 NOTE_MIRRORED = " (counted over the whole hole, the rim with its mirror image)"
 
 
@@ -231,7 +232,8 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     """:func:`core.api.fill_holes` for a mesh mirrored across ``planes`` (see the module's
     notes); ``fill`` is the fill itself, given the loops. One report per loop, in order: a loop
     on a plane is skipped (the mirror's seam); one that opens onto a plane is filled up to it,
-    or fails as a whole if any of its stretches off the plane does. The mesh is mirrored across
+    each stretch off the plane a hole of its own (the loop's report is filled if one of them
+    is, with a note on the others). The mesh is mirrored across
     one plane: the first that a hole opens onto, else the first a rim touches at a point (that
     hole's patch is cut at it too: the hole and its image meet there). A patch that would
     reach across a plane otherwise fails. ``through``: if given (vertex ids), of a loop that
@@ -426,14 +428,15 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         if k in failed:
             report.reason = failed[k]
             continue
-        # a loop fails as a whole if one of its parts fails; a part that is an outer border in
-        # the mirrored mesh (a half sheet's border, with its image) is left open, the others filled
+        # the parts are holes of their own (the stretches off the plane, the parts of a split):
+        # those filled are kept, with a note on the others; a part that is an outer border in the
+        # mirrored mesh (a half sheet's border, with its image) is left open
         left = [j for j in owner[k] if inner.holes[j].status == SKIPPED and inner.holes[j].reason.startswith(REASON_OUTER_BORDER)]
-        parts = [j for j in owner[k] if j not in left]
+        open_parts = [j for j in owner[k] if j not in left and inner.holes[j].status != FILLED]
+        parts = [j for j in owner[k] if j not in left and j not in open_parts]
         subs = [inner.holes[j] for j in parts]
-        bad = next((h for h in subs if h.status != FILLED), None)
-        if bad is not None or not subs:
-            one = bad if bad is not None else inner.holes[left[0]]
+        if not subs:
+            one = inner.holes[open_parts[0]] if open_parts else inner.holes[left[0]]
             report.status, report.reason = one.status, one.reason
             if isinstance(contact[k], int) and one.reason.startswith(("the hole has", "the patch would have about")):
                 report.reason += NOTE_MIRRORED
@@ -499,6 +502,10 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         if left:
             what = "another stretch" if len(left) == 1 else f"{len(left)} other stretches"
             notes.append(NOTE_BORDER_LEFT.format(what=what, why=inner.holes[left[0]].reason))
+        if open_parts:
+            what = "another part" if len(open_parts) == 1 else f"{len(open_parts)} other parts"
+            why = inner.holes[open_parts[0]].reason
+            notes.append(NOTE_PART_OPEN.format(what=what, status=inner.holes[open_parts[0]].status, why=why))
         report.reason = "; ".join(notes)
     # an island whose hole was not filled after all (a part of it failed) is no joined island
     joined = {i for r in reports if r.status == FILLED for i in r.islands}

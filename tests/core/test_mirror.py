@@ -229,9 +229,10 @@ def test_an_island_on_the_plane_inside_a_hole_on_it_is_reported_joined():
     assert edge_counts(mf) == (2 * 40 + 2 * 20, 0, 0)
 
 
-def test_an_island_is_not_reported_joined_when_its_hole_fails():
-    # the loop with the island also has a stretch whose rim has a NaN: the loop fails as a whole,
-    # so the island is no joined island (before, it was reported filled by a patch not there)
+def test_a_hole_on_the_seam_fills_though_another_on_it_fails_and_its_island_is_not_joined():
+    # two holes on the seam (one loop with the seam): the one with an island has a NaN on its
+    # rim and fails, so its island is no joined island; the other is filled all the same (before,
+    # one failing stretch failed the whole loop, and the island was reported joined)
     v, f = grid(20, 20, size=1.0)
     c = v[f].mean(axis=1)
     hole = (c[:, 0] < 0.4) & (np.abs(c[:, 1] - 0.3) < 0.2)
@@ -239,11 +240,13 @@ def test_an_island_is_not_reported_joined_when_its_hole_fails():
     other = (c[:, 0] < 0.2) & (np.abs(c[:, 1] - 0.8) < 0.1)
     f = f[~(hole | other) | island]
     v = v.copy()
-    v[np.flatnonzero((np.abs(v[:, 0] - 0.2) < 1e-9) & (np.abs(v[:, 1] - 0.8) < 1e-9))[0]] = np.nan
+    v[np.flatnonzero((np.abs(v[:, 0] - 0.4) < 1e-9) & (np.abs(v[:, 1] - 0.3) < 1e-9))[0]] = np.nan
     result = core.fill_holes(v, f, planes=[X0])
     rim, isle = result.holes
-    assert rim.status == core.FAILED and not len(result.triangles)
-    assert isle.status == core.SKIPPED and "in a hole that was not filled" in isle.reason
+    assert rim.status == core.FILLED and len(result.triangles) and rim.islands == []
+    assert "another part of the loop failed, left open: the rim has non-finite" in rim.reason
+    assert np.all(result.vertices[:, 1] > 0.6)  # (the other hole's patch alone)
+    assert isle.status == core.SKIPPED and isle.reason.startswith(core.REASON_OUTER_BORDER)
 
 
 def test_with_vertices_given_only_the_holes_on_the_seam_through_them_are_filled():
