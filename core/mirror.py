@@ -490,6 +490,9 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         report.seconds = sum(h.seconds for h in subs)
         report.islands = sorted({i for h in subs for i in h.islands})
         report.new_vertices, report.triangles = len(points), len(tris_k)
+        # (the counters count the whole hole, with its image; the lattice share of a cut patch is
+        # not known, at most all of it)
+        report.lattice_triangles = min(report.lattice_triangles, report.triangles)
         ids, local = np.unique(mixed, return_inverse=True)
         at = np.empty((len(ids), 3))
         old = ids >= 0

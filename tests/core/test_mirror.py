@@ -70,6 +70,11 @@ def test_a_hole_opening_onto_the_plane_is_filled_up_to_it_and_the_mirror_closes_
     assert hole.min_angle_deg == pytest.approx(core.quality_summary(all_v, result.triangles)["min_angle_deg"])
     # mirrored and merged, the sphere is closed: no border, no edge with three faces, one winding
     assert edge_counts(mirror_across_x(all_v, np.vstack([f, result.triangles]))[1]) == (0, 0, 0)
+    # a lattice interior is counted over the whole hole, but never as more than the half kept
+    # (a finer sphere's big cap: 466 lattice triangles in the whole, 384 triangles kept)
+    fine_v, fine_f = half(*uv_sphere(32, 64), lambda c: c[:, 2] < 0.3)
+    lattice = core.fill_holes(fine_v, fine_f, planes=[X0]).holes[0]
+    assert lattice.status == core.FILLED and 0 < lattice.lattice_triangles <= lattice.triangles
     # without the plane the loop (the seam and the hole) gets one patch, which the mirror doubles
     plain = core.fill_holes(v, f)
     all_plain = np.vstack([v, plain.vertices])
