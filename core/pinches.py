@@ -159,12 +159,16 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
         # other and back over the twins; or a branching one, round a tree of cuts): zipped from
         # a tip it comes down to one edge, which the merge closes (no patch needed); kept only
         # if it does
-        start = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] == keys[(i + 1) % m]), None)
-        if start is None:
+        tip = next((i for i in range(m) if count[keys[i]] == 1 and keys[i - 1] == keys[(i + 1) % m]), None)
+        if tip is None:
             return loop, [], 0
-        whole_slit = True
+        # (from the point after it, so that the tip comes last: every seam zips but the tip's own,
+        # which straddles the start; a hole with a seam out of every rim point keeps points of
+        # its own after this pass, and the second zips the tip's seam from one of them)
+        start = (tip + 1) % m
+        second = True
     else:
-        whole_slit = False
+        second = False
     kept: list[int] = []  # positions of loop
     pairs: list[tuple[int, int]] = []
     seams, survivor = 0, -1
@@ -177,9 +181,15 @@ def zip_seams(loop: np.ndarray, keys: list[tuple[int, ...]], points: np.ndarray,
             pairs.append((ids[i], ids[survivor]))
             continue
         kept.append(i)
-    if not pairs or (whole_slit and len(kept) >= 3):
+    if not pairs:
         return loop, [], 0
-    return loop[np.array(sorted(kept))], pairs, seams  # (sorted: the loop's own order, from its own start)
+    order = sorted(kept)  # (the loop's own order, from its own start)
+    if second and len(order) >= 3:
+        again, more, more_seams = zip_seams(loop[np.array(order)], [keys[i] for i in order], points[np.array(order)])
+        if not more:
+            return loop, [], 0  # (the tip's seam would stay: no zip is better than half of one)
+        return again, pairs + more, seams + more_seams
+    return loop[np.array(order)], pairs, seams
 
 
 def sliver_fold(mesh: Mesh, ids: np.ndarray) -> float:

@@ -904,6 +904,35 @@ def test_a_branching_slit_is_zipped_whole():
     assert len(core.boundary_halfedges(merged)) == 4 * 8 and len(slit.welds) == len(pairs)
 
 
+def test_a_hole_with_a_cut_out_of_every_corner_is_zipped_and_filled():
+    # a one-cell hole whose four corners each have a cut of one edge running out (every rim
+    # point is a twin or a tip, so no point to start the zip from is its own): before, the hole
+    # failed for its coincident rim points; now every cut is zipped and the cell filled
+    v, f = grid(8, 8, size=8.0)
+    c = v[f].mean(axis=1)
+    f = f[~((np.abs(c[:, 0] - 3.5) < 0.5) & (np.abs(c[:, 1] - 3.5) < 0.5))]
+    c = v[f].mean(axis=1)
+    at = {tuple(p): i for i, p in enumerate(v[:, :2].round().astype(int).tolist())}
+    sides = {(3, 3): c[:, 1] < 3, (4, 3): c[:, 0] > 4, (4, 4): c[:, 1] > 4, (3, 4): c[:, 0] < 3}
+    pairs = []
+    for corner, side in sides.items():
+        original = at[corner]
+        twin = len(v)
+        v = np.vstack([v, v[original]])
+        f[side[:, None] & (f == original)] = twin
+        pairs.append((twin, original))
+
+    result = fill_clean(v, f)
+
+    [hole] = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+    assert hole.status == core.FILLED and hole.triangles == 2 and core.api.SEAM_ZIPPED in hole.reason
+    assert sorted(map(tuple, hole.welds)) == sorted(pairs)
+    merged = np.vstack([f, result.triangles])
+    for merge, keep in result.welds:
+        merged[merged == merge] = keep
+    assert len(core.boundary_halfedges(merged)) == 4 * 8
+
+
 def test_seam_twins_nudged_apart_are_not_welded():
     # twins 1e-9 apart round to one position but are not at one: no weld may join them
     v, f, pairs = seamed_grid(3)
