@@ -55,6 +55,8 @@ REASON_TWO_PLANES = "the hole opens onto more than one mirror plane"
 NOTE_FILLED = "filled up to the mirror plane: {on} on it, which the mirror joins to their images"
 NOTE_BORDER_LEFT = "{what} of the loop off the plane left open: {why}"
 NOTE_PART_OPEN = "{what} of the loop {status}, left open: {why}"
+NOTE_MERGE = (" (in the mesh as mirrored, where vertices within the plane's distance of it, a Mirror's merge "
+              "distance, meet their images: one as large as the mesh's edges joins vertices that are not on it)")
 NOTE_MIRRORED = " (counted over the whole hole, the rim with its mirror image)"
 
 
@@ -440,6 +442,8 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
             report.status, report.reason = one.status, one.reason
             if isinstance(contact[k], int) and one.reason.startswith(("the hole has", "the patch would have about")):
                 report.reason += NOTE_MIRRORED
+            if isinstance(contact[k], int) and one.reason.startswith("non-manifold edge at the rim"):
+                report.reason += NOTE_MERGE
             continue
         old_parts: list[np.ndarray] = []  # per part: its triangles, old ids >= 0, new points -1 - i
         new_parts: list[np.ndarray] = []
