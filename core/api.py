@@ -222,8 +222,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
     unzipped: dict[int, np.ndarray] = {}  # hole -> its loop before a seam was zipped (core.pinches.zip_seams)
     seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
-    origin_loops: list[np.ndarray] = []
-    for loop in given:
+    for number, loop in enumerate(given):
         parts, pairs, closing = split_at_coincident(mesh, loop)
         if len(parts) == 1 and len(parts[0][0]) < len(loop):
             unzipped[len(split)] = loop
@@ -233,8 +232,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         seams.update({len(split) + n: seam for n, seam in closing.items()})
         split += parts
         if origin is not None:
-            origin += [len(origin_loops)] * len(parts)
-        origin_loops.append(loop)
+            origin += [number] * len(parts)
     hole_loops = [loop for loop, _ in split]
     notes = [note for _, note in split]
     patch_of: dict[int, np.ndarray] = {}
