@@ -921,9 +921,8 @@ def mirror_planes(obj: bpy.types.Object, size: float, points: np.ndarray | None 
     space: (a point, the unit normal, the distance within which a vertex counts as on it: half
     the modifier's merge distance, at least a millionth of ``size``, the mesh's). An axis with
     Bisect on whose plane the mesh's ``points`` lie well on both sides of (``BISECT_ACROSS``) is
-    left out: the modifier
-    cuts the mesh there (the patch with it) rather than laying an image over it, so the holes
-    are filled as the mesh has them."""
+    left out: the modifier cuts the mesh there (the patch with it) rather than laying an image
+    over it, so the holes are filled as the mesh has them."""
     out: list[tuple[np.ndarray, np.ndarray, float]] = []
     for mod in obj.modifiers:
         if not isinstance(mod, bpy.types.MirrorModifier) or not mod.show_viewport:
@@ -944,8 +943,8 @@ def mirror_planes(obj: bpy.types.Object, size: float, points: np.ndarray | None 
                 row = to_mirror[axis, :3]
                 normal = row / max(float(np.linalg.norm(row)), 1e-300)
                 if bisect[axis] and points is not None and len(points):
-                    # (a mesh well across the plane: a seam nudged off it, which Bisect also
-                    # trims, keeps the plane and its rules)
+                    # (only a mesh well across the plane: a half whose seam is merely nudged
+                    # across keeps the plane and its seam rules)
                     d = (points - origin) @ normal
                     if d.max() > BISECT_ACROSS * size and d.min() < -BISECT_ACROSS * size:
                         continue
