@@ -263,8 +263,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         border_loop = seams[k][1] if k in seams else loop
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(border_loop), loop=border_loop.tolist())
         reports.append(report)
-        problem = "" if k in unzipped and len(loop) < 3 else _rim_problem(mesh, loop)
-        if k in unzipped and len(loop) < 3:
+        slit = k in unzipped and len(loop) < 3
+        problem = "" if slit else _rim_problem(mesh, loop)
+        if slit:
             # a slit: the loop is nothing but an unmerged seam, which merging its twins closes (no
             # patch; the welds are listed below, with the other pinches')
             report.loop, report.boundary_edges = unzipped[k].tolist(), len(unzipped[k])
@@ -399,14 +400,14 @@ def interpolate_new_values(
         free = ids >= n
         known = np.zeros((len(ids), vals.shape[1]))
         known[~free] = vals[ids[~free]]
+        order = 2 if smooth else 1
         chains = _open_border(result.triangles[result.triangle_hole == hole], n)
         loose = None
         if chains and smooth and vals.shape[1] % 3 == 0:
             # (displacements: along the border only their part across the plane is pinned, the
             # rest is as the solve without pins gives it, which follows the surface better)
-            rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 2, "cotangent", values=known)
             loose = known.copy()
-            loose[free] = solve_spd(rows, cols, a, rhs, coords=all_pos[ids][free])
+            loose[free] = _interpolated(all_pos[ids], local_tris, known, free, order)
         for chain in chains:
             # new points on the patch's own border (where it was cut at a mirror plane): values
             # along it from one old end to the other, so that the mirror's image meets them
@@ -417,19 +418,25 @@ def interpolate_new_values(
             known[where] = (1.0 - share[1:-1, None]) * vals[chain[0]] + share[1:-1, None] * vals[chain[-1]]
             across = _chain_plane_normal(at) if loose is not None else None
             if loose is not None and across is not None:
-                blocks = known[where].reshape(len(where), -1, 3)
-                free_blocks = loose[where].reshape(len(where), -1, 3)
-                along = np.einsum("ijk,k->ij", blocks - free_blocks, across)
-                known[where] = (free_blocks + along[:, :, None] * across).reshape(len(where), -1)
+                pinned = known[where].reshape(len(where), -1, 3)
+                unpinned = loose[where].reshape(len(where), -1, 3)
+                shift = np.einsum("ijk,k->ij", pinned - unpinned, across)  # (each 3-vector's part across the plane)
+                known[where] = (unpinned + shift[:, :, None] * across).reshape(len(where), -1)
             free[where] = False
         if not free.any():
             out[ids[ids >= n] - n] = known[ids >= n]
             continue
-        rows, cols, a, rhs = system(all_pos[ids], local_tris, free, 2 if smooth else 1, "cotangent", values=known)
-        out[ids[free] - n] = solve_spd(rows, cols, a, rhs, coords=all_pos[ids][free])
+        out[ids[free] - n] = _interpolated(all_pos[ids], local_tris, known, free, order)
         fixed_new = (~free) & (ids >= n)
         out[ids[fixed_new] - n] = known[fixed_new]
     return out
+
+
+def _interpolated(points: np.ndarray, tris: np.ndarray, known: np.ndarray, free: np.ndarray, order: int) -> np.ndarray:
+    """The values at the ``free`` points that minimise the Laplacian energy of that order
+    (cotangent weights) with the others' ``known``."""
+    rows, cols, a, rhs = system(points, tris, free, order, "cotangent", values=known)
+    return solve_spd(rows, cols, a, rhs, coords=points[free])
 
 
 def _chain_plane_normal(points: np.ndarray) -> np.ndarray | None:

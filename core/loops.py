@@ -233,10 +233,16 @@ def edges_on_planes(loop_points: np.ndarray, planes: list[tuple[np.ndarray, np.n
     """Per edge of the loop (from point i to the next): whether both its ends lie on one of
     ``planes`` (see :func:`plane_contact`)."""
     out = np.zeros(len(loop_points), dtype=bool)
-    for at, normal, tol in planes:
-        on = np.abs((loop_points - at) @ normal) <= tol
+    for plane in planes:
+        on = on_plane(loop_points, plane)
         out |= on & np.roll(on, -1)
     return out
+
+
+def on_plane(points: np.ndarray, plane: tuple[np.ndarray, np.ndarray, float]) -> np.ndarray:
+    """Per point: whether it lies on ``plane`` (a point, a unit normal, a distance)."""
+    at, normal, tol = plane
+    return np.abs((points - at) @ normal) <= tol
 
 
 def label_components(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:

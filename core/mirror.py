@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .hole import set_quality
-from .loops import edges_on_planes, has_opposite, islands, trace_loops, unique_ids
+from .loops import edges_on_planes, has_opposite, islands, on_plane, trace_loops, unique_ids
 from .options import FillOptions
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
@@ -242,8 +242,7 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     opens onto the plane only the stretches off it that pass through one of them are filled."""
     given = trace_loops(triangles) if loops is None else loops
     contact = [_contact(vertices[loop], planes) for loop in given]
-    touches = [[i for i, (at, normal, tol) in enumerate(planes) if np.any(np.abs((vertices[loop] - at) @ normal) <= tol)]
-               for loop in given]
+    touches = [[i for i, plane in enumerate(planes) if on_plane(vertices[loop], plane).any()] for loop in given]
     onto = [c for c in contact if isinstance(c, int)]
     chosen = onto[0] if onto else next((t[0] for t in touches if t), None)
     mirror = None
@@ -259,18 +258,18 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     sub_loops: list[np.ndarray] = [empty] * len(given)
     owner: dict[int, list[int]] = {}
     chains: dict[int, np.ndarray] = {}  # inner loop -> the rim it closes on the mesh's side, to cut at the plane
-    failed: dict[int, str] = {}
+    failed: dict[int, tuple[str, str]] = {}  # loop -> the status and reason it gets before or after the fill
     passed_over: dict[int, int] = {}  # loop -> its stretches off the plane that ``through`` misses
     unselected: list[int] = []  # loops none of whose stretches it meets
     for k, (loop, c) in enumerate(zip(given, contact, strict=True)):
         if c == "all":
             continue
         if c == "two":
-            failed[k] = REASON_TWO_PLANES + "; apply the mirrors to fill it"
+            failed[k] = FAILED, REASON_TWO_PLANES + "; apply the mirrors to fill it"
         elif isinstance(c, int) and c != chosen:
-            failed[k] = REASON_OTHER_PLANE
+            failed[k] = FAILED, REASON_OTHER_PLANE
         elif isinstance(c, int) and mirror is None:
-            failed[k] = REASON_CROSSES
+            failed[k] = FAILED, REASON_CROSSES
         elif isinstance(c, int) and mirror is not None:
             owner[k] = []
             stretches = detours(loop, edges_on_planes(vertices[loop], list(planes)))
@@ -326,13 +325,11 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             if any(np.any(((new - at) @ normal) * sign < -tol)
                    for i, ((at, normal, tol), sign) in enumerate(zip(planes, sides, strict=True))
                    if not (r in cut and i == chosen)):  # (the plane a patch is cut at it may cross)
-                failed[k] = REASON_ACROSS
+                failed[k] = FAILED, REASON_ACROSS
     for k in unselected:
-        failed[k] = REASON_UNSELECTED
+        failed[k] = SKIPPED, REASON_UNSELECTED
     result = _renumbered(inner, vertices, given, owner, contact, mirror,
                          planes[chosen] if chosen is not None else None, cut, failed)
-    for k in unselected:
-        result.holes[k].status = SKIPPED
     for k, count in passed_over.items():
         h = result.holes[k]
         note = NOTE_UNSELECTED.format(what="another stretch" if count == 1 else f"{count} other stretches")
@@ -353,6 +350,14 @@ def _island_images(mirror: Mirrored, given: list[np.ndarray], owner: dict[int, l
     loops = [sub_loops[j] for j in whole] + images
     found = islands(mirror.vertices, mirror.triangles, loops, [False] * len(whole) + [True] * len(images))
     return [images[i - len(whole)] for i in sorted(found)]
+
+
+def reaches_across(points: np.ndarray, plane: Plane, reach: float) -> bool:
+    """Whether ``points`` lie farther than ``reach`` from ``plane`` on both of its sides (a whole
+    model, not a half whose seam is merely nudged across)."""
+    at, normal, _ = plane
+    d = (points - at) @ normal
+    return bool(len(d)) and float(d.max()) > reach and float(d.min()) < -reach
 
 
 def _mesh_side(vertices: np.ndarray, plane: Plane) -> float:
@@ -376,8 +381,7 @@ def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
     ends = [chain[[0, -1]] for chain in detours(np.arange(len(points)), edge_on)]
     onto: set[int] = set()
     for a, b in ends:
-        common = [i for i, (at, normal, tol) in enumerate(planes)
-                  if abs(float((points[a] - at) @ normal)) <= tol and abs(float((points[b] - at) @ normal)) <= tol]
+        common = [i for i, plane in enumerate(planes) if on_plane(points[[a, b]], plane).all()]
         if not common:
             return "two"
         onto.add(common[0])
@@ -409,7 +413,7 @@ def _progress(progress: Callable[[int, int], object] | None, total: int, owner: 
 
 def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray], owner: dict[int, list[int]],
                 contact: list, mirror: Mirrored | None, plane: Plane | None, chains: dict[int, np.ndarray],
-                failed: dict[int, str]) -> FillResult:
+                failed: dict[int, tuple[str, str]]) -> FillResult:
     """The inner fill's result over the call's own loops and vertices: one report per loop, the
     patches of stretches off a plane cut at it, no id of the mirrored mesh's images left."""
     n = len(vertices)
@@ -428,7 +432,7 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
             report.status, report.reason = SKIPPED, REASON_SEAM
             continue
         if k in failed:
-            report.reason = failed[k]
+            report.status, report.reason = failed[k]
             continue
         # the parts are holes of their own (the stretches off the plane, the parts of a split):
         # those filled are kept, with a note on the others; a part that is an outer border in the
@@ -481,10 +485,8 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         t_hole.append(np.full(len(tris_k), k, dtype=np.int64))
         v_hole.append(np.full(len(points), k, dtype=np.int64))
         next_id += len(points)
-        # one report from the parts: the first's notes, counts summed, figures over the whole
-        first = subs[0]
-        report.status, report.reason, report.frame = FILLED, "; ".join(dict.fromkeys(notes)), first.frame
-        report.lattice_triangles = sum(h.lattice_triangles for h in subs)
+        # one report from the parts: their notes, counts summed, figures over the whole
+        report.status, report.reason, report.frame = FILLED, "; ".join(dict.fromkeys(notes)), subs[0].frame
         for h in subs:
             for key in report.corrections:
                 report.corrections[key] += h.corrections.get(key, 0)
@@ -496,7 +498,7 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         report.new_vertices, report.triangles = len(points), len(tris_k)
         # (the counters count the whole hole, with its image; the lattice share of a cut patch is
         # not known, at most all of it)
-        report.lattice_triangles = min(report.lattice_triangles, report.triangles)
+        report.lattice_triangles = min(sum(h.lattice_triangles for h in subs), report.triangles)
         ids, local = np.unique(mixed, return_inverse=True)
         at = np.empty((len(ids), 3))
         old = ids >= 0
@@ -529,10 +531,10 @@ def _own_side(hole: HoleReport, n: int) -> str:
     if not any(x >= n for x in hole.loop):  # (a hole of the mesh's own, merely cut at the plane)
         return hole.reason
     kept = []
+    pairs = len([w for w in hole.welds if max(w) < n])
     for part in hole.reason.split("; "):
         if any(int(x) >= n for x in re.findall(r"vert(?:ex|ices) (\d+)(?: and (\d+))?", part) for x in x if x):
             continue
-        pairs = len([w for w in hole.welds if max(w) < n])
         part = re.sub(r"\d+ unmerged seams \(\d+ edges\) run out of the hole",
                       f"unmerged seams ({pairs} edges on this side of the plane) run out of the hole", part)
         part = re.sub(r"\(a slit of \d+ edges\)", f"(a slit, {pairs} twin pairs on this side of the plane)", part)
@@ -558,13 +560,13 @@ def _cut_part(tris: np.ndarray, inner_points: np.ndarray, mirror: Mirrored, plan
     if cut is None:
         return None
     cut_points, cut_tris, on = cut
-    kept_old = np.zeros(len(cut_points), dtype=bool)
-    kept_old[:len(ids)] = ~fresh
+    old = np.zeros(len(cut_points), dtype=bool)
+    old[:len(ids)] = ~fresh
+    code = np.zeros(len(cut_points), dtype=np.int64)  # (old points: their ids; new ones: -1 - i)
+    code[:len(ids)] = ids
     used = np.unique(cut_tris)
-    if np.any(kept_old[used] & (np.concatenate([ids, np.full(len(cut_points) - len(ids), -1)])[used] >= n)):
+    if np.any(old[used] & (code[used] >= n)):
         raise ValueError("a cut patch kept a vertex of the mirror image")  # (side < 0: never kept)
-    new_pts = used[~kept_old[used]]
-    code = np.full(len(cut_points), 0, dtype=np.int64)
-    code[:len(ids)][~fresh] = ids[~fresh]
+    new_pts = used[~old[used]]
     code[new_pts] = -1 - np.arange(len(new_pts))
     return code[cut_tris], cut_points[new_pts], int(np.count_nonzero(on[new_pts]))

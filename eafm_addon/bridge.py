@@ -942,13 +942,10 @@ def mirror_planes(obj: bpy.types.Object, size: float, points: np.ndarray | None 
             if axes[axis]:
                 row = to_mirror[axis, :3]
                 normal = row / max(float(np.linalg.norm(row)), 1e-300)
-                if bisect[axis] and points is not None and len(points):
-                    # (only a mesh well across the plane: a half whose seam is merely nudged
-                    # across keeps the plane and its seam rules)
-                    d = (points - origin) @ normal
-                    if d.max() > BISECT_ACROSS * size and d.min() < -BISECT_ACROSS * size:
-                        continue
-                out.append((origin, normal, tolerance))
+                plane = (origin, normal, tolerance)
+                if bisect[axis] and points is not None and core.mirror.reaches_across(points, plane, BISECT_ACROSS * size):
+                    continue
+                out.append(plane)
     return out
 
 
