@@ -12,10 +12,13 @@ from .fairing import solve_spd, system
 from .hole import fill_one, fill_with_islands, set_quality
 from .loops import (
     boundary_halfedges,
+    faces_at,
     islands,
     outer_borders,
     trace_loops,
     unique_ids,
+    vertex_faces,
+    wound_alike,
 )
 from .mirror import Plane, fill_with_planes
 from .options import FillOptions
@@ -152,10 +155,13 @@ def fill_holes(
 
     Args:
         vertices: ``(n, 3)`` positions (any real dtype; used as float64).
-        triangles: ``(m, 3)`` integer vertex indices, consistently wound. Only the faces around
-            the holes matter; passing the whole mesh is fine.
+        triangles: ``(m, 3)`` integer vertex indices. Only the faces around the holes matter;
+            passing the whole mesh is fine. A face wound against most of its part (turned over)
+            is taken as wound as the rest (:func:`core.loops.wound_alike`); it is left as it is,
+            and the reports of the holes at it say so.
         loops: the holes to fill, each an ordered sequence of vertex indices in the direction of
-            the mesh's boundary half-edges. ``None`` traces every boundary loop and leaves the outer
+            the mesh's boundary half-edges (of the mesh so wound: one that runs against them is
+            taken the other way round). ``None`` traces every boundary loop and leaves the outer
             borders of open sheets alone unless ``options.fill_outer_border`` is set (one per
             connected part: see :func:`core.loops.outer_borders`).
         options: see :class:`core.options.FillOptions`.
@@ -183,11 +189,46 @@ def fill_holes(
     with watching(cancel):
         if planes:
             v = _as_vertices(vertices)
-            t = _as_triangles(triangles, len(v))
-            return fill_with_planes(v, t, None if loops is None else _as_loops(loops, len(v)),
-                                    _as_planes(planes), options or FillOptions(), progress, _fill_holes,
-                                    None if through is None else np.asarray(through, dtype=np.int64).ravel())
+            t, turned = wound_alike(_as_triangles(triangles, len(v)))
+            given = None if loops is None else _as_loops(loops, len(v))
+            if given is not None and turned.any():
+                given = _along_boundary(given, {(int(a), int(b)) for a, b in boundary_halfedges(t).tolist()})
+            result = fill_with_planes(v, t, given, _as_planes(planes), options or FillOptions(), progress,
+                                      _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
+            _note_turned(result.holes, t, turned)
+            return result
         return _fill_holes(vertices, triangles, loops, options, progress)
+
+
+#: What a hole's report says where faces at its rim are wound against most of the surface (the
+#: engine took them as turned over: :func:`core.loops.wound_alike`); ``TURNED`` is in every such note.
+TURNED = "wound against most of the surface"
+NOTE_TURNED = ("faces at the rim are " + TURNED + ", left as they were: the patch is wound as most of it is "
+               "(recalculating the normals makes them agree)")
+
+
+def _along_boundary(loops: list[np.ndarray], boundary: set[tuple[int, int]]) -> list[np.ndarray]:
+    """The loops asked for, each turned round if most of its steps run against the boundary
+    half-edges of the mesh as the engine sees it (a loop traced where other faces were taken to
+    be the turned ones)."""
+    out = []
+    for loop in loops:
+        steps = list(zip(loop.tolist(), np.roll(loop, -1).tolist(), strict=True))
+        along = sum((a, b) in boundary for a, b in steps)
+        against = sum((b, a) in boundary for a, b in steps)
+        out.append(loop[::-1].copy() if against > along else loop)
+    return out
+
+
+def _note_turned(reports: list[HoleReport], t: np.ndarray, turned: np.ndarray) -> None:
+    """Say in each report whose rim has faces the engine took as turned over
+    (:func:`core.loops.wound_alike`) that it has (:data:`NOTE_TURNED`)."""
+    if not turned.any():
+        return
+    ptr, faces = vertex_faces(t, int(t.max()) + 1)
+    for report in reports:
+        if report.loop and turned[faces_at(ptr, faces, np.asarray(report.loop, dtype=np.int64))].any():
+            report.reason = f"{report.reason} ({NOTE_TURNED})" if report.reason else NOTE_TURNED
 
 
 def _as_planes(planes: Sequence[Plane]) -> list[Plane]:
@@ -216,7 +257,14 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     v = _as_vertices(vertices)
     t = _as_triangles(triangles, len(v))
     mesh = Mesh(v, t)
+    turned = np.zeros(len(t), dtype=bool)
+    if mesh.miswound_vertices:  # (a mesh wound alike has none: it pays nothing for this)
+        t, turned = wound_alike(t)
+        if turned.any():
+            mesh = Mesh(v, t)
     given = trace_loops(t, mesh.boundary_halfedges) if loops is None else _as_loops(loops, len(v))
+    if loops is not None and turned.any():
+        given = _along_boundary(given, mesh.boundary)
     split: list[tuple[np.ndarray, str]] = []
     pinches: list[tuple[list[int], list[tuple[int, int]]]] = []  # per split loop: its parts, its pairs
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
@@ -351,6 +399,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             if not_joined.get(k):
                 note += f" (joining it failed: {not_joined[k]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
+    _note_turned(reports, t, turned)
     return FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
 
 

@@ -79,6 +79,77 @@ def nonmanifold_edges(triangles: np.ndarray) -> np.ndarray:
     return edge_census(triangles)[1]
 
 
+def wound_against(triangles: np.ndarray) -> np.ndarray:
+    """Per face, whether it is wound against the part of the mesh it lies in (a face turned over
+    in a messy scan): ``(m,) bool``.
+
+    Faces joined by edges that exactly two faces share make a part. Where two of them run their
+    edge the same way, one is turned over relative to the other; the faces to turn so that the
+    whole part is wound alike are its smaller share (at a tie, those wound against the part's
+    lowest face). A part that cannot be wound alike (a Moebius strip) keeps its faces as they
+    are: none of them is marked. Costs one sort of the half-edges and a walk through the parts
+    that have such an edge, one ring of faces per step.
+    """
+    tri = np.asarray(triangles, dtype=np.int64)
+    m = len(tri)
+    turned = np.zeros(m, dtype=bool)
+    if m == 0:
+        return turned
+    he = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])  # half-edge h: face h % m
+    order, group, _, ups, downs = _edge_groups(he[:, 0], he[:, 1], int(tri.max()) + 1)
+    first = np.flatnonzero(np.concatenate([[True], group[1:] != group[:-1]]))  # per group, in ``order``
+    pair = np.flatnonzero((np.bincount(group) == 2) & (ups + downs == 2))
+    f1, f2 = order[first[pair]] % m, order[first[pair] + 1] % m
+    same = (ups[pair] == 2) | (downs[pair] == 2)  # both run it one way: one face is turned
+    apart = f1 != f2
+    f1, f2, same = f1[apart], f2[apart], same[apart]
+    if not same.any():
+        return turned
+    part = label_components(f1, f2, m)
+    messy = np.zeros(m, dtype=bool)
+    messy[part[f1[same]]] = True
+    in_messy = messy[part[f1]]
+    f1, f2, same = f1[in_messy], f2[in_messy], same[in_messy]
+    # walk each part from its lowest face, ring by ring: a face's parity is its neighbour's,
+    # changed across an edge both run the same way
+    src, dst = np.concatenate([f1, f2]), np.concatenate([f2, f1])
+    change = np.concatenate([same, same]).astype(np.int8)
+    by_src = np.argsort(src, kind="stable")
+    src, dst, change = src[by_src], dst[by_src], change[by_src]
+    ptr = np.searchsorted(src, np.arange(m + 1))
+    parity = np.full(m, -1, dtype=np.int8)
+    ring = np.flatnonzero(messy)  # (the parts' lowest faces: their labels)
+    parity[ring] = 0
+    while len(ring):
+        step = ranges(ptr[ring], ptr[ring + 1])
+        step = step[parity[dst[step]] < 0]
+        ring, at = np.unique(dst[step], return_index=True)
+        parity[ring] = parity[src[step[at]]] ^ change[step[at]]
+    # a part whose edges disagree with every parity (it cannot be wound alike) stays as it is
+    windable = messy.copy()  # (per part, at its label)
+    windable[part[f1[(parity[f1] ^ parity[f2]) != same]]] = False
+    ones = np.bincount(part, weights=(parity == 1), minlength=m)
+    sizes = np.bincount(part, minlength=m)
+    keep_low = ones[part] <= sizes[part] - ones[part]  # (the larger share stays)
+    good = windable[part]
+    turned[good] = np.where(keep_low[good], parity[good] == 1, parity[good] == 0)
+    return turned
+
+
+def wound_alike(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles with those :func:`wound_against` their part turned over, and which they
+    are. The engine sees a messy scan's mesh so: a hole whose rim has a face turned over is one
+    loop, and its patch is wound as most of the surface is. (The mesh's own faces are left as
+    they are; the patch meets such a face along an edge both run the same way, as the face's
+    other neighbours do.) The triangles themselves where none is turned."""
+    turned = wound_against(triangles)
+    if not turned.any():
+        return triangles, turned
+    out = np.array(triangles, dtype=np.int64)
+    out[turned] = out[turned][:, ::-1]
+    return out, turned
+
+
 def trace_loops(triangles: np.ndarray, boundary: np.ndarray | None = None) -> list[np.ndarray]:
     """Ordered boundary loops, each in the direction of its boundary half-edges.
 

@@ -102,7 +102,8 @@ class FillResult:
         vertices: ``(k, 3) float64`` positions of the new vertices; their indices follow the
             input's, so new vertex ``i`` has index ``n + i``.
         triangles: ``(t, 3) int64`` new triangles, indices into the old vertices followed by the
-            new ones, wound so that every rim edge is used opposite to its boundary half-edge.
+            new ones, wound so that every rim edge is used opposite to its boundary half-edge
+            (of the mesh with the faces turned over that :func:`core.loops.wound_alike` turns).
         triangle_hole: ``(t,)`` index of the hole (into ``holes``) that each new triangle fills.
         vertex_hole: ``(k,)`` index of the hole that each new vertex belongs to.
         holes: one report per boundary loop that was considered.

@@ -93,18 +93,88 @@ def test_non_manifold_edge_at_the_rim_fails_with_a_reason_and_other_holes_fill()
     assert any(h.status == "filled" and h.boundary_edges == 4 for h in holes)
 
 
-def test_a_rim_face_wound_against_its_neighbours_is_named_as_such():
+@pytest.mark.parametrize("count", [1, 7, 60])
+def test_the_faces_wound_against_their_part_are_its_smaller_share(count):
+    v, f = grid(12, 12)
+    f2 = f + len(v)  # a second part, turned over in a different way
+    rng = np.random.default_rng(count)
+    pick = rng.choice(len(f), count, replace=False)
+    pick2 = rng.choice(len(f), len(f) - count, replace=False)  # most of it
+    both = np.vstack([f, f2])
+    both[pick] = both[pick][:, ::-1]
+    both[len(f) + pick2] = both[len(f) + pick2][:, ::-1]
+    turned = core.loops.wound_against(both)
+    expected = np.zeros(2 * len(f), dtype=bool)
+    expected[pick] = True
+    expected[len(f):] = True
+    expected[len(f) + pick2] = False  # (of the second part, the few not turned are the odd ones)
+    assert np.array_equal(turned, expected)
+    assert not core.loops.wound_against(np.vstack([f, f2])).any()
+    # at a tie, the faces wound against the part's lowest face
+    half = f.copy()
+    half[1::2] = half[1::2, ::-1]
+    assert np.array_equal(np.flatnonzero(core.loops.wound_against(half)), np.arange(1, len(f), 2))
+
+
+def test_a_hole_whose_rim_has_a_face_turned_over_is_filled_as_the_surface_around_is_wound():
     v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
-    rim = core.trace_loops(f)
-    hole = min(rim, key=len)
-    at = np.flatnonzero(np.isin(f, hole).any(axis=1))[0]  # a face on the hole's rim
-    f = f.copy()
-    f[at] = f[at, ::-1]  # turned over: its edges now run the same way as its neighbours'
-    result = fill_clean(v, f)
-    reasons = [h.reason for h in result.holes if h.status == core.FAILED]
-    assert reasons and all("wound against their neighbours" in r and "recalculating the normals" in r
-                           for r in reasons)
-    assert not any("non-manifold" in r for r in reasons)
+    hole = min(core.trace_loops(f), key=len)
+    at = np.flatnonzero(np.isin(f, hole).any(axis=1))[[0, 5]]  # two faces on the hole's rim
+    turned = f.copy()
+    turned[at] = turned[at, ::-1]  # turned over: their edges now run the same way as their neighbours'
+    result = fill_clean(v, turned)
+    (filled,) = interior_holes(result)
+    assert filled.status == core.FILLED and filled.boundary_edges == len(hole)
+    assert core.api.NOTE_TURNED in filled.reason
+    # the patch is the one the mesh wound alike gets, and the faces turned over are as they were
+    same = core.fill_holes(v, f)
+    assert np.array_equal(result.triangles, same.triangles) and np.allclose(result.vertices, same.vertices)
+    # ... also with the loop given the other way round: traced on a mesh where the two were the
+    # right ones (here every other face is turned over, and the engine takes the two to be)
+    most = f[:, ::-1].copy()
+    most[at] = f[at]
+    again = fill_clean(v, most, loops=[hole])
+    assert again.holes[0].status == core.FILLED
+    assert core.api.NOTE_TURNED in again.holes[0].reason
+
+
+def moebius_band(around: int = 40, across: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """A Moebius band of ``around`` x ``across`` cells, each cut in two triangles: no winding
+    makes its faces agree (across the join, one edge of each pair runs the same way)."""
+    rows = across + 1
+    t = np.linspace(0.0, 2.0 * np.pi, around, endpoint=False)
+    s = np.linspace(-0.4, 0.4, rows)
+    a, w = np.meshgrid(t, s, indexing="ij")
+    v = np.stack([np.cos(a) * (1 + w * np.cos(a / 2)), np.sin(a) * (1 + w * np.cos(a / 2)),
+                  w * np.sin(a / 2)], axis=-1).reshape(-1, 3)
+    f = []
+    for i in range(around):
+        for j in range(across):
+            p, q = i * rows + j, i * rows + j + 1
+            if i + 1 < around:
+                r, u = (i + 1) * rows + j, (i + 1) * rows + j + 1
+            else:  # the join: the band comes back turned over
+                r, u = across - j, across - j - 1
+            f += [[p, r, q], [q, r, u]]
+    return v, np.array(f, dtype=np.int64)
+
+
+def test_a_rim_face_on_a_band_that_no_winding_makes_agree_is_named_as_such():
+    around, across = 40, 6
+    v, f = moebius_band(around, across)
+    assert not core.loops.wound_against(f).any()  # (no face can be said to be the turned one)
+
+    def cells(i, js):  # the two faces of each cell (i, j), as moebius_band lists them
+        return [2 * (i * across + j) + k for j in js for k in (0, 1)]
+
+    # two holes of two by two cells: one at the join, one a quarter of the way round
+    drop = cells(around - 1, (2, 3)) + cells(0, (2, 3)) + cells(10, (2, 3)) + cells(11, (2, 3))
+    result = fill_clean(v, np.delete(f, drop, axis=0))
+    # the one away from the join is filled; at the join the boundary runs on along edges two
+    # faces run the same way, and the loops there fail, saying so
+    assert [h.boundary_edges for h in result.holes if h.status == core.FILLED] == [8]
+    failed = [h.reason for h in result.holes if h.status == core.FAILED]
+    assert failed and all("wound against their neighbours" in r and "recalculating the normals" in r for r in failed)
 
 
 CHORD_BUG = ("BUG chord: the patch connects two rim vertices that are already joined by an edge of the mesh "

@@ -14,6 +14,10 @@
   :func:`intersecting_pairs`.
 
 ``check_unchanged`` compares the input arrays with copies taken before the fill.
+
+The mesh is checked as the engine sees it: faces wound against most of their surface (a messy
+scan's) taken as turned over (:func:`core.loops.wound_alike`); their own winding is the input's,
+which ``check_unchanged`` holds to.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import re
 import numpy as np
 
 from core.intersect import intersecting_pairs
+from core.loops import wound_alike
 from core.report import weld_pairs
 
 STATUSES = ("filled", "skipped", "failed")
@@ -324,5 +329,6 @@ def check_welds(v: np.ndarray, f: np.ndarray, result) -> list[str]:
 
 
 def check_fill(v: np.ndarray, f: np.ndarray, result, traced: bool = True) -> list[str]:
+    f = wound_alike(f)[0] if len(f) else f
     return (check_reports(f, result, traced, v) + check_patches(v, f, result)
             + check_intersections(v, f, result) + check_folds(v, f, result) + check_welds(v, f, result))

@@ -7,11 +7,12 @@
 - 1 to 5 holes punched as connected blobs of faces (a random walk over face adjacency, 1 to 80
   faces each), so holes touch, merge, pinch at a vertex (bow-ties) or leave islands;
 - sometimes messier input on top: a rim vertex moved onto its neighbour (a zero-length rim edge),
-  a zero-area face on the rim, a loose triangle near the hole, a non-manifold fin on a rim edge;
+  a zero-area face on the rim, a loose triangle near the hole, a non-manifold fin on a rim edge,
+  faces at a rim turned over (wound against their neighbours);
 - random noise (up to 20% of the mean edge length), scale (1e-4 to 1e4), rotation and offset.
 
 The base meshes are all consistently wound and edge-manifold; the messy extras are the only
-source of non-manifold input, and they are listed in ``Case.notes``.
+source of non-manifold or miswound input, and they are listed in ``Case.notes``.
 """
 
 from __future__ import annotations
@@ -289,6 +290,15 @@ def make_case(seed: int) -> Case:
         # the fairing most sensitive to messy rings (drawn last: the cases of earlier seeds stay
         # as they were otherwise)
         options["fairing"] = "triharmonic"
+    if rng.random() < 0.1:
+        # faces at a rim turned over, as a messy scan has them (drawn last too)
+        rim = boundary_vertices(f)
+        at_rim = np.flatnonzero(np.isin(f, rim).any(axis=1))
+        if len(at_rim):
+            turned = rng.choice(at_rim, size=min(len(at_rim), int(rng.integers(1, 4))), replace=False)
+            f = f.copy()
+            f[turned] = f[turned][:, ::-1]
+            notes.append(f"turned_faces={len(turned)}")
     return Case(seed=seed, base=base, vertices=v, triangles=f, notes=notes + [f"scale={scale:.3g}"], options=options)
 
 
