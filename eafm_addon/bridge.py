@@ -195,6 +195,14 @@ class HalfEdges:
         found = self.keys[pos] == want if len(self.keys) else np.zeros(len(want), dtype=bool)
         return np.where(found, self.triangle[pos] * 3 + self.corner[pos], -1)
 
+    def find_either(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """:meth:`find`, or where ``a[i] -> b[i]`` is absent, the half-edge ``b[i] -> a[i]``: a
+        rim edge of a face wound against the faces around it (the engine takes it as turned
+        over, see ``core.loops.wound_alike``), or of every face round a loop the engine traced
+        the other way round."""
+        flat = self.find(a, b)
+        return np.where(flat >= 0, flat, self.find(b, a))
+
     def find_via_twins(self, loop: np.ndarray, flat: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """``flat`` with each missing step ``loop[i] -> loop[i + 1]`` replaced by the half-edge
         from ``loop[i]`` to a vertex at the same position as ``loop[i + 1]`` (the engine splits a
@@ -239,13 +247,15 @@ def choose_loops(mesh: MeshArrays, *, selection_only: bool) -> tuple[list[np.nda
     # Only loops over boundary vertices: a mesh cut down by near_boundary() has extra borders
     # where it was cut, and those run over interior vertices only.
     on_boundary = mesh.boundary_vertices()
-    loops = [lp for lp in core.trace_loops(mesh.triangles) if on_boundary[lp].all()]
+    # (traced as the engine sees the mesh: a face wound against most of its surface taken as
+    # turned over, so that a hole with one at its rim is one loop, see core.loops.wound_alike)
+    traced = core.trace_loops(core.loops.wound_alike(mesh.triangles)[0])
+    loops = [lp for lp in traced if on_boundary[lp].all()]
     run.loops_found = len(loops)
     halfedges = HalfEdges(mesh)
     visible: list[np.ndarray] = []
     for loop in loops:
-        a, b = rim_halfedges(loop)
-        flat = halfedges.find(a, b)
+        flat = halfedges.find_either(*rim_halfedges(loop))
         faces = mesh.triangle_face[flat[flat >= 0] // 3]
         if mesh.vertex_hidden[loop].any() or mesh.face_hidden[faces].any():
             run.loops_hidden += 1
@@ -623,7 +633,7 @@ def _write_bmesh(
         if hole.status != core.FILLED:
             continue
         loop = np.asarray(hole.loop, dtype=np.int64)
-        flat = halfedges.find(*rim_halfedges(loop))
+        flat = halfedges.find_either(*rim_halfedges(loop))
         if (flat < 0).any():
             flat = halfedges.find_via_twins(loop, flat, mesh.vertices)
         # a step along no half-edge: the gap a sliver closes between two near-coincident rim
@@ -1147,6 +1157,10 @@ def summarize(results: list[core.FillResult]) -> str:
     welds = sum(len(r.welds) for r in results)  # (vertex numbers are per object)
     if welds:
         line += f"; merged {welds} pinched vertex pair{'s' if welds > 1 else ''}"
+    turned = sum(core.api.TURNED in h.reason for h in merged.holes if h.status == core.FILLED)
+    if turned:  # (filled, but the mesh has faces to fix: the patch is wound as most of the surface is)
+        line += (f"; {turned} filled hole{'s have' if turned > 1 else ' has'} faces at the rim {core.api.TURNED} "
+                 "(left so; Mesh > Normals > Recalculate Outside makes them agree)")
     reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)
     for reason, count in reasons.most_common(3):
         line += f"; {reason}" + (f" (x{count})" if count > 1 else "")

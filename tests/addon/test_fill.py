@@ -954,6 +954,41 @@ def test_failed_holes_stay_selected_and_the_rest_is_filled(addon) -> None:
     assert bad_rim <= after.edge_selected_keys
 
 
+def test_a_hole_with_faces_turned_over_at_its_rim_is_filled_and_they_are_left_as_they_were(addon) -> None:
+    """Two faces at the rim wound against the rest (a messy scan's): the hole is one loop and
+    is filled, the patch wound as the rest of the surface; the two keep their winding, and the
+    summary says how to make them agree."""
+    obj = mc.grid_with_hole("Turned")
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bm.faces.ensure_lookup_table()
+    rim_faces = [f for f in bm.faces if any(e.is_boundary and max(abs(e.verts[0].co.x), abs(e.verts[0].co.y)) < 0.5
+                                            for e in f.edges)]  # (at the hole, not at the outer border)
+    turned = [rim_faces[0].index, rim_faces[3].index]
+    bmesh.ops.reverse_faces(bm, faces=[bm.faces[i] for i in turned])
+    bm.to_mesh(obj.data)
+    bm.free()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    outer = {e for e in mc.boundary_edges(before.faces) if np.abs(before.vertices[list(e), :2]).max() > 0.99}
+    assert len(mc.boundary_edges(before.faces) - outer) == 8  # the hole's rim, as edges
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)  # (the two turned faces' corners included)
+    assert [after.faces[i] for i in turned] == [before.faces[i] for i in turned]
+    assert mc.boundary_edges(after.faces) == outer
+    new = after.faces[len(before.faces):]
+    assert new and all(len(f) == 3 for f in new) and after.face_patch[len(before.faces):].all()
+    # wound as the rest: with the two turned back, the whole mesh is wound alike
+    mc.assert_manifold_and_consistent([f[::-1] if i in turned else f for i, f in enumerate(after.faces)])
+    line = settings().last_summary
+    assert line.startswith("1 filled, 1 skipped, 0 failed"), line
+    assert addon.core.api.TURNED in line and "Recalculate" in line
+
+
 def test_a_slit_that_a_shape_key_opens_is_not_zipped(addon) -> None:
     # merged, the twins would share one offset in the key, which would then drag the other side
     # along instead of opening the slit: the slit fails with the key's name, the mesh as it was
