@@ -20,7 +20,7 @@ from .loops import (
     vertex_faces,
     wound_alike,
 )
-from .mirror import Plane, fill_with_planes
+from .mirror import Plane, fill_plane_by_plane
 from .options import FillOptions
 from .pinches import SLIVER_FOLD, list_welds, sliver_fold, split_at_coincident
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
@@ -193,8 +193,8 @@ def fill_holes(
             given = None if loops is None else _as_loops(loops, len(v))
             if given is not None and turned.any():
                 given = _along_boundary(given, {(int(a), int(b)) for a, b in boundary_halfedges(t).tolist()})
-            result = fill_with_planes(v, t, given, _as_planes(planes), options or FillOptions(), progress,
-                                      _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
+            result = fill_plane_by_plane(v, t, given, _as_planes(planes), options or FillOptions(), progress,
+                                         _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
             _note_turned(result.holes, t, turned)
             return result
         return _fill_holes(vertices, triangles, loops, options, progress)

@@ -15,7 +15,10 @@ too, and the mirror would double that cap onto the other half. Filled here inste
    joins to their images.
 
 Holes that do not touch a plane, in the same call, are filled in the mirrored mesh too, so that
-their patches are checked against the mirror's half as well.
+their patches are checked against the mirror's half as well. The mesh is mirrored across one
+plane at a time: with two (a quarter model, whose holes on both seams are stretches of one loop),
+the holes onto the other plane are filled next, in the mesh grown by the first patches and
+mirrored across theirs (:func:`fill_plane_by_plane`).
 """
 
 from __future__ import annotations
@@ -230,7 +233,8 @@ FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Call
 
 def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray] | None,
                      planes: Sequence[Plane], opts: FillOptions, progress: Callable[[int, int], object] | None,
-                     fill: FillCall, through: np.ndarray | None = None) -> FillResult:
+                     fill: FillCall, through: np.ndarray | None = None,
+                     later: dict[int, list[np.ndarray]] | None = None) -> FillResult:
     """:func:`core.api.fill_holes` for a mesh mirrored across ``planes`` (see the module's
     notes); ``fill`` is the fill itself, given the loops. One report per loop, in order: a loop
     on a plane is skipped (the mirror's seam); one that opens onto a plane is filled up to it,
@@ -239,12 +243,21 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     one plane: the first that a hole opens onto, else the first a rim touches at a point (that
     hole's patch is cut at it too: the hole and its image meet there). A patch that would
     reach across a plane otherwise fails. ``through``: if given (vertex ids), of a loop that
-    opens onto the plane only the stretches off it that pass through one of them are filled."""
+    opens onto the plane only the stretches off it that pass through one of them are filled.
+
+    The stretches that open onto another plane are left: ``later``, if given, gets them per
+    loop (a loop with none of its own stretches filled reports ``REASON_OTHER_PLANE``), for
+    :func:`fill_plane_by_plane` to fill across their plane."""
     given = trace_loops(triangles) if loops is None else loops
     contact = [_contact(vertices[loop], planes) for loop in given]
     touches = [[i for i, plane in enumerate(planes) if on_plane(vertices[loop], plane).any()] for loop in given]
-    onto = [c for c in contact if isinstance(c, int)]
-    chosen = onto[0] if onto else next((t[0] for t in touches if t), None)
+    # per loop that opens onto planes: its stretches off them, each with the plane it opens onto
+    onto_planes = {k: [(ch, _stretch_plane(vertices[ch[[0, -1]]], planes))
+                       for ch in detours(loop, edges_on_planes(vertices[loop], list(planes)))]
+                   for k, (loop, c) in enumerate(zip(given, contact, strict=True)) if isinstance(c, int) or c == "mixed"}
+    first = [pl for k in sorted(onto_planes) for ch, pl in onto_planes[k]
+             if through is None or np.isin(ch[1:-1], through).any()]  # (a selected stretch's)
+    chosen = first[0] if first else next((t[0] for t in touches if t), None)
     mirror = None
     if chosen is not None:
         mirror = mirrored(vertices, triangles, planes[chosen])
@@ -266,23 +279,27 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
             continue
         if c == "two":
             failed[k] = FAILED, REASON_TWO_PLANES + "; apply the mirrors to fill it"
-        elif isinstance(c, int) and c != chosen:
-            failed[k] = FAILED, REASON_OTHER_PLANE
-        elif isinstance(c, int) and mirror is None:
+        elif k in onto_planes and mirror is None and chosen in {pl for _, pl in onto_planes[k]}:
             failed[k] = FAILED, REASON_CROSSES
-        elif isinstance(c, int) and mirror is not None:
-            owner[k] = []
-            stretches = detours(loop, edges_on_planes(vertices[loop], list(planes)))
+        elif k in onto_planes:
+            stretches = onto_planes[k]
             if through is not None:
-                chosen_ones = [ch for ch in stretches if np.isin(ch[1:-1], through).any()]
+                chosen_ones = [(ch, pl) for ch, pl in stretches if np.isin(ch[1:-1], through).any()]
                 if chosen_ones and len(chosen_ones) < len(stretches):
                     passed_over[k] = len(stretches) - len(chosen_ones)
                 stretches = chosen_ones
                 if not stretches:
-                    del owner[k]
                     unselected.append(k)
                     continue
-            for chain in stretches:
+            own = [ch for ch, pl in stretches if pl == chosen and mirror is not None]
+            rest = [ch for ch, pl in stretches if pl != chosen]
+            if rest and later is not None:
+                later[k] = rest
+            if mirror is None or not own:
+                failed[k] = FAILED, REASON_OTHER_PLANE
+                continue
+            owner[k] = []
+            for chain in own:
                 owner[k].append(len(sub_loops))
                 chains[len(sub_loops)] = chain
                 sub_loops.append(closed_over(chain, mirror))
@@ -337,6 +354,129 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     return result
 
 
+def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray] | None,
+                        planes: Sequence[Plane], opts: FillOptions, progress: Callable[[int, int], object] | None,
+                        fill: FillCall, through: np.ndarray | None = None) -> FillResult:
+    """:func:`fill_with_planes`, then again for the stretches of loops that open onto a plane
+    other than the one it mirrored the mesh across (a quarter model's holes on its two seams,
+    which are stretches of one loop): each further fill takes the mesh grown by the patches so
+    far, whose loops through those stretches it fills across the plane of the first of them,
+    until none is left. A loop's report sums those of its stretches' fills."""
+    later: dict[int, list[np.ndarray]] = {}
+    result = fill_with_planes(vertices, triangles, loops, planes, opts, progress, fill, through, later)
+    for _ in range(len(planes) - 1):
+        if not later:
+            break
+        grown_v = np.vstack([vertices, result.vertices])
+        grown_t = np.vstack([triangles, result.triangles]) if len(result.triangles) else triangles
+        # the grown mesh's loops through the stretches left (a patch of a loop's other stretch
+        # has changed its loop: it now runs along that patch's border on the plane)
+        of_vertex = {int(x): k for k, rest in later.items() for ch in rest for x in ch[1:-1].tolist()}
+        found: dict[int, int] = {}  # grown loop -> the call's loop
+        grown_loops: list[np.ndarray] = []
+        for loop in trace_loops(grown_t):
+            k = next((of_vertex[x] for x in loop.tolist() if x in of_vertex), None)
+            if k is not None:
+                found[len(grown_loops)] = k
+                grown_loops.append(loop)
+        if not grown_loops:
+            break
+        picked = np.array(sorted(of_vertex), dtype=np.int64)
+        later = {}
+        more = fill_with_planes(grown_v, grown_t, grown_loops, planes, opts, None, fill, picked, later)
+        later = {found[g]: rest for g, rest in later.items()}
+        result = _joined(result, more, found, len(vertices))
+    return result
+
+
+def _joined(first: FillResult, more: FillResult, found: dict[int, int], n: int) -> FillResult:
+    """``first`` with the reports of ``more``, a fill of the loops ``found`` (its loop -> the
+    call's loop) in the mesh grown by ``first``'s patches, summed into those of the call's
+    loops: one report per loop still. (``more``'s new vertices follow ``first``'s, so their
+    ids hold.)"""
+    def call_index(match: re.Match) -> str:
+        g = int(match.group(2))
+        return f"{match.group(1)}{found.get(g, g)}"
+
+    holes = list(first.holes)
+    for g, k in found.items():
+        h = more.holes[g]
+        h.islands = [found[i] for i in h.islands if i in found]
+        h.welds = [w for w in h.welds if max(w) < n]  # (old vertices only, as every weld is)
+        h.reason = re.sub(r"(inside hole |its border is loop )(\d+)", call_index, h.reason)
+        holes[k] = _summed_reports(holes[k], h)
+    at = np.array([found.get(g, -1) for g in range(len(more.holes))], dtype=np.int64)
+    return FillResult.assembled([first.vertices, more.vertices], [first.triangles, more.triangles],
+                                [first.triangle_hole, at[more.triangle_hole]], [first.vertex_hole, at[more.vertex_hole]],
+                                holes, first.seconds + more.seconds)
+
+
+def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
+    """One loop's report from those of two fills of its stretches (``b`` the later one, over
+    the grown mesh's loop): filled if either filled, counts and figures over both patches,
+    notes of both, the other's failure as a note."""
+    if a.status != FILLED and a.reason.startswith(REASON_OTHER_PLANE):
+        # (none of the loop's stretches was filled before: the later fill's report, with the
+        # notes the first had on the loop as a whole)
+        extra = a.reason[len(REASON_OTHER_PLANE):].lstrip("; ")
+        a = _with_figures(a, b)
+        a.reason = "; ".join(r for r in (a.reason, extra) if r)
+        return a
+    if a.status != FILLED and b.status != FILLED:
+        a.reason = "; ".join(dict.fromkeys(r for r in (a.reason, b.reason) if r))
+        return a
+    if a.status != FILLED:
+        note = NOTE_PART_OPEN.format(what="another stretch", status=a.status, why=a.reason)
+        a = _with_figures(a, b)
+        a.reason = f"{a.reason}; {note}" if a.reason else note
+        return a
+    if b.status != FILLED:
+        note = NOTE_PART_OPEN.format(what="another stretch", status=b.status, why=b.reason)
+        a.reason = f"{a.reason}; {note}" if a.reason else note
+        return a
+    t_a, t_b = a.triangles, b.triangles
+    a.min_angle_deg = min(x for x in (a.min_angle_deg, b.min_angle_deg) if x is not None) \
+        if a.min_angle_deg is not None or b.min_angle_deg is not None else None
+    for name in ("mean_skewness", "skewed_share"):
+        va, vb = getattr(a, name), getattr(b, name)
+        if va is not None and vb is not None and t_a + t_b:
+            setattr(a, name, (va * t_a + vb * t_b) / (t_a + t_b))
+        elif va is None:
+            setattr(a, name, vb)
+    if b.max_skewness is not None:
+        a.max_skewness = b.max_skewness if a.max_skewness is None else max(a.max_skewness, b.max_skewness)
+    a.new_vertices += b.new_vertices
+    a.triangles += b.triangles
+    a.lattice_triangles += b.lattice_triangles
+    for key in a.corrections:
+        a.corrections[key] += b.corrections.get(key, 0)
+    for key in a.fallbacks:
+        a.fallbacks[key] += b.fallbacks.get(key, 0)
+    a.welds += [w for w in b.welds if w not in a.welds]
+    a.seconds += b.seconds
+    # (the new vertices on the planes counted over both)
+    parts = [part for r in (a.reason, b.reason) if r for part in r.split("; ")]
+    on = [int(m.group(1)) for part in parts if (m := _ON_PLANE.match(part))]
+    notes = [part for part in parts if not _ON_PLANE.match(part)]
+    if on:
+        notes.append(NOTE_FILLED.format(on="1 new vertex" if sum(on) == 1 else f"{sum(on)} new vertices"))
+    a.reason = "; ".join(dict.fromkeys(notes))
+    return a
+
+
+#: A note of :data:`NOTE_FILLED`, with its count.
+_ON_PLANE = re.compile(re.escape(NOTE_FILLED.split("{on}")[0]) + r"(\d+) new vert")
+
+
+def _with_figures(a: HoleReport, b: HoleReport) -> HoleReport:
+    """``a`` (the call's loop and index) with the status, figures and notes of ``b``."""
+    for name in ("status", "reason", "frame", "new_vertices", "triangles", "lattice_triangles", "min_angle_deg",
+                 "mean_skewness", "max_skewness", "skewed_share", "corrections", "fallbacks", "welds", "islands"):
+        setattr(a, name, getattr(b, name))
+    a.seconds += b.seconds
+    return a
+
+
 def _island_images(mirror: Mirrored, given: list[np.ndarray], owner: dict[int, list[int]],
                    chains: dict[int, np.ndarray], sub_loops: list[np.ndarray]) -> list[np.ndarray]:
     """The mirror images of the call's loops that ring an island inside a whole hole over the
@@ -369,8 +509,9 @@ def _mesh_side(vertices: np.ndarray, plane: Plane) -> float:
 
 def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
     """``"all"`` (a seam: each edge on a plane), ``""`` (no edge on one), the index of the plane
-    every stretch of the loop off the planes opens onto (both its ends on it), or ``"two"`` (a
-    stretch between two planes, or stretches onto different ones)."""
+    every stretch of the loop off the planes opens onto (both its ends on it), ``"mixed"``
+    (each stretch opens onto one plane, not all onto the same: holes on both seams of a
+    quarter model) or ``"two"`` (a stretch between two planes)."""
     if len(points) < 3:
         return ""  # (too few points: the fill says so)
     edge_on = edges_on_planes(points, list(planes))
@@ -378,14 +519,16 @@ def _contact(points: np.ndarray, planes: Sequence[Plane]) -> str | int:
         return "all"
     if not edge_on.any():
         return ""
-    ends = [chain[[0, -1]] for chain in detours(np.arange(len(points)), edge_on)]
-    onto: set[int] = set()
-    for a, b in ends:
-        common = [i for i, plane in enumerate(planes) if on_plane(points[[a, b]], plane).all()]
-        if not common:
-            return "two"
-        onto.add(common[0])
-    return onto.pop() if len(onto) == 1 else "two"
+    ends = [_stretch_plane(points[chain[[0, -1]]], planes) for chain in detours(np.arange(len(points)), edge_on)]
+    onto = {pl for pl in ends if pl is not None}
+    if len(onto) == 0 or None in ends:
+        return "two"
+    return onto.pop() if len(onto) == 1 else "mixed"
+
+
+def _stretch_plane(ends: np.ndarray, planes: Sequence[Plane]) -> int | None:
+    """The first plane both ``ends`` of a stretch lie on, or None."""
+    return next((i for i, plane in enumerate(planes) if on_plane(ends, plane).all()), None)
 
 
 def _progress(progress: Callable[[int, int], object] | None, total: int, owner: dict[int, list[int]],
@@ -444,9 +587,9 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         if not subs:
             one = inner.holes[open_parts[0]] if open_parts else inner.holes[left[0]]
             report.status, report.reason = one.status, one.reason
-            if isinstance(contact[k], int) and one.reason.startswith(("the hole has", "the patch would have about")):
+            if contact[k] not in ("", "two") and one.reason.startswith(("the hole has", "the patch would have about")):
                 report.reason += NOTE_MIRRORED
-            if isinstance(contact[k], int) and one.reason.startswith("non-manifold edge at the rim"):
+            if contact[k] not in ("", "two") and one.reason.startswith("non-manifold edge at the rim"):
                 report.reason += NOTE_MERGE
             continue
         old_parts: list[np.ndarray] = []  # per part: its triangles, old ids >= 0, new points -1 - i

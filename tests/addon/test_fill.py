@@ -1468,6 +1468,36 @@ def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_filled_up_to_it(addon) 
     assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
 
 
+def test_a_quarter_model_mirrored_on_two_axes_gets_the_holes_on_both_seams_filled(addon) -> None:
+    # a quarter sphere (x >= 0, y >= 0), Mirror on X and Y, a hole on each seam: both are
+    # stretches of the one seam loop. Each is filled up to its own plane, and the mirrored sphere
+    # is closed (before, the loop failed: "opens onto more than one mirror plane")
+    bm = mc.uv_sphere_bmesh()
+    assert mc.delete_faces(bm, lambda c: c.x < 0.0 or c.y < 0.0) > 0
+    assert mc.delete_faces(bm, lambda c: (c.x < 0.3 and c.y > 0.5 and abs(c.z) < 0.3)
+                           or (c.y < 0.3 and c.x > 0.5 and abs(c.z) < 0.3)) > 0
+    obj = mc.link_object("Quarter", bm)
+    mod = obj.modifiers.new("Mirror", "MIRROR")
+    mod.use_axis = (True, True, False)
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+    assert settings().last_summary.startswith("1 filled, 0 skipped, 0 failed"), settings().last_summary
+
+    mc.object_mode()
+    mc.assert_originals_untouched(snap, obj)
+    after = mc.mesh_arrays(obj)
+    new = after.vertices[len(before.vertices):]
+    assert len(new) and new[:, 0].min() >= -1e-6 and new[:, 1].min() >= -1e-6
+    assert (new[:, 0] < 1e-6).any() and (new[:, 1] < 1e-6).any()  # (new vertices on both planes)
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    faces = [tuple(p.vertices) for p in evaluated.polygons]
+    edges = Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
+    obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
+    assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
+
+
 def test_a_mirror_that_bisects_the_mesh_lets_a_hole_across_its_plane_be_filled(addon) -> None:
     # a whole sphere with Mirror X and Bisect X (the modifier cuts at the plane and mirrors the
     # kept half): a cap hole across x = 0 is filled as the mesh has it (before, it failed: 'the

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 
 import numpy as np
@@ -201,6 +202,41 @@ def test_with_two_mirrors_the_seam_along_both_is_left_and_a_hole_onto_one_is_fil
     swap = all_v[:, [1, 0, 2]]  # (and across y = 0: x and y swapped, mirrored on x, swapped back)
     full_v, full_f = mirror_across_x(swap, all_f[:, ::-1])
     assert edge_counts(full_f) == (0, 0, 0)
+
+
+def test_holes_onto_two_mirror_planes_are_both_filled_each_up_to_its_plane():
+    # a quarter sphere mirrored on X and Y with a hole next to each plane: the fill mirrors the
+    # mesh across the first hole's plane, then the mesh with that patch across the other's
+    # (before, the second hole failed: "fill it on its own")
+    y0 = (np.zeros(3), np.array([0.0, 1.0, 0.0]), 1e-6)
+    v, f = uv_sphere(16, 32)
+    v[np.abs(v[:, 1]) < 1e-9, 1] = 0.0
+    v, f = half(v, f, lambda c: c[:, 1] >= 0.0)
+    c = v[f].mean(axis=1)
+    near_x = (c[:, 0] < 0.3) & (c[:, 1] > 0.5) & (np.abs(c[:, 2]) < 0.3)
+    near_y = (c[:, 1] < 0.3) & (c[:, 0] > 0.5) & (np.abs(c[:, 2]) < 0.3)
+    x_rim = np.unique(f[near_x])
+    f = f[~(near_x | near_y)]
+    result = core.fill_holes(v, f, planes=[X0, y0])
+    # the seam runs along both planes, and both holes are stretches of it: its loop's report
+    # (the first) is filled, with the new vertices on both planes
+    seam = result.holes[0]
+    assert seam.status == core.FILLED, seam.reason
+    on = [int(x) for x in re.findall(r"filled up to the mirror plane: (\d+) new vert", seam.reason)]
+    assert len(on) == 1 and on[0] >= 4
+    assert all(h.status == core.FILLED for h in result.holes)  # (and faces the cut left alone)
+    for h in result.holes:  # (each report's triangles and vertices carry its index)
+        assert len(result.triangles[result.triangle_hole == h.index]) == h.triangles
+        assert np.count_nonzero(result.vertex_hole == h.index) == h.new_vertices
+    assert result.vertices[:, 0].min() >= -1e-12 and result.vertices[:, 1].min() >= -1e-12
+    all_v, all_f = mirror_across_x(np.vstack([v, result.vertices]), np.vstack([f, result.triangles]))
+    swap = all_v[:, [1, 0, 2]]
+    full_v, full_f = mirror_across_x(swap, all_f[:, ::-1])
+    assert edge_counts(full_f) == (0, 0, 0)
+    # a selection of the hole on one seam fills that one alone
+    one = core.fill_holes(v, f, planes=[X0, y0], through=x_rim)
+    assert one.holes[0].status == core.FILLED and "another stretch of the loop off the plane not selected" in one.holes[0].reason
+    assert len(one.vertices) and one.vertices[:, 1].min() > 0.3  # (all by the hole on x = 0)
 
 
 def test_a_loop_split_at_a_pinch_keeps_its_parts_together_with_planes():
