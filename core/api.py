@@ -98,8 +98,8 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     if touching:
         miswound = [x for x in touching if x in mesh.miswound_vertices]
         if miswound:
-            return (f"faces at the rim are wound against their neighbours (vertex {miswound[0]}); "
-                    "recalculating the normals may fix it")
+            return (f"faces at the rim are wound against their neighbours (vertex {miswound[0]}), and no winding "
+                    "makes them agree: the surface is one-sided there, as a Moebius band is")
         return f"non-manifold edge at the rim (vertex {touching[0]})"
     return ""
 
@@ -196,6 +196,7 @@ def fill_holes(
             result = fill_plane_by_plane(v, t, given, _as_planes(planes), options or FillOptions(), progress,
                                          _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
             _note_turned(result.holes, t, turned)
+            result.turned = np.flatnonzero(turned)
             return result
         return _fill_holes(vertices, triangles, loops, options, progress)
 
@@ -221,13 +222,14 @@ def _along_boundary(loops: list[np.ndarray], boundary: set[tuple[int, int]]) -> 
 
 
 def _note_turned(reports: list[HoleReport], t: np.ndarray, turned: np.ndarray) -> None:
-    """Say in each report whose rim has faces the engine took as turned over
-    (:func:`core.loops.wound_alike`) that it has (:data:`NOTE_TURNED`)."""
+    """Say in each filled hole's report whose rim has faces the engine took as turned over
+    (:func:`core.loops.wound_alike`) that it has, and how the patch is wound (:data:`NOTE_TURNED`)."""
     if not turned.any():
         return
     ptr, faces = vertex_faces(t, int(t.max()) + 1)
     for report in reports:
-        if report.loop and turned[faces_at(ptr, faces, np.asarray(report.loop, dtype=np.int64))].any():
+        if (report.status == FILLED and report.loop
+                and turned[faces_at(ptr, faces, np.asarray(report.loop, dtype=np.int64))].any()):
             report.reason = f"{report.reason} ({NOTE_TURNED})" if report.reason else NOTE_TURNED
 
 
@@ -400,7 +402,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 note += f" (joining it failed: {not_joined[k]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
     _note_turned(reports, t, turned)
-    return FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
+    result = FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
+    result.turned = np.flatnonzero(turned)
+    return result
 
 
 def interpolate_new_values(

@@ -8,6 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .cancel import checkpoint
 from .frame import loop_vector_area, plane_basis
 from .vectors import cross, successors
 
@@ -87,8 +88,8 @@ def wound_against(triangles: np.ndarray) -> np.ndarray:
     edge the same way, one is turned over relative to the other; the faces to turn so that the
     whole part is wound alike are its smaller share (at a tie, those wound against the part's
     lowest face). A part that cannot be wound alike (a Moebius strip) keeps its faces as they
-    are: none of them is marked. Costs one sort of the half-edges and a walk through the parts
-    that have such an edge, one ring of faces per step.
+    are: none of them is marked. Costs one sort of the half-edges, and where some edge is run
+    the same way by its two faces a few rounds over the face pairs (:func:`_parts_with_parity`).
     """
     tri = np.asarray(triangles, dtype=np.int64)
     m = len(tri)
@@ -105,28 +106,10 @@ def wound_against(triangles: np.ndarray) -> np.ndarray:
     f1, f2, same = f1[apart], f2[apart], same[apart]
     if not same.any():
         return turned
-    part = label_components(f1, f2, m)
-    messy = np.zeros(m, dtype=bool)
-    messy[part[f1[same]]] = True
-    in_messy = messy[part[f1]]
-    f1, f2, same = f1[in_messy], f2[in_messy], same[in_messy]
-    # walk each part from its lowest face, ring by ring: a face's parity is its neighbour's,
-    # changed across an edge both run the same way
-    src, dst = np.concatenate([f1, f2]), np.concatenate([f2, f1])
-    change = np.concatenate([same, same]).astype(np.int8)
-    by_src = np.argsort(src, kind="stable")
-    src, dst, change = src[by_src], dst[by_src], change[by_src]
-    ptr = np.searchsorted(src, np.arange(m + 1))
-    parity = np.full(m, -1, dtype=np.int8)
-    ring = np.flatnonzero(messy)  # (the parts' lowest faces: their labels)
-    parity[ring] = 0
-    while len(ring):
-        step = ranges(ptr[ring], ptr[ring + 1])
-        step = step[parity[dst[step]] < 0]
-        ring, at = np.unique(dst[step], return_index=True)
-        parity[ring] = parity[src[step[at]]] ^ change[step[at]]
+    part, parity = _parts_with_parity(f1, f2, same.astype(np.int8), m)
     # a part whose edges disagree with every parity (it cannot be wound alike) stays as it is
-    windable = messy.copy()  # (per part, at its label)
+    windable = np.zeros(m, dtype=bool)  # (per part, at its label)
+    windable[part[f1[same]]] = True  # (the parts with a face to turn)
     windable[part[f1[(parity[f1] ^ parity[f2]) != same]]] = False
     ones = np.bincount(part, weights=(parity == 1), minlength=m)
     sizes = np.bincount(part, minlength=m)
@@ -134,6 +117,40 @@ def wound_against(triangles: np.ndarray) -> np.ndarray:
     good = windable[part]
     turned[good] = np.where(keep_low[good], parity[good] == 1, parity[good] == 0)
     return turned
+
+
+def _parts_with_parity(a: np.ndarray, b: np.ndarray, change: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The parts of items ``0..n-1`` joined by the pairs ``(a[i], b[i])``, each labelled by its
+    smallest item, and each item's parity relative to that item, changed across the pairs with
+    ``change[i]`` (int8, 0 or 1). Where a part's pairs contradict each other the parities are
+    those of some spanning tree of it.
+
+    :func:`label_components` with a parity carried along: each round hooks the root of a pair's
+    one end onto the other's smaller root (one hook per root, with the parity across the pair),
+    then pointer jumping takes every item to its root, adding up the parities on the way. A few
+    rounds even on a long strip, where walking out from the lowest item takes one step per ring
+    (a strip of 800,000 faces: 13 s so, against a fraction of a second)."""
+    parent = np.arange(n)
+    rel = np.zeros(n, dtype=np.int8)  # the parity of an item against its parent
+    while True:
+        checkpoint()
+        while True:  # pointer jumping, parities summed on the way
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            rel = rel ^ rel[parent]
+            parent = grand
+        ra, rb = parent[a], parent[b]
+        apart = ra != rb
+        if not apart.any():
+            return parent, rel
+        ra, rb = ra[apart], rb[apart]
+        across = (rel[a] ^ rel[b] ^ change)[apart]  # (the roots' parities differ by this)
+        lo, hi = np.minimum(ra, rb), np.maximum(ra, rb)
+        by_hi = np.lexsort((lo, hi))
+        first = by_hi[np.concatenate([[True], hi[by_hi][1:] != hi[by_hi][:-1]])]  # per root: its smallest other root
+        parent[hi[first]] = lo[first]
+        rel[hi[first]] = across[first]
 
 
 def wound_alike(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -107,6 +107,9 @@ class FillResult:
         triangle_hole: ``(t,)`` index of the hole (into ``holes``) that each new triangle fills.
         vertex_hole: ``(k,)`` index of the hole that each new vertex belongs to.
         holes: one report per boundary loop that was considered.
+        turned: ``(k,) int64`` the input triangles wound against most of their part of the mesh,
+            which the engine took as turned over (:func:`core.loops.wound_alike`; they are left
+            as they are, and the patches are wound as the rest).
     """
 
     vertices: np.ndarray
@@ -115,6 +118,7 @@ class FillResult:
     vertex_hole: np.ndarray
     holes: list[HoleReport]
     seconds: float = 0.0
+    turned: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     @property
     def welds(self) -> np.ndarray:

@@ -648,9 +648,11 @@ def hole_is_fine(hole: dict[str, Any]) -> bool:
     return hole["status"] == "filled" or skipped_by_policy(hole)
 
 
-def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int = 0) -> dict[str, Any]:
-    """Totals over hole entries, with the field names of ``core.FillResult.totals()``, and how
-    many pinched vertices were merged into their twins (``--weld-pinches``)."""
+def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int = 0,
+           turned_faces: int = 0) -> dict[str, Any]:
+    """Totals over hole entries, with the field names of ``core.FillResult.totals()``, how many
+    pinched vertices were merged into their twins (``--weld-pinches``) and how many faces are
+    wound against the rest of their mesh (left so: ``core.FillResult.turned``)."""
     filled = [h for h in holes if h["status"] == "filled"]
     n_tri = sum(h["triangles"] for h in filled)
     angles = [h["min_angle_deg"] for h in filled if h["min_angle_deg"] is not None]
@@ -672,6 +674,7 @@ def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int
         if n_tri
         else None,
         "merged_vertices": merged_vertices,
+        "turned_faces": turned_faces,
         "seconds": seconds,
     }
 
@@ -694,7 +697,7 @@ def run_report(options: core.FillOptions, files: list[dict[str, Any]], seconds: 
 
     holes = [h for f in files for o in f["objects"] for h in o["holes"]]
     grand = totals(holes, sum(f["totals"]["seconds"] for f in files),
-                   sum(f["totals"]["merged_vertices"] for f in files))
+                   sum(f["totals"]["merged_vertices"] for f in files), sum(f["totals"]["turned_faces"] for f in files))
     grand.update(
         files=len(files),
         files_filled=sum(1 for f in files if f["status"] == FILE_FILLED),
@@ -743,6 +746,8 @@ def summary_line(report: dict[str, Any]) -> str:
     )
     if t["triangles"]:
         text += f", min angle {t['min_angle_deg']:.1f} deg, mean skewness {t['mean_skewness']:.3f}"
+    if t["turned_faces"]:
+        text += f"; {t['turned_faces']} faces wound against the rest of their mesh, left so"
     if t["files_error"]:
         text += f"; {t['files_error']} file error" + ("s" if t["files_error"] != 1 else "")
     return text + f"; {t['wall_seconds']:.1f} s; exit {report['exit_status']}"
@@ -795,7 +800,7 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         load(job.input)
         objects = mesh_objects(job.input, args.object)
         for obj in objects:
-            entry["objects"].append(fill_one(job, obj, bridge.fill_object, options, args.quiet))
+            entry["objects"].append(fill_one(job, obj, bridge.run_fill, options, args.quiet))
         holes = [h for o in entry["objects"] for h in o["holes"]]
         # every mesh read goes out, not only those filled (--object picks what to fill); of a
         # .blend, those in the view layer (others cannot be selected for the exporter)
@@ -823,12 +828,13 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         [h for o in entry["objects"] for h in o["holes"]],
         sum(o["totals"]["seconds"] for o in entry["objects"]),
         sum(o["totals"]["merged_vertices"] for o in entry["objects"]),
+        sum(o["totals"]["turned_faces"] for o in entry["objects"]),
     )
     return entry
 
 
 def fill_one(
-    job: Job, obj: Any, fill_object: Callable[..., Any], options: core.FillOptions, quiet: bool
+    job: Job, obj: Any, run_fill: Callable[..., Any], options: core.FillOptions, quiet: bool
 ) -> dict[str, Any]:
     """Fill one object through the bridge; per-hole progress on stderr as the engine goes."""
     label = f"{job.input.name} [{obj.name}]"
@@ -837,7 +843,8 @@ def fill_one(
     def on_progress(done: int, total: int) -> None:
         progress(f"  {label}: hole {done}/{total} done ({time.perf_counter() - start:.1f} s)")
 
-    result = fill_object(obj, options, progress=None if quiet else on_progress)
+    run = run_fill(obj, options, progress=None if quiet else on_progress)
+    result = run.result
     seconds = time.perf_counter() - start
     holes = [h.as_dict() for h in result.holes]
     for h in holes:
@@ -847,7 +854,11 @@ def fill_one(
             )
     if not quiet:
         progress(f"  {label}: {result.summary()}")
-    return {"name": obj.name, "holes": holes, "totals": totals(holes, seconds, len(result.welds))}
+    if run.turned_faces:  # (a warning even with --quiet: the mesh has faces to fix)
+        progress(f"batch.py: warning: {label}: {run.turned_faces} face{'s are' if run.turned_faces > 1 else ' is'} "
+                 "wound against the rest of the mesh, left so; the patches are wound as the rest")
+    return {"name": obj.name, "holes": holes,
+            "totals": totals(holes, seconds, len(result.welds), run.turned_faces)}
 
 
 def describe(entry: dict[str, Any]) -> str:

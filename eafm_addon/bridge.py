@@ -87,6 +87,7 @@ class FillRun:
     loops_mirrored: int = 0  # left open: seams on the plane of a Mirror modifier
     selected: bool = False  # (choose_loops with selection_only) a visible vertex is selected
     notes: list[str] = field(default_factory=list)
+    turned_faces: int = 0  # faces wound against the rest of their part, left so (core.FillResult.turned)
 
 
 def _foreach(seq: Any, attr: str, count: int, dtype: Any, width: int = 1) -> np.ndarray:
@@ -208,25 +209,37 @@ class HalfEdges:
         from ``loop[i]`` to a vertex at the same position as ``loop[i + 1]`` (the engine splits a
         loop at unwelded vertices sharing a position, and a part then closes across the pair),
         or else by the half-edge to ``loop[i + 1]`` from a vertex at the position of ``loop[i]``
-        (a zipped seam: the loop goes on from a vertex whose twin the mesh's boundary leaves)."""
+        (a zipped seam: the loop goes on from a vertex whose twin the mesh's boundary leaves);
+        either of them also the other way round (the step's face turned over, see
+        :meth:`find_either`)."""
         out = flat.copy()
         for i in np.flatnonzero(flat < 0).tolist():
             a, b = int(loop[i]), int(loop[(i + 1) % len(loop)])
-            lo, hi = np.searchsorted(self.keys, [a * self.n, (a + 1) * self.n])
-            for pos in range(int(lo), int(hi)):
-                end = int(self.keys[pos] % self.n)
-                if np.array_equal(positions[end], positions[b]):
-                    out[i] = self.triangle[pos] * 3 + self.corner[pos]
-                    break
-            if out[i] >= 0:
-                continue
-            lo, hi = np.searchsorted(self.end_keys, [b * self.n, (b + 1) * self.n])
-            for k in range(int(lo), int(hi)):
-                pos = int(self.by_end[k])
-                if np.array_equal(positions[int(self.keys[pos] // self.n)], positions[a]):
-                    out[i] = self.triangle[pos] * 3 + self.corner[pos]
+            for start, end in ((a, b), (b, a)):
+                found = self._from_to_twin(start, end, positions)
+                if found < 0:
+                    found = self._to_from_twin(end, start, positions)
+                if found >= 0:
+                    out[i] = found
                     break
         return out
+
+    def _from_to_twin(self, a: int, b: int, positions: np.ndarray) -> int:
+        """The half-edge from ``a`` to a vertex at the position of ``b`` (flat index), or -1."""
+        lo, hi = np.searchsorted(self.keys, [a * self.n, (a + 1) * self.n])
+        for pos in range(int(lo), int(hi)):
+            if np.array_equal(positions[int(self.keys[pos] % self.n)], positions[b]):
+                return int(self.triangle[pos] * 3 + self.corner[pos])
+        return -1
+
+    def _to_from_twin(self, b: int, a: int, positions: np.ndarray) -> int:
+        """The half-edge to ``b`` from a vertex at the position of ``a`` (flat index), or -1."""
+        lo, hi = np.searchsorted(self.end_keys, [b * self.n, (b + 1) * self.n])
+        for k in range(int(lo), int(hi)):
+            pos = int(self.by_end[k])
+            if np.array_equal(positions[int(self.keys[pos] // self.n)], positions[a]):
+                return int(self.triangle[pos] * 3 + self.corner[pos])
+        return -1
 
 
 def rim_halfedges(loop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -983,6 +996,7 @@ def apply_fill(prepared: PreparedFill, result: core.FillResult | None) -> FillRu
     if result is not None:
         write_result(prepared.obj, prepared.near, result, prepared.loops, engine_triangles=prepared.whole.triangles)
         prepared.run.result = result
+        prepared.run.turned_faces = len(np.unique(prepared.whole.triangle_face[result.turned]))
     return prepared.run
 
 
@@ -1157,16 +1171,22 @@ def summarize(results: list[core.FillResult]) -> str:
     welds = sum(len(r.welds) for r in results)  # (vertex numbers are per object)
     if welds:
         line += f"; merged {welds} pinched vertex pair{'s' if welds > 1 else ''}"
-    turned = sum(core.api.TURNED in h.reason for h in merged.holes if h.status == core.FILLED)
-    if turned:  # (filled, but the mesh has faces to fix: the patch is wound as most of the surface is)
-        line += (f"; {turned} filled hole{'s have' if turned > 1 else ' has'} faces at the rim {core.api.TURNED} "
-                 "(left so; Mesh > Normals > Recalculate Outside makes them agree)")
     reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)
     for reason, count in reasons.most_common(3):
         line += f"; {reason}" + (f" (x{count})" if count > 1 else "")
     if len(reasons) > 3:
         line += f"; and {len(reasons) - 3} other reasons"
     return line
+
+
+def turned_note(runs: list[FillRun]) -> str:
+    """The report line's part on faces wound against the rest of their part of the mesh (the
+    engine took them as turned over: the patches are wound as the rest; "" if none)."""
+    count = sum(run.turned_faces for run in runs)
+    if not count:
+        return ""
+    return (f"; {count} face{'s' if count > 1 else ''} {'are' if count > 1 else 'is'} wound against the rest of "
+            "the mesh, left so, the patches wound as the rest (Mesh > Normals > Recalculate Outside makes them agree)")
 
 
 def left_alone(runs: list[FillRun]) -> str:

@@ -218,7 +218,7 @@ class MESH_OT_eafm_fill_holes(bpy.types.Operator):
             settings.last_summary = message
             self.report({"WARNING"}, f"Fill Holes (EAFM): {message}")
             return {"CANCELLED"}
-        line = bridge.summarize(results) + bridge.left_alone(runs)
+        line = bridge.summarize(results) + bridge.left_alone(runs) + bridge.turned_note(runs)
         if len(runs) > 1:
             line = f"{len(runs)} objects: {line}"
         settings.last_summary = line

@@ -986,7 +986,7 @@ def test_a_hole_with_faces_turned_over_at_its_rim_is_filled_and_they_are_left_as
     mc.assert_manifold_and_consistent([f[::-1] if i in turned else f for i, f in enumerate(after.faces)])
     line = settings().last_summary
     assert line.startswith("1 filled, 1 skipped, 0 failed"), line
-    assert addon.core.api.TURNED in line and "Recalculate" in line
+    assert "; 2 faces are wound against the rest of the mesh, left so" in line and "Recalculate" in line
 
 
 def test_a_slit_that_a_shape_key_opens_is_not_zipped(addon) -> None:
@@ -1073,6 +1073,31 @@ def test_a_pinched_vertex_split_in_two_is_merged_so_the_patch_is_watertight(addo
         assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
         assert "merged" not in line
 
+
+
+def test_a_face_turned_over_at_a_pinched_vertex_s_copy_does_not_stop_the_fill(addon) -> None:
+    """The rim steps across the pinch's two copies there, and the face it steps along is turned
+    over: its rim edge is found the other way round too (before, the write-back raised "core
+    returned a loop that is not along boundary half-edges" and nothing was filled)."""
+    v, f, vertex, copy = pinched_grid(8)
+    at_copy = [i for i, face in enumerate(f.tolist()) if copy in face and i % 2 == 0]
+    f = f.copy()
+    f[at_copy] = f[at_copy][:, ::-1]
+    obj = mc.object_from_arrays("PinchedTurned", v, f)
+    before = mc.mesh_arrays(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    # every original face is still there, with its corners where they were and its winding (the
+    # merged copy's vertex is gone, the ones after it moved up)
+    assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
+    line = settings().last_summary
+    assert line.startswith("2 filled, 1 skipped, 0 failed"), line
+    assert "merged 1 pinched vertex pair" in line
+    assert len(mc.boundary_edges(after.faces)) == 4 * 8  # the sheet's outer border, nothing else
 
 
 def test_a_pinch_whose_two_copies_lie_apart_is_closed_without_moving_them(addon) -> None:

@@ -40,7 +40,7 @@ HOLE_FIELDS = {
 }  # fmt: skip
 TOTAL_FIELDS = {
     "holes", "filled", "skipped", "skipped_outer_border", "failed", "new_vertices", "triangles",
-    "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "merged_vertices", "seconds",
+    "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "merged_vertices", "turned_faces", "seconds",
 }  # fmt: skip
 
 pytestmark = pytest.mark.blender
@@ -428,6 +428,28 @@ def test_outer_border_left_open_by_policy_is_success(tmp_path: Path) -> None:
     assert json.loads(rep.read_text())["totals"]["skipped_outer_border"] == 1
     v_out, f_out, _, _ = read_obj(out)
     assert boundary_edge_count(f_out) == 12
+
+
+def test_faces_turned_over_at_a_rim_are_counted_and_warned_of_and_the_hole_filled(tmp_path: Path) -> None:
+    v, f = grid_with_hole(6)
+    rim = {2 * 6 + 2, 2 * 6 + 3, 3 * 6 + 2, 3 * 6 + 3}  # (the centre cell's corners)
+    at = [i for i, face in enumerate(f) if rim & set(face)][:2]
+    f = [face[::-1] if i in at else face for i, face in enumerate(f)]
+    src, out, rep = tmp_path / "turned.obj", tmp_path / "turned_filled.obj", tmp_path / "r.json"
+    write_obj(src, v, f)
+
+    proc = run_batch(src, out, "--report", rep)
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert "2 faces wound against the rest of their mesh, left so" in proc.stdout
+    assert "warning: turned.obj [turned]: 2 faces are wound against the rest of the mesh" in proc.stderr
+    report = json.loads(rep.read_text())
+    assert report["totals"]["turned_faces"] == 2 and report["files"][0]["totals"]["turned_faces"] == 2
+    holes = report_holes(report)
+    assert sorted((h["boundary_edges"], h["status"]) for h in holes) == [(4, "filled"), (20, "skipped")]
+    v_out, f_out, _, _ = read_obj(out)
+    assert boundary_edge_count(f_out) == 20
+    assert [f_out[i] for i in at] == [f[i] for i in at]  # (left as they were)
 
 
 def test_an_outer_border_over_the_size_limit_and_a_loose_triangle_are_no_failures(tmp_path: Path) -> None:

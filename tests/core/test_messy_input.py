@@ -120,12 +120,18 @@ def test_a_hole_whose_rim_has_a_face_turned_over_is_filled_as_the_surface_around
     v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
     hole = min(core.trace_loops(f), key=len)
     at = np.flatnonzero(np.isin(f, hole).any(axis=1))[[0, 5]]  # two faces on the hole's rim
+    border = max(core.trace_loops(f), key=len)
+    by_border = np.flatnonzero(np.isin(f, border).any(axis=1))[:1]  # and one by the outer border
     turned = f.copy()
     turned[at] = turned[at, ::-1]  # turned over: their edges now run the same way as their neighbours'
+    turned[by_border] = turned[by_border, ::-1]
     result = fill_clean(v, turned)
     (filled,) = interior_holes(result)
     assert filled.status == core.FILLED and filled.boundary_edges == len(hole)
     assert core.api.NOTE_TURNED in filled.reason
+    assert np.array_equal(result.turned, np.sort(np.concatenate([at, by_border])))
+    (outer,) = [h for h in result.holes if h.status != core.FILLED]  # (left open: no patch to note)
+    assert outer.reason == core.REASON_OUTER_BORDER, outer.reason
     # the patch is the one the mesh wound alike gets, and the faces turned over are as they were
     same = core.fill_holes(v, f)
     assert np.array_equal(result.triangles, same.triangles) and np.allclose(result.vertices, same.vertices)
@@ -174,7 +180,7 @@ def test_a_rim_face_on_a_band_that_no_winding_makes_agree_is_named_as_such():
     # faces run the same way, and the loops there fail, saying so
     assert [h.boundary_edges for h in result.holes if h.status == core.FILLED] == [8]
     failed = [h.reason for h in result.holes if h.status == core.FAILED]
-    assert failed and all("wound against their neighbours" in r and "recalculating the normals" in r for r in failed)
+    assert failed and all("wound against their neighbours" in r and "no winding makes them agree" in r for r in failed)
 
 
 CHORD_BUG = ("BUG chord: the patch connects two rim vertices that are already joined by an edge of the mesh "
