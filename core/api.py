@@ -160,8 +160,8 @@ def fill_holes(
             is taken as wound as the rest (:func:`core.loops.wound_alike`); it is left as it is,
             and the reports of the holes at it say so.
         loops: the holes to fill, each an ordered sequence of vertex indices in the direction of
-            the mesh's boundary half-edges (of the mesh so wound: one that runs against them is
-            taken the other way round). ``None`` traces every boundary loop and leaves the outer
+            the mesh's boundary half-edges (of the mesh so wound; one that runs against most of
+            them is taken the other way round). ``None`` traces every boundary loop and leaves the outer
             borders of open sheets alone unless ``options.fill_outer_border`` is set (one per
             connected part: see :func:`core.loops.outer_borders`).
         options: see :class:`core.options.FillOptions`.
@@ -189,14 +189,16 @@ def fill_holes(
     with watching(cancel):
         if planes:
             v = _as_vertices(vertices)
-            t, turned = wound_alike(_as_triangles(triangles, len(v)))
-            given = None if loops is None else _as_loops(loops, len(v))
-            if given is not None and turned.any():
-                given = _along_boundary(given, {(int(a), int(b)) for a, b in boundary_halfedges(t).tolist()})
-            result = fill_plane_by_plane(v, t, given, _as_planes(planes), options or FillOptions(), progress,
-                                         _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
-            _note_turned(result.holes, t, turned)
-            result.turned = np.flatnonzero(turned)
+            t = _as_triangles(triangles, len(v))
+            # (loops given: the fill in the mirrored mesh sees faces turned over, and sets them
+            # right in given loops; the loops traced here must see them first, at one more sort)
+            seen, turned = wound_alike(t) if loops is None else (t, np.zeros(len(t), dtype=bool))
+            result = fill_plane_by_plane(v, seen, None if loops is None else _as_loops(loops, len(v)),
+                                         _as_planes(planes), options or FillOptions(), progress, _fill_holes,
+                                         None if through is None else np.asarray(through, dtype=np.int64).ravel())
+            _note_turned(result.holes, seen, turned, len(v))
+            if turned.any():
+                result.turned = np.flatnonzero(turned)
             return result
         return _fill_holes(vertices, triangles, loops, options, progress)
 
@@ -221,12 +223,12 @@ def _along_boundary(loops: list[np.ndarray], boundary: set[tuple[int, int]]) -> 
     return out
 
 
-def _note_turned(reports: list[HoleReport], t: np.ndarray, turned: np.ndarray) -> None:
+def _note_turned(reports: list[HoleReport], t: np.ndarray, turned: np.ndarray, n: int) -> None:
     """Say in each filled hole's report whose rim has faces the engine took as turned over
     (:func:`core.loops.wound_alike`) that it has, and how the patch is wound (:data:`NOTE_TURNED`)."""
     if not turned.any():
         return
-    ptr, faces = vertex_faces(t, int(t.max()) + 1)
+    ptr, faces = vertex_faces(t, n)
     for report in reports:
         if (report.status == FILLED and report.loop
                 and turned[faces_at(ptr, faces, np.asarray(report.loop, dtype=np.int64))].any()):
@@ -264,9 +266,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         t, turned = wound_alike(t)
         if turned.any():
             mesh = Mesh(v, t)
-    given = trace_loops(t, mesh.boundary_halfedges) if loops is None else _as_loops(loops, len(v))
-    if loops is not None and turned.any():
-        given = _along_boundary(given, mesh.boundary)
+    given = trace_loops(t, mesh.boundary_halfedges) if loops is None else _along_boundary(_as_loops(loops, len(v)),
+                                                                                        mesh.boundary)
     split: list[tuple[np.ndarray, str]] = []
     pinches: list[tuple[list[int], list[tuple[int, int]]]] = []  # per split loop: its parts, its pairs
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
@@ -401,7 +402,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             if not_joined.get(k):
                 note += f" (joining it failed: {not_joined[k]})"
         reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
-    _note_turned(reports, t, turned)
+    _note_turned(reports, t, turned, len(v))
     result = FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
     result.turned = np.flatnonzero(turned)
     return result

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .hole import set_quality
-from .loops import edges_on_planes, has_opposite, islands, on_plane, trace_loops, unique_ids
+from .loops import edges_on_planes, has_opposite, islands, on_plane, trace_loops, unique_ids, wound_alike
 from .options import FillOptions
 from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, HoleReport
 
@@ -52,10 +52,11 @@ REASON_UNSELECTED = ("no stretch of the loop off the mirror plane is selected (t
                      "on it; select a rim edge of a hole, off the plane)")
 NOTE_UNSELECTED = "{what} of the loop off the plane not selected, left open"
 REASON_EMPTY = "the patch lies wholly beyond the mirror plane"
-REASON_OTHER_PLANE = ("the hole opens onto another mirror plane than the first such hole in this fill (one plane "
-                      "per fill): fill it on its own")
+REASON_OTHER_PLANE = ("the hole opens onto another mirror plane than the one the mesh was mirrored across (a "
+                      "fill across that plane found no loop through it)")
 REASON_TWO_PLANES = "the hole opens onto more than one mirror plane"
 NOTE_FILLED = "filled up to the mirror plane: {on} on it, which the mirror joins to their images"
+NOTE_FILLED_BOTH = "filled up to the mirror planes, each stretch to its own: {on} on them, which the mirrors join to their images"
 NOTE_BORDER_LEFT = "{what} of the loop off the plane left open: {why}"
 NOTE_PART_OPEN = "{what} of the loop {status}, left open: {why}"
 NOTE_MERGE = (" (in the mesh as mirrored, where vertices within the plane's distance of it, a Mirror's merge "
@@ -233,8 +234,8 @@ FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Call
 
 def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np.ndarray] | None,
                      planes: Sequence[Plane], opts: FillOptions, progress: Callable[[int, int], object] | None,
-                     fill: FillCall, through: np.ndarray | None = None,
-                     later: dict[int, list[np.ndarray]] | None = None) -> FillResult:
+                     fill: FillCall, through: np.ndarray | None, later: dict[int, list[np.ndarray]],
+                     note_unselected: bool = True) -> FillResult:
     """:func:`core.api.fill_holes` for a mesh mirrored across ``planes`` (see the module's
     notes); ``fill`` is the fill itself, given the loops. One report per loop, in order: a loop
     on a plane is skipped (the mirror's seam); one that opens onto a plane is filled up to it,
@@ -243,10 +244,12 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     one plane: the first that a hole opens onto, else the first a rim touches at a point (that
     hole's patch is cut at it too: the hole and its image meet there). A patch that would
     reach across a plane otherwise fails. ``through``: if given (vertex ids), of a loop that
-    opens onto the plane only the stretches off it that pass through one of them are filled.
+    opens onto the plane only the stretches off it that pass through one of them are filled
+    (the plane mirrored across is then the first such stretch's), and the loop's report says
+    how many it left (unless ``note_unselected`` is off).
 
-    The stretches that open onto another plane are left: ``later``, if given, gets them per
-    loop (a loop with none of its own stretches filled reports ``REASON_OTHER_PLANE``), for
+    The stretches that open onto another plane are left: ``later`` gets them per loop (a loop
+    with none of its own stretches filled reports ``REASON_OTHER_PLANE``), for
     :func:`fill_plane_by_plane` to fill across their plane."""
     given = trace_loops(triangles) if loops is None else loops
     contact = [_contact(vertices[loop], planes) for loop in given]
@@ -293,7 +296,7 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
                     continue
             own = [ch for ch, pl in stretches if pl == chosen and mirror is not None]
             rest = [ch for ch, pl in stretches if pl != chosen]
-            if rest and later is not None:
+            if rest:
                 later[k] = rest
             if mirror is None or not own:
                 failed[k] = FAILED, REASON_OTHER_PLANE
@@ -347,7 +350,8 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
         failed[k] = SKIPPED, REASON_UNSELECTED
     result = _renumbered(inner, vertices, given, owner, contact, mirror,
                          planes[chosen] if chosen is not None else None, cut, failed)
-    for k, count in passed_over.items():
+    result.turned = inner.turned[inner.turned < len(triangles)]  # (the mirrored mesh's first are the call's)
+    for k, count in passed_over.items() if note_unselected else ():
         h = result.holes[k]
         note = NOTE_UNSELECTED.format(what="another stretch" if count == 1 else f"{count} other stretches")
         h.reason = f"{h.reason}; {note}" if h.reason else note
@@ -364,6 +368,7 @@ def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list
     until none is left. A loop's report sums those of its stretches' fills."""
     later: dict[int, list[np.ndarray]] = {}
     result = fill_with_planes(vertices, triangles, loops, planes, opts, progress, fill, through, later)
+    turned = [result.turned]
     for _ in range(len(planes) - 1):
         if not later:
             break
@@ -374,7 +379,7 @@ def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list
         of_vertex = {int(x): k for k, rest in later.items() for ch in rest for x in ch[1:-1].tolist()}
         found: dict[int, int] = {}  # grown loop -> the call's loop
         grown_loops: list[np.ndarray] = []
-        for loop in trace_loops(grown_t):
+        for loop in trace_loops(wound_alike(grown_t)[0]):  # (faces turned over seen as the fill sees them)
             k = next((of_vertex[x] for x in loop.tolist() if x in of_vertex), None)
             if k is not None:
                 found[len(grown_loops)] = k
@@ -383,9 +388,13 @@ def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list
             break
         picked = np.array(sorted(of_vertex), dtype=np.int64)
         later = {}
-        more = fill_with_planes(grown_v, grown_t, grown_loops, planes, opts, None, fill, picked, later)
+        # (through the stretches left: a stretch the first fill left open is no unselected one)
+        more = fill_with_planes(grown_v, grown_t, grown_loops, planes, opts, None, fill, picked, later,
+                                note_unselected=False)
         later = {found[g]: rest for g, rest in later.items()}
         result = _joined(result, more, found, len(vertices))
+        turned.append(more.turned[more.turned < len(triangles)])  # (of the call's triangles)
+    result.turned = np.unique(np.concatenate(turned))
     return result
 
 
@@ -420,10 +429,12 @@ def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
         # notes the first had on the loop as a whole)
         extra = a.reason[len(REASON_OTHER_PLANE):].lstrip("; ")
         a = _with_figures(a, b)
-        a.reason = "; ".join(r for r in (a.reason, extra) if r)
+        a.reason = "; ".join(dict.fromkeys(part for r in (a.reason, extra) if r for part in r.split("; ")))
         return a
     if a.status != FILLED and b.status != FILLED:
-        a.reason = "; ".join(dict.fromkeys(r for r in (a.reason, b.reason) if r))
+        note = NOTE_PART_OPEN.format(what="another stretch", status=b.status, why=b.reason)
+        a.reason = f"{a.reason}; {note}" if a.reason else note
+        a.status = FAILED if FAILED in (a.status, b.status) else a.status
         return a
     if a.status != FILLED:
         note = NOTE_PART_OPEN.format(what="another stretch", status=a.status, why=a.reason)
@@ -453,19 +464,21 @@ def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
     for key in a.fallbacks:
         a.fallbacks[key] += b.fallbacks.get(key, 0)
     a.welds += [w for w in b.welds if w not in a.welds]
+    a.islands = sorted(set(a.islands) | set(b.islands))
     a.seconds += b.seconds
     # (the new vertices on the planes counted over both)
     parts = [part for r in (a.reason, b.reason) if r for part in r.split("; ")]
     on = [int(m.group(1)) for part in parts if (m := _ON_PLANE.match(part))]
     notes = [part for part in parts if not _ON_PLANE.match(part)]
-    if on:
-        notes.append(NOTE_FILLED.format(on="1 new vertex" if sum(on) == 1 else f"{sum(on)} new vertices"))
+    if on:  # (two fills, each up to its own plane)
+        notes.append(NOTE_FILLED_BOTH.format(on=f"{sum(on)} new vertices"))
     a.reason = "; ".join(dict.fromkeys(notes))
     return a
 
 
-#: A note of :data:`NOTE_FILLED`, with its count.
-_ON_PLANE = re.compile(re.escape(NOTE_FILLED.split("{on}")[0]) + r"(\d+) new vert")
+#: A note of :data:`NOTE_FILLED` or :data:`NOTE_FILLED_BOTH`, with its count.
+_ON_PLANE = re.compile("(?:" + re.escape(NOTE_FILLED.split("{on}")[0]) + "|" + re.escape(NOTE_FILLED_BOTH.split("{on}")[0])
+                       + r")(\d+) new vert")
 
 
 def _with_figures(a: HoleReport, b: HoleReport) -> HoleReport:

@@ -222,7 +222,8 @@ def test_holes_onto_two_mirror_planes_are_both_filled_each_up_to_its_plane():
     # (the first) is filled, with the new vertices on both planes
     seam = result.holes[0]
     assert seam.status == core.FILLED, seam.reason
-    on = [int(x) for x in re.findall(r"filled up to the mirror plane: (\d+) new vert", seam.reason)]
+    on = [int(x) for x in re.findall(r"filled up to the mirror planes, each stretch to its own: (\d+) new vert",
+                                      seam.reason)]
     assert len(on) == 1 and on[0] >= 4
     assert all(h.status == core.FILLED for h in result.holes)  # (and faces the cut left alone)
     for h in result.holes:  # (each report's triangles and vertices carry its index)
@@ -237,6 +238,62 @@ def test_holes_onto_two_mirror_planes_are_both_filled_each_up_to_its_plane():
     one = core.fill_holes(v, f, planes=[X0, y0], through=x_rim)
     assert one.holes[0].status == core.FILLED and "another stretch of the loop off the plane not selected" in one.holes[0].reason
     assert len(one.vertices) and one.vertices[:, 1].min() > 0.3  # (all by the hole on x = 0)
+
+
+def quarter_sphere_with_holes_by_both_seams(tall: float = 0.3):
+    """A quarter sphere (x >= 0, y >= 0) with a hole by the plane x = 0 and one by y = 0 (``tall``
+    above and below the equator), and the rim vertices of the first."""
+    v, f = uv_sphere(16, 32)
+    v[np.abs(v[:, 1]) < 1e-9, 1] = 0.0
+    v, f = half(v, f, lambda c: c[:, 1] >= 0.0)
+    c = v[f].mean(axis=1)
+    near_x = (c[:, 0] < 0.3) & (c[:, 1] > 0.5) & (np.abs(c[:, 2]) < 0.3)
+    near_y = (c[:, 1] < 0.3) & (c[:, 0] > 0.5) & (np.abs(c[:, 2]) < tall)
+    return v, f[~(near_x | near_y)], np.unique(f[near_x])
+
+
+Y0 = (np.zeros(3), np.array([0.0, 1.0, 0.0]), 1e-6)
+
+
+def test_a_stretch_the_second_fill_cannot_take_is_noted_as_left_open_and_the_first_kept():
+    v, f, _ = quarter_sphere_with_holes_by_both_seams(tall=0.6)
+    whole = core.fill_holes(v, f, planes=[X0, Y0]).holes[0]
+    # a limit between the two stretches' holes (each counted with its image): the one by y = 0
+    # is the larger here, and is skipped
+    result = core.fill_holes(v, f, planes=[X0, Y0], options=core.FillOptions(max_hole_edges=15))
+    seam = result.holes[0]
+    assert seam.status == core.FILLED and 0 < seam.triangles < whole.triangles, seam.reason
+    assert "another stretch of the loop skipped, left open: the hole has" in seam.reason
+    assert "not selected" not in seam.reason  # (nothing was selected)
+    assert len(result.triangles[result.triangle_hole == 0]) == seam.triangles
+    # both too large: the loop is skipped, its report names both
+    neither = core.fill_holes(v, f, planes=[X0, Y0], options=core.FillOptions(max_hole_edges=6)).holes[0]
+    assert neither.status == core.SKIPPED and neither.reason.count("the hole has") == 2
+
+
+def test_a_face_turned_over_at_a_hole_by_the_plane_is_taken_as_the_rest_are():
+    v, f, x_rim = quarter_sphere_with_holes_by_both_seams()
+    at = np.flatnonzero(np.isin(f, x_rim).sum(axis=1) == 2)[:1]  # a face on the first hole's rim
+    turned = f.copy()
+    turned[at] = turned[at, ::-1]
+    clean = core.fill_holes(v, f, planes=[X0, Y0])
+    for loops in (None, core.trace_loops(core.loops.wound_alike(turned)[0])):
+        result = core.fill_holes(v, turned, planes=[X0, Y0], loops=loops)
+        assert np.array_equal(result.turned, at)
+        assert result.holes[0].status == core.FILLED and core.api.NOTE_TURNED in result.holes[0].reason
+        assert np.array_equal(result.triangles, clean.triangles)  # (the patch the mesh wound alike gets)
+
+
+def test_a_loop_given_the_other_way_round_is_filled_as_the_traced_one():
+    v, f, _ = quarter_sphere_with_holes_by_both_seams()
+    loops = core.trace_loops(f)
+    forward = core.fill_holes(v, f, planes=[X0, Y0], loops=loops)
+    backward = core.fill_holes(v, f, planes=[X0, Y0], loops=[lp[::-1] for lp in loops])
+    assert [h.status for h in backward.holes] == [h.status for h in forward.holes]
+    assert len(backward.triangles) == len(forward.triangles)
+    plain = core.fill_holes(v, f)  # (and without planes)
+    again = core.fill_holes(v, f, loops=[lp[::-1] for lp in core.trace_loops(f)])
+    assert len(again.triangles) == len(plain.triangles) and again.filled == plain.filled
 
 
 def test_a_loop_split_at_a_pinch_keeps_its_parts_together_with_planes():
