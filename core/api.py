@@ -12,6 +12,7 @@ from .fairing import solve_spd, system
 from .hole import fill_one, fill_with_islands, set_quality
 from .loops import (
     boundary_halfedges,
+    edge_census,
     faces_at,
     islands,
     outer_borders,
@@ -191,11 +192,18 @@ def fill_holes(
             v = _as_vertices(vertices)
             t = _as_triangles(triangles, len(v))
             # (loops given: the fill in the mirrored mesh sees faces turned over, and sets them
-            # right in given loops; the loops traced here must see them first, at one more sort)
-            seen, turned = wound_alike(t) if loops is None else (t, np.zeros(len(t), dtype=bool))
-            result = fill_plane_by_plane(v, seen, None if loops is None else _as_loops(loops, len(v)),
-                                         _as_planes(planes), options or FillOptions(), progress, _fill_holes,
-                                         None if through is None else np.asarray(through, dtype=np.int64).ravel())
+            # right in given loops; the loops traced here must see them first: one sort of the
+            # half-edges tells whether any edge is run twice one way, and gives the loops)
+            seen, turned = t, np.zeros(len(t), dtype=bool)
+            if loops is None:
+                boundary, bad = edge_census(t)
+                if len(bad):
+                    seen, turned = wound_alike(t)
+                given = trace_loops(seen) if turned.any() else trace_loops(t, boundary)
+            else:
+                given = _as_loops(loops, len(v))
+            result = fill_plane_by_plane(v, seen, given, _as_planes(planes), options or FillOptions(), progress,
+                                         _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
             _note_turned(result.holes, seen, turned, len(v))
             if turned.any():
                 result.turned = np.flatnonzero(turned)
