@@ -1185,8 +1185,9 @@ def turned_note(runs: list[FillRun]) -> str:
     count = sum(run.turned_faces for run in runs)
     if not count:
         return ""
+    patches = ", the patches wound as the rest" if any(run.result.filled for run in runs) else ""
     return (f"; {count} face{'s' if count > 1 else ''} {'are' if count > 1 else 'is'} wound against the rest of "
-            "the mesh, left so, the patches wound as the rest (Mesh > Normals > Recalculate Outside makes them agree)")
+            f"the mesh, left so{patches} (Mesh > Normals > Recalculate Outside makes them agree)")
 
 
 def left_alone(runs: list[FillRun]) -> str:
