@@ -28,6 +28,7 @@ from .report import FAILED, FILLED, REASON_OUTER_BORDER, SKIPPED, FillResult, Ho
 from .surroundings import (
     Mesh,
     Patches,
+    along_old_faces,
     cuts_through,
     on_old_faces,
     position_lookup,
@@ -112,6 +113,10 @@ SEAM_ZIPPED = ": zipped, the twin vertices merged"
 SEAM_OPEN = ": left out of the patch, the seam stays open: "
 SEAM_LEFT = "; merging by distance joins the twin vertices"
 SLIT_OPEN = ": left open: "
+
+#: The reason a hole fails whose patch would run an edge the way an old face runs it.
+REASON_ALONG_OLD = ("the patch would run an edge between two rim vertices the way a face of the mesh already runs "
+                    "it (a stray face lies across the hole's rim there)")
 
 #: The reason a 3-edge loop that is the border of one face is not filled.
 REASON_LONE_FACE = ("the loop is the border of a single face (a loose triangle, joined to the mesh at its corners "
@@ -362,6 +367,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 filled = None
                 report.status = FAILED
                 report.reason = "the patch would lay a triangle on the three corners of an old face"
+            if filled is not None and along_old_faces(mesh, filled[1]):
+                filled = None
+                report.status = FAILED
+                report.reason = REASON_ALONG_OLD
             if filled is not None and k in seams:
                 filled = _closed_seams(mesh, prior, filled, seams[k][0], opts, report)
             if filled is not None:

@@ -230,6 +230,21 @@ def on_old_faces(mesh: Mesh, tris: np.ndarray) -> np.ndarray:
     return old[np.isin(label[len(near):], label[:len(near)])]
 
 
+def along_old_faces(mesh: Mesh, tris: np.ndarray) -> bool:
+    """Whether a triangle of ``tris`` (global ids) runs an edge between two old vertices the way
+    an old face runs it: the edge would then have two faces running it one way (or three
+    faces). A patch runs its rim edges against the rim's faces; a border step across a seam that
+    was zipped but not merged can land on an edge a stray face already has."""
+    n = len(mesh.v)
+    he = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    he = he[(he < n).all(axis=1)]
+    if len(he) == 0:
+        return False
+    near = mesh.t[mesh.faces_of(np.unique(he))]
+    old = np.concatenate([near[:, [0, 1]], near[:, [1, 2]], near[:, [2, 0]]])
+    return bool(np.isin(he[:, 0] * n + he[:, 1], old[:, 0] * n + old[:, 1]).any())
+
+
 def rim_chords(mesh: Mesh, front_ids: np.ndarray, faces: np.ndarray,
                 prior: list[tuple[np.ndarray, np.ndarray]], n_rim: int | None = None,
                 island_sizes: list[int] | None = None) -> set[tuple[int, int]]:

@@ -165,3 +165,13 @@ def test_regression_seed972_elephant_a_chord_part_folded_onto_the_rim_past_the_f
     # the first part's two triangles met at 14 degrees; the second part took that crease of the
     # grown mesh as the surface's own and folded to 15 degrees onto an old face
     assert run.run_case(972)["problems"] == []
+
+
+def test_regression_seed12219_torus_a_border_step_across_an_unmerged_seam_ran_along_a_stray_face() -> None:
+    # a zero-area face on the rim shares a corner with one twin of a seam running out of the
+    # hole; the weld was refused, and the patch's step across the seam ran the stray face's
+    # edge the same way (an edge with two faces running it one way): the hole now fails
+    assert _replay("seed12219_torus") == []
+    data = np.load(FUZZ / "regressions" / "seed12219_torus.npz")
+    result = core.fill_holes(data["vertices"], data["triangles"], options=core.FillOptions(**json.loads(str(data["options"]))))
+    assert any(h.reason.startswith(core.api.REASON_ALONG_OLD) for h in result.holes)
