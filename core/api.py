@@ -9,6 +9,7 @@ import numpy as np
 
 from .cancel import checkpoint, watching
 from .fairing import solve_spd, system
+from .frame import loop_vector_area
 from .hole import fill_one, fill_with_islands, set_quality
 from .loops import (
     boundary_halfedges,
@@ -18,6 +19,7 @@ from .loops import (
     outer_borders,
     trace_loops,
     unique_ids,
+    vertex_components,
     vertex_faces,
     wound_alike,
 )
@@ -236,6 +238,20 @@ def _along_boundary(loops: list[np.ndarray], boundary: set[tuple[int, int]]) -> 
     return out
 
 
+def _turned_islands(v: np.ndarray, t: np.ndarray, loops: list[np.ndarray], island_in: dict[int, int]) -> np.ndarray:
+    """The faces of the islands (``island_in``: island loop -> the hole it lies in) that are
+    wound against the surface round their hole: a hole's rim runs round it the other way than
+    an island's border runs round the island, as seen along the hole's vector area, when the two
+    are wound alike."""
+    flip = np.zeros(len(t), dtype=bool)
+    against = [k for k, j in island_in.items()
+               if float(loop_vector_area(v[loops[k]]) @ loop_vector_area(v[loops[j]])) > 0.0]
+    if against:
+        label = vertex_components(t, len(v))
+        flip = np.isin(label[t[:, 0]], label[[int(loops[k][0]) for k in against]])
+    return flip
+
+
 def _note_turned(reports: list[HoleReport], t: np.ndarray, turned: np.ndarray, n: int) -> None:
     """Say in each filled hole's report whose rim has faces the engine took as turned over
     (:func:`core.loops.wound_alike`) that it has, and how the patch is wound (:data:`NOTE_TURNED`)."""
@@ -316,6 +332,19 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                             faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))
               if not opts.fill_outer_border else [False] * len(hole_loops))
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
+    flip = _turned_islands(v, t, hole_loops, island_in)
+    if flip.any():
+        # an island wound against the surface round its hole (a separate piece of a messy scan,
+        # which no edge ties to that surface's winding) is taken as turned over too
+        t = t.copy()
+        t[flip] = t[flip][:, ::-1]
+        turned |= flip
+        mesh = Mesh(v, t)
+        prior = Patches(mesh)
+        for k in island_in:
+            if flip[mesh.faces_of(hole_loops[k][:1])].any():  # (from its lowest vertex, as traced)
+                back = hole_loops[k][::-1]
+                hole_loops[k] = np.roll(back, -int(np.argmin(back)))
     inside: dict[int, list[int]] = {}
     for k, j in island_in.items():
         inside.setdefault(j, []).append(k)

@@ -107,9 +107,10 @@ class FillResult:
         triangle_hole: ``(t,)`` index of the hole (into ``holes``) that each new triangle fills.
         vertex_hole: ``(k,)`` index of the hole that each new vertex belongs to.
         holes: one report per boundary loop that was considered.
-        turned: ``(k,) int64`` the input triangles wound against most of their part of the mesh,
-            which the engine took as turned over (:func:`core.loops.wound_alike`; they are left
-            as they are, and the patches are wound as the rest).
+        turned: ``(k,) int64`` the input triangles the engine took as turned over: those wound
+            against most of their part of the mesh (:func:`core.loops.wound_alike`), and the
+            faces of islands wound against the surface round their hole. They are left as they
+            are; the patches are wound as the rest.
     """
 
     vertices: np.ndarray

@@ -588,6 +588,26 @@ def test_a_hole_with_an_island_is_filled_as_the_band_that_joins_the_island(make)
     assert hole.min_angle_deg > 15.0
 
 
+@pytest.mark.parametrize("make", [_flat_island, _curved_island])
+def test_an_island_wound_against_the_surface_round_it_is_joined_as_if_turned_over(make):
+    # a separate piece: no edge ties its winding to the surface round the hole, so it is judged
+    # by how its border runs round it against the hole's rim (before, it was "not flat inside
+    # the rim" and the hole failed)
+    v, f = make()
+    clean = core.fill_holes(v, f)
+    island_loop = min(core.trace_loops(f), key=len)
+    label = core.loops.vertex_components(f, len(v))
+    piece = np.flatnonzero(label[f[:, 0]] == label[island_loop[0]])
+    turned = f.copy()
+    turned[piece] = turned[piece, ::-1]
+    result = fill_clean(v, turned)
+    hole, island = _hole_and_island(result)
+    assert hole.status == island.status == core.FILLED and hole.islands == [island.index]
+    assert np.array_equal(result.turned, piece)
+    assert core.api.NOTE_TURNED in island.reason
+    assert np.array_equal(result.triangles, clean.triangles) and np.allclose(result.vertices, clean.vertices)
+
+
 @pytest.mark.parametrize("lift", [0.2, -0.25])
 def test_a_piece_above_or_below_the_hole_is_not_joined(lift):
     # the same annular hole, its middle piece moved off the surface: no wall is built to it

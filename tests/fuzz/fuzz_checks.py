@@ -15,9 +15,10 @@
 
 ``check_unchanged`` compares the input arrays with copies taken before the fill.
 
-The mesh is checked as the engine sees it: faces wound against most of their surface (a messy
-scan's) taken as turned over (:func:`core.loops.wound_alike`); their own winding is the input's,
-which ``check_unchanged`` holds to.
+The mesh is checked as the engine saw it: the faces it took as turned over (``result.turned``:
+every face wound against most of its part, :func:`core.loops.wound_against`, and islands wound
+against the surface round their hole) turned; their own winding is the input's, which
+``check_unchanged`` holds to.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import re
 import numpy as np
 
 from core.intersect import intersecting_pairs
-from core.loops import wound_alike
+from core.loops import wound_against
 from core.report import weld_pairs
 
 STATUSES = ("filled", "skipped", "failed")
@@ -329,6 +330,12 @@ def check_welds(v: np.ndarray, f: np.ndarray, result) -> list[str]:
 
 
 def check_fill(v: np.ndarray, f: np.ndarray, result, traced: bool = True) -> list[str]:
-    f = wound_alike(f)[0] if len(f) else f
-    return (check_reports(f, result, traced, v) + check_patches(v, f, result)
+    # (the mesh as the engine saw it: the faces it took as turned over turned, which must hold
+    # every face wound against most of its part)
+    turned = np.asarray(result.turned, dtype=np.int64)
+    missed = np.setdiff1d(np.flatnonzero(wound_against(f)), turned) if len(f) else turned[:0]
+    if len(f) and len(turned):
+        f = f.copy()
+        f[turned] = f[turned][:, ::-1]
+    return ([f"{len(missed)} faces wound against most of their part not taken as turned over"] if len(missed) else []) + (check_reports(f, result, traced, v) + check_patches(v, f, result)
             + check_intersections(v, f, result) + check_folds(v, f, result) + check_welds(v, f, result))
