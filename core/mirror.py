@@ -377,10 +377,14 @@ def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list
         # the grown mesh's loops through the stretches left (a patch of a loop's other stretch
         # has changed its loop: it now runs along that patch's border on the plane)
         of_vertex = {int(x): k for k, rest in later.items() for ch in rest for x in ch[1:-1].tolist()}
+        # ... and the loops left open as borders (an island's among them: the next fill may find
+        # it inside one of its holes, and join it)
+        borders = {frozenset(h.loop): k for k, h in enumerate(result.holes)
+                   if h.status == SKIPPED and h.reason.startswith(REASON_OUTER_BORDER)}
         found: dict[int, int] = {}  # grown loop -> the call's loop
         grown_loops: list[np.ndarray] = []
         for loop in trace_loops(wound_alike(grown_t)[0]):  # (faces turned over seen as the fill sees them)
-            k = next((of_vertex[x] for x in loop.tolist() if x in of_vertex), None)
+            k = next((of_vertex[x] for x in loop.tolist() if x in of_vertex), borders.get(frozenset(loop.tolist())))
             if k is not None:
                 found[len(grown_loops)] = k
                 grown_loops.append(loop)
@@ -424,6 +428,8 @@ def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
     """One loop's report from those of two fills of its stretches (``b`` the later one, over
     the grown mesh's loop): filled if either filled, counts and figures over both patches,
     notes of both, the other's failure as a note."""
+    if a.status == SKIPPED and a.reason.startswith(REASON_OUTER_BORDER):
+        return _with_figures(a, b)  # (a border judged again, with the holes of the later fill)
     if a.status != FILLED and a.reason.startswith(REASON_OTHER_PLANE):
         # (none of the loop's stretches was filled before: the later fill's report, with the
         # notes the first had on the loop as a whole)

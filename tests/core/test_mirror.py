@@ -271,6 +271,24 @@ def test_a_stretch_the_second_fill_cannot_take_is_noted_as_left_open_and_the_fir
     assert neither.status == core.SKIPPED and neither.reason.count("the hole has") == 2
 
 
+def test_an_island_in_a_hole_on_the_second_seam_is_joined_in_the_second_fill():
+    # a quarter sphere; a hole by x = 0 with an island in it, and a hole by y = 0: whichever
+    # plane the first fill takes, the island is joined by the patch of its own hole
+    v, f = uv_sphere(24, 48)
+    v[np.abs(v[:, 1]) < 1e-9, 1] = 0.0
+    v, f = half(v, f, lambda c: c[:, 1] >= 0.0)
+    c = v[f].mean(axis=1)
+    by_x = (c[:, 0] < 0.6) & (c[:, 1] > 0.5) & (np.abs(c[:, 2]) < 0.5)
+    island = by_x & (c[:, 0] > 0.2) & (c[:, 0] < 0.35) & (np.abs(c[:, 2]) < 0.12)
+    by_y = (c[:, 1] < 0.3) & (c[:, 0] > 0.5) & (np.abs(c[:, 2] - 0.6) < 0.2)
+    for y_hole in (False, True):
+        g = f[~((by_x & ~island) | (by_y & y_hole))]
+        result = core.fill_holes(v, g, planes=[X0, Y0])
+        joined = [h for h in result.holes if "the border of an island inside hole" in h.reason]
+        assert len(joined) == 1 and joined[0].status == core.FILLED, [h.reason for h in result.holes]
+        assert result.holes[0].status == core.FILLED and result.holes[0].islands == [joined[0].index]
+
+
 def test_a_face_turned_over_at_a_hole_by_the_plane_is_taken_as_the_rest_are():
     v, f, x_rim = quarter_sphere_with_holes_by_both_seams()
     at = np.flatnonzero(np.isin(f, x_rim).sum(axis=1) == 2)[:1]  # a face on the first hole's rim
