@@ -257,9 +257,9 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     # per loop that opens onto planes: its stretches off them, each with the plane it opens onto
     onto_planes = {k: [(ch, _stretch_plane(vertices[ch[[0, -1]]], planes))
                        for ch in detours(loop, edges_on_planes(vertices[loop], list(planes)))]
-                   for k, (loop, c) in enumerate(zip(given, contact, strict=True)) if isinstance(c, int) or c == "mixed"}
+                   for k, (loop, c) in enumerate(zip(given, contact, strict=True)) if isinstance(c, int) or c in ("mixed", "two")}
     first = [pl for k in sorted(onto_planes) for ch, pl in onto_planes[k]
-             if through is None or np.isin(ch[1:-1], through).any()]  # (a selected stretch's)
+             if pl is not None and (through is None or np.isin(ch[1:-1], through).any())]  # (a selected stretch's)
     chosen = first[0] if first else next((t[0] for t in touches if t), None)
     mirror = None
     if chosen is not None:
@@ -276,13 +276,12 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     chains: dict[int, np.ndarray] = {}  # inner loop -> the rim it closes on the mesh's side, to cut at the plane
     failed: dict[int, tuple[str, str]] = {}  # loop -> the status and reason it gets before or after the fill
     passed_over: dict[int, int] = {}  # loop -> its stretches off the plane that ``through`` misses
+    between: dict[int, int] = {}  # loop -> its stretches between two planes, which fail (its others are filled)
     unselected: list[int] = []  # loops none of whose stretches it meets
     for k, (loop, c) in enumerate(zip(given, contact, strict=True)):
         if c == "all":
             continue
-        if c == "two":
-            failed[k] = FAILED, REASON_TWO_PLANES + "; apply the mirrors to fill it"
-        elif k in onto_planes and mirror is None and chosen in {pl for _, pl in onto_planes[k]}:
+        if k in onto_planes and mirror is None and chosen in {pl for _, pl in onto_planes[k]}:
             failed[k] = FAILED, REASON_CROSSES
         elif k in onto_planes:
             stretches = onto_planes[k]
@@ -294,6 +293,14 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
                 if not stretches:
                     unselected.append(k)
                     continue
+            # a stretch between two planes (a hole at the corner of a quarter model) fails alone
+            corner = sum(pl is None for _, pl in stretches)
+            stretches = [(ch, pl) for ch, pl in stretches if pl is not None]
+            if corner:
+                between[k] = corner
+            if not stretches:
+                failed[k] = FAILED, REASON_TWO_PLANES + "; apply the mirrors to fill it"
+                continue
             own = [ch for ch, pl in stretches if pl == chosen and mirror is not None]
             rest = [ch for ch, pl in stretches if pl != chosen]
             if rest:
@@ -351,6 +358,11 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     result = _renumbered(inner, vertices, given, owner, contact, mirror,
                          planes[chosen] if chosen is not None else None, cut, failed)
     result.turned = inner.turned[inner.turned < len(triangles)]  # (the mirrored mesh's first are the call's)
+    for k, count in between.items():
+        h = result.holes[k]
+        note = NOTE_PART_OPEN.format(what="another stretch" if count == 1 else f"{count} other stretches",
+                                     status=FAILED, why=REASON_TWO_PLANES + " (apply the mirrors to fill it)")
+        h.reason = f"{h.reason}; {note}" if h.reason else note
     for k, count in passed_over.items() if note_unselected else ():
         h = result.holes[k]
         note = NOTE_UNSELECTED.format(what="another stretch" if count == 1 else f"{count} other stretches")
@@ -477,7 +489,7 @@ def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
     on = [int(m.group(1)) for part in parts if (m := _ON_PLANE.match(part))]
     notes = [part for part in parts if not _ON_PLANE.match(part)]
     if on:  # (two fills, each up to its own plane)
-        notes.append(NOTE_FILLED_BOTH.format(on=f"{sum(on)} new vertices"))
+        notes.append(NOTE_FILLED_BOTH.format(on="1 new vertex" if sum(on) == 1 else f"{sum(on)} new vertices"))
     a.reason = "; ".join(dict.fromkeys(notes))
     return a
 
@@ -606,9 +618,9 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         if not subs:
             one = inner.holes[open_parts[0]] if open_parts else inner.holes[left[0]]
             report.status, report.reason = one.status, one.reason
-            if contact[k] not in ("", "two") and one.reason.startswith(("the hole has", "the patch would have about")):
+            if contact[k] != "" and one.reason.startswith(("the hole has", "the patch would have about")):
                 report.reason += NOTE_MIRRORED
-            if contact[k] not in ("", "two") and one.reason.startswith("non-manifold edge at the rim"):
+            if contact[k] != "" and one.reason.startswith("non-manifold edge at the rim"):
                 report.reason += NOTE_MERGE
             continue
         old_parts: list[np.ndarray] = []  # per part: its triangles, old ids >= 0, new points -1 - i

@@ -43,6 +43,16 @@ FALLBACK_COUNTERS = (
 REASON_OUTER_BORDER = "outer border of an open sheet (filling outer borders is off)"
 
 
+#: In the reason of a filled loop part of which was left open (a loop along a mirror seam whose
+#: holes are filled each on its own: see core.mirror.NOTE_PART_OPEN).
+PART_OPEN = (" of the loop failed, left open", " of the loop skipped, left open")
+
+
+def partly_open(status: str, reason: str) -> bool:
+    """Whether a loop reported ``status`` with ``reason`` was filled with part of it left open."""
+    return status == FILLED and any(mark in reason for mark in PART_OPEN)
+
+
 @dataclass
 class HoleReport:
     """One boundary loop and what the engine did with it.
@@ -180,7 +190,11 @@ class FillResult:
     def summary(self) -> str:
         """One line for a status bar or a log."""
         t = self.totals()
-        text = f"{t['filled']} filled, {t['skipped']} skipped, {t['failed']} failed; +{t['triangles']} triangles"
+        text = f"{t['filled']} filled, {t['skipped']} skipped, {t['failed']} failed"
+        partly = sum(partly_open(h.status, h.reason) for h in self.holes)
+        if partly:  # (a loop along a mirror seam whose holes are filled each on its own)
+            text += f" ({partly} of the filled with part of the loop left open)"
+        text += f"; +{t['triangles']} triangles"
         if t["triangles"]:
             text += f", min angle {t['min_angle_deg']:.1f}°, mean skewness {t['mean_skewness']:.3f}"
         return text + f", {t['seconds']:.2f} s"

@@ -645,7 +645,13 @@ def skipped_by_policy(hole: dict[str, Any]) -> bool:
 
 
 def hole_is_fine(hole: dict[str, Any]) -> bool:
-    return hole["status"] == "filled" or skipped_by_policy(hole)
+    """Filled whole (a mirror seam's loop filled with part of it left open is not), or left
+    open by policy."""
+    from .. import core
+
+    if hole["status"] == "filled":
+        return not core.report.partly_open(hole["status"], hole["reason"])
+    return skipped_by_policy(hole)
 
 
 def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int = 0,
@@ -663,6 +669,7 @@ def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int
         "skipped": sum(1 for h in holes if h["status"] == "skipped"),
         "skipped_outer_border": sum(1 for h in holes if skipped_outer_border(h)),
         "failed": sum(1 for h in holes if h["status"] == "failed"),
+        "partly_open": sum(1 for h in holes if h["status"] == "filled" and not hole_is_fine(h)),
         "new_vertices": sum(h["new_vertices"] for h in filled),
         "triangles": n_tri,
         "min_angle_deg": min(angles, default=None),
@@ -746,6 +753,8 @@ def summary_line(report: dict[str, Any]) -> str:
     )
     if t["triangles"]:
         text += f", min angle {t['min_angle_deg']:.1f} deg, mean skewness {t['mean_skewness']:.3f}"
+    if t["partly_open"]:
+        text += f"; {t['partly_open']} filled with part of the loop left open"
     if t["turned_faces"]:
         text += f"; {t['turned_faces']} faces wound against the rest of their mesh, left so"
     if t["files_error"]:

@@ -41,6 +41,7 @@ HOLE_FIELDS = {
 TOTAL_FIELDS = {
     "holes", "filled", "skipped", "skipped_outer_border", "failed", "new_vertices", "triangles",
     "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "merged_vertices", "turned_faces", "seconds",
+    "partly_open",
 }  # fmt: skip
 
 pytestmark = pytest.mark.blender

@@ -289,6 +289,26 @@ def test_an_island_in_a_hole_on_the_second_seam_is_joined_in_the_second_fill():
         assert result.holes[0].status == core.FILLED and result.holes[0].islands == [joined[0].index]
 
 
+def test_a_hole_at_the_corner_between_two_planes_fails_alone():
+    # a quarter sphere with a hole at the corner (on both planes) and one by x = 0: the corner's
+    # stretch fails, saying why; the other hole on the same seam loop is filled
+    v, f = uv_sphere(16, 32)
+    v[np.abs(v[:, 1]) < 1e-9, 1] = 0.0
+    v, f = half(v, f, lambda c: c[:, 1] >= 0.0)
+    c = v[f].mean(axis=1)
+    corner = c[:, 2] > 0.85  # (round the pole, where the two planes meet)
+    by_x = (c[:, 0] < 0.3) & (c[:, 1] > 0.5) & (np.abs(c[:, 2]) < 0.3)
+    alone = core.fill_holes(v, f[~corner], planes=[X0, Y0]).holes[0]
+    assert alone.status == core.FAILED and alone.reason.startswith("the hole opens onto more than one mirror plane")
+    result = core.fill_holes(v, f[~(corner | by_x)], planes=[X0, Y0])
+    seam = result.holes[0]
+    assert seam.status == core.FILLED and seam.triangles > 0
+    assert "another stretch of the loop failed, left open: the hole opens onto more than one mirror plane" in seam.reason
+    assert result.vertices[:, 1].min() > 0.3  # (all by the hole on x = 0)
+    # the report line says that a filled loop was left open in part
+    assert "0 failed (1 of the filled with part of the loop left open);" in result.summary()
+
+
 def test_a_face_turned_over_at_a_hole_by_the_plane_is_taken_as_the_rest_are():
     v, f, x_rim = quarter_sphere_with_holes_by_both_seams()
     at = np.flatnonzero(np.isin(f, x_rim).sum(axis=1) == 2)[:1]  # a face on the first hole's rim
