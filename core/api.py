@@ -392,14 +392,12 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 filled = None
                 report.status, report.reason = FAILED, f"numerical failure: {exc}"
-            if filled is not None and len(on_old_faces(mesh, filled[1])):
+            on_old = "" if filled is None else (
+                "the patch would lay a triangle on the three corners of an old face" if len(on_old_faces(mesh, filled[1]))
+                else REASON_ALONG_OLD if along_old_faces(mesh, filled[1]) else "")
+            if on_old:
                 filled = None
-                report.status = FAILED
-                report.reason = "the patch would lay a triangle on the three corners of an old face"
-            if filled is not None and along_old_faces(mesh, filled[1]):
-                filled = None
-                report.status = FAILED
-                report.reason = REASON_ALONG_OLD
+                report.status, report.reason = FAILED, on_old
             if filled is not None and k in seams:
                 filled = _closed_seams(mesh, prior, filled, seams[k][0], opts, report)
             if filled is not None:
@@ -447,7 +445,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 note += "; the patch does not join it"
             if not_joined.get(k):
                 note += f" (joining it failed: {not_joined[k]})"
-        reports[j].reason = f"{reports[j].reason}; {note}" if reports[j].reason else note
+        reports[j].add_note(note)
     _note_turned(reports, t, turned, len(v))
     result = FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
     result.turned = np.flatnonzero(turned)

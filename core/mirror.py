@@ -228,6 +228,10 @@ def _normals(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
     return np.cross(p[tris[:, 1]] - p[tris[:, 0]], p[tris[:, 2]] - p[tris[:, 0]])
 
 
+#: Where a note names a hole or a loop by its number (which the inner fills' numbers must be
+#: turned into the call's).
+_LOOP_MENTION = re.compile(r"(inside hole |its border is loop )(\d+)")
+
 FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Callable[[int, int], object] | None,
                      list[int]], FillResult]
 
@@ -340,7 +344,7 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
         if mentions and any(m in h.reason for m in mentions):  # (the images' own reports go, and notes naming them)
             h.reason = "; ".join(part for part in h.reason.split("; ") if not any(m in part for m in mentions))
         # (notes name holes and loops by the inner fill's reports; the call's are its loops)
-        h.reason = re.sub(r"(inside hole |its border is loop )(\d+)", call_index, h.reason)
+        h.reason = _LOOP_MENTION.sub(call_index, h.reason)
         h.islands = sorted({loop_of[origin[i]] for i in h.islands if i not in image_reports and origin[i] in loop_of})
     # a patch not cut at the chosen plane must keep to the mesh's side of every plane
     sides = [_mesh_side(vertices[np.unique(triangles)], pl) for pl in planes]
@@ -362,11 +366,11 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
         h = result.holes[k]
         note = NOTE_PART_OPEN.format(what="another stretch" if count == 1 else f"{count} other stretches",
                                      status=FAILED, why=REASON_TWO_PLANES + " (apply the mirrors to fill it)")
-        h.reason = f"{h.reason}; {note}" if h.reason else note
+        h.add_note(note)
     for k, count in passed_over.items() if note_unselected else ():
         h = result.holes[k]
         note = NOTE_UNSELECTED.format(what="another stretch" if count == 1 else f"{count} other stretches")
-        h.reason = f"{h.reason}; {note}" if h.reason else note
+        h.add_note(note)
     return result
 
 
@@ -428,7 +432,7 @@ def _joined(first: FillResult, more: FillResult, found: dict[int, int], n: int) 
         h = more.holes[g]
         h.islands = [found[i] for i in h.islands if i in found]
         h.welds = [w for w in h.welds if max(w) < n]  # (old vertices only, as every weld is)
-        h.reason = re.sub(r"(inside hole |its border is loop )(\d+)", call_index, h.reason)
+        h.reason = _LOOP_MENTION.sub(call_index, h.reason)
         holes[k] = _summed_reports(holes[k], h)
     at = np.array([found.get(g, -1) for g in range(len(more.holes))], dtype=np.int64)
     return FillResult.assembled([first.vertices, more.vertices], [first.triangles, more.triangles],
@@ -451,17 +455,17 @@ def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
         return a
     if a.status != FILLED and b.status != FILLED:
         note = NOTE_PART_OPEN.format(what="another stretch", status=b.status, why=b.reason)
-        a.reason = f"{a.reason}; {note}" if a.reason else note
+        a.add_note(note)
         a.status = FAILED if FAILED in (a.status, b.status) else a.status
         return a
     if a.status != FILLED:
         note = NOTE_PART_OPEN.format(what="another stretch", status=a.status, why=a.reason)
         a = _with_figures(a, b)
-        a.reason = f"{a.reason}; {note}" if a.reason else note
+        a.add_note(note)
         return a
     if b.status != FILLED:
         note = NOTE_PART_OPEN.format(what="another stretch", status=b.status, why=b.reason)
-        a.reason = f"{a.reason}; {note}" if a.reason else note
+        a.add_note(note)
         return a
     t_a, t_b = a.triangles, b.triangles
     a.min_angle_deg = min(x for x in (a.min_angle_deg, b.min_angle_deg) if x is not None) \
@@ -477,10 +481,7 @@ def _summed_reports(a: HoleReport, b: HoleReport) -> HoleReport:
     a.new_vertices += b.new_vertices
     a.triangles += b.triangles
     a.lattice_triangles += b.lattice_triangles
-    for key in a.corrections:
-        a.corrections[key] += b.corrections.get(key, 0)
-    for key in a.fallbacks:
-        a.fallbacks[key] += b.fallbacks.get(key, 0)
+    a.add_counts(b)
     a.welds += [w for w in b.welds if w not in a.welds]
     a.islands = sorted(set(a.islands) | set(b.islands))
     a.seconds += b.seconds
@@ -662,10 +663,7 @@ def _renumbered(inner: FillResult, vertices: np.ndarray, given: list[np.ndarray]
         # one report from the parts: their notes, counts summed, figures over the whole
         report.status, report.reason, report.frame = FILLED, "; ".join(dict.fromkeys(notes)), subs[0].frame
         for h in subs:
-            for key in report.corrections:
-                report.corrections[key] += h.corrections.get(key, 0)
-            for key in report.fallbacks:
-                report.fallbacks[key] += h.fallbacks.get(key, 0)
+            report.add_counts(h)
             report.welds += [w for w in h.welds if max(w) < n and w not in report.welds]
         report.seconds = sum(h.seconds for h in subs)
         report.islands = sorted({i for h in subs for i in h.islands})

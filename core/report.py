@@ -86,6 +86,16 @@ class HoleReport:
     islands: list[int] = field(default_factory=list)
     seconds: float = 0.0
 
+    def add_note(self, note: str) -> None:
+        """Append ``note`` to the reason, after a "; " if there is one."""
+        self.reason = f"{self.reason}; {note}" if self.reason else note
+
+    def add_counts(self, other: HoleReport) -> None:
+        """Add the correction and fallback counters of ``other`` (a part of this hole) to these."""
+        for mine, theirs in ((self.corrections, other.corrections), (self.fallbacks, other.fallbacks)):
+            for key in mine:
+                mine[key] += theirs.get(key, 0)
+
     def as_dict(self, with_loop: bool = False) -> dict[str, Any]:
         data = asdict(self)
         if not with_loop:

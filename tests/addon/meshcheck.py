@@ -241,6 +241,14 @@ def boundary_edges(faces: list[list[int]]) -> set[tuple[int, int]]:
     return {e for e, c in counts.items() if c == 1}
 
 
+def evaluated_edge_faces(obj: bpy.types.Object) -> Counter:
+    """How many faces each edge of ``obj``'s evaluated mesh (its modifiers applied) has."""
+    owner = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    faces = [tuple(p.vertices) for p in owner.to_mesh().polygons]
+    owner.to_mesh_clear()
+    return Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
+
+
 def assert_manifold_and_consistent(faces: list[list[int]]) -> None:
     """No edge with more than two faces, every directed edge used once (consistent winding)."""
     directed = Counter(halfedges(faces))

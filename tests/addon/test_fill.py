@@ -6,8 +6,6 @@ and the original vertices, faces, UVs and attributes unchanged.
 
 from __future__ import annotations
 
-from collections import Counter
-
 import bmesh
 import bpy
 import numpy as np
@@ -1486,11 +1484,7 @@ def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_filled_up_to_it(addon) 
     after = mc.mesh_arrays(obj)
     new = after.vertices[len(before.vertices):]
     assert len(new) and new[:, 0].min() >= -1e-6 and new[:, 2].max() > 0.95  # (on the mesh's side, up to the pole)
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
-    faces = [tuple(p.vertices) for p in evaluated.polygons]
-    edges = Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
-    obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
-    assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
+    assert set(mc.evaluated_edge_faces(obj).values()) == {2}  # (closed, no edge with more faces)
 
 
 def test_a_quarter_model_mirrored_on_two_axes_gets_the_holes_on_both_seams_filled(addon) -> None:
@@ -1516,11 +1510,7 @@ def test_a_quarter_model_mirrored_on_two_axes_gets_the_holes_on_both_seams_fille
     new = after.vertices[len(before.vertices):]
     assert len(new) and new[:, 0].min() >= -1e-6 and new[:, 1].min() >= -1e-6
     assert (new[:, 0] < 1e-6).any() and (new[:, 1] < 1e-6).any()  # (new vertices on both planes)
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
-    faces = [tuple(p.vertices) for p in evaluated.polygons]
-    edges = Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
-    obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
-    assert max(edges.values()) == 2 and min(edges.values()) == 2  # (closed, no edge with more faces)
+    assert set(mc.evaluated_edge_faces(obj).values()) == {2}  # (closed, no edge with more faces)
 
 
 def test_a_mirror_that_bisects_the_mesh_lets_a_hole_across_its_plane_be_filled(addon) -> None:
@@ -1538,11 +1528,7 @@ def test_a_mirror_that_bisects_the_mesh_lets_a_hole_across_its_plane_be_filled(a
     assert settings().last_summary.startswith("1 filled, 0 skipped, 0 failed"), settings().last_summary
 
     mc.object_mode()
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
-    faces = [tuple(p.vertices) for p in evaluated.polygons]
-    edges = Counter(tuple(sorted(e)) for f in faces for e in zip(f, f[1:] + f[:1], strict=True))
-    obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh_clear()
-    assert min(edges.values()) == 2 and max(edges.values()) == 2
+    assert set(mc.evaluated_edge_faces(obj).values()) == {2}
 
 
 def test_a_bisecting_mirror_keeps_its_seam_when_the_seam_is_only_nudged_across(addon) -> None:
