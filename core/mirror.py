@@ -325,7 +325,8 @@ def fill_with_planes(vertices: np.ndarray, triangles: np.ndarray, loops: list[np
     images = _island_images(mirror, given, owner, chains, sub_loops) if mirror is not None and chains else []
     inner_v, inner_t = (mirror.vertices, mirror.triangles) if mirror is not None else (vertices, triangles)
     origin: list[int] = []  # per inner report, the inner loop it came from (one loop may give several)
-    inner = fill(inner_v, inner_t, sub_loops + images, opts, _progress(progress, len(given), owner, origin), origin)
+    inner = fill(inner_v, inner_t, sub_loops + images, opts, _progress(progress, len(given), owner, origin, later),
+                 origin)
     # from here on in the inner fill's reports: the call's loop k owns the reports of its loops
     loop_of = {j: k for k, parts in owner.items() for j in parts}
     owner = {k: [r for r, j in enumerate(origin) if loop_of.get(j) == k] for k in owner}
@@ -383,7 +384,15 @@ def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list
     far, whose loops through those stretches it fills across the plane of the first of them,
     until none is left. A loop's report sums those of its stretches' fills."""
     later: dict[int, list[np.ndarray]] = {}
-    result = fill_with_planes(vertices, triangles, loops, planes, opts, progress, fill, through, later)
+    shown = [0]
+
+    def step(done: int, total: int) -> None:  # (the passes' counts, never going back)
+        if progress is not None and done > shown[0]:
+            shown[0] = done
+            progress(done, total)
+
+    result = fill_with_planes(vertices, triangles, loops, planes, opts, step, fill, through, later)
+    total = len(result.holes)
     turned = [result.turned]
     for _ in range(len(planes) - 1):
         if not later:
@@ -407,14 +416,20 @@ def fill_plane_by_plane(vertices: np.ndarray, triangles: np.ndarray, loops: list
         if not grown_loops:
             break
         picked = np.array(sorted(of_vertex), dtype=np.int64)
+        base, left = total - len(later), len(later)
         later = {}
+
+        def passed(done: int, of: int, base: int = base, left: int = left) -> None:
+            step(base + left * done // max(of, 1), total)  # (the loops left, in proportion)
+
         # (through the stretches left: a stretch the first fill left open is no unselected one)
-        more = fill_with_planes(grown_v, grown_t, grown_loops, planes, opts, None, fill, picked, later,
+        more = fill_with_planes(grown_v, grown_t, grown_loops, planes, opts, passed, fill, picked, later,
                                 note_unselected=False)
         later = {found[g]: rest for g, rest in later.items()}
         result = _joined(result, more, found, len(vertices))
         turned.append(more.turned[more.turned < len(triangles)])  # (of the call's triangles)
     result.turned = np.unique(np.concatenate(turned))
+    step(total, total)
     return result
 
 
@@ -564,14 +579,14 @@ def _stretch_plane(ends: np.ndarray, planes: Sequence[Plane]) -> int | None:
 
 
 def _progress(progress: Callable[[int, int], object] | None, total: int, owner: dict[int, list[int]],
-              origin: list[int]) -> Callable[[int, int], object] | None:
+              origin: list[int], later: dict[int, list[np.ndarray]]) -> Callable[[int, int], object] | None:
     """The inner fill's progress (over its reports) as loops of the call done: loop k once the
     inner fill is past the reports of the inner loops ``owner[k]`` (past inner loop k itself if
-    it has none). ``origin``: the inner loop of each inner report, filled in by the inner fill
-    before its first report."""
+    it has none), unless stretches of it are left for a later fill (``later``). ``origin``: the
+    inner loop of each inner report, filled in by the inner fill before its first report."""
     if progress is None:
         return None
-    last_loop = {k: max(owner.get(k) or [k]) for k in range(total)}
+    last_loop = {k: max(owner.get(k) or [k]) for k in range(total) if k not in later}
     shown = [0]
 
     def inner(done: int, _total: int) -> object:

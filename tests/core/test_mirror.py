@@ -429,6 +429,27 @@ def test_progress_counts_the_loops_of_the_call():
     assert all(t == total for _, t in calls)
 
 
+def test_progress_goes_on_over_the_second_plane_s_fill(monkeypatch):
+    # a quarter model's seam loop with a hole by each plane: the loop is done only once the
+    # second fill is (before, the first fill counted every loop done, the second nothing)
+    v, f, _ = quarter_sphere_with_holes_by_both_seams()
+    seen: list[tuple[int, int]] = []
+    at_fill: list[int] = []  # per inner fill: the most loops counted done when it starts
+    inner = core.api._fill_holes
+
+    def counted(*args, **kw):
+        at_fill.append(max((done for done, _ in seen), default=0))
+        return inner(*args, **kw)
+
+    monkeypatch.setattr(core.api, "_fill_holes", counted)
+    result = core.fill_holes(v, f, planes=[X0, Y0], progress=lambda done, total: seen.append((done, total)))
+    total = len(result.holes)
+    assert result.holes[0].status == core.FILLED and "each stretch to its own" in result.holes[0].reason
+    assert len(at_fill) == 2 and at_fill[1] < total
+    assert seen[-1] == (total, total) and all(a[0] < b[0] for a, b in zip(seen, seen[1:], strict=False))
+    assert all(t == total for _, t in seen)
+
+
 def test_planes_are_checked():
     v, f = half_sphere_with_cap_hole()
     with pytest.raises(ValueError, match="plane 0"):
