@@ -166,7 +166,8 @@ def fill_holes(
         triangles: ``(m, 3)`` integer vertex indices. Only the faces around the holes matter;
             passing the whole mesh is fine. A face wound against most of its part (turned over)
             is taken as wound as the rest (:func:`core.loops.wound_alike`); it is left as it is,
-            and the reports of the holes at it say so.
+            and the reports of the holes at it say so. A patch is wound as most of the faces on
+            its rim's edges are (:data:`NOTE_TURNED_ROUND`).
         loops: the holes to fill, each an ordered sequence of vertex indices in the direction of
             the mesh's boundary half-edges (of the mesh so wound; one that runs against most of
             them is taken the other way round). ``None`` traces every boundary loop and leaves the outer
@@ -211,18 +212,23 @@ def fill_holes(
                 given = _as_loops(loops, len(v))
             result = fill_plane_by_plane(v, seen, given, _as_planes(planes), options or FillOptions(), progress,
                                          _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
-            _note_turned(result.holes, seen, turned, len(v))
+            _wind_as_rims(result, seen, turned, len(v))
             if turned.any():
                 result.turned = np.flatnonzero(turned)
             return result
         return _fill_holes(vertices, triangles, loops, options, progress)
 
 
-#: What a hole's report says where faces at its rim are wound against most of the surface (the
-#: engine took them as turned over: :func:`core.loops.wound_alike`); ``TURNED`` is in every such note.
-TURNED = "wound against most of the surface"
-NOTE_TURNED = ("faces at the rim are " + TURNED + ", left as they were: the patch is wound as most of it is "
-               "(recalculating the normals makes them agree)")
+#: What a hole's report says where faces at its rim are wound against the faces beyond them
+#: (the engine took them as turned over: :func:`core.loops.wound_alike`); ``TURNED`` is in every
+#: such note. Where most of the faces on the rim's edges are such faces (the hole lies in a region
+#: turned over), the patch is wound as they are (``NOTE_TURNED_ROUND``), else as the others
+#: (``NOTE_TURNED``): either way it agrees with most of the faces it meets.
+TURNED = "wound against the faces beyond them"
+NOTE_TURNED = ("faces at the rim are " + TURNED + ", left as they were: the patch is wound as the other "
+               "faces at the rim are (recalculating the normals makes them agree)")
+NOTE_TURNED_ROUND = ("the faces round the hole are mostly " + TURNED + ", left as they were: the patch is "
+                     "wound as they are (recalculating the normals makes them agree)")
 
 
 def _along_boundary(loops: list[np.ndarray], boundary: set[tuple[int, int]]) -> list[np.ndarray]:
@@ -252,16 +258,37 @@ def _turned_islands(v: np.ndarray, t: np.ndarray, loops: list[np.ndarray], islan
     return flip
 
 
-def _note_turned(reports: list[HoleReport], t: np.ndarray, turned: np.ndarray, n: int) -> None:
+def _wind_as_rims(result: FillResult, t: np.ndarray, turned: np.ndarray, n: int) -> None:
     """Say in each filled hole's report whose rim has faces the engine took as turned over
-    (:func:`core.loops.wound_alike`) that it has, and how the patch is wound (:data:`NOTE_TURNED`)."""
+    (``turned``, of the faces ``t`` as it saw them: :func:`core.loops.wound_alike`) that it has,
+    and how the patch is wound; where most of the faces on its rim's edges are such faces, turn
+    its patch over (:data:`NOTE_TURNED_ROUND`), so that it agrees with them."""
     if not turned.any():
         return
     ptr, faces = vertex_faces(t, n)
-    for report in reports:
-        if (report.status == FILLED and report.loop
-                and turned[faces_at(ptr, faces, np.asarray(report.loop, dtype=np.int64))].any()):
+    rounds: list[int] = []
+    joined = {j for report in result.holes for j in report.islands}
+    for number, report in enumerate(result.holes):
+        if report.status != FILLED or not report.loop:
+            continue
+        loop = np.asarray(report.loop, dtype=np.int64)
+        near = faces_at(ptr, faces, loop)
+        if not turned[near].any():
+            continue
+        if number in joined:  # (a separate piece: the patch is wound as the surface round the hole)
             report.reason = f"{report.reason} ({NOTE_TURNED})" if report.reason else NOTE_TURNED
+            continue
+        rim_steps = loop * n + np.roll(loop, -1)
+        tri = t[near]
+        on_rim = np.isin(tri * n + tri[:, [1, 2, 0]], rim_steps).any(axis=1)  # (a rim edge, as the loop runs)
+        if 2 * np.count_nonzero(turned[near[on_rim]]) > np.count_nonzero(on_rim):
+            rounds.append(number)
+            report.reason = f"{report.reason} ({NOTE_TURNED_ROUND})" if report.reason else NOTE_TURNED_ROUND
+        else:
+            report.reason = f"{report.reason} ({NOTE_TURNED})" if report.reason else NOTE_TURNED
+    if rounds:
+        over = np.isin(result.triangle_hole, rounds)
+        result.triangles[over] = result.triangles[over][:, ::-1]
 
 
 def _as_planes(planes: Sequence[Plane]) -> list[Plane]:
@@ -446,8 +473,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             if not_joined.get(k):
                 note += f" (joining it failed: {not_joined[k]})"
         reports[j].add_note(note)
-    _note_turned(reports, t, turned, len(v))
     result = FillResult.assembled(new_vertices, new_triangles, tri_hole, vert_hole, reports, time.perf_counter() - start)
+    _wind_as_rims(result, t, turned, len(v))
     result.turned = np.flatnonzero(turned)
     return result
 

@@ -123,14 +123,16 @@ class FillResult:
             input's, so new vertex ``i`` has index ``n + i``.
         triangles: ``(t, 3) int64`` new triangles, indices into the old vertices followed by the
             new ones, wound so that every rim edge is used opposite to its boundary half-edge
-            (of the mesh with the faces turned over that :func:`core.loops.wound_alike` turns).
+            (of the mesh with the faces turned over that :func:`core.loops.wound_alike` turns),
+            except the patch of a hole whose rim faces are mostly such faces, which is wound as
+            they are (its report says ``core.api.NOTE_TURNED_ROUND``).
         triangle_hole: ``(t,)`` index of the hole (into ``holes``) that each new triangle fills.
         vertex_hole: ``(k,)`` index of the hole that each new vertex belongs to.
         holes: one report per boundary loop that was considered.
         turned: ``(k,) int64`` the input triangles the engine took as turned over: those wound
             against most of their part of the mesh (:func:`core.loops.wound_alike`), and the
             faces of islands wound against the surface round their hole. They are left as they
-            are; the patches are wound as the rest.
+            are; each patch is wound as most of the faces at its rim.
     """
 
     vertices: np.ndarray

@@ -864,7 +864,7 @@ def fill_one(
     if not quiet:
         progress(f"  {label}: {result.summary()}")
     if run.turned_faces:  # (a warning even with --quiet: the mesh has faces to fix)
-        patches = "; the patches are wound as the rest" if result.filled else ""
+        patches = "; each patch is wound as most faces at its rim" if result.filled else ""
         progress(f"batch.py: warning: {label}: {run.turned_faces} face{'s are' if run.turned_faces > 1 else ' is'} "
                  f"wound against the rest of the mesh, left so{patches}")
     return {"name": obj.name, "holes": holes,

@@ -1181,11 +1181,11 @@ def summarize(results: list[core.FillResult]) -> str:
 
 def turned_note(runs: list[FillRun]) -> str:
     """The report line's part on faces wound against the rest of their part of the mesh (the
-    engine took them as turned over: the patches are wound as the rest; "" if none)."""
+    engine took them as turned over: each patch is wound as most of its rim's faces; "" if none)."""
     count = sum(run.turned_faces for run in runs)
     if not count:
         return ""
-    patches = ", the patches wound as the rest" if any(run.result.filled for run in runs) else ""
+    patches = ", each patch wound as most faces at its rim" if any(run.result.filled for run in runs) else ""
     return (f"; {count} face{'s' if count > 1 else ''} {'are' if count > 1 else 'is'} wound against the rest of "
             f"the mesh, left so{patches} (Mesh > Normals > Recalculate Outside makes them agree)")
 

@@ -987,6 +987,36 @@ def test_a_hole_with_faces_turned_over_at_its_rim_is_filled_and_they_are_left_as
     assert "; 2 faces are wound against the rest of the mesh, left so" in line and "Recalculate" in line
 
 
+def test_a_hole_in_a_region_turned_over_gets_a_patch_wound_as_that_region(addon) -> None:
+    """The faces round the hole, a minority of the grid, are wound against the rest: the patch
+    is wound as they are, so that every face it meets agrees with it along their edge."""
+    obj = mc.grid_with_hole("TurnedRegion")
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    region = [f for f in bm.faces if np.abs(np.array(f.calc_center_median())[:2]).max() < 0.5]
+    bmesh.ops.reverse_faces(bm, faces=region)
+    turned = {f.index for f in region}
+    bm.to_mesh(obj.data)
+    bm.free()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    assert [after.faces[i] for i in sorted(turned)] == [before.faces[i] for i in sorted(turned)]
+    new = after.faces[len(before.faces):]
+    assert new
+    # the region and the patch wound alike: turned back together, the whole mesh is
+    mc.assert_manifold_and_consistent([f[::-1] if i in turned or i >= len(before.faces) else f
+                                       for i, f in enumerate(after.faces)])
+    line = settings().last_summary
+    assert line.startswith("1 filled, 1 skipped, 0 failed"), line
+    assert f"; {len(turned)} faces are wound against the rest of the mesh, left so" in line
+
+
 def test_a_slit_that_a_shape_key_opens_is_not_zipped(addon) -> None:
     # merged, the twins would share one offset in the key, which would then drag the other side
     # along instead of opening the slit: the slit fails with the key's name, the mesh as it was

@@ -144,6 +144,51 @@ def test_a_hole_whose_rim_has_a_face_turned_over_is_filled_as_the_surface_around
     assert core.api.NOTE_TURNED in again.holes[0].reason
 
 
+def _directed_twice(f):
+    """The directed edges that two faces of ``f`` run the same way."""
+    he = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    _, counts = np.unique(he, axis=0, return_counts=True)
+    return int(np.count_nonzero(counts > 1))
+
+
+def test_a_hole_in_a_region_turned_over_gets_a_patch_wound_as_the_faces_round_it():
+    # the faces round the hole (a minority of the sheet) are turned over: the patch agrees with
+    # them, not with the sheet beyond, so that it meets every face it touches the right way
+    v, f = remove_cells(14, 14, [(6, 6), (7, 6), (6, 7), (7, 7)])
+    centre = v[f].mean(axis=1)[:, :2]
+    region = np.flatnonzero(np.abs(centre - 0.5).max(axis=1) < 0.25)
+    turned = f.copy()
+    turned[region] = turned[region, ::-1]
+    result = fill_clean(v, turned)
+    (filled,) = interior_holes(result)
+    assert filled.status == core.FILLED and core.api.NOTE_TURNED_ROUND in filled.reason
+    assert np.array_equal(result.turned, region)
+    assert _directed_twice(np.vstack([turned, result.triangles])) == _directed_twice(turned)
+    # the same patch as the mesh wound alike gets, turned over
+    same = core.fill_holes(v, f)
+    assert np.array_equal(result.triangles, same.triangles[:, ::-1]) and np.allclose(result.vertices, same.vertices)
+    # one face turned at the rim leaves the patch wound as the others
+    one = f.copy()
+    at = np.flatnonzero(np.isin(f, filled.loop).any(axis=1))[:1]
+    one[at] = one[at, ::-1]
+    again = fill_clean(v, one)
+    (hole,) = interior_holes(again)
+    assert core.api.NOTE_TURNED in hole.reason and core.api.NOTE_TURNED_ROUND not in hole.reason
+    assert np.array_equal(again.triangles, same.triangles)
+
+
+def test_holes_on_both_halves_of_a_sheet_half_turned_over_each_agree_with_their_rims():
+    v, f = remove_cells(16, 8, [(3, 3), (4, 3), (3, 4), (4, 4), (11, 3), (12, 3), (11, 4), (12, 4)])
+    left = np.flatnonzero(v[f].mean(axis=1)[:, 0] < 0.5)
+    half = f.copy()
+    half[left] = half[left, ::-1]  # (exactly half: the faces against the lowest face are the turned ones)
+    result = fill_clean(v, half)
+    holes = interior_holes(result)
+    assert [h.status for h in holes] == [core.FILLED, core.FILLED]
+    assert _directed_twice(np.vstack([half, result.triangles])) == _directed_twice(half)
+    assert sum(core.api.NOTE_TURNED_ROUND in h.reason for h in holes) == 1
+
+
 def moebius_band(around: int = 40, across: int = 6) -> tuple[np.ndarray, np.ndarray]:
     """A Moebius band of ``around`` x ``across`` cells, each cut in two triangles: no winding
     makes its faces agree (across the join, one edge of each pair runs the same way)."""

@@ -18,15 +18,18 @@
 The mesh is checked as the engine saw it: the faces it took as turned over (``result.turned``:
 every face wound against most of its part, :func:`core.loops.wound_against`, and islands wound
 against the surface round their hole) turned; their own winding is the input's, which
-``check_unchanged`` holds to.
+``check_unchanged`` holds to. The patch of a hole whose rim faces are mostly such faces is wound
+as they are (its report says ``core.api.NOTE_TURNED_ROUND``): it is checked turned back.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 import numpy as np
 
+from core.api import NOTE_TURNED_ROUND
 from core.intersect import intersecting_pairs
 from core.loops import wound_against
 from core.report import weld_pairs
@@ -337,5 +340,11 @@ def check_fill(v: np.ndarray, f: np.ndarray, result, traced: bool = True) -> lis
     if len(f) and len(turned):
         f = f.copy()
         f[turned] = f[turned][:, ::-1]
+    rounds = [k for k, h in enumerate(result.holes) if NOTE_TURNED_ROUND in h.reason]
+    if rounds:
+        back = np.isin(result.triangle_hole, rounds)
+        tris = result.triangles.copy()
+        tris[back] = tris[back][:, ::-1]
+        result = replace(result, triangles=tris)
     return ([f"{len(missed)} faces wound against most of their part not taken as turned over"] if len(missed) else []) + (check_reports(f, result, traced, v) + check_patches(v, f, result)
             + check_intersections(v, f, result) + check_folds(v, f, result) + check_welds(v, f, result))
