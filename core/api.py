@@ -172,7 +172,10 @@ def fill_holes(
             the mesh's boundary half-edges (of the mesh so wound; one that runs against most of
             them is taken the other way round). ``None`` traces every boundary loop and leaves the outer
             borders of open sheets alone unless ``options.fill_outer_border`` is set (one per
-            connected part: see :func:`core.loops.outer_borders`).
+            connected part: see :func:`core.loops.outer_borders`). With loops given (and no
+            ``planes``), the borders of islands inside them (:func:`core.loops.islands`) that are
+            not among them are taken too, after them, so that ``options.join_islands`` joins
+            them: their reports follow those of the loops given.
         options: see :class:`core.options.FillOptions`.
         progress: called as ``progress(holes_done, holes_total)`` after each hole.
         cancel: asked (no arguments) between holes and at checkpoints inside each; once it
@@ -256,6 +259,42 @@ def _turned_islands(v: np.ndarray, t: np.ndarray, loops: list[np.ndarray], islan
         label = vertex_components(t, len(v))
         flip = np.isin(label[t[:, 0]], label[[int(loops[k][0]) for k in against]])
     return flip
+
+
+def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.ndarray], border: list[bool],
+                       mesh_loops: Callable[[], list[np.ndarray]]) -> list[np.ndarray]:
+    """The mesh's loops not among those ``asked`` for that ring an island inside one of the
+    holes asked for (not flagged in ``border``; :func:`core.loops.islands`). The mesh's loops are
+    traced only if some boundary vertex not on a loop asked for lies within a hole's reach."""
+    holes = [loop for loop, b in zip(asked, border, strict=True) if not b and len(loop) >= 3]
+    if not holes or not len(mesh.boundary_halfedges):
+        return []
+    on_asked = np.zeros(len(v), dtype=bool)
+    for loop in asked:
+        on_asked[loop] = True
+    rest = np.unique(mesh.boundary_halfedges)
+    rest = v[rest[~on_asked[rest]]]
+    if not len(rest):
+        return []
+    reach = []  # per hole: the centre of its rim and the rim's radius round it
+    for loop in holes:
+        rim = v[loop]
+        centre = rim.mean(axis=0)
+        reach.append((centre, float(np.linalg.norm(rim - centre, axis=1).max())))
+
+    def within(points: np.ndarray) -> bool:
+        return any(bool(np.all(np.einsum("ij,ij->i", points - c, points - c) <= r * r)) for c, r in reach)
+
+    if not any(np.any(np.einsum("ij,ij->i", rest - c, rest - c) <= r * r) for c, r in reach):
+        return []
+    every = mesh_loops()
+    others = [lp for lp in every if len(lp) >= 3 and not on_asked[lp].all() and within(v[lp])]
+    if not others:
+        return []
+    # (an island's border is the outer border of its piece; a hole in the island is none)
+    flags = outer_borders(v, t, others, all_loops=every, faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))
+    found = islands(v, t, holes + others, [False] * len(holes) + flags)
+    return [others[k - len(holes)] for k in sorted(found)]
 
 
 def _wind_as_rims(result: FillResult, t: np.ndarray, turned: np.ndarray, n: int) -> None:
@@ -358,6 +397,14 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else mesh_loops,
                             faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))
               if not opts.fill_outer_border else [False] * len(hole_loops))
+    if loops is not None and origin is None and opts.join_islands and not opts.fill_outer_border:
+        # islands inside the holes asked for, whose borders were not asked for (the rim alone
+        # selected in Blender): their loops follow the loops asked for, so that they are joined
+        # (else the patch would be laid over them, and fail for cutting through them)
+        for extra in _islands_not_asked(v, t, mesh, hole_loops, border, mesh_loops):
+            hole_loops.append(extra)
+            notes.append("")
+            border.append(True)
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
     flip = _turned_islands(v, t, hole_loops, island_in)
     if flip.any():

@@ -1216,6 +1216,31 @@ def test_an_island_inside_a_hole_is_joined_by_the_patch(addon, join: bool) -> No
         assert line.startswith("1 filled, 2 skipped"), line
         assert island_rim <= open_edges and len(open_edges) == 4 * 16 + len(island_rim)
 
+def test_an_island_inside_a_selected_hole_is_joined_though_its_border_is_not_selected(addon) -> None:
+    """One edge of the hole's outer rim selected: the island inside is joined all the same
+    (before, its border was not handed to the engine, and the patch, laid over the island,
+    failed for cutting through it)."""
+    v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    f = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
+    obj = mc.object_from_arrays("IslandSelected", v, f)
+    before = mc.mesh_arrays(obj)
+    rim = [e for e in mc.boundary_edges(before.faces)
+           if 0.3 < np.hypot(*(before.vertices[list(e), :2] - 0.5).T).min() < 0.45]
+    assert rim
+    mc.set_edit_mode(obj)
+    mc.select_edge(obj, *sorted(rim[0]))
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert np.array_equal(after.vertices[: len(before.vertices)], before.vertices)
+    line = settings().last_summary
+    assert line.startswith("2 filled, 0 skipped, 0 failed"), line  # the hole and the island's border
+    assert len(mc.boundary_edges(after.faces)) == 4 * 16  # the sheet's outer border, nothing else
+
+
 def test_two_islands_inside_one_hole_are_both_joined(addon) -> None:
     """An oblong hole round two disks, each a separate piece: one patch joins both."""
     v, f = grid(24, 12, height=lambda x, y: 0.15 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))

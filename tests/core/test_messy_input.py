@@ -634,6 +634,29 @@ def test_a_hole_with_an_island_is_filled_as_the_band_that_joins_the_island(make)
 
 
 @pytest.mark.parametrize("make", [_flat_island, _curved_island])
+def test_an_island_inside_a_hole_asked_for_alone_is_joined(make):
+    # the hole's rim given alone (its one loop selected): the island's border follows it among
+    # the reports, and the patch is the one every loop traced gets (before: the patch was laid
+    # over the island, and failed for cutting through it)
+    v, f = make()
+    everything = core.fill_holes(v, f)
+    hole_all, _ = _hole_and_island(everything)
+    result = fill_clean(v, f, loops=[np.asarray(hole_all.loop)])
+    assert len(result.holes) == 2
+    hole, island = result.holes
+    assert hole.status == island.status == core.FILLED and hole.islands == [1]
+    assert sorted(island.loop) == sorted(everything.holes[hole_all.islands[0]].loop)
+    assert np.array_equal(result.triangles, everything.triangles) and np.allclose(result.vertices, everything.vertices)
+    # not joined when asked not to: the island is not reported (and the patch passes it by, or
+    # fails for meeting it)
+    apart = core.fill_holes(v, f, loops=[np.asarray(hole_all.loop)], options=core.FillOptions(join_islands=False))
+    assert len(apart.holes) == 1 and apart.holes[0].islands == []
+    # a hole with no island asked for alone gets no more reports
+    other = remove_cells(10, 10, [(4, 4), (5, 4)])
+    assert len(core.fill_holes(*other, loops=[min(core.trace_loops(other[1]), key=len)]).holes) == 1
+
+
+@pytest.mark.parametrize("make", [_flat_island, _curved_island])
 def test_an_island_wound_against_the_surface_round_it_is_joined_as_if_turned_over(make):
     # a separate piece: no edge ties its winding to the surface round the hole, so it is judged
     # by how its border runs round it against the hole's rim (before, it was "not flat inside
