@@ -81,7 +81,8 @@ exit status:
   1  unexpected error (a bug; Blender's --python-exit-code 1 gives the same on a crash)
   2  bad usage or bad input: missing, unreadable, corrupt or unsupported file, no mesh,
      OUT exists or equals IN without --overwrite, OUT not writable
-  3  some holes were skipped (larger than --max-hole-edges) or failed
+  3  some holes were skipped (larger than --max-hole-edges) or failed, or a mesh looks
+     unwelded (a triangle soup: merge its vertices by distance first)
   In a folder run the most serious status wins, in the order 2, 1, 3, 0.
 
 Output files are written to a temporary file beside OUT and renamed, so a failed run never
@@ -491,6 +492,9 @@ def check_job(job: Job, overwrite: bool) -> None:
         raise BatchError(f"{dst}: OUT is a folder")
     if dst.exists() and not overwrite:
         raise BatchError(f"{dst}: already exists; pass --overwrite to replace it")
+    mtl = dst.with_suffix(".mtl")  # (an OBJ's material file, written beside it)
+    if _extension(dst) == ".obj" and mtl.exists() and not overwrite and not _same_file(src, mtl):
+        raise BatchError(f"{mtl}: already exists (OUT's material file); pass --overwrite to replace it")
     _check_writable(dst)
 
 
@@ -513,6 +517,12 @@ def _reset_scene() -> None:
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+#: The axes Blender's importers read a format's files with (forward, up): an OBJ's Y-up is
+#: turned into Blender's Z-up, PLY and STL are read as they are. A file written in another
+#: format is written with the input's axes, so that its coordinates stay those of the input.
+FILE_AXES = {".obj": ("NEGATIVE_Z", "Y"), ".ply": ("Y", "Z"), ".stl": ("Y", "Z")}
 
 
 def load(path: Path) -> None:
@@ -545,8 +555,10 @@ def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
     """The mesh objects of the loaded file to fill (all, or the ones named)."""
     import bpy
 
-    scene: Any = bpy.context.scene
-    meshes = [o for o in scene.objects if o.type == "MESH"]
+    # (those in the view layer, as the README says: an object in a collection excluded from it
+    # could not be written to an OBJ, PLY or STL)
+    layer: Any = bpy.context.view_layer
+    meshes = [o for o in layer.objects if o.type == "MESH"]
     if names:
         by_name = {o.name: o for o in meshes}
         missing = [n for n in names if n not in by_name]
@@ -560,11 +572,15 @@ def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
     return meshes
 
 
-def save(objects: Sequence[Any], dst: Path) -> None:
-    """Write ``objects`` (or, for .blend, the whole file) to ``dst`` via a temporary file and rename."""
+def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
+    """Write ``objects`` (or, for .blend, the whole file) to ``dst`` via a temporary file and
+    rename; hidden and unselectable objects too. With ``src`` an OBJ, PLY or STL file, the
+    coordinates written are those it was read with (:data:`FILE_AXES`)."""
     import bpy
 
     ext = _extension(dst)
+    forward, up = FILE_AXES.get(_extension(src) if src is not None else "", FILE_AXES.get(ext, ("Y", "Z")))
+    axes = {"forward_axis": forward, "up_axis": up}
     fd, tmp_name = tempfile.mkstemp(prefix=f".{dst.stem}.", suffix=f".tmp{ext}", dir=dst.parent)
     os.close(fd)
     tmp = Path(tmp_name)
@@ -573,6 +589,10 @@ def save(objects: Sequence[Any], dst: Path) -> None:
         if ext != ".blend":
             bpy.ops.object.select_all(action="DESELECT")
             for obj in objects:
+                # (the exporters leave out what is hidden or cannot be selected; the scene is
+                # the file's copy, read again for the next file)
+                obj.hide_viewport = obj.hide_select = False
+                obj.hide_set(False)
                 obj.select_set(True)
         if ext == ".obj":
             # RELATIVE: texture paths relative to OUT's folder (the temporary file lives there too).
@@ -581,16 +601,17 @@ def save(objects: Sequence[Any], dst: Path) -> None:
                 export_selected_objects=True,
                 export_uv=True,
                 export_normals=True,
+                **axes,
                 # A material file only when there are materials to put in it.
                 export_materials=any(slot.material for obj in objects for slot in obj.material_slots),
                 path_mode="RELATIVE",
             )
         elif ext == ".ply":
             bpy.ops.wm.ply_export(
-                filepath=str(tmp), export_selected_objects=True, export_uv=True, export_normals=True
+                filepath=str(tmp), export_selected_objects=True, export_uv=True, export_normals=True, **axes
             )
         elif ext == ".stl":
-            bpy.ops.wm.stl_export(filepath=str(tmp), export_selected_objects=True)
+            bpy.ops.wm.stl_export(filepath=str(tmp), export_selected_objects=True, **axes)
         else:
             bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
         if tmp.stat().st_size == 0:
@@ -655,10 +676,11 @@ def hole_is_fine(hole: dict[str, Any]) -> bool:
 
 
 def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int = 0,
-           turned_faces: int = 0) -> dict[str, Any]:
+           turned_faces: int = 0, unwelded: int = 0) -> dict[str, Any]:
     """Totals over hole entries, with the field names of ``core.FillResult.totals()``, how many
-    pinched vertices were merged into their twins (``--weld-pinches``) and how many faces are
-    wound against the rest of their mesh (left so: ``core.FillResult.turned``)."""
+    pinched vertices were merged into their twins (``--weld-pinches``), how many faces are
+    wound against the rest of their mesh (left so: ``core.FillResult.turned``) and how many
+    objects look unwelded (:func:`looks_unwelded`)."""
     filled = [h for h in holes if h["status"] == "filled"]
     n_tri = sum(h["triangles"] for h in filled)
     angles = [h["min_angle_deg"] for h in filled if h["min_angle_deg"] is not None]
@@ -668,6 +690,7 @@ def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int
         "filled": len(filled),
         "skipped": sum(1 for h in holes if h["status"] == "skipped"),
         "skipped_outer_border": sum(1 for h in holes if skipped_outer_border(h)),
+        "skipped_loose_face": sum(1 for h in holes if skipped_by_policy(h) and not skipped_outer_border(h)),
         "failed": sum(1 for h in holes if h["status"] == "failed"),
         "partly_open": sum(1 for h in holes if h["status"] == "filled" and not hole_is_fine(h)),
         "new_vertices": sum(h["new_vertices"] for h in filled),
@@ -682,6 +705,7 @@ def totals(holes: Sequence[dict[str, Any]], seconds: float, merged_vertices: int
         else None,
         "merged_vertices": merged_vertices,
         "turned_faces": turned_faces,
+        "unwelded": unwelded,
         "seconds": seconds,
     }
 
@@ -704,7 +728,8 @@ def run_report(options: core.FillOptions, files: list[dict[str, Any]], seconds: 
 
     holes = [h for f in files for o in f["objects"] for h in o["holes"]]
     grand = totals(holes, sum(f["totals"]["seconds"] for f in files),
-                   sum(f["totals"]["merged_vertices"] for f in files), sum(f["totals"]["turned_faces"] for f in files))
+                   sum(f["totals"]["merged_vertices"] for f in files), sum(f["totals"]["turned_faces"] for f in files),
+                   sum(f["totals"]["unwelded"] for f in files))
     grand.update(
         files=len(files),
         files_filled=sum(1 for f in files if f["status"] == FILE_FILLED),
@@ -748,8 +773,12 @@ def summary_line(report: dict[str, Any]) -> str:
     t = report["totals"]
     files = f"{t['files']} file" + ("s" if t["files"] != 1 else "")
     text = (
-        f"EAFM batch: {files}, {t['holes']} holes: {t['filled']} filled, {t['skipped']} skipped"
-        f" ({t['skipped_outer_border']} outer border), {t['failed']} failed; +{t['triangles']} triangles"
+        f"EAFM batch: {files}, {t['holes']} hole{'s' if t['holes'] != 1 else ''}: {t['filled']} filled, "
+        f"{t['skipped']} skipped"
+        f" ({t['skipped_outer_border']} outer border"
+        + (f", {t['skipped_loose_face']} loose face{'s' if t['skipped_loose_face'] != 1 else ''}"
+           if t["skipped_loose_face"] else "")
+        + f"), {t['failed']} failed; +{t['triangles']} triangles"
     )
     if t["triangles"]:
         text += f", min angle {t['min_angle_deg']:.1f} deg, mean skewness {t['mean_skewness']:.3f}"
@@ -757,6 +786,8 @@ def summary_line(report: dict[str, Any]) -> str:
         text += f"; {t['partly_open']} filled with part of the loop left open"
     if t["turned_faces"]:
         text += f"; {t['turned_faces']} faces wound against the rest of their mesh, left so"
+    if t["unwelded"]:
+        text += f"; {t['unwelded']} mesh{'es' if t['unwelded'] != 1 else ''} unwelded (holes not found)"
     if t["files_error"]:
         text += f"; {t['files_error']} file error" + ("s" if t["files_error"] != 1 else "")
     return text + f"; {t['wall_seconds']:.1f} s; exit {report['exit_status']}"
@@ -815,12 +846,12 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         # .blend, those in the view layer (others cannot be selected for the exporter)
         layer = bpy.context.view_layer
         written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)
-        save(written, job.output)
+        save(written, job.output, job.input)
         if _extension(job.output) == ".obj" and (short := shortest_edge(written)) < OBJ_EDGE_WARNING:
             progress(f"batch.py: warning: {job.output}: OBJ keeps six decimals, and this model has edges "
                      f"of {short:.1e}: their ends move by up to 5e-7 (write .ply or .blend to keep them)")
         entry["output"] = str(job.output)
-        complete = all(hole_is_fine(h) for h in holes)
+        complete = all(hole_is_fine(h) for h in holes) and not any(o["totals"]["unwelded"] for o in entry["objects"])
         entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE
         entry["exit_status"] = EXIT_OK if complete else EXIT_INCOMPLETE
     except BatchError as exc:
@@ -838,6 +869,7 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         sum(o["totals"]["seconds"] for o in entry["objects"]),
         sum(o["totals"]["merged_vertices"] for o in entry["objects"]),
         sum(o["totals"]["turned_faces"] for o in entry["objects"]),
+        sum(o["totals"]["unwelded"] for o in entry["objects"]),
     )
     return entry
 
@@ -852,15 +884,24 @@ def fill_one(
     def on_progress(done: int, total: int) -> None:
         progress(f"  {label}: hole {done}/{total} done ({time.perf_counter() - start:.1f} s)")
 
+    loose, faces = looks_unwelded(obj.data)
     run = run_fill(obj, options, progress=None if quiet else on_progress)
     result = run.result
     seconds = time.perf_counter() - start
     holes = [h.as_dict() for h in result.holes]
+    lone = [h for h in holes if h["status"] != "filled" and skipped_by_policy(h) and not skipped_outer_border(h)]
     for h in holes:
-        if not quiet and h["status"] != "filled":
+        if not quiet and h["status"] != "filled" and (h not in lone or len(lone) <= LONE_FACE_LINES):
             progress(
                 f"  {label}: hole {h['index']} ({h['boundary_edges']} edges) {h['status']}: {h['reason']}"
             )
+    if not quiet and len(lone) > LONE_FACE_LINES:
+        progress(f"  {label}: {len(lone)} loops skipped: each the border of a single loose face")
+    unwelded = 2 * loose >= faces and loose >= 2
+    if unwelded:  # (a warning even with --quiet: the file is not what it should be)
+        progress(f"batch.py: warning: {label}: {loose} of its {faces} faces share no edge with another face: the "
+                 "mesh looks unwelded (a triangle soup), so its holes cannot be found; merge its vertices by "
+                 "distance first (Mesh > Clean Up > Merge by Distance in Blender)")
     if not quiet:
         progress(f"  {label}: {result.summary()}")
     if run.turned_faces:  # (a warning even with --quiet: the mesh has faces to fix)
@@ -868,7 +909,30 @@ def fill_one(
         progress(f"batch.py: warning: {label}: {run.turned_faces} face{'s are' if run.turned_faces > 1 else ' is'} "
                  f"wound against the rest of the mesh, left so{patches}")
     return {"name": obj.name, "holes": holes,
-            "totals": totals(holes, seconds, len(result.welds), run.turned_faces)}
+            "totals": totals(holes, seconds, len(result.welds), run.turned_faces, int(unwelded))}
+
+
+#: Of an object with more loose faces than this, the loops round them are listed in one line.
+LONE_FACE_LINES = 5
+
+
+def looks_unwelded(mesh: Any) -> tuple[int, int]:
+    """Of a Blender mesh, how many faces share no edge with another face, and how many faces it
+    has. An object whose faces are mostly such is taken for an unwelded triangle soup (as many
+    converters write an OBJ): every face a loop of its own, its holes not to be found."""
+    import numpy as np
+
+    n_faces = len(mesh.polygons)
+    n_corners = len(mesh.loops)
+    if not n_faces:
+        return 0, 0
+    edge_of = np.zeros(n_corners, dtype=np.int32)
+    mesh.loops.foreach_get("edge_index", edge_of)
+    starts = np.zeros(n_faces, dtype=np.int32)
+    mesh.polygons.foreach_get("loop_start", starts)
+    uses = np.bincount(edge_of, minlength=len(mesh.edges))
+    shared = np.add.reduceat((uses[edge_of] > 1).astype(np.int64), starts)
+    return int(np.count_nonzero(shared == 0)), n_faces
 
 
 def describe(entry: dict[str, Any]) -> str:

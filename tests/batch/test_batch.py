@@ -41,7 +41,7 @@ HOLE_FIELDS = {
 TOTAL_FIELDS = {
     "holes", "filled", "skipped", "skipped_outer_border", "failed", "new_vertices", "triangles",
     "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "merged_vertices", "turned_faces", "seconds",
-    "partly_open",
+    "partly_open", "skipped_loose_face", "unwelded",
 }  # fmt: skip
 
 pytestmark = pytest.mark.blender
@@ -93,6 +93,14 @@ PLY_TYPES = {
     "ushort": "H", "uint16": "H", "int": "i", "int32": "i", "uint": "I", "uint32": "I",
     "float": "f", "float32": "f", "double": "d", "float64": "d",
 }  # fmt: skip
+
+
+def read_stl(path: Path) -> np.ndarray:
+    """The triangles' corners ``(t, 3, 3)`` of a binary STL."""
+    data = path.read_bytes()
+    (count,) = struct.unpack_from("<I", data, 80)
+    rows = np.frombuffer(data, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]), count=count, offset=84)
+    return rows["v"].astype(np.float64)
 
 
 def read_ply(path: Path) -> tuple[np.ndarray, list[tuple[int, ...]], list[str]]:
@@ -410,6 +418,104 @@ bpy.ops.wm.save_as_mainfile(filepath={str(blend)!r})
     assert proc.returncode == EXIT_OK, proc.stderr
     v_out, f_out, _, _ = read_obj(out)
     assert len(f_out) == 8 and boundary_edge_count(f_out) == 0
+
+
+@pytest.mark.parametrize("ext", [".ply", ".stl"])
+def test_a_change_of_format_keeps_the_file_s_coordinates(tmp_path: Path, ext: str) -> None:
+    # an OBJ's Y-up is turned into Blender's Z-up on import; the PLY or STL written keeps the
+    # OBJ's own coordinates (before, it came out turned 90 degrees about x), and back again
+    v, f = octahedron_with_hole()
+    v = v * np.array([1.0, 2.0, 3.0]) + np.array([0.5, 0.0, -1.0])  # (no axis like another)
+    obj, mid, back = tmp_path / "o.obj", tmp_path / f"o{ext}", tmp_path / "back.obj"
+    write_obj(obj, v, f)
+    assert run_batch(obj, mid, "--quiet").returncode == EXIT_OK
+    points = read_ply(mid)[0] if ext == ".ply" else read_stl(mid).reshape(-1, 3)
+    np.testing.assert_allclose(points.min(axis=0), v.min(axis=0), atol=1e-5)
+    np.testing.assert_allclose(points.max(axis=0), v.max(axis=0), atol=1e-5)
+    assert run_batch(mid, back, "--quiet").returncode == EXIT_OK
+    v_back, f_back, _, _ = read_obj(back)
+    np.testing.assert_allclose(np.sort(v_back, axis=0)[[0, -1]], np.sort(v, axis=0)[[0, -1]], atol=1e-4)
+
+
+def test_hidden_and_unselectable_objects_of_a_blend_are_written_too(tmp_path: Path) -> None:
+    # the exporters leave out what is hidden or cannot be selected: every mesh in the view
+    # layer is filled and written all the same (before, only the visible one reached the file)
+    v, f = octahedron_with_hole()
+    blend, out = tmp_path / "scene.blend", tmp_path / "scene_filled.obj"
+    script = f"""
+import bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+def octa(name, x, coll=None):
+    me = bpy.data.meshes.new(name)
+    me.from_pydata([(a + x, b, c) for a, b, c in {v.tolist()!r}], [], {[list(face) for face in f]!r})
+    ob = bpy.data.objects.new(name, me)
+    (coll or bpy.context.scene.collection).objects.link(ob)
+    return ob
+octa("shown", 0)
+octa("hidden", 3).hide_set(True)
+octa("off_in_viewports", 6).hide_viewport = True
+octa("unselectable", 9).hide_select = True
+shut = bpy.data.collections.new("Shut")
+bpy.context.scene.collection.children.link(shut)
+octa("in_hidden_collection", 12, shut)
+bpy.context.view_layer.layer_collection.children["Shut"].hide_viewport = True
+out_of_layer = bpy.data.collections.new("OutOfLayer")
+bpy.context.scene.collection.children.link(out_of_layer)
+octa("excluded", 15, out_of_layer)
+bpy.context.view_layer.layer_collection.children["OutOfLayer"].exclude = True
+bpy.ops.wm.save_as_mainfile(filepath={str(blend)!r})
+"""
+    made = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=False)
+    assert made.returncode == 0 and blend.exists(), made.stderr
+
+    proc = run_batch(blend, out, "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    names = ["shown", "hidden", "off_in_viewports", "unselectable", "in_hidden_collection"]
+    assert sorted(o["name"] for o in report["files"][0]["objects"]) == sorted(names)  # (the view layer's)
+    v_out, f_out, _, _ = read_obj(out)
+    assert len(f_out) == 8 * len(names) and boundary_edge_count(f_out) == 0
+    assert sorted({round(x / 3) for x in v_out[:, 0]}) == list(range(len(names)))
+
+
+def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) -> None:
+    # every triangle with its own three vertices (a triangle soup): each is a loop of its own,
+    # skipped as a loose face, and the holes cannot be found; before, the file was "filled",
+    # exit 0, with nothing filled and nothing said
+    v, f = grid_with_hole()
+    tris = [t for face in f for t in ([face] if len(face) == 3 else [(face[0], face[1], face[2]), (face[0], face[2], face[3])])]
+    soup_v = np.array([v[i] for t in tris for i in t])
+    soup_f = [(3 * k, 3 * k + 1, 3 * k + 2) for k in range(len(tris))]
+    src, out = tmp_path / "soup.obj", tmp_path / "soup_out.obj"
+    write_obj(src, soup_v, soup_f)
+
+    proc = run_batch(src, out, "--quiet", "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_INCOMPLETE, proc.stderr
+    assert "looks unwelded" in proc.stderr and "Merge by Distance" in proc.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    t = report["totals"]
+    assert t["unwelded"] == 1 and t["skipped_loose_face"] == t["holes"] == len(tris) and t["filled"] == 0
+    assert report["files"][0]["status"] == "incomplete"
+    assert f"({len(tris)} loose faces)" not in proc.stdout and f"0 outer border, {len(tris)} loose faces" in proc.stdout
+    # the same mesh welded: no warning
+    write_obj(src, v, f)
+    welded = run_batch(src, out, "--quiet", "--overwrite")
+    assert welded.returncode == EXIT_OK and "looks unwelded" not in welded.stderr + welded.stdout
+
+
+def test_an_obj_s_material_file_beside_out_is_kept_without_overwrite(tmp_path: Path) -> None:
+    src = _octa(tmp_path / "scan.obj")
+    out = tmp_path / "filled.obj"
+    mtl = _write(tmp_path / "filled.mtl", "the user's own materials")
+
+    proc = run_batch(src, out)
+
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "filled.mtl" in proc.stderr and "already exists" in proc.stderr
+    assert mtl.read_text() == "the user's own materials" and not out.exists()
+    assert run_batch(src, out, "--overwrite").returncode == EXIT_OK
 
 
 # --------------------------------------------------------------------------------------------
