@@ -420,11 +420,16 @@ def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
 
 
 #: An absolute target length (``FillOptions.target_edge_length``) more than this many times
-#: longer or shorter than the rim's mean edge is graded to from the rim's lengths (see
-#: :class:`core.sizing.SizeField`); closer to it, the patch takes it everywhere. At a quarter of
-#: the rim's edges the band round a lattice still closes; further off it did not, and the front
-#: alone filled every row at the far length next to the long rim edges: a 32-edge sphere cap at
-#: 1/55 of its rim edges took over 400 s so (about 400,000 triangles), 3.3 s graded (27,680).
+#: longer or shorter than the rim's mean edge is graded to (see :class:`core.sizing.SizeField`)
+#: from this many times the rim's lengths (the first row next to a long rim edge is a sixth of
+#: it, as at the ratio itself); closer to it, the patch takes it everywhere. So the patch gets
+#: denser as the length asked for gets shorter, with no step at the ratio. (Graded from the
+#: rim's own lengths, the patch never came near a short length in a small hole: a 48-edge
+#: circle asked for 1/5.9 of its rim edges got 11,928 triangles, for 1/6.1 4,902, for 1/10
+#: 11,388, an 8-edge hole the default 8 from 1/6.1 on; now 12,398 at 1/6.1 and 32,434 at 1/10,
+#: smallest angles 28 and 23 deg.) Such a hole is filled by the front alone,
+#: about 5,000 triangles a second here (a 32-edge sphere cap at 1/55 of its rim edges: 397,558
+#: triangles, 79 s); ``FillOptions.max_patch_triangles`` refuses one that asks for too many.
 GRADED_ABSOLUTE_RATIO = 6.0
 
 #: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.
@@ -470,9 +475,10 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
         scale = target / mean_edge
         sizes = [rim_sizes(uv, space=rim3d) * scale] + [rim_sizes(isl, inside=False) * scale for isl in islands_uv]
     elif opts.target_edge_length > 0.0 and max(target, mean_edge) > GRADED_ABSOLUTE_RATIO * min(target, mean_edge):
-        # an absolute length far from the rim's: the patch starts at the rim's lengths and grades
-        # to it (core.sizing.GRADING); a row of triangles cannot span both at once
-        sizes = [rim_sizes(uv, space=rim3d)] + [rim_sizes(isl, inside=False) for isl in islands_uv]
+        # an absolute length far from the rim's: the patch starts at a sixth (or six times) of the
+        # rim's lengths and grades to it (core.sizing.GRADING); a row of triangles cannot span both
+        start = GRADED_ABSOLUTE_RATIO if target > mean_edge else 1.0 / GRADED_ABSOLUTE_RATIO
+        sizes = [rim_sizes(uv, space=rim3d) * start] + [rim_sizes(isl, inside=False) * start for isl in islands_uv]
         far = target
     # the triangles the hole asks for, before any are made (a length far too short for the hole
     # would run out of memory, not fail)

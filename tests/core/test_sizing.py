@@ -237,9 +237,10 @@ def test_the_patch_size_bound_is_never_below_the_estimate(squeeze):
 
 
 @pytest.mark.parametrize("fraction", [0.125, 0.1])
-def test_an_absolute_length_far_below_the_rims_is_graded_to_from_the_rim(fraction):
-    # a 48-edge circle (edges ~0.13) asked for edges an eighth or a tenth as long: next to the rim
-    # the patch keeps the rim's density, deep inside it has the length asked for
+def test_an_absolute_length_far_below_the_rims_is_graded_to_from_a_sixth_of_the_rims(fraction):
+    # a 48-edge circle (edges ~0.13) asked for edges an eighth or a tenth as long: the lengths
+    # start at a sixth of the rim's (a row of triangles cannot span both), deep inside the patch
+    # has the length asked for, and about as many triangles as that length asks for
     rim = circle(48)
     v, f, loop = ring_mesh(rim)
     rim_edge = float(np.linalg.norm(rim - np.roll(rim, -1, 0), axis=1).mean())
@@ -251,9 +252,19 @@ def test_an_absolute_length_far_below_the_rims_is_graded_to_from_the_rim(fractio
     tris = result.triangles
     edges = np.linalg.norm(points[tris] - points[np.roll(tris, -1, axis=1)], axis=2)
     centre = np.linalg.norm(points[tris].mean(axis=1)[:, :2], axis=1)
-    at_rim = np.isin(tris, loop).any(axis=1)
-    assert edges[at_rim].mean() > 0.6 * rim_edge  # (a patch at the target everywhere: ~ target)
-    deep = centre < 1.0 - (rim_edge - target) / sizing.GRADING - 2.0 * target
+    start = rim_edge / core.hole.GRADED_ABSOLUTE_RATIO
+    deep = centre < 1.0 - (start - target) / sizing.GRADING - 2.0 * target
     assert deep.any() and 0.7 * target < np.median(edges[deep]) < 1.4 * target
     uniform = np.pi / (0.433 * target * target)  # (the triangles at the target everywhere)
-    assert hole.triangles < 0.8 * uniform
+    assert 0.6 * uniform < hole.triangles < uniform
+
+
+def test_a_shorter_absolute_length_never_gives_a_coarser_patch():
+    # on each side of the ratio at which the patch starts grading (six times the rim's edges),
+    # and far past it; before, 1/6.1 of the rim's edges gave fewer triangles than 1/5.9
+    rim = circle(48)
+    v, f, loop = ring_mesh(rim)
+    rim_edge = float(np.linalg.norm(rim - np.roll(rim, -1, 0), axis=1).mean())
+    counts = [core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=rim_edge / ratio))
+              .holes[0].triangles for ratio in (4.0, 5.9, 6.1, 8.0)]
+    assert counts == sorted(counts) and len(set(counts)) == len(counts), counts
