@@ -108,6 +108,36 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     return ""
 
 
+def _off_boundary(mesh: Mesh, loop: np.ndarray) -> str:
+    """Why a loop asked for is no boundary loop of the mesh ("" if it is one): a step between
+    two of its vertices that both lie on faces, but along no boundary edge (an edge with faces
+    on both sides, or none). (A rim with no faces at all, a bare polygon, is filled as given.)"""
+    if len(loop) < 3 or len(np.unique(loop)) < len(loop):  # (a rim through a vertex twice is split there)
+        return ""
+    on_faces = (mesh.vf_ptr[loop + 1] > mesh.vf_ptr[loop]).tolist()
+    steps = zip(loop.tolist(), np.roll(loop, -1).tolist(), on_faces, np.roll(on_faces, -1).tolist(), strict=True)
+    off = [(a, b) for a, b, fa, fb in steps
+           if fa and fb and (a, b) not in mesh.boundary and (b, a) not in mesh.boundary]
+    if not off:
+        return ""
+    a, b = off[0]
+    return (f"the loop does not run along the mesh's boundary: {len(off)} of its {len(loop)} steps are no "
+            f"boundary edge (the first from vertex {a} to {b})")
+
+
+def _near_non_finite(mesh: Mesh, loop: np.ndarray) -> str:
+    """Why the mesh round a rim cannot be read ("" if it can): a vertex of the two rings of
+    faces round it (those the fairing and the frame take in) has a NaN or infinite coordinate."""
+    if mesh.finite:
+        return ""
+    ring = np.unique(mesh.t[mesh.faces_of(loop)])
+    ring = np.unique(mesh.t[mesh.faces_of(ring)])
+    bad = ring[~np.isfinite(mesh.v[ring]).all(axis=1)]
+    if not len(bad):
+        return ""
+    return f"a vertex of the faces round the rim has non-finite (NaN or infinite) coordinates (vertex {int(bad[0])})"
+
+
 #: What became of the unmerged seams a hole's rim runs out along (core.pinches.zip_seams), after
 #: the note that names them: zipped, the twins merged; the hole filled but the twins not merged
 #: (then the cause); the hole not filled.
@@ -368,7 +398,12 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     seams: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hole -> slivers closing its gaps, its border
     unzipped: dict[int, np.ndarray] = {}  # hole -> its loop before a seam was zipped (core.pinches.zip_seams)
     seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
+    off_boundary: dict[int, str] = {}  # report -> why the loop asked for is no boundary loop
     for number, loop in enumerate(given):
+        if loops is not None and origin is None and (why := _off_boundary(mesh, loop)):
+            off_boundary[len(split)] = why
+            split.append((loop, ""))
+            continue
         parts, pairs, closing = split_at_coincident(mesh, loop)
         if len(parts) == 1 and len(parts[0][0]) < len(loop):
             unzipped[len(split)] = loop
@@ -431,7 +466,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(border_loop), loop=border_loop.tolist())
         reports.append(report)
         slit = k in unzipped and len(loop) < 3
-        problem = "" if slit else _rim_problem(mesh, loop)
+        problem = "" if slit else off_boundary.get(k) or _rim_problem(mesh, loop)
         if slit:
             # a slit: the loop is nothing but an unmerged seam, which merging its twins closes (no
             # patch; the welds are listed below, with the other pinches')
@@ -451,6 +486,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.status = SKIPPED
             seam = f" ({len(unzipped[k])} along the mesh's boundary)" if k in unzipped else ""
             report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
+        elif unreadable := _near_non_finite(mesh, loop):
+            report.reason = unreadable
         else:
             try:
                 filled = None

@@ -34,6 +34,7 @@ class Mesh:
     def __init__(self, vertices: np.ndarray, triangles: np.ndarray) -> None:
         self.v = vertices
         self.t = triangles
+        self.finite = bool(np.isfinite(vertices).all())  # (else a hole's surroundings are checked)
         #: per face: whether it is a patch made in this call (in a mesh grown by them, see core.hole._grown)
         self.patched = np.zeros(len(triangles), dtype=bool)
         n = len(vertices)

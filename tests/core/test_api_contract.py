@@ -122,6 +122,38 @@ def test_rim_through_one_point_twice_is_split_into_simple_loops(mutate):
     assert sorted(len(h.loop) for h in result.holes) != [len(loop)]
 
 
+def test_a_loop_given_off_the_boundary_fails_with_the_reason():
+    # interior edges, or a loop closed across the mesh: before, the front was tried on it and
+    # said it was stuck
+    v, f = grid(8, 8)
+    hole = remove_faces(v, f, lambda x, y, z: (np.abs(x - 0.5) < 0.15) & (np.abs(y - 0.5) < 0.15))
+    inside = [10, 11, 20, 19]  # (four vertices round an interior cell)
+    result = core.fill_holes(v, hole, loops=[inside, inside[::-1], [0, 1, 2, 3]])
+    for h in result.holes:
+        assert h.status == core.FAILED and "does not run along the mesh's boundary" in h.reason, h.reason
+    assert len(result.triangles) == 0
+    assert "4 of its 4 steps" in result.holes[0].reason and "1 of its 4 steps" in result.holes[2].reason
+
+
+def test_a_non_finite_vertex_round_a_rim_fails_that_hole_alone_and_quietly(capfd):
+    # a NaN off the rim, among the faces the fairing takes in: before, a numerical failure
+    # ("SVD did not converge") with LAPACK's own complaint on the console
+    v, f = grid(16, 8)
+    f = remove_faces(v, f, lambda x, y, z: ((np.abs(x - 0.25) < 0.07) | (np.abs(x - 0.75) < 0.07)) & (np.abs(y - 0.5) < 0.15))
+    loops = sorted((lp for lp in core.trace_loops(f) if len(lp) < 20), key=lambda lp: v[lp, 0].mean())
+    assert len(loops) == 2
+    near = np.unique(f[np.isin(f, loops[0]).any(axis=1)])
+    bad = v.copy()
+    bad[np.setdiff1d(near, loops[0])[0]] = np.nan
+    capfd.readouterr()
+    result = core.fill_holes(bad, f, loops=loops)
+    left, right = result.holes
+    assert left.status == core.FAILED and "non-finite" in left.reason and "vertex" in left.reason
+    assert right.status == core.FILLED and np.isfinite(result.vertices).all()
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
 def test_collinear_rim_fails_with_reason():
     out = np.stack([np.linspace(0, 1, 11), np.zeros(11)], 1)
     back = np.stack([np.linspace(0.95, 0.05, 10), np.full(10, 1e-9)], 1)
