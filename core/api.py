@@ -400,8 +400,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
     off_boundary: dict[int, str] = {}  # report -> why the loop asked for is no boundary loop
     for number, loop in enumerate(given):
-        if loops is not None and origin is None and (why := _off_boundary(mesh, loop)):
-            off_boundary[len(split)] = why
+        if loops is not None and origin is None and (off := _off_boundary(mesh, loop)):
+            off_boundary[len(split)] = off
             split.append((loop, ""))
             continue
         parts, pairs, closing = split_at_coincident(mesh, loop)

@@ -156,9 +156,8 @@ def _parts_with_parity(a: np.ndarray, b: np.ndarray, change: np.ndarray, n: int)
 def wound_alike(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The triangles with those :func:`wound_against` their part turned over, and which they
     are. The engine sees a messy scan's mesh so: a hole whose rim has a face turned over is one
-    loop, and its patch is wound as most of the surface is. (The mesh's own faces are left as
-    they are; the patch meets such a face along an edge both run the same way, as the face's
-    other neighbours do.) The triangles themselves where none is turned."""
+    loop, filled as if the face were wound as the rest (:mod:`core.api` then winds each patch as
+    most of the faces on its rim's edges are). The triangles themselves where none is turned."""
     turned = wound_against(triangles)
     if not turned.any():
         return triangles, turned

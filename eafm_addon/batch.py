@@ -580,7 +580,7 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
 
     ext = _extension(dst)
     forward, up = FILE_AXES.get(_extension(src) if src is not None else "", FILE_AXES.get(ext, ("Y", "Z")))
-    axes = {"forward_axis": forward, "up_axis": up}
+    axes: dict[str, Any] = {"forward_axis": forward, "up_axis": up}
     fd, tmp_name = tempfile.mkstemp(prefix=f".{dst.stem}.", suffix=f".tmp{ext}", dir=dst.parent)
     os.close(fd)
     tmp = Path(tmp_name)
