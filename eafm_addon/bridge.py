@@ -928,6 +928,10 @@ def prepare_fill(obj: bpy.types.Object, *, selection_only: bool = False) -> Prep
         contact = [core.loops.plane_contact(whole.vertices[loop], planes) for loop in loops]
         run.loops_mirrored = contact.count("all")
         loops = [loop for loop, c in zip(loops, contact, strict=True) if c != "all"]
+    if run.loops_found == 0 and len(whole.triangles):
+        # a closed mesh: no loop to fill, but faces wound against the rest are worth a word
+        turned = core.loops.wound_against(whole.triangles)
+        run.turned_faces = len(np.unique(whole.triangle_face[turned])) if turned.any() else 0
     normals = _encoded_corner_normals(mesh_of(obj)) if obj.mode == "EDIT" and loops else None
     through = np.flatnonzero(near.vertex_selected & ~near.vertex_hidden) if selection_only and run.selected else None
     return PreparedFill(obj, whole, near, loops, run, normals, planes, through)
@@ -1207,7 +1211,10 @@ def nothing_to_fill_message(runs: list[FillRun]) -> str:
     """Why no loop was handed to the engine (for a WARNING report)."""
     found = sum(r.loops_found for r in runs)
     if found == 0:
-        return "no holes found (the mesh has no open boundary)"
+        turned = sum(r.turned_faces for r in runs)
+        also = (f"; {turned} face{'s are' if turned > 1 else ' is'} wound against the rest of the mesh "
+                "(Mesh > Normals > Recalculate Outside makes them agree)") if turned else ""
+        return "no holes found (the mesh has no open boundary)" + also
     if sum(r.loops_unselected for r in runs):
         return "no hole touches the selection (select a rim edge, or deselect all to fill every hole)"
     if sum(r.loops_mirrored for r in runs):

@@ -173,6 +173,27 @@ def test_closed_mesh_reports_no_holes_as_a_warning(addon) -> None:
     assert "no holes found" in settings().last_summary
 
 
+def test_a_closed_mesh_with_faces_turned_over_says_so_with_no_holes(addon) -> None:
+    # nothing to fill, but two faces wound against the rest are worth a word (before: "no holes
+    # found" alone)
+    bpy.ops.mesh.primitive_ico_sphere_add()
+    obj = bpy.context.active_object
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bm.faces.ensure_lookup_table()
+    bmesh.ops.reverse_faces(bm, faces=[bm.faces[3], bm.faces[11]])
+    bm.to_mesh(obj.data)
+    bm.free()
+    snap = mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+    assert fill() == {"CANCELLED"}
+    mc.object_mode()
+    mc.assert_originals_untouched(snap, obj)
+    line = settings().last_summary
+    assert line.startswith("no holes found (the mesh has no open boundary)"), line
+    assert "; 2 faces are wound against the rest of the mesh" in line and "Recalculate Outside" in line
+
+
 def test_quads_and_ngons_around_the_hole_stay_as_they_are(addon) -> None:
     bm = bmesh.new()
     bm.loops.layers.uv.new("UVMap")
