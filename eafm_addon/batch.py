@@ -19,6 +19,7 @@ import argparse
 import contextlib
 import json
 import math
+import mmap
 import os
 import signal
 import subprocess
@@ -82,7 +83,8 @@ exit status:
   2  bad usage or bad input: missing, unreadable, corrupt or unsupported file, no mesh,
      OUT exists or equals IN without --overwrite, OUT not writable
   3  some holes were skipped (larger than --max-hole-edges) or failed, or a mesh looks
-     unwelded (a triangle soup: merge its vertices by distance first)
+     unwelded (a triangle soup: merge its vertices by distance first), or the file has
+     NaN or infinite coordinates (Blender reads them as 0)
   In a folder run the most serious status wins, in the order 2, 1, 3, 0.
 
 Output files are written to a temporary file beside OUT and renamed, so a failed run never
@@ -551,6 +553,98 @@ def load(path: Path) -> None:
         raise BatchError(f"{path}: cannot read: {message}") from exc
 
 
+_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
+              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+
+
+def non_finite_vertices(path: Path) -> int:
+    """How many vertices of an OBJ, PLY or STL file have a NaN or infinite coordinate (Blender's
+    importers read such a coordinate as 0): 0 for a .blend, or where the file cannot be read so
+    (then the importer says what is wrong)."""
+    ext = _extension(path)
+    if ext not in (".obj", ".ply", ".stl"):
+        return 0
+    try:
+        with path.open("rb") as fh:
+            if os.fstat(fh.fileno()).st_size == 0:
+                return 0
+            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:  # (no copy of a big file)
+                return _non_finite_in(data, ext)
+    except (OSError, ValueError):
+        return 0
+
+
+def _non_finite_in(data: mmap.mmap, ext: str) -> int:
+    """:func:`non_finite_vertices` of a file mapped to memory (text is copied out only where
+    something that reads as NaN or infinity is in it)."""
+    import numpy as np
+
+    def spelled(start: int = 0) -> bool:  # (what float() reads as NaN or infinity, as files write it)
+        return any(data.find(word, start) >= 0 for word in (b"nan", b"NaN", b"NAN", b"Nan", b"inf", b"Inf", b"INF"))
+
+    def count_text(rows: list[bytes]) -> int:
+        bad = 0
+        for row in rows:
+            try:
+                bad += not all(math.isfinite(float(x)) for x in row.split()[:3])
+            except ValueError:
+                continue
+        return bad
+
+    if ext == ".obj" or (ext == ".stl" and data[:5].lower() == b"solid" and b"facet" in data[:1024].lower()):
+        key = b"v " if ext == ".obj" else b"vertex "
+        if not spelled():
+            return 0
+        return count_text([line.strip()[len(key):] for line in bytes(data).splitlines() if line.strip().startswith(key)])
+    if ext == ".stl":
+        if len(data) < 84:
+            return 0
+        count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+        if len(data) < 84 + 50 * count:
+            return 0
+        rows = np.frombuffer(data, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]),
+                             count=count, offset=84)
+        corners = rows["v"].reshape(-1, 3)
+        return int(np.count_nonzero(~np.isfinite(corners).all(axis=1)))  # (corners: STL shares none)
+    if ext != ".ply" or b"end_header" not in data[:65536]:
+        return 0
+    head_end = data.find(b"end_header")
+    body_start = data.find(b"\n", head_end) + 1
+    lines = data[:head_end].decode("latin-1").splitlines()
+    fmt = next((line.split()[1] for line in lines if line.startswith("format ")), "ascii")
+    elements: list[tuple[str, int, list[tuple[str, str]]]] = []  # name, count, (property, type or "list")
+    for line in lines:
+        words = line.split()
+        if words[:1] == ["element"] and len(words) == 3:
+            elements.append((words[1], int(words[2]), []))
+        elif words[:1] == ["property"] and elements and len(words) >= 3:
+            elements[-1][2].append((words[-1], "list" if words[1] == "list" else _PLY_TYPES.get(words[1], "?")))
+    names = [e for e, _, _ in elements]
+    if "vertex" not in names:
+        return 0
+    at = names.index("vertex")
+    _, count, props = elements[at]
+    before = elements[:at]
+    if any(t in ("list", "?") for _, _, ps in elements[:at + 1] for _, t in ps) or not {"x", "y", "z"} <= {n for n, _ in props}:
+        return 0  # (a layout this check does not follow)
+    if fmt == "ascii":
+        if not spelled(body_start):
+            return 0
+        skip = sum(c for _, c, _ in before)
+        cols = [[n for n, _ in props].index(c) for c in "xyz"]
+        cells = [row.split() for row in bytes(data[body_start:]).splitlines()[skip:skip + count]]
+        return count_text([b" ".join(row[i] for i in cols) for row in cells if len(row) > max(cols)])
+    order = "<" if fmt == "binary_little_endian" else ">"
+    offset = sum(c * sum(np.dtype(t).itemsize for _, t in ps) for _, c, ps in before)
+    dtype = np.dtype([(n, order + t) for n, t in props])
+    if not body_start or len(data) < body_start + offset + dtype.itemsize * count:
+        return 0
+    rows = np.frombuffer(data, dtype=dtype, count=count, offset=body_start + offset)
+    xyz = np.stack([rows[c].astype(np.float64) for c in "xyz"], axis=1)
+    return int(np.count_nonzero(~np.isfinite(xyz).all(axis=1)))
+
+
 def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
     """The mesh objects of the loaded file to fill (all, or the ones named)."""
     import bpy
@@ -718,6 +812,7 @@ def file_entry(job: Job) -> dict[str, Any]:
         "error": None,
         "exit_status": EXIT_ERROR,
         "objects": [],
+        "non_finite_vertices": 0,
         "totals": totals([], 0.0),
         "seconds": 0.0,
     }
@@ -735,6 +830,7 @@ def run_report(options: core.FillOptions, files: list[dict[str, Any]], seconds: 
         files_filled=sum(1 for f in files if f["status"] == FILE_FILLED),
         files_incomplete=sum(1 for f in files if f["status"] == FILE_INCOMPLETE),
         files_error=sum(1 for f in files if f["status"] == FILE_ERROR),
+        non_finite_vertices=sum(f.get("non_finite_vertices", 0) for f in files),
         wall_seconds=seconds,
     )
     return {
@@ -788,6 +884,8 @@ def summary_line(report: dict[str, Any]) -> str:
         text += f"; {t['turned_faces']} faces wound against the rest of their mesh, left so"
     if t["unwelded"]:
         text += f"; {t['unwelded']} mesh{'es' if t['unwelded'] != 1 else ''} unwelded (holes not found)"
+    if t.get("non_finite_vertices"):
+        text += f"; {t['non_finite_vertices']} NaN or infinite vertices read as 0"
     if t["files_error"]:
         text += f"; {t['files_error']} file error" + ("s" if t["files_error"] != 1 else "")
     return text + f"; {t['wall_seconds']:.1f} s; exit {report['exit_status']}"
@@ -839,6 +937,11 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         check_job(job, args.overwrite)
         load(job.input)
         objects = mesh_objects(job.input, args.object)
+        if bad := non_finite_vertices(job.input):  # (a warning even with --quiet: the file is damaged)
+            entry["non_finite_vertices"] = bad
+            progress(f"batch.py: warning: {job.input}: {bad} vert{'ices' if bad > 1 else 'ex'} (triangle corners, in "
+                     "an STL) with a NaN or infinite coordinate, which Blender reads as 0: they sit at the "
+                     "origin, and a hole at one is filled through it")
         for obj in objects:
             entry["objects"].append(fill_one(job, obj, bridge.run_fill, options, args.quiet))
         holes = [h for o in entry["objects"] for h in o["holes"]]
@@ -851,7 +954,8 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
             progress(f"batch.py: warning: {job.output}: OBJ keeps six decimals, and this model has edges "
                      f"of {short:.1e}: their ends move by up to 5e-7 (write .ply or .blend to keep them)")
         entry["output"] = str(job.output)
-        complete = all(hole_is_fine(h) for h in holes) and not any(o["totals"]["unwelded"] for o in entry["objects"])
+        complete = (all(hole_is_fine(h) for h in holes) and not any(o["totals"]["unwelded"] for o in entry["objects"])
+                    and not entry["non_finite_vertices"])
         entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE
         entry["exit_status"] = EXIT_OK if complete else EXIT_INCOMPLETE
     except BatchError as exc:

@@ -505,6 +505,40 @@ def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) ->
     assert welded.returncode == EXIT_OK and "looks unwelded" not in welded.stderr + welded.stdout
 
 
+@pytest.mark.parametrize("fmt", ["obj", "ply ascii", "ply binary", "stl binary"])
+def test_a_file_with_a_nan_coordinate_is_warned_of_and_incomplete(tmp_path: Path, fmt: str) -> None:
+    # Blender's importers read NaN and infinity as 0: the vertex sits at the origin, and its
+    # hole is filled through it; before, the run said nothing and exited 0
+    v, f = octahedron_with_hole()
+    v[4, 1] = np.nan if fmt != "ply binary" else np.inf
+    ext = "." + fmt.split()[0]
+    src, out = tmp_path / f"bad{ext}", tmp_path / f"out{ext}"
+    if fmt == "obj":
+        write_obj(src, v, f)
+    elif fmt == "ply ascii":
+        write_ply_ascii(src, v, f)
+    elif fmt == "ply binary":
+        head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\nproperty float x\n"
+                f"property float y\nproperty float z\nelement face {len(f)}\n"
+                "property list uchar int vertex_indices\nend_header\n").encode()
+        body = v.astype("<f4").tobytes() + b"".join(struct.pack("<B3i", 3, *face) for face in f)
+        src.write_bytes(head + body)
+    else:
+        tri = np.array([[v[i] for i in face] for face in f], dtype="<f4")
+        src.write_bytes(b"\0" * 80 + struct.pack("<I", len(f))
+                        + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+
+    proc = run_batch(src, out, "--quiet", "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_INCOMPLETE, proc.stderr
+    assert "NaN or infinite coordinate, which Blender reads as 0" in proc.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    corners = sum(4 in face for face in f) if fmt.startswith("stl") else 1
+    assert report["files"][0]["non_finite_vertices"] == corners and report["files"][0]["status"] == "incomplete"
+    assert report["totals"]["non_finite_vertices"] == corners and "read as 0" in proc.stdout
+    assert out.exists()
+
+
 def test_an_obj_s_material_file_beside_out_is_kept_without_overwrite(tmp_path: Path) -> None:
     src = _octa(tmp_path / "scan.obj")
     out = tmp_path / "filled.obj"
