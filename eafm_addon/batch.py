@@ -494,9 +494,6 @@ def check_job(job: Job, overwrite: bool) -> None:
         raise BatchError(f"{dst}: OUT is a folder")
     if dst.exists() and not overwrite:
         raise BatchError(f"{dst}: already exists; pass --overwrite to replace it")
-    mtl = dst.with_suffix(".mtl")  # (an OBJ's material file, written beside it)
-    if _extension(dst) == ".obj" and mtl.exists() and not overwrite and not _same_file(src, mtl):
-        raise BatchError(f"{mtl}: already exists (OUT's material file); pass --overwrite to replace it")
     _check_writable(dst)
 
 
@@ -682,6 +679,15 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
     try:
         if ext != ".blend":
             bpy.ops.object.select_all(action="DESELECT")
+            # (a collection disabled in viewports or hidden in the view layer hides its objects too)
+            for coll in bpy.data.collections:
+                coll.hide_viewport = coll.hide_select = False
+            view_layer = bpy.context.view_layer
+            stack = [view_layer.layer_collection] if view_layer is not None else []
+            while stack:
+                layer_coll = stack.pop()
+                layer_coll.hide_viewport = False
+                stack.extend(layer_coll.children)
             for obj in objects:
                 # (the exporters leave out what is hidden or cannot be selected; the scene is
                 # the file's copy, read again for the next file)
@@ -697,7 +703,7 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
                 export_normals=True,
                 **axes,
                 # A material file only when there are materials to put in it.
-                export_materials=any(slot.material for obj in objects for slot in obj.material_slots),
+                export_materials=_has_materials(objects),
                 path_mode="RELATIVE",
             )
         elif ext == ".ply":
@@ -724,6 +730,11 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
         for leftover in (tmp, tmp_mtl, tmp.with_name(tmp.name + "1")):  # .blend1 backups too
             with contextlib.suppress(FileNotFoundError):
                 leftover.unlink()
+
+
+def _has_materials(objects: Sequence[Any]) -> bool:
+    """Whether an OBJ of ``objects`` gets a material file."""
+    return any(slot.material for obj in objects for slot in obj.material_slots)
 
 
 def _publish(tmp: Path, dst: Path) -> None:
@@ -937,6 +948,11 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         check_job(job, args.overwrite)
         load(job.input)
         objects = mesh_objects(job.input, args.object)
+        layer = bpy.context.view_layer
+        written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)
+        mtl = job.output.with_suffix(".mtl")  # (an OBJ's material file, written beside it if it has materials)
+        if _extension(job.output) == ".obj" and _has_materials(written) and mtl.exists() and not args.overwrite:
+            raise BatchError(f"{mtl}: already exists (OUT's material file); pass --overwrite to replace it")
         if bad := non_finite_vertices(job.input):  # (a warning even with --quiet: the file is damaged)
             entry["non_finite_vertices"] = bad
             progress(f"batch.py: warning: {job.input}: {bad} vert{'ices' if bad > 1 else 'ex'} (triangle corners, in "
@@ -947,8 +963,6 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         holes = [h for o in entry["objects"] for h in o["holes"]]
         # every mesh read goes out, not only those filled (--object picks what to fill); of a
         # .blend, those in the view layer (others cannot be selected for the exporter)
-        layer = bpy.context.view_layer
-        written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)
         save(written, job.output, job.input)
         if _extension(job.output) == ".obj" and (short := shortest_edge(written)) < OBJ_EDGE_WARNING:
             progress(f"batch.py: warning: {job.output}: OBJ keeps six decimals, and this model has edges "
@@ -988,20 +1002,20 @@ def fill_one(
     def on_progress(done: int, total: int) -> None:
         progress(f"  {label}: hole {done}/{total} done ({time.perf_counter() - start:.1f} s)")
 
-    loose, faces = looks_unwelded(obj.data)
+    loose, faces, twinned = looks_unwelded(obj.data)
     run = run_fill(obj, options, progress=None if quiet else on_progress)
     result = run.result
     seconds = time.perf_counter() - start
     holes = [h.as_dict() for h in result.holes]
-    lone = [h for h in holes if h["status"] != "filled" and skipped_by_policy(h) and not skipped_outer_border(h)]
-    for h in holes:
-        if not quiet and h["status"] != "filled" and (h not in lone or len(lone) <= LONE_FACE_LINES):
+    lone = {k for k, h in enumerate(holes) if h["status"] != "filled" and skipped_by_policy(h) and not skipped_outer_border(h)}
+    for k, h in enumerate(holes):
+        if not quiet and h["status"] != "filled" and (k not in lone or len(lone) <= LONE_FACE_LINES):
             progress(
                 f"  {label}: hole {h['index']} ({h['boundary_edges']} edges) {h['status']}: {h['reason']}"
             )
     if not quiet and len(lone) > LONE_FACE_LINES:
         progress(f"  {label}: {len(lone)} loops skipped: each the border of a single loose face")
-    unwelded = 2 * loose >= faces and loose >= 2
+    unwelded = 2 * loose >= faces and loose >= 2 and twinned
     if unwelded:  # (a warning even with --quiet: the file is not what it should be)
         progress(f"batch.py: warning: {label}: {loose} of its {faces} faces share no edge with another face: the "
                  "mesh looks unwelded (a triangle soup), so its holes cannot be found; merge its vertices by "
@@ -1020,23 +1034,36 @@ def fill_one(
 LONE_FACE_LINES = 5
 
 
-def looks_unwelded(mesh: Any) -> tuple[int, int]:
-    """Of a Blender mesh, how many faces share no edge with another face, and how many faces it
-    has. An object whose faces are mostly such is taken for an unwelded triangle soup (as many
-    converters write an OBJ): every face a loop of its own, its holes not to be found."""
+def looks_unwelded(mesh: Any) -> tuple[int, int, bool]:
+    """Of a Blender mesh: how many faces share no edge with another face, how many faces it has,
+    and whether most vertices of those faces lie where another vertex lies. An object whose
+    faces are mostly such, at points they share unwelded, is taken for a triangle soup (as many
+    converters write an OBJ): every face a loop of its own, its holes not to be found. (Separate
+    quads with nothing to merge, cards or decals, are no soup.)"""
     import numpy as np
 
     n_faces = len(mesh.polygons)
     n_corners = len(mesh.loops)
     if not n_faces:
-        return 0, 0
+        return 0, 0, False
     edge_of = np.zeros(n_corners, dtype=np.int32)
     mesh.loops.foreach_get("edge_index", edge_of)
     starts = np.zeros(n_faces, dtype=np.int32)
     mesh.polygons.foreach_get("loop_start", starts)
     uses = np.bincount(edge_of, minlength=len(mesh.edges))
     shared = np.add.reduceat((uses[edge_of] > 1).astype(np.int64), starts)
-    return int(np.count_nonzero(shared == 0)), n_faces
+    loose = shared == 0
+    if not loose.any():
+        return 0, n_faces, False
+    corner_vertex = np.zeros(n_corners, dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", corner_vertex)
+    co = np.zeros(3 * len(mesh.vertices), dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    _, at, seen = np.unique(co.reshape(-1, 3), axis=0, return_inverse=True, return_counts=True)
+    counts = np.add.reduceat(np.ones(n_corners, dtype=np.int64), starts)
+    of_loose = np.repeat(loose, counts)
+    twinned = seen[at.ravel()][corner_vertex[of_loose]] > 1
+    return int(np.count_nonzero(loose)), n_faces, bool(2 * np.count_nonzero(twinned) > len(twinned))
 
 
 def describe(entry: dict[str, Any]) -> str:

@@ -459,6 +459,12 @@ shut = bpy.data.collections.new("Shut")
 bpy.context.scene.collection.children.link(shut)
 octa("in_hidden_collection", 12, shut)
 bpy.context.view_layer.layer_collection.children["Shut"].hide_viewport = True
+outer = bpy.data.collections.new("Outer")
+bpy.context.scene.collection.children.link(outer)
+off = bpy.data.collections.new("Off")
+outer.children.link(off)
+off.hide_viewport = True  # (disabled in viewports, nested in another collection)
+octa("in_disabled_collection", 18, off)
 out_of_layer = bpy.data.collections.new("OutOfLayer")
 bpy.context.scene.collection.children.link(out_of_layer)
 octa("excluded", 15, out_of_layer)
@@ -472,11 +478,11 @@ bpy.ops.wm.save_as_mainfile(filepath={str(blend)!r})
 
     assert proc.returncode == EXIT_OK, proc.stderr
     report = json.loads((tmp_path / "r.json").read_text())
-    names = ["shown", "hidden", "off_in_viewports", "unselectable", "in_hidden_collection"]
+    names = ["shown", "hidden", "off_in_viewports", "unselectable", "in_hidden_collection", "in_disabled_collection"]
     assert sorted(o["name"] for o in report["files"][0]["objects"]) == sorted(names)  # (the view layer's)
     v_out, f_out, _, _ = read_obj(out)
     assert len(f_out) == 8 * len(names) and boundary_edge_count(f_out) == 0
-    assert sorted({round(x / 3) for x in v_out[:, 0]}) == list(range(len(names)))
+    assert sorted({round(x / 3) for x in v_out[:, 0]}) == [0, 1, 2, 3, 4, 6]
 
 
 def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) -> None:
@@ -499,6 +505,12 @@ def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) ->
     assert t["unwelded"] == 1 and t["skipped_loose_face"] == t["holes"] == len(tris) and t["filled"] == 0
     assert report["files"][0]["status"] == "incomplete"
     assert f"({len(tris)} loose faces)" not in proc.stdout and f"0 outer border, {len(tris)} loose faces" in proc.stdout
+    # separate quads with nothing to merge (cards, decals) are no soup
+    cards = tmp_path / "cards.obj"
+    quads = np.array([[x + dx, dy, 0.0] for x in range(0, 12, 2) for dx, dy in ((0, 0), (1, 0), (1, 1), (0, 1))])
+    write_obj(cards, quads, [(4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3) for k in range(6)])
+    separate = run_batch(cards, tmp_path / "cards_out.obj", "--quiet")
+    assert separate.returncode == EXIT_OK and "looks unwelded" not in separate.stderr
     # the same mesh welded: no warning
     write_obj(src, v, f)
     welded = run_batch(src, out, "--quiet", "--overwrite")
@@ -540,7 +552,13 @@ def test_a_file_with_a_nan_coordinate_is_warned_of_and_incomplete(tmp_path: Path
 
 
 def test_an_obj_s_material_file_beside_out_is_kept_without_overwrite(tmp_path: Path) -> None:
-    src = _octa(tmp_path / "scan.obj")
+    # a model with a material: its OBJ comes with a material file, which must not replace one
+    # that is there; a model without one writes none, and a file of that name is no obstacle
+    v, f = octahedron_with_hole()
+    src = tmp_path / "scan.obj"
+    write_obj(src, v, f)
+    _write(tmp_path / "scan.mtl", "newmtl paint\nKd 0.8 0.1 0.1\n")
+    src.write_text("mtllib scan.mtl\nusemtl paint\n" + src.read_text())
     out = tmp_path / "filled.obj"
     mtl = _write(tmp_path / "filled.mtl", "the user's own materials")
 
@@ -550,6 +568,10 @@ def test_an_obj_s_material_file_beside_out_is_kept_without_overwrite(tmp_path: P
     assert "filled.mtl" in proc.stderr and "already exists" in proc.stderr
     assert mtl.read_text() == "the user's own materials" and not out.exists()
     assert run_batch(src, out, "--overwrite").returncode == EXIT_OK
+    assert "newmtl" in mtl.read_text()
+    plain, plain_out = _octa(tmp_path / "plain.obj"), tmp_path / "plain_filled.obj"
+    other = _write(tmp_path / "plain_filled.mtl", "someone else's")
+    assert run_batch(plain, plain_out, "--quiet").returncode == EXIT_OK and other.read_text() == "someone else's"
 
 
 # --------------------------------------------------------------------------------------------
