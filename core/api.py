@@ -108,6 +108,30 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     return ""
 
 
+#: A patch whose edges (those with a new end) are this much longer on average than an absolute
+#: target length asks for says so in its report.
+COARSER_NOTE_FACTOR = 1.5
+
+
+def _coarser_than_asked(v: np.ndarray, pos: np.ndarray, tris: np.ndarray, opts: FillOptions) -> str:
+    """The note for a patch well coarser than ``opts.target_edge_length`` (the new vertices
+    ``pos`` follow the old ``v``), or "". A rim's edges far longer than the length asked for can
+    leave a small hole so: the front grows its rows from them, and they end before the lengths
+    get there."""
+    target = opts.target_edge_length * opts.edge_length_scale
+    every = np.vstack([v, pos]) if len(pos) else v
+    a, b = tris.ravel(), tris[:, [1, 2, 0]].ravel()
+    new = (a >= len(v)) | (b >= len(v))
+    if not new.any():
+        return ""
+    mean = float(np.linalg.norm(every[a[new]] - every[b[new]], axis=1).mean())
+    if mean <= COARSER_NOTE_FACTOR * target:
+        return ""
+    return (f"the patch's edges are {mean / target:.1f} times the length asked for on average ({mean:.3g} "
+            f"against {target:.3g}): its rim's edges are much longer, and a hole this small ends before the "
+            "lengths get there")
+
+
 def _off_boundary(mesh: Mesh, loop: np.ndarray) -> str:
     """Why a loop asked for is no boundary loop of the mesh ("" if it is one): a step between
     two of its vertices that both lie on faces, but along no boundary edge (an edge with faces
@@ -513,6 +537,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 filled = _closed_seams(mesh, prior, filled, seams[k][0], opts, report)
             if filled is not None:
                 pos, tris = filled
+                if opts.target_edge_length > 0.0 and (note := _coarser_than_asked(v, pos, tris, opts)):
+                    report.add_note(note)
                 new_vertices.append(pos)
                 new_triangles.append(tris)
                 prior.append((pos, tris))

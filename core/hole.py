@@ -422,14 +422,17 @@ def _most_triangles(rim: np.ndarray, islands: list[np.ndarray], target: float,
 #: An absolute target length (``FillOptions.target_edge_length``) more than this many times
 #: longer or shorter than the rim's mean edge is graded to (see :class:`core.sizing.SizeField`)
 #: from this many times the rim's lengths (the first row next to a long rim edge is a sixth of
-#: it, as at the ratio itself); closer to it, the patch takes it everywhere. So the patch gets
-#: denser as the length asked for gets shorter, with no step at the ratio. (Graded from the
+#: it, as at the ratio itself); closer to it, the patch takes it everywhere. So a large hole's
+#: patch gets denser as the length asked for gets shorter, with no step at the ratio. (Graded from the
 #: rim's own lengths, the patch never came near a short length in a small hole: a 48-edge
 #: circle asked for 1/5.9 of its rim edges got 11,928 triangles, for 1/6.1 4,902, for 1/10
 #: 11,388, an 8-edge hole the default 8 from 1/6.1 on; now 12,398 at 1/6.1 and 32,434 at 1/10,
 #: smallest angles 28 and 23 deg.) Such a hole is filled by the front alone,
-#: about 5,000 triangles a second here (a 32-edge sphere cap at 1/55 of its rim edges: 397,558
-#: triangles, 79 s); ``FillOptions.max_patch_triangles`` refuses one that asks for too many.
+#: about 2,500-5,000 triangles a second here (a 32-edge sphere cap at 1/55 of its rim edges: 397,558
+#: triangles, 79 s); ``FillOptions.max_patch_triangles`` refuses one that asks for too many. A
+#: small hole's front can end before the lengths get near one far shorter than its rim's edges
+#: (a 12-edge circle at 1/6.01: 196 triangles, at 1/5.99, with a lattice, 712 and a smallest
+#: angle of 12 deg); its report says so (``core.api.COARSER_NOTE_FACTOR``).
 GRADED_ABSOLUTE_RATIO = 6.0
 
 #: Samples per side of the grid over a hole that :func:`_expected_triangles` reads the lengths at.

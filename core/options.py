@@ -90,7 +90,9 @@ class FillOptions:
             A length over 6 times (``core.hole.GRADED_ABSOLUTE_RATIO``) longer or shorter
             than a hole's rim edges is graded to from 6 times longer or shorter than the rim's
             own lengths, by a quarter per unit of distance (``core.sizing.GRADING``), and that
-            hole is filled by the front alone; a shorter length never gives a coarser patch.
+            hole is filled by the front alone. A small hole whose rim's edges are much longer
+            than the length can end before the lengths get there: a patch whose edges average
+            over 1.5 times the length says so in its report (``core.api.COARSER_NOTE_FACTOR``).
         edge_length_scale: factor on the target edge length (below 1 gives a denser patch).
         sizing: how the target edge length taken from the rim varies over the hole (with
             ``target_edge_length`` 0): ``"rim"`` follows the rim's local edge lengths, so a hole

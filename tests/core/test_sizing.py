@@ -259,7 +259,7 @@ def test_an_absolute_length_far_below_the_rims_is_graded_to_from_a_sixth_of_the_
     assert 0.6 * uniform < hole.triangles < uniform
 
 
-def test_a_shorter_absolute_length_never_gives_a_coarser_patch():
+def test_a_shorter_absolute_length_gives_a_large_hole_no_coarser_patch():
     # on each side of the ratio at which the patch starts grading (six times the rim's edges),
     # and far past it; before, 1/6.1 of the rim's edges gave fewer triangles than 1/5.9
     rim = circle(48)
@@ -268,3 +268,14 @@ def test_a_shorter_absolute_length_never_gives_a_coarser_patch():
     counts = [core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=rim_edge / ratio))
               .holes[0].triangles for ratio in (4.0, 5.9, 6.1, 8.0)]
     assert counts == sorted(counts) and len(set(counts)) == len(counts), counts
+
+
+def test_a_patch_coarser_than_the_length_asked_for_says_so():
+    # a 12-edge circle at a seventh of its rim edges: the front ends before the lengths get there
+    rim = circle(12)
+    v, f, loop = ring_mesh(rim)
+    rim_edge = float(np.linalg.norm(rim - np.roll(rim, -1, 0), axis=1).mean())
+    coarse = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=rim_edge / 7)).holes[0]
+    assert coarse.status == core.FILLED and "times the length asked for on average" in coarse.reason
+    fine = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=rim_edge / 2)).holes[0]
+    assert fine.status == core.FILLED and "length asked for" not in fine.reason
