@@ -212,6 +212,7 @@ def fill_holes(
     cancel: Callable[[], bool] | None = None,
     planes: Sequence[Plane] | None = None,
     through: Sequence[int] | np.ndarray | None = None,
+    island_loops: Sequence[Sequence[int] | np.ndarray] | None = None,
 ) -> FillResult:
     """Fill holes of a triangle mesh with the EAFM advancing front.
 
@@ -246,6 +247,9 @@ def fill_holes(
         through: with ``planes``, vertex ids (a selection): a loop that opens onto a plane is the
             seam and every hole on it, so only its stretches off the plane that pass through one
             of these are filled (the others are left open and its report says so).
+        island_loops: with ``loops`` given, the boundary loops that may be joined as islands
+            inside them (see ``loops``); ``None``: every other loop of the mesh. (The add-on
+            gives the visible ones: an island with hidden faces is not joined.)
 
     Returns:
         A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
@@ -273,7 +277,8 @@ def fill_holes(
             if turned.any():
                 result.turned = np.flatnonzero(turned)
             return result
-        return _fill_holes(vertices, triangles, loops, options, progress)
+        return _fill_holes(vertices, triangles, loops, options, progress,
+                           island_loops=None if island_loops is None else _as_loops(island_loops, len(_as_vertices(vertices))))
 
 
 #: What a hole's report says where faces at its rim are wound against the faces beyond them
@@ -316,10 +321,12 @@ def _turned_islands(v: np.ndarray, t: np.ndarray, loops: list[np.ndarray], islan
 
 
 def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.ndarray], border: list[bool],
-                       mesh_loops: Callable[[], list[np.ndarray]]) -> list[np.ndarray]:
-    """The mesh's loops not among those ``asked`` for that ring an island inside one of the
-    holes asked for (not flagged in ``border``; :func:`core.loops.islands`). The mesh's loops are
-    traced only if some boundary vertex not on a loop asked for lies within a hole's reach."""
+                       candidates: Callable[[], list[np.ndarray]]) -> list[np.ndarray]:
+    """Of the loops ``candidates()`` gives (the mesh's own, or those the caller allows), those not
+    among the loops ``asked`` for that ring an island inside one of the holes asked for (not
+    flagged in ``border``; :func:`core.loops.islands`). Asked only if some boundary vertex not on
+    a loop asked for, in another connected part than the hole's, lies within a hole's reach
+    (each hole's reach searched in the boundary vertices sorted along x: no hole x loop work)."""
     holes = [loop for loop, b in zip(asked, border, strict=True) if not b and len(loop) >= 3]
     if not holes or not len(mesh.boundary_halfedges):
         return []
@@ -327,22 +334,32 @@ def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.
     for loop in asked:
         on_asked[loop] = True
     rest = np.unique(mesh.boundary_halfedges)
-    rest = v[rest[~on_asked[rest]]]
+    rest = rest[~on_asked[rest]]
     if not len(rest):
         return []
-    reach = []  # per hole: the centre of its rim and the rim's radius round it
+    rest = rest[np.argsort(v[rest, 0], kind="stable")]
+    xs = v[rest, 0]
+    label: np.ndarray | None = None
+    near = np.zeros(len(v), dtype=bool)  # boundary vertices of other parts within a hole's reach
     for loop in holes:
         rim = v[loop]
         centre = rim.mean(axis=0)
-        reach.append((centre, float(np.linalg.norm(rim - centre, axis=1).max())))
-
-    def within(points: np.ndarray) -> bool:
-        return any(bool(np.all(np.einsum("ij,ij->i", points - c, points - c) <= r * r)) for c, r in reach)
-
-    if not any(np.any(np.einsum("ij,ij->i", rest - c, rest - c) <= r * r) for c, r in reach):
+        reach = float(np.linalg.norm(rim - centre, axis=1).max())
+        lo, hi = np.searchsorted(xs, [centre[0] - reach, centre[0] + reach], side="left")
+        if hi <= lo:
+            continue
+        ids = rest[lo:hi]
+        d = v[ids] - centre
+        ids = ids[np.einsum("ij,ij->i", d, d) <= reach * reach]
+        if not len(ids):
+            continue
+        if label is None:
+            label = vertex_components(t, len(v))
+        near[ids[label[ids] != label[loop[0]]]] = True
+    if not near.any():
         return []
-    every = mesh_loops()
-    others = [lp for lp in every if len(lp) >= 3 and not on_asked[lp].all() and within(v[lp])]
+    every = candidates()
+    others = [lp for lp in every if len(lp) >= 3 and near[lp].any() and not on_asked[lp].all()]
     if not others:
         return []
     # (an island's border is the outer border of its piece; a hole in the island is none)
@@ -402,7 +419,8 @@ def _as_planes(planes: Sequence[Plane]) -> list[Plane]:
 
 
 def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Sequence[int] | np.ndarray] | None,
-                options: FillOptions | None, progress: Progress | None, origin: list[int] | None = None) -> FillResult:
+                options: FillOptions | None, progress: Progress | None, origin: list[int] | None = None,
+                island_loops: list[np.ndarray] | None = None) -> FillResult:
     """:func:`fill_holes` without planes. ``origin``, if given, gets for each report the index of
     the loop it came from (a loop split at coincident vertices gives several)."""
     start = time.perf_counter()
@@ -460,7 +478,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         # islands inside the holes asked for, whose borders were not asked for (the rim alone
         # selected in Blender): their loops follow the loops asked for, so that they are joined
         # (else the patch would be laid over them, and fail for cutting through them)
-        for extra in _islands_not_asked(v, t, mesh, hole_loops, border, mesh_loops):
+        allowed = mesh_loops if island_loops is None else (lambda: island_loops)
+        for extra in _islands_not_asked(v, t, mesh, hole_loops, border, allowed):
             hole_loops.append(extra)
             notes.append("")
             border.append(True)

@@ -82,6 +82,7 @@ class FillRun:
 
     result: core.FillResult
     loops_found: int = 0  # boundary loops of the mesh
+    others: list[np.ndarray] = field(default_factory=list, repr=False)  # visible loops not chosen
     loops_hidden: int = 0  # left alone because they touch hidden geometry
     loops_unselected: int = 0  # left alone because the selection does not touch them
     loops_mirrored: int = 0  # left open: seams on the plane of a Mirror modifier
@@ -281,6 +282,8 @@ def choose_loops(mesh: MeshArrays, *, selection_only: bool) -> tuple[list[np.nda
         if run.selected:
             chosen = [loop for loop in visible if selected[loop].any()]
             run.loops_unselected = len(visible) - len(chosen)
+            # (the engine may join the others as islands inside the holes chosen: visible ones only)
+            run.others = [loop for loop in visible if not selected[loop].any()]
     return chosen, run
 
 
@@ -992,6 +995,7 @@ def compute_fill(
         prepared.whole.vertices, prepared.whole.triangles, loops=cast("list[Sequence[int]]", prepared.loops),
         options=options, progress=progress, cancel=cancel, planes=prepared.planes or None,
         through=prepared.through if prepared.planes else None,
+        island_loops=None if prepared.planes else cast("list[Sequence[int]]", prepared.run.others),
     )
 
 

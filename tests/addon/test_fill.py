@@ -1262,6 +1262,35 @@ def test_an_island_inside_a_selected_hole_is_joined_though_its_border_is_not_sel
     assert len(mc.boundary_edges(after.faces)) == 4 * 16  # the sheet's outer border, nothing else
 
 
+def test_a_hidden_island_inside_a_selected_hole_is_not_joined(addon) -> None:
+    """The island's faces hidden: the engine is not given its border, so the patch does not
+    use its vertices (before, the engine found the border itself and joined it)."""
+    v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
+    f = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
+    obj = mc.object_from_arrays("IslandHidden", v, f)
+    before = mc.mesh_arrays(obj)
+    island = {i for face in before.faces for i in face
+              if np.hypot(*(before.vertices[list(face), :2].mean(axis=0) - 0.5)) < 0.15}
+    rim = [e for e in mc.boundary_edges(before.faces)
+           if 0.3 < np.hypot(*(before.vertices[list(e), :2] - 0.5).T).min() < 0.45]
+    mc.set_edit_mode(obj)
+    bm = bmesh.from_edit_mesh(obj.data)
+    for face in bm.faces:
+        if all(vert.index in island for vert in face.verts):
+            face.hide_set(True)
+    bmesh.update_edit_mesh(obj.data)
+    mc.select_edge(obj, *sorted(rim[0]))
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    new = after.faces[len(before.faces):]
+    assert new and not any(i in island for face in new for i in face)
+    line = settings().last_summary
+    assert line.startswith("1 filled"), line
+
+
 def test_two_islands_inside_one_hole_are_both_joined(addon) -> None:
     """An oblong hole round two disks, each a separate piece: one patch joins both."""
     v, f = grid(24, 12, height=lambda x, y: 0.15 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))

@@ -651,6 +651,9 @@ def test_an_island_inside_a_hole_asked_for_alone_is_joined(make):
     # fails for meeting it)
     apart = core.fill_holes(v, f, loops=[np.asarray(hole_all.loop)], options=core.FillOptions(join_islands=False))
     assert len(apart.holes) == 1 and apart.holes[0].islands == []
+    # only the loops allowed are joined (the add-on allows the visible ones)
+    kept = core.fill_holes(v, f, loops=[np.asarray(hole_all.loop)], island_loops=[])
+    assert len(kept.holes) == 1 and kept.holes[0].islands == []
     # a hole with no island asked for alone gets no more reports
     other = remove_cells(10, 10, [(4, 4), (5, 4)])
     assert len(core.fill_holes(*other, loops=[min(core.trace_loops(other[1]), key=len)]).holes) == 1
