@@ -289,6 +289,8 @@ def fill_holes(
 TURNED = "wound against the faces beyond them"
 NOTE_TURNED = ("faces at the rim are " + TURNED + ", left as they were: the patch is wound as the other "
                "faces at the rim are (recalculating the normals makes them agree)")
+NOTE_ISLAND_AGAINST = ("the island's faces are wound against the patch that joins it, left as they were "
+                       "(recalculating the normals makes them agree)")
 NOTE_TURNED_ROUND = ("the faces round the hole are mostly " + TURNED + ", left as they were: the patch is "
                      "wound as they are (recalculating the normals makes them agree)")
 
@@ -369,33 +371,47 @@ def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.
 
 
 def _wind_as_rims(result: FillResult, t: np.ndarray, turned: np.ndarray, n: int) -> None:
-    """Say in each filled hole's report whose rim has faces the engine took as turned over
-    (``turned``, of the faces ``t`` as it saw them: :func:`core.loops.wound_alike`) that it has,
-    and how the patch is wound; where most of the faces on its rim's edges are such faces, turn
-    its patch over (:data:`NOTE_TURNED_ROUND`), so that it agrees with them."""
-    if not turned.any():
+    """Wind each patch as most of the old faces it meets along its rim are, and say so where it
+    meets faces the engine took as turned over (``turned``, of the faces ``t`` as it saw them:
+    :func:`core.loops.wound_alike`). The patch is made to agree with ``t``; where most of the
+    rim faces it meets are turned ones (a hole in a region turned over), it is turned over too
+    (:data:`NOTE_TURNED_ROUND`), else it is left (:data:`NOTE_TURNED`). The faces of islands it
+    joins (separate pieces, whose winding says nothing of the surface round the hole) do not
+    count; an island whose faces the patch then runs against gets a note of its own."""
+    if not turned.any() or not len(result.triangles):
         return
     ptr, faces = vertex_faces(t, n)
+    keys = (t * n + t[:, [1, 2, 0]]).ravel()  # the faces' half-edges, as the engine saw them
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
     rounds: list[int] = []
-    joined = {j for report in result.holes for j in report.islands}
     for number, report in enumerate(result.holes):
-        if report.status != FILLED or not report.loop:
+        mine = result.triangle_hole == number
+        if report.status != FILLED or not mine.any():
             continue
+        tris = result.triangles[mine]
+        a, b = tris.ravel(), tris[:, [1, 2, 0]].ravel()
+        old = (a < n) & (b < n)
+        wanted = b[old] * n + a[old]  # (the face across a patch edge runs it the other way)
+        at = np.minimum(np.searchsorted(sorted_keys, wanted), len(sorted_keys) - 1)
+        met = np.unique(order[at[sorted_keys[at] == wanted]] // 3)
         loop = np.asarray(report.loop, dtype=np.int64)
-        near = faces_at(ptr, faces, loop)
-        if not turned[near].any():
+        if not turned[met].any() and not turned[faces_at(ptr, faces, loop)].any():
             continue
-        if number in joined:  # (a separate piece: the patch is wound as the surface round the hole)
-            report.reason = f"{report.reason} ({NOTE_TURNED})" if report.reason else NOTE_TURNED
-            continue
-        rim_steps = loop * n + np.roll(loop, -1)
-        tri = t[near]
-        on_rim = np.isin(tri * n + tri[:, [1, 2, 0]], rim_steps).any(axis=1)  # (a rim edge, as the loop runs)
-        if 2 * np.count_nonzero(turned[near[on_rim]]) > np.count_nonzero(on_rim):
+        island_vertices = [np.asarray(result.holes[j].loop, dtype=np.int64) for j in report.islands]
+        on_island = (np.isin(t[met], np.concatenate(island_vertices)).any(axis=1) if island_vertices
+                     else np.zeros(len(met), dtype=bool))
+        rim = met[~on_island]
+        round_ = 2 * np.count_nonzero(turned[rim]) > len(rim)
+        if round_:
             rounds.append(number)
-            report.reason = f"{report.reason} ({NOTE_TURNED_ROUND})" if report.reason else NOTE_TURNED_ROUND
-        else:
-            report.reason = f"{report.reason} ({NOTE_TURNED})" if report.reason else NOTE_TURNED
+        if turned[faces_at(ptr, faces, loop)].any():  # (at a rim vertex, if not on a rim edge)
+            note = NOTE_TURNED_ROUND if round_ else NOTE_TURNED
+            report.reason = f"{report.reason} ({note})" if report.reason else note
+        for j, ring in zip(report.islands, island_vertices, strict=True):
+            faces = met[on_island & np.isin(t[met], ring).any(axis=1)]
+            if np.any(turned[faces] != round_):  # (the patch runs against the island's own winding)
+                result.holes[j].add_note(NOTE_ISLAND_AGAINST)
     if rounds:
         over = np.isin(result.triangle_hole, rounds)
         result.triangles[over] = result.triangles[over][:, ::-1]

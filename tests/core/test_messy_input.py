@@ -675,7 +675,7 @@ def test_an_island_wound_against_the_surface_round_it_is_joined_as_if_turned_ove
     hole, island = _hole_and_island(result)
     assert hole.status == island.status == core.FILLED and hole.islands == [island.index]
     assert np.array_equal(result.turned, piece)
-    assert core.api.NOTE_TURNED in island.reason
+    assert core.api.NOTE_ISLAND_AGAINST in island.reason and "wound against" not in hole.reason
     assert np.array_equal(result.triangles, clean.triangles) and np.allclose(result.vertices, clean.vertices)
 
 

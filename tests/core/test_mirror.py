@@ -418,6 +418,24 @@ def test_a_mesh_reaching_across_the_plane_fails_with_a_reason_and_adds_nothing()
     assert result.holes[0].status == core.FILLED, result.holes[0].reason
 
 
+def test_a_hole_onto_the_plane_in_a_region_turned_over_gets_a_patch_wound_as_the_region():
+    # the faces round a half sphere's cap turned over (a minority): the patch half, mirrored,
+    # meets them the right way, traced or given (before, with the loops traced, it was wound
+    # by the faces round the whole seam loop, most of which it never meets, and ran against them)
+    v, f = half_sphere_with_cap_hole()
+    region = np.flatnonzero(v[f].mean(axis=1)[:, 2] > 0.55)
+    turned = f.copy()
+    turned[region] = turned[region, ::-1]
+    for loops in (None, core.trace_loops(core.loops.wound_alike(turned)[0])):
+        result = core.fill_holes(v, turned, loops=loops, planes=[X0])
+        assert result.holes[0].status == core.FILLED and core.api.NOTE_TURNED_ROUND in result.holes[0].reason
+        he = np.vstack([turned, result.triangles])
+        he = np.concatenate([he[:, [0, 1]], he[:, [1, 2]], he[:, [2, 0]]])
+        pairs = he[:, 0] * len(v) * 2 + he[:, 1]
+        mine = np.concatenate([turned[:, [0, 1]], turned[:, [1, 2]], turned[:, [2, 0]]])
+        assert len(pairs) - len(np.unique(pairs)) == len(mine) - len(np.unique(mine[:, 0] * len(v) * 2 + mine[:, 1]))
+
+
 def test_progress_counts_the_loops_of_the_call():
     v, f = uv_sphere(16, 32)
     v, f = half(v, f, lambda c: (c[:, 2] < 0.8) & ~((np.abs(c[:, 1]) < 0.3) & (np.abs(c[:, 2]) < 0.3)))
