@@ -136,17 +136,23 @@ def _off_boundary(mesh: Mesh, loop: np.ndarray) -> str:
     """Why a loop asked for is no boundary loop of the mesh ("" if it is one): a step between
     two of its vertices that both lie on faces, but along no boundary edge (an edge with faces
     on both sides, or none). (A rim with no faces at all, a bare polygon, is filled as given.)"""
+    return _off_edges(mesh.boundary, mesh.vf_ptr[1:] > mesh.vf_ptr[:-1], mesh.nonmanifold_vertices, loop)
+
+
+def _off_edges(boundary: set[tuple[int, int]], on_faces: np.ndarray, fins: set[int], loop: np.ndarray) -> str:
+    """:func:`_off_boundary` from the mesh's boundary half-edges, which vertices lie on faces,
+    and the vertices on edges with more than two faces (:func:`_rim_problem` names those)."""
     if len(loop) < 3 or len(np.unique(loop)) < len(loop):  # (a rim through a vertex twice is split there)
         return ""
-    on_faces = (mesh.vf_ptr[loop + 1] > mesh.vf_ptr[loop]).tolist()
-    steps = zip(loop.tolist(), np.roll(loop, -1).tolist(), on_faces, np.roll(on_faces, -1).tolist(), strict=True)
+    here = on_faces[loop].tolist()
+    steps = zip(loop.tolist(), np.roll(loop, -1).tolist(), here, np.roll(here, -1).tolist(), strict=True)
     off = [(a, b) for a, b, fa, fb in steps
-           if fa and fb and (a, b) not in mesh.boundary and (b, a) not in mesh.boundary]
+           if fa and fb and (a, b) not in boundary and (b, a) not in boundary and not (a in fins and b in fins)]
     if not off:
         return ""
     a, b = off[0]
-    return (f"the loop does not run along the mesh's boundary: {len(off)} of its {len(loop)} steps are no "
-            f"boundary edge (the first from vertex {a} to {b})")
+    return (f"the loop does not run along the mesh's boundary: {len(off)} of its {len(loop)} steps "
+            f"{'are' if len(off) > 1 else 'is'} no boundary edge (the first from vertex {a} to {b})")
 
 
 def _near_non_finite(mesh: Mesh, loop: np.ndarray) -> str:
@@ -271,8 +277,20 @@ def fill_holes(
                 given = trace_loops(seen) if turned.any() else trace_loops(t, boundary)
             else:
                 given = _as_loops(loops, len(v))
+                edges, fin_edges = edge_census(seen)
+                on_faces = np.zeros(len(v), dtype=bool)
+                on_faces[seen.ravel()] = True
+                boundary_set = {(int(a), int(b)) for a, b in edges.tolist()}
+                fins = set(fin_edges.ravel().tolist())
+                off = {k: why for k, loop in enumerate(given) if (why := _off_edges(boundary_set, on_faces, fins, loop))}
+                given_loops = given
+                given = [np.zeros(0, dtype=np.int64) if k in off else loop for k, loop in enumerate(given)]
             result = fill_plane_by_plane(v, seen, given, _as_planes(planes), options or FillOptions(), progress,
                                          _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
+            if loops is not None:
+                for k, why in off.items():  # (handed in empty, to be reported so)
+                    result.holes[k] = HoleReport(index=k, status=FAILED, reason=why, boundary_edges=len(given_loops[k]),
+                                                 loop=given_loops[k].tolist())
             _wind_as_rims(result, seen, turned, len(v))
             if turned.any():
                 result.turned = np.flatnonzero(turned)
@@ -409,8 +427,8 @@ def _wind_as_rims(result: FillResult, t: np.ndarray, turned: np.ndarray, n: int)
             note = NOTE_TURNED_ROUND if round_ else NOTE_TURNED
             report.reason = f"{report.reason} ({note})" if report.reason else note
         for j, ring in zip(report.islands, island_vertices, strict=True):
-            faces = met[on_island & np.isin(t[met], ring).any(axis=1)]
-            if np.any(turned[faces] != round_):  # (the patch runs against the island's own winding)
+            island_faces = met[on_island & np.isin(t[met], ring).any(axis=1)]
+            if np.any(turned[island_faces] != round_):  # (the patch runs against the island's own winding)
                 result.holes[j].add_note(NOTE_ISLAND_AGAINST)
     if rounds:
         over = np.isin(result.triangle_hole, rounds)
@@ -545,7 +563,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.status = SKIPPED
             seam = f" ({len(unzipped[k])} along the mesh's boundary)" if k in unzipped else ""
             report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
-        elif unreadable := _near_non_finite(mesh, loop):
+        elif unreadable := _near_non_finite(mesh, loop) or next(
+                (f"{bad} (round the island inside, loop {j})" for j in inside.get(k, [])
+                 if (bad := _near_non_finite(mesh, hole_loops[j]))), ""):
             report.reason = unreadable
         else:
             try:
@@ -581,6 +601,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 patch_of[k] = tris
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)
+        if report.status == FAILED and not mesh.finite and "non-finite" not in report.reason:
+            ids = np.flatnonzero(~np.isfinite(v).all(axis=1))
+            report.add_note(f"the mesh has {len(ids)} vert{'ices' if len(ids) > 1 else 'ex'} with non-finite (NaN or "
+                            f"infinite) coordinates, which may be in the way (vertex {int(ids[0])})")
         if report.status != FILLED:  # (figures a failed attempt may have left)
             report.new_vertices = report.triangles = report.lattice_triangles = 0
             report.min_angle_deg = report.mean_skewness = report.max_skewness = report.skewed_share = None

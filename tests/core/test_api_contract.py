@@ -132,7 +132,11 @@ def test_a_loop_given_off_the_boundary_fails_with_the_reason():
     for h in result.holes:
         assert h.status == core.FAILED and "does not run along the mesh's boundary" in h.reason, h.reason
     assert len(result.triangles) == 0
-    assert "4 of its 4 steps" in result.holes[0].reason and "1 of its 4 steps" in result.holes[2].reason
+    assert "4 of its 4 steps are" in result.holes[0].reason and "1 of its 4 steps is" in result.holes[2].reason
+    # the same with a mirror plane (the sheet's edge at x = 0 its seam)
+    mirrored = core.fill_holes(v, hole, loops=[inside, [0, 1, 2, 3]], planes=[(np.zeros(3), np.array([1.0, 0, 0]), 1e-9)])
+    assert [h.reason for h in mirrored.holes] == [result.holes[0].reason, result.holes[2].reason]
+    assert all(h.status == core.FAILED for h in mirrored.holes) and len(mirrored.triangles) == 0
 
 
 def test_a_non_finite_vertex_round_a_rim_fails_that_hole_alone_and_quietly(capfd):
@@ -152,6 +156,25 @@ def test_a_non_finite_vertex_round_a_rim_fails_that_hole_alone_and_quietly(capfd
     assert right.status == core.FILLED and np.isfinite(result.vertices).all()
     out, err = capfd.readouterr()
     assert out == "" and err == ""
+
+
+def test_a_hole_that_fails_in_a_mesh_with_a_non_finite_vertex_says_so():
+    # a NaN one ring inside a flat island's border: the island is no island the engine can
+    # judge, and the patch laid over it fails; its reason names the vertex (before: 'the patch
+    # would cut through' alone)
+    from test_messy_input import remove_cells
+
+    cells = [(i, j) for i in range(3, 13) for j in range(3, 13) if not (6 <= i <= 9 and 6 <= j <= 9)]
+    v, f = remove_cells(16, 16, cells)
+    island = min(core.trace_loops(f), key=len)
+    inner = np.setdiff1d(np.unique(f[np.isin(f, island).any(axis=1)]), island)
+    v = v.copy()
+    v[inner[0]] = np.nan
+    for loops in (None, [sorted(core.trace_loops(f), key=len)[1]]):
+        result = core.fill_holes(v, f, loops=loops)
+        hole = max((h for h in result.holes if h.reason != core.REASON_OUTER_BORDER), key=lambda h: h.boundary_edges)
+        assert hole.status == core.FAILED and "non-finite (NaN or infinite) coordinates" in hole.reason
+        assert f"vertex {int(inner[0])}" in hole.reason and np.isfinite(result.vertices).all()
 
 
 def test_collinear_rim_fails_with_reason():

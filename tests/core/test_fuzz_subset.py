@@ -71,6 +71,12 @@ def test_regression_seed28_torus_trace_loops_keyerror_at_a_fin() -> None:
     assert _replay("seed28_torus") == []
 
 
+def test_regression_seed5076_bunny_turned_faces_and_an_island_joined() -> None:
+    # a rim face turned over and an island joined: the patch's winding check named its island
+    # faces with the name of the vertex-to-faces table it then read (an IndexError)
+    assert run.run_case(5076)["problems"] == []
+
+
 def test_regression_seed9_terrain_open_chain_at_a_fin_was_cut_into_pieces_and_filled() -> None:
     assert run.run_case(9)["problems"] == []
 
