@@ -14,8 +14,10 @@ from .hole import fill_one, fill_with_islands, set_quality
 from .loops import (
     boundary_halfedges,
     edge_census,
+    edge_neighbours,
     faces_at,
     islands,
+    label_components,
     outer_borders,
     trace_loops,
     unique_ids,
@@ -107,6 +109,11 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
         return f"non-manifold edge at the rim (vertex {touching[0]})"
     return ""
 
+
+#: Why a hole fails that has an island inside whose border is not among the loops that may be
+#: joined (``fill_holes(island_loops=...)``).
+REASON_ISLAND_HELD = ("a separate piece of surface lies inside the hole (its border runs through vertex {vertex}) "
+                      "that may not be joined (in Blender: it has hidden faces; unhide them, or select its border too)")
 
 #: A patch whose edges (those with a new end) are this much longer on average than an absolute
 #: target length asks for says so in its report.
@@ -278,6 +285,8 @@ def fill_holes(
             else:
                 given = _as_loops(loops, len(v))
                 edges, fin_edges = edge_census(seen)
+                if len(fin_edges):  # (judged on the faces as the fill sees them: turned faces turned)
+                    edges, fin_edges = edge_census(wound_alike(seen)[0])
                 on_faces = np.zeros(len(v), dtype=bool)
                 on_faces[seen.ravel()] = True
                 boundary_set = {(int(a), int(b)) for a, b in edges.tolist()}
@@ -341,13 +350,15 @@ def _turned_islands(v: np.ndarray, t: np.ndarray, loops: list[np.ndarray], islan
 
 
 def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.ndarray], border: list[bool],
-                       candidates: Callable[[], list[np.ndarray]]) -> list[np.ndarray]:
+                       candidates: Callable[[], list[np.ndarray]]) -> list[tuple[np.ndarray, int]]:
     """Of the loops ``candidates()`` gives (the mesh's own, or those the caller allows), those not
     among the loops ``asked`` for that ring an island inside one of the holes asked for (not
     flagged in ``border``; :func:`core.loops.islands`). Asked only if some boundary vertex not on
     a loop asked for, in another connected part than the hole's, lies within a hole's reach
-    (each hole's reach searched in the boundary vertices sorted along x: no hole x loop work)."""
-    holes = [loop for loop, b in zip(asked, border, strict=True) if not b and len(loop) >= 3]
+    (each hole's reach searched in the boundary vertices sorted along x: no hole x loop work).
+    Returns ``(island loop, the index in asked of the hole it lies in)`` pairs."""
+    hole_ids = [k for k, (loop, b) in enumerate(zip(asked, border, strict=True)) if not b and len(loop) >= 3]
+    holes = [asked[k] for k in hole_ids]
     if not holes or not len(mesh.boundary_halfedges):
         return []
     on_asked = np.zeros(len(v), dtype=bool)
@@ -385,7 +396,7 @@ def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.
     # (an island's border is the outer border of its piece; a hole in the island is none)
     flags = outer_borders(v, t, others, all_loops=every, faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))
     found = islands(v, t, holes + others, [False] * len(holes) + flags)
-    return [others[k - len(holes)] for k in sorted(found)]
+    return [(others[k - len(holes)], hole_ids[found[k]]) for k in sorted(found)]
 
 
 def _wind_as_rims(result: FillResult, t: np.ndarray, turned: np.ndarray, n: int) -> None:
@@ -402,37 +413,53 @@ def _wind_as_rims(result: FillResult, t: np.ndarray, turned: np.ndarray, n: int)
     keys = (t * n + t[:, [1, 2, 0]]).ravel()  # the faces' half-edges, as the engine saw them
     order = np.argsort(keys, kind="stable")
     sorted_keys = keys[order]
-    rounds: list[int] = []
+    over = np.zeros(len(result.triangles), dtype=bool)
     for number, report in enumerate(result.holes):
-        mine = result.triangle_hole == number
-        if report.status != FILLED or not mine.any():
+        mine = np.flatnonzero(result.triangle_hole == number)
+        if report.status != FILLED or not len(mine):
             continue
-        tris = result.triangles[mine]
-        a, b = tris.ravel(), tris[:, [1, 2, 0]].ravel()
-        old = (a < n) & (b < n)
-        wanted = b[old] * n + a[old]  # (the face across a patch edge runs it the other way)
-        at = np.minimum(np.searchsorted(sorted_keys, wanted), len(sorted_keys) - 1)
-        met = np.unique(order[at[sorted_keys[at] == wanted]] // 3)
-        loop = np.asarray(report.loop, dtype=np.int64)
-        if not turned[met].any() and not turned[faces_at(ptr, faces, loop)].any():
-            continue
-        island_vertices = [np.asarray(result.holes[j].loop, dtype=np.int64) for j in report.islands]
-        on_island = (np.isin(t[met], np.concatenate(island_vertices)).any(axis=1) if island_vertices
-                     else np.zeros(len(met), dtype=bool))
-        rim = met[~on_island]
-        round_ = 2 * np.count_nonzero(turned[rim]) > len(rim)
-        if round_:
-            rounds.append(number)
-        if turned[faces_at(ptr, faces, loop)].any():  # (at a rim vertex, if not on a rim edge)
-            note = NOTE_TURNED_ROUND if round_ else NOTE_TURNED
+        # (one report may hold several patches, the holes on one mirror seam: each its own)
+        piece = label_components(*edge_neighbours(result.triangles[mine]), len(mine))
+        notes: set[str] = set()
+        for label in np.unique(piece).tolist():
+            _wind_piece(result, mine[piece == label], report, t, turned, n, sorted_keys, order, (ptr, faces),
+                        over, notes)
+        for note in sorted(notes):
             report.reason = f"{report.reason} ({note})" if report.reason else note
-        for j, ring in zip(report.islands, island_vertices, strict=True):
-            island_faces = met[on_island & np.isin(t[met], ring).any(axis=1)]
-            if np.any(turned[island_faces] != round_):  # (the patch runs against the island's own winding)
-                result.holes[j].add_note(NOTE_ISLAND_AGAINST)
-    if rounds:
-        over = np.isin(result.triangle_hole, rounds)
+    if over.any():
         result.triangles[over] = result.triangles[over][:, ::-1]
+
+
+def _wind_piece(result: FillResult, which: np.ndarray, report: HoleReport, t: np.ndarray, turned: np.ndarray,
+                n: int, sorted_keys: np.ndarray, order: np.ndarray, by_vertex: tuple[np.ndarray, np.ndarray],
+                over: np.ndarray, notes: set[str]) -> None:
+    """:func:`_wind_as_rims` for one connected piece of a report's patch (its triangles
+    ``which``): marks them in ``over`` to turn over, and adds the hole's note to ``notes``."""
+    ptr, faces = by_vertex
+    tris = result.triangles[which]
+    a, b = tris.ravel(), tris[:, [1, 2, 0]].ravel()
+    old = (a < n) & (b < n)
+    wanted = b[old] * n + a[old]  # (the face across a patch edge runs it the other way)
+    at = np.minimum(np.searchsorted(sorted_keys, wanted), len(sorted_keys) - 1)
+    met = np.unique(order[at[sorted_keys[at] == wanted]] // 3)
+    island_vertices = [np.asarray(result.holes[j].loop, dtype=np.int64) for j in report.islands]
+    loop = np.unique(np.concatenate([a[a < n], b[b < n]]))  # (the piece's old vertices: its rim's ...)
+    if island_vertices:
+        loop = np.setdiff1d(loop, np.concatenate(island_vertices))  # (... less the islands')
+    if not turned[met].any() and not turned[faces_at(ptr, faces, loop)].any():
+        return
+    on_island = (np.isin(t[met], np.concatenate(island_vertices)).any(axis=1) if island_vertices
+                 else np.zeros(len(met), dtype=bool))
+    rim = met[~on_island]
+    round_ = 2 * np.count_nonzero(turned[rim]) > len(rim)
+    over[which] = round_
+    if turned[faces_at(ptr, faces, loop)].any():  # (at a rim vertex, if not on a rim edge)
+        notes.add(NOTE_TURNED_ROUND if round_ else NOTE_TURNED)
+    for j, ring in zip(report.islands, island_vertices, strict=True):
+        island_faces = met[on_island & np.isin(t[met], ring).any(axis=1)]
+        if len(island_faces) and np.any(turned[island_faces] != round_):  # (against the island's own winding)
+            if NOTE_ISLAND_AGAINST not in result.holes[j].reason:
+                result.holes[j].add_note(NOTE_ISLAND_AGAINST)
 
 
 def _as_planes(planes: Sequence[Plane]) -> list[Plane]:
@@ -475,6 +502,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     unzipped: dict[int, np.ndarray] = {}  # hole -> its loop before a seam was zipped (core.pinches.zip_seams)
     seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
     off_boundary: dict[int, str] = {}  # report -> why the loop asked for is no boundary loop
+    held: dict[int, int] = {}  # hole -> a vertex of an island inside it that may not be joined
     for number, loop in enumerate(given):
         if loops is not None and origin is None and (off := _off_boundary(mesh, loop)):
             off_boundary[len(split)] = off
@@ -512,11 +540,23 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         # islands inside the holes asked for, whose borders were not asked for (the rim alone
         # selected in Blender): their loops follow the loops asked for, so that they are joined
         # (else the patch would be laid over them, and fail for cutting through them)
-        allowed = mesh_loops if island_loops is None else (lambda: island_loops)
-        for extra in _islands_not_asked(v, t, mesh, hole_loops, border, allowed):
+        def allowed_loops() -> list[np.ndarray]:  # (the caller's, as the mesh's own loops are taken)
+            given_islands = _along_boundary(island_loops or [], mesh.boundary)
+            return [part for lp in given_islands for part, _ in split_at_coincident(mesh, lp)[0]]
+
+        asked = list(hole_loops)
+        for extra, _ in _islands_not_asked(v, t, mesh, asked, border[:len(asked)],
+                                           mesh_loops if island_loops is None else allowed_loops):
             hole_loops.append(extra)
             notes.append("")
             border.append(True)
+        if island_loops is not None:
+            # an island the caller holds back (in Blender: with hidden faces) is not joined, nor
+            # is a patch laid over it: its hole fails
+            joinable = {frozenset(lp.tolist()) for lp in hole_loops[len(asked):]}
+            for extra, j in _islands_not_asked(v, t, mesh, asked, border[:len(asked)], mesh_loops):
+                if frozenset(extra.tolist()) not in joinable:
+                    held.setdefault(j, int(extra.min()))
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
     flip = _turned_islands(v, t, hole_loops, island_in)
     if flip.any():
@@ -536,10 +576,12 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         inside.setdefault(j, []).append(k)
     joined: dict[int, int] = {}
     not_joined: dict[int, str] = {}  # island -> why it could not be joined
+    non_finite: np.ndarray | None = None  # (the vertices with NaN or infinite coordinates, if needed)
     for k, loop in enumerate(hole_loops):
         checkpoint()
         t0 = time.perf_counter()
         border_loop = seams[k][1] if k in seams else loop
+        tried = False  # (whether a patch was tried: a failure in a mesh with NaN vertices may be theirs)
         report = HoleReport(index=k, status=FAILED, reason="", boundary_edges=len(border_loop), loop=border_loop.tolist())
         reports.append(report)
         slit = k in unzipped and len(loop) < 3
@@ -563,11 +605,14 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.status = SKIPPED
             seam = f" ({len(unzipped[k])} along the mesh's boundary)" if k in unzipped else ""
             report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
+        elif k in held:
+            report.reason = REASON_ISLAND_HELD.format(vertex=held[k])
         elif unreadable := _near_non_finite(mesh, loop) or next(
                 (f"{bad} (round the island inside, loop {j})" for j in inside.get(k, [])
                  if (bad := _near_non_finite(mesh, hole_loops[j]))), ""):
             report.reason = unreadable
         else:
+            tried = True
             try:
                 filled = None
                 candidates = {j: hole_loops[j] for j in inside.get(k, []) if not _rim_problem(mesh, hole_loops[j])}
@@ -601,10 +646,11 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 patch_of[k] = tris
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)
-        if report.status == FAILED and not mesh.finite and "non-finite" not in report.reason:
-            ids = np.flatnonzero(~np.isfinite(v).all(axis=1))
-            report.add_note(f"the mesh has {len(ids)} vert{'ices' if len(ids) > 1 else 'ex'} with non-finite (NaN or "
-                            f"infinite) coordinates, which may be in the way (vertex {int(ids[0])})")
+        if tried and report.status == FAILED and not mesh.finite and "non-finite" not in report.reason:
+            if non_finite is None:
+                non_finite = np.flatnonzero(~np.isfinite(v).all(axis=1))
+            report.add_note(f"the mesh has vertices with non-finite (NaN or infinite) coordinates, which may be in "
+                            f"the way (vertex {int(non_finite[0])})")
         if report.status != FILLED:  # (figures a failed attempt may have left)
             report.new_vertices = report.triangles = report.lattice_triangles = 0
             report.min_angle_deg = report.mean_skewness = report.max_skewness = report.skewed_share = None

@@ -1264,7 +1264,8 @@ def test_an_island_inside_a_selected_hole_is_joined_though_its_border_is_not_sel
 
 def test_a_hidden_island_inside_a_selected_hole_is_not_joined(addon) -> None:
     """The island's faces hidden: the engine is not given its border, so the patch does not
-    use its vertices (before, the engine found the border itself and joined it)."""
+    use its vertices (before, the engine found the border itself and joined it), nor is it laid
+    over the island: the hole fails, saying why."""
     v, f = grid(16, 16, height=lambda x, y: 0.2 * ((x - 0.5) ** 2 + (y - 0.5) ** 2))
     f = remove_faces(v, f, lambda x, y, z: np.abs(np.hypot(x - 0.5, y - 0.5) - 0.25) < 0.1)
     obj = mc.object_from_arrays("IslandHidden", v, f)
@@ -1285,10 +1286,10 @@ def test_a_hidden_island_inside_a_selected_hole_is_not_joined(addon) -> None:
 
     mc.object_mode()
     after = mc.mesh_arrays(obj)
-    new = after.faces[len(before.faces):]
-    assert new and not any(i in island for face in new for i in face)
+    assert len(after.faces) == len(before.faces)
     line = settings().last_summary
-    assert line.startswith("1 filled"), line
+    assert line.startswith("0 filled, 0 skipped, 1 failed"), line
+    assert "may not be joined (in Blender: it has hidden faces" in line
 
 
 def test_two_islands_inside_one_hole_are_both_joined(addon) -> None:

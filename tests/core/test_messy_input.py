@@ -653,7 +653,12 @@ def test_an_island_inside_a_hole_asked_for_alone_is_joined(make):
     assert len(apart.holes) == 1 and apart.holes[0].islands == []
     # only the loops allowed are joined (the add-on allows the visible ones)
     kept = core.fill_holes(v, f, loops=[np.asarray(hole_all.loop)], island_loops=[])
-    assert len(kept.holes) == 1 and kept.holes[0].islands == []
+    assert len(kept.holes) == 1 and kept.holes[0].status == core.FAILED and len(kept.triangles) == 0
+    assert "may not be joined" in kept.holes[0].reason  # (nor a patch laid over it)
+    # island loops given backwards are taken round, as loops are
+    island_loop = np.asarray(everything.holes[hole_all.islands[0]].loop)
+    back = core.fill_holes(v, f, loops=[np.asarray(hole_all.loop)], island_loops=[island_loop[::-1]])
+    assert [h.status for h in back.holes] == [core.FILLED, core.FILLED] and back.holes[0].islands == [1]
     # a hole with no island asked for alone gets no more reports
     other = remove_cells(10, 10, [(4, 4), (5, 4)])
     assert len(core.fill_holes(*other, loops=[min(core.trace_loops(other[1]), key=len)]).holes) == 1

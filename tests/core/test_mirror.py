@@ -436,6 +436,30 @@ def test_a_hole_onto_the_plane_in_a_region_turned_over_gets_a_patch_wound_as_the
         assert len(pairs) - len(np.unique(pairs)) == len(mine) - len(np.unique(mine[:, 0] * len(v) * 2 + mine[:, 1]))
 
 
+def _run_twice(faces: np.ndarray) -> int:
+    """How many directed edges two faces run the same way."""
+    he = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    return len(he) - len(np.unique(he, axis=0))
+
+
+def test_two_holes_on_one_seam_loop_are_each_wound_as_the_faces_they_meet():
+    # both caps of a half sphere open onto the plane: one seam loop holds both holes, and only
+    # the faces round the top cap are turned over (before, one winding for both patches: the
+    # top one ran against its rim)
+    v, f = half(*uv_sphere(16, 32), lambda c: np.abs(c[:, 2]) < 0.8)
+    region = np.flatnonzero(v[f].mean(axis=1)[:, 2] > 0.55)
+    turned = f.copy()
+    turned[region] = turned[region, ::-1]
+    for loops in (None, core.trace_loops(core.loops.wound_alike(turned)[0])):
+        result = core.fill_holes(v, turned, loops=loops, planes=[X0])
+        assert result.holes[0].status == core.FILLED and len(result.triangles)
+        every = np.vstack([v, result.vertices])
+        top = every[result.triangles].mean(axis=1)[:, 2] > 0
+        assert top.any() and (~top).any()
+        for part in (top, ~top):
+            assert _run_twice(np.vstack([turned, result.triangles[part]])) == _run_twice(turned)
+
+
 def test_progress_counts_the_loops_of_the_call():
     v, f = uv_sphere(16, 32)
     v, f = half(v, f, lambda c: (c[:, 2] < 0.8) & ~((np.abs(c[:, 1]) < 0.3) & (np.abs(c[:, 2]) < 0.3)))
