@@ -550,6 +550,11 @@ def load(path: Path) -> None:
         raise BatchError(f"{path}: cannot read: {message}") from exc
 
 
+#: The largest float32: Blender reads a coordinate beyond it as infinite, and so as 0. (Counted
+#: in binary files, and on the text lines found for a spelling of NaN or infinity; a text file's
+#: 1e39 elsewhere is not sought: a search for such exponents cost four times the rest.)
+FLOAT32_MAX = 3.4028234663852886e38
+
 _PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
               "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
               "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
@@ -583,17 +588,33 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
     def count_text(rows: list[bytes]) -> int:
         bad = 0
         for row in rows:
-            try:
-                bad += not all(math.isfinite(float(x)) for x in row.split()[:3])
+            try:  # (beyond float32's range Blender reads a value as infinite, so as 0 too)
+                bad += not all(abs(float(x)) <= FLOAT32_MAX for x in row.split()[:3])
             except ValueError:
                 continue
         return bad
 
+    def lines_with_a_word(key: bytes) -> list[bytes]:
+        """The coordinate lines (``key`` first) that hold a spelling of NaN or infinity, found
+        through the spellings (a name or a comment with one costs no parse of the rest)."""
+        found: dict[int, bytes] = {}
+        hits: list[int] = []
+        for word in (b"nan", b"NaN", b"NAN", b"Nan", b"inf", b"Inf", b"INF"):
+            at = data.find(word)
+            while at >= 0:
+                hits.append(at)
+                at = data.find(word, at + len(word))
+        for at in hits:
+            start = data.rfind(b"\n", 0, at) + 1
+            end = data.find(b"\n", at)
+            line = data[start:end if end >= 0 else len(data)].strip()
+            if line.startswith(key):
+                found[start] = line[len(key):]
+        return list(found.values())
+
     if ext == ".obj" or (ext == ".stl" and data[:5].lower() == b"solid" and b"facet" in data[:1024].lower()):
         key = b"v " if ext == ".obj" else b"vertex "
-        if not spelled():
-            return 0
-        return count_text([line.strip()[len(key):] for line in bytes(data).splitlines() if line.strip().startswith(key)])
+        return count_text(lines_with_a_word(key))
     if ext == ".stl":
         if len(data) < 84:
             return 0
@@ -609,7 +630,7 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
     head_end = data.find(b"end_header")
     body_start = data.find(b"\n", head_end) + 1
     lines = data[:head_end].decode("latin-1").splitlines()
-    fmt = next((line.split()[1] for line in lines if line.startswith("format ")), "ascii")
+    fmt = next((line.split()[1] for line in lines if line.startswith("format ") and len(line.split()) > 1), "ascii")
     elements: list[tuple[str, int, list[tuple[str, str]]]] = []  # name, count, (property, type or "list")
     for line in lines:
         words = line.split()
@@ -631,7 +652,7 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
         skip = sum(c for _, c, _ in before)
         cols = [[n for n, _ in props].index(c) for c in "xyz"]
         cells = [row.split() for row in bytes(data[body_start:]).splitlines()[skip:skip + count]]
-        return count_text([b" ".join(row[i] for i in cols) for row in cells if len(row) > max(cols)])
+        return count_text([b" ".join(row[i] for i in cols) for row in cells if len(row) > max(cols)])  # (numbers only)
     order = "<" if fmt == "binary_little_endian" else ">"
     offset = sum(c * sum(np.dtype(t).itemsize for _, t in ps) for _, c, ps in before)
     dtype = np.dtype([(n, order + t) for n, t in props])
@@ -639,7 +660,7 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
         return 0
     rows = np.frombuffer(data, dtype=dtype, count=count, offset=body_start + offset)
     xyz = np.stack([rows[c].astype(np.float64) for c in "xyz"], axis=1)
-    return int(np.count_nonzero(~np.isfinite(xyz).all(axis=1)))
+    return int(np.count_nonzero(~(np.abs(xyz) <= FLOAT32_MAX).all(axis=1)))
 
 
 def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
@@ -956,8 +977,8 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         if bad := non_finite_vertices(job.input):  # (a warning even with --quiet: the file is damaged)
             entry["non_finite_vertices"] = bad
             progress(f"batch.py: warning: {job.input}: {bad} vert{'ices' if bad > 1 else 'ex'} (triangle corners, in "
-                     "an STL) with a NaN or infinite coordinate, which Blender reads as 0: they sit at the "
-                     "origin, and a hole at one is filled through it")
+                     "an STL) with a NaN or infinite coordinate, which Blender reads as 0: the patch of a hole "
+                     "at one follows the vertex moved so")
         for obj in objects:
             entry["objects"].append(fill_one(job, obj, bridge.run_fill, options, args.quiet))
         holes = [h for o in entry["objects"] for h in o["holes"]]
@@ -1060,9 +1081,19 @@ def looks_unwelded(mesh: Any) -> tuple[int, int, bool]:
     co = np.zeros(3 * len(mesh.vertices), dtype=np.float32)
     mesh.vertices.foreach_get("co", co)
     _, at, seen = np.unique(co.reshape(-1, 3), axis=0, return_inverse=True, return_counts=True)
+    at = at.ravel()
     counts = np.add.reduceat(np.ones(n_corners, dtype=np.int64), starts)
+    # a face on the corners of another (a double-sided card's back) is no unwelded neighbour:
+    # merging would only lay the two on each other
+    where = at[corner_vertex]
+    shape = np.stack([counts, np.minimum.reduceat(where, starts), np.maximum.reduceat(where, starts),
+                      np.add.reduceat(where.astype(np.int64), starts)], axis=1)
+    _, same, many = np.unique(shape, axis=0, return_inverse=True, return_counts=True)
+    loose &= many[same.ravel()] == 1
+    if not loose.any():
+        return 0, n_faces, False
     of_loose = np.repeat(loose, counts)
-    twinned = seen[at.ravel()][corner_vertex[of_loose]] > 1
+    twinned = seen[at][corner_vertex[of_loose]] > 1
     return int(np.count_nonzero(loose)), n_faces, bool(2 * np.count_nonzero(twinned) > len(twinned))
 
 

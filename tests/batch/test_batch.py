@@ -511,6 +511,13 @@ def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) ->
     write_obj(cards, quads, [(4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3) for k in range(6)])
     separate = run_batch(cards, tmp_path / "cards_out.obj", "--quiet")
     assert separate.returncode == EXIT_OK and "looks unwelded" not in separate.stderr
+    # ... nor are double-sided ones, each back on its front's corners (merging would lay them
+    # on each other)
+    backs = np.vstack([quads, quads])
+    write_obj(cards, backs, [(4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3) for k in range(6)]
+              + [(24 + 4 * k + 3, 24 + 4 * k + 2, 24 + 4 * k + 1, 24 + 4 * k) for k in range(6)])
+    doubled = run_batch(cards, tmp_path / "cards_out2.obj", "--quiet")
+    assert doubled.returncode == EXIT_OK and "looks unwelded" not in doubled.stderr
     # the same mesh welded: no warning
     write_obj(src, v, f)
     welded = run_batch(src, out, "--quiet", "--overwrite")
@@ -549,6 +556,22 @@ def test_a_file_with_a_nan_coordinate_is_warned_of_and_incomplete(tmp_path: Path
     assert report["files"][0]["non_finite_vertices"] == corners and report["files"][0]["status"] == "incomplete"
     assert report["totals"]["non_finite_vertices"] == corners and "read as 0" in proc.stdout
     assert out.exists()
+
+
+def test_the_nan_search_passes_over_names_and_odd_headers(tmp_path: Path) -> None:
+    # 'nan' in an object's name is no coordinate, and a bare 'format' line in a PLY header
+    # (Blender reads the file) was an IndexError, exit 1
+    v, f = octahedron_with_hole()
+    named = tmp_path / "banana.obj"
+    write_obj(named, v, f)
+    named.write_text("o Banana_infield\n" + named.read_text())
+    proc = run_batch(named, tmp_path / "banana_out.obj", "--quiet")
+    assert proc.returncode == EXIT_OK and "NaN" not in proc.stderr
+    odd = tmp_path / "odd.ply"
+    odd.write_bytes(b"ply\nformat \nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                    b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                    b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    assert run_batch(odd, tmp_path / "odd_out.ply", "--quiet").returncode == EXIT_OK
 
 
 def test_an_obj_s_material_file_beside_out_is_kept_without_overwrite(tmp_path: Path) -> None:
