@@ -260,9 +260,12 @@ def fill_holes(
         through: with ``planes``, vertex ids (a selection): a loop that opens onto a plane is the
             seam and every hole on it, so only its stretches off the plane that pass through one
             of these are filled (the others are left open and its report says so).
-        island_loops: with ``loops`` given, the boundary loops that may be joined as islands
-            inside them (see ``loops``); ``None``: every other loop of the mesh. (The add-on
-            gives the visible ones: an island with hidden faces is not joined.)
+        island_loops: with ``loops`` given (and no ``planes``: not used there), the boundary
+            loops that may be joined as islands inside them (see ``loops``), taken round and
+            split as loops are; ``None``: every other loop of the mesh. A hole with an island
+            inside whose border is not among them fails (:data:`REASON_ISLAND_HELD`), rather
+            than have a patch laid over the island. (The add-on gives the visible loops it did
+            not choose: an island with hidden faces is not joined.)
 
     Returns:
         A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
