@@ -543,23 +543,19 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         # islands inside the holes asked for, whose borders were not asked for (the rim alone
         # selected in Blender): their loops follow the loops asked for, so that they are joined
         # (else the patch would be laid over them, and fail for cutting through them)
-        def allowed_loops() -> list[np.ndarray]:  # (the caller's, as the mesh's own loops are taken)
-            given_islands = _along_boundary(island_loops or [], mesh.boundary)
-            return [part for lp in given_islands for part, _ in split_at_coincident(mesh, lp)[0]]
-
-        asked = list(hole_loops)
-        for extra, _ in _islands_not_asked(v, t, mesh, asked, border[:len(asked)],
-                                           mesh_loops if island_loops is None else allowed_loops):
-            hole_loops.append(extra)
-            notes.append("")
-            border.append(True)
-        if island_loops is not None:
-            # an island the caller holds back (in Blender: with hidden faces) is not joined, nor
-            # is a patch laid over it: its hole fails
-            joinable = {frozenset(lp.tolist()) for lp in hole_loops[len(asked):]}
-            for extra, j in _islands_not_asked(v, t, mesh, asked, border[:len(asked)], mesh_loops):
-                if frozenset(extra.tolist()) not in joinable:
-                    held.setdefault(j, int(extra.min()))
+        # (the caller's island loops as the mesh's own are traced: along the boundary, split at
+        # coincident vertices; an island the caller holds back, in Blender one with hidden faces,
+        # is not joined, nor is a patch laid over it: its hole fails)
+        joinable = None if island_loops is None else {
+            frozenset(part.tolist()) for lp in _along_boundary(island_loops, mesh.boundary)
+            for part, _ in split_at_coincident(mesh, lp)[0]}
+        for extra, j in _islands_not_asked(v, t, mesh, list(hole_loops), border, mesh_loops):
+            if joinable is None or frozenset(extra.tolist()) in joinable:
+                hole_loops.append(extra)
+                notes.append("")
+                border.append(True)
+            else:
+                held.setdefault(j, int(extra.min()))
     island_in = islands(v, t, hole_loops, border)  # island loop -> the hole it lies in
     flip = _turned_islands(v, t, hole_loops, island_in)
     if flip.any():

@@ -555,6 +555,9 @@ def load(path: Path) -> None:
 #: 1e39 elsewhere is not sought: a search for such exponents cost four times the rest.)
 FLOAT32_MAX = 3.4028234663852886e38
 
+#: What float() reads as NaN or infinity, as files write it.
+NON_FINITE_WORDS = (b"nan", b"NaN", b"NAN", b"Nan", b"inf", b"Inf", b"INF")
+
 _PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
               "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
               "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
@@ -582,8 +585,8 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
     something that reads as NaN or infinity is in it)."""
     import numpy as np
 
-    def spelled(start: int = 0) -> bool:  # (what float() reads as NaN or infinity, as files write it)
-        return any(data.find(word, start) >= 0 for word in (b"nan", b"NaN", b"NAN", b"Nan", b"inf", b"Inf", b"INF"))
+    def spelled(start: int = 0) -> bool:
+        return any(data.find(word, start) >= 0 for word in NON_FINITE_WORDS)
 
     def count_text(rows: list[bytes]) -> int:
         bad = 0
@@ -599,7 +602,7 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
         through the spellings (a name or a comment with one costs no parse of the rest)."""
         found: dict[int, bytes] = {}
         hits: list[int] = []
-        for word in (b"nan", b"NaN", b"NAN", b"Nan", b"inf", b"Inf", b"INF"):
+        for word in NON_FINITE_WORDS:
             at = data.find(word)
             while at >= 0:
                 hits.append(at)

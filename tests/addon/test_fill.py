@@ -23,17 +23,19 @@ def settings():
     return bpy.context.scene.eafm_hole_fill
 
 
-def filled_in_edit_mode(obj: bpy.types.Object) -> tuple[mc.MeshArrays, mc.MeshArrays, mc.Snapshot]:
+def filled_in_edit_mode(obj: bpy.types.Object, sound: bool = True) -> tuple[mc.MeshArrays, mc.MeshArrays, mc.Snapshot]:
     """Fill every hole of ``obj`` with the operator in Edit Mode, back in Object Mode check that
-    the originals are untouched and the patch sound; the mesh before and after, and the
-    snapshot taken before."""
+    the originals are untouched and (``sound``) the patch sound; the mesh before and after, and
+    the snapshot taken before. (A mesh with faces turned over fails the soundness check's
+    winding test by design: its tests check the winding themselves.)"""
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
     mc.set_edit_mode(obj)
     assert fill() == {"FINISHED"}
     mc.object_mode()
     after = mc.mesh_arrays(obj)
     mc.assert_originals_untouched(snap, obj)
-    mc.assert_patch_sound(before, after)
+    if sound:
+        mc.assert_patch_sound(before, after)
     return before, after, snap
 
 
@@ -987,16 +989,11 @@ def test_a_hole_with_faces_turned_over_at_its_rim_is_filled_and_they_are_left_as
     bmesh.ops.reverse_faces(bm, faces=[bm.faces[i] for i in turned])
     bm.to_mesh(obj.data)
     bm.free()
-    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
-    outer = {e for e in mc.boundary_edges(before.faces) if np.abs(before.vertices[list(e), :2]).max() > 0.99}
-    assert len(mc.boundary_edges(before.faces) - outer) == 8  # the hole's rim, as edges
-    mc.set_edit_mode(obj)
+    cells = mc.mesh_arrays(obj)
+    outer = {e for e in mc.boundary_edges(cells.faces) if np.abs(cells.vertices[list(e), :2]).max() > 0.99}
+    assert len(mc.boundary_edges(cells.faces) - outer) == 8  # the hole's rim, as edges
 
-    assert fill() == {"FINISHED"}
-
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
-    mc.assert_originals_untouched(snap, obj)  # (the two turned faces' corners included)
+    before, after, _ = filled_in_edit_mode(obj, sound=False)  # (the two turned faces' corners kept too)
     assert [after.faces[i] for i in turned] == [before.faces[i] for i in turned]
     assert mc.boundary_edges(after.faces) == outer
     new = after.faces[len(before.faces):]
@@ -1019,14 +1016,9 @@ def test_a_hole_in_a_region_turned_over_gets_a_patch_wound_as_that_region(addon)
     turned = {f.index for f in region}
     bm.to_mesh(obj.data)
     bm.free()
-    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
-    mc.set_edit_mode(obj)
 
-    assert fill() == {"FINISHED"}
+    before, after, _ = filled_in_edit_mode(obj, sound=False)
 
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
-    mc.assert_originals_untouched(snap, obj)
     assert [after.faces[i] for i in sorted(turned)] == [before.faces[i] for i in sorted(turned)]
     new = after.faces[len(before.faces):]
     assert new

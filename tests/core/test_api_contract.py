@@ -137,8 +137,7 @@ def test_a_loop_given_off_the_boundary_fails_with_the_reason():
     mirrored = core.fill_holes(v, hole, loops=[inside, [0, 1, 2, 3]], planes=[(np.zeros(3), np.array([1.0, 0, 0]), 1e-9)])
     assert [h.reason for h in mirrored.holes] == [result.holes[0].reason, result.holes[2].reason]
     assert all(h.status == core.FAILED for h in mirrored.holes) and len(mirrored.triangles) == 0
-    # ... judged on the faces as the fill sees them: a face turned over far off changes nothing
-    # (before, its edges made the check see the rest wound wrong, and the old reasons came back)
+    # ... judged on the faces as the fill sees them: a face turned over elsewhere changes nothing
     turned = hole.copy()
     turned[-1] = turned[-1, ::-1]
     again = core.fill_holes(v, turned, loops=[inside, [0, 1, 2, 3]], planes=[(np.zeros(3), np.array([1.0, 0, 0]), 1e-9)])
