@@ -358,7 +358,9 @@ def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.
     among the loops ``asked`` for that ring an island inside one of the holes asked for (not
     flagged in ``border``; :func:`core.loops.islands`). Asked only if some boundary vertex not on
     a loop asked for, in another connected part than the hole's, lies within a hole's reach
-    (each hole's reach searched in the boundary vertices sorted along x: no hole x loop work).
+    (each hole's reach searched in the boundary vertices sorted along x, without those of the
+    part most of them are on for the holes in that part: 166 slits of 1,982 edges given in a
+    1.3M-face sheet, 3.5 s -> 0.3 s).
     Returns ``(island loop, the index in asked of the hole it lies in)`` pairs."""
     hole_ids = [k for k, (loop, b) in enumerate(zip(asked, border, strict=True)) if not b and len(loop) >= 3]
     holes = [asked[k] for k in hole_ids]
@@ -371,24 +373,28 @@ def _islands_not_asked(v: np.ndarray, t: np.ndarray, mesh: Mesh, asked: list[np.
     rest = rest[~on_asked[rest]]
     if not len(rest):
         return []
-    rest = rest[np.argsort(v[rest, 0], kind="stable")]
-    xs = v[rest, 0]
-    label: np.ndarray | None = None
+    label = vertex_components(t, len(v))
+    # the part most of those vertices are on (a scan's sheet, with its outer border): the holes
+    # in it look only among the others' (long holes along x would each scan most of the sheet)
+    main = int(np.argmax(np.bincount(label[rest])))
+    pools: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
     near = np.zeros(len(v), dtype=bool)  # boundary vertices of other parts within a hole's reach
     for loop in holes:
+        in_main = bool(label[loop[0]] == main)
+        if in_main not in pools:
+            pool = rest[label[rest] != main] if in_main else rest
+            pool = pool[np.argsort(v[pool, 0], kind="stable")]
+            pools[in_main] = pool, v[pool, 0]
+        pool, xs = pools[in_main]
         rim = v[loop]
         centre = rim.mean(axis=0)
         reach = float(np.linalg.norm(rim - centre, axis=1).max())
         lo, hi = np.searchsorted(xs, [centre[0] - reach, centre[0] + reach], side="left")
         if hi <= lo:
             continue
-        ids = rest[lo:hi]
+        ids = pool[lo:hi]
         d = v[ids] - centre
         ids = ids[np.einsum("ij,ij->i", d, d) <= reach * reach]
-        if not len(ids):
-            continue
-        if label is None:
-            label = vertex_components(t, len(v))
         near[ids[label[ids] != label[loop[0]]]] = True
     if not near.any():
         return []

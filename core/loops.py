@@ -183,6 +183,63 @@ def trace_loops(triangles: np.ndarray, boundary: np.ndarray | None = None) -> li
     bhe = boundary_halfedges(tri) if boundary is None else boundary
     if len(bhe) == 0:
         return []
+    loops, bhe = _plain_cycles(np.asarray(bhe, dtype=np.int64))
+    if len(bhe):
+        loops += _walked_loops(tri, bhe)
+    loops.sort(key=lambda lp: int(lp.min()))
+    return loops
+
+
+def _plain_cycles(bhe: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+    """The loops of :func:`trace_loops` that pass only through vertices with one boundary
+    half-edge in and one out, found without a walk (each starting at its smallest vertex), and the
+    boundary half-edges left for the walk.
+
+    Such a loop has one way on at each vertex, so it is a cycle of the map from each half-edge to
+    the one leaving its end; no other half-edge reaches it. Pointer doubling finds, for each
+    half-edge, whether its way on stays on such vertices and the smallest vertex on its cycle, then
+    its place in the cycle, in ``log2`` rounds of array operations (a 1.3M-face sheet with 658,000
+    boundary half-edges: 11.2 s walked one by one, 0.4 s so)."""
+    tail, head = bhe[:, 0], bhe[:, 1]
+    n = int(bhe.max()) + 1
+    plain = (np.bincount(tail, minlength=n) == 1) & (np.bincount(head, minlength=n) == 1)
+    leaving = np.full(n, -1, dtype=np.int64)
+    leaving[tail] = np.arange(len(bhe))  # (the half-edge out of a plain vertex: its only one)
+    own = np.arange(len(bhe))
+    # the next half-edge; a dead end at a half-edge with an end that is not plain
+    ok = plain[tail] & plain[head]
+    step = np.where(ok, leaving[head], own)
+    dead = ~ok
+    smallest = tail.copy()
+    for _ in range(max(1, int(len(bhe)).bit_length())):
+        dead |= dead[step]
+        np.minimum(smallest, smallest[step], out=smallest)
+        step = step[step]
+    cyc = np.flatnonzero(~dead)
+    if not len(cyc):
+        return [], bhe
+    # rank along each cycle: steps to its last half-edge (the one into its smallest vertex)
+    local = np.full(len(bhe), -1, dtype=np.int64)
+    local[cyc] = np.arange(len(cyc))
+    after = local[leaving[head[cyc]]]
+    last = tail[cyc[after]] == smallest[cyc]
+    step = np.where(last, np.arange(len(cyc)), after)
+    to_last = (~last).astype(np.int64)
+    for _ in range(max(1, int(len(cyc)).bit_length())):
+        to_last += to_last[step]
+        step = step[step]
+    order = np.lexsort((-to_last, smallest[cyc]))
+    verts = tail[cyc[order]]
+    cuts = np.flatnonzero(np.diff(smallest[cyc[order]])) + 1
+    rest = np.ones(len(bhe), dtype=bool)
+    rest[cyc] = False
+    return np.split(verts, cuts), bhe[rest]
+
+
+def _walked_loops(tri: np.ndarray, bhe: np.ndarray) -> list[np.ndarray]:
+    """The loops of :func:`trace_loops` through the boundary half-edges ``bhe`` (those that
+    :func:`_plain_cycles` left: through pinched vertices or non-manifold edges), walked one
+    half-edge after the other, in the order the walk finds them."""
     # Next half-edge inside each face, to walk the fan around a vertex. The walk only turns
     # round boundary vertices, so the faces at them are all it needs (a big scan has few).
     on_boundary = np.zeros(int(tri.max()) + 1, dtype=bool)
@@ -241,7 +298,6 @@ def trace_loops(triangles: np.ndarray, boundary: np.ndarray | None = None) -> li
             for part, part_closed in _split_simple(chain, closed):
                 arr = np.asarray(part, dtype=np.int64)
                 loops.append(np.roll(arr, -int(np.argmin(arr))) if part_closed else arr)
-    loops.sort(key=lambda lp: int(lp.min()))
     return loops
 
 

@@ -64,3 +64,37 @@ def test_edges_used_too_often_or_twice_one_way_and_the_boundary_match_a_count_of
         assert nonmanifold_edges(tris).tolist() == [list(e) for e in bad]
         border = [list(h) for h in half if (h[1], h[0]) not in directed]
         assert boundary_halfedges(tris).tolist() == border
+
+
+def _grid_faces(nx: int, ny: int) -> np.ndarray:
+    idx = np.arange((nx + 1) * (ny + 1)).reshape(ny + 1, nx + 1)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_loops_found_without_a_walk_are_those_the_walk_finds(seed: int) -> None:
+    # sheets with many faces taken out: plain holes (found by pointer doubling), holes meeting
+    # at a vertex, faces turned over and faces doubled (left to the walk), ids shuffled
+    from core.loops import _plain_cycles, _walked_loops, trace_loops
+
+    rng = np.random.default_rng(seed)
+    plain = walked = 0
+    for _ in range(150):
+        f = _grid_faces(*rng.integers(2, 16, 2))
+        f = f[rng.random(len(f)) > 0.5 * rng.random()]
+        if rng.random() < 0.3:
+            turn = rng.random(len(f)) < 0.1
+            f[turn] = f[turn][:, ::-1]
+        if rng.random() < 0.3:
+            f = np.vstack([f, f[rng.integers(0, len(f), 2)]])
+        f = rng.permutation(int(f.max()) + 1)[f]
+        bhe = boundary_halfedges(f)
+        cycles, rest = _plain_cycles(bhe)
+        plain += len(cycles)
+        walked += len(rest) > 0
+        expected = sorted(_walked_loops(f, bhe), key=lambda lp: int(lp.min()))  # (every loop walked)
+        found = trace_loops(f)
+        assert len(found) == len(expected)
+        assert all(np.array_equal(a, b) for a, b in zip(found, expected, strict=True))
+    assert plain > 100 and walked > 20  # (both ways taken)
