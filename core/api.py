@@ -538,9 +538,18 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     prior = Patches(mesh)
     next_index = len(v)
 
+    traced: list[tuple[np.ndarray, list[tuple[int, int]] | None]] = []  # (see mesh_loops)
+
     def mesh_loops() -> list[np.ndarray]:
-        """The mesh's own loops, split as the loops asked for are (for the outer-border test)."""
-        return [part for lp in trace_loops(t, mesh.boundary_halfedges) for part, _ in split_at_coincident(mesh, lp)[0]]
+        """The mesh's own loops, split as the loops asked for are (for the outer-border test and
+        the islands' search; traced once). ``traced`` gets each with the twin pairs of the seams
+        zipped in it (``None`` where its loop was split into several or not at all)."""
+        if not traced:
+            for lp in trace_loops(t, mesh.boundary_halfedges):
+                parts, pairs, _ = split_at_coincident(mesh, lp)
+                zipped = len(parts) == 1 and len(parts[0][0]) < len(lp)
+                traced.extend((part, pairs if zipped else None) for part, _ in parts)
+        return [part for part, _ in traced]
 
     border = (outer_borders(v, t, hole_loops, all_loops=hole_loops if loops is None else mesh_loops,
                             faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))
@@ -557,6 +566,12 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             for part, _ in split_at_coincident(mesh, lp)[0]}
         for extra, j in _islands_not_asked(v, t, mesh, list(hole_loops), border, mesh_loops):
             if joinable is None or frozenset(extra.tolist()) in joinable:
+                # (an island's border with an unmerged seam running in is zipped, as a loop
+                # asked for is: the seam's twins merge if the island is joined)
+                twins = next((found for part, found in traced if part is extra), None)
+                if twins:
+                    seam_pairs[len(hole_loops)] = twins
+                    pinches.append(([len(hole_loops)], twins))
                 hole_loops.append(extra)
                 notes.append("")
                 border.append(True)
@@ -667,6 +682,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         report.seconds = time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, len(hole_loops))
+    for k in joined:  # (a joined island's border is a filled part with no patch of its own: its seams' twins merge)
+        patch_of.setdefault(k, np.zeros((0, 3), dtype=np.int64))
     if opts.weld_pinches:
         list_welds(mesh, pinches, hole_loops, patch_of, reports)
     for k, pairs in seam_pairs.items():  # (what became of a filled hole's zipped seam: see split_at_coincident)
@@ -684,6 +701,15 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         if k in joined:
             reports[k].status = FILLED
             reports[k].reason = f"the border of an island inside hole {j}, whose patch joins it to the surface around"
+            if k in seam_pairs:  # (an unmerged seam running into the island, zipped as a hole's)
+                pairs = seam_pairs[k]
+                reports[k].loop, reports[k].boundary_edges = hole_loops[k].tolist(), len(hole_loops[k])
+                welded = {(a, b) for a, b in reports[k].welds}
+                edges = f"{len(pairs)} edge{'s' if len(pairs) > 1 else ''}"
+                reports[k].reason += f" (an unmerged seam of {edges} runs into the island" + (
+                    SEAM_ZIPPED if all((max(p), min(p)) in welded for p in pairs) else
+                    SLIT_OPEN + ("weld_pinches is off" if not opts.weld_pinches
+                                 else "merging the twin vertices would not leave a clean mesh") + SEAM_LEFT) + ")"
             note = f"the patch joins the island inside (its border is loop {k})"
         else:
             reports[k].reason += f" (the border of an island inside hole {j}, a separate piece of surface)"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.addon import meshcheck as mc
-from tests.core.meshes import grid, pinched_grid, remove_faces, seamed_grid, slit_grid
+from tests.core.meshes import grid, island_with_a_slit, pinched_grid, remove_faces, seamed_grid, slit_grid
 
 
 def fill(**props) -> set[str]:
@@ -1252,6 +1252,29 @@ def test_an_island_inside_a_selected_hole_is_joined_though_its_border_is_not_sel
     line = settings().last_summary
     assert line.startswith("2 filled, 0 skipped, 0 failed"), line  # the hole and the island's border
     assert len(mc.boundary_edges(after.faces)) == 4 * 16  # the sheet's outer border, nothing else
+
+
+def test_an_unmerged_seam_into_an_island_is_zipped_when_the_island_is_joined(addon) -> None:
+    """One edge of the hole's rim selected, the island inside with a slit (3 twin vertex pairs)
+    running in from its border: the island is joined and its twins merged, so the sheet's
+    outer border alone stays open (before, the slit stayed open and no report said so)."""
+    v, f = island_with_a_slit()
+    obj = mc.object_from_arrays("IslandSlit", v, f)
+    before = mc.mesh_arrays(obj)
+    rim = next(lp for lp in addon.core.trace_loops(np.asarray(before.faces)) if len(lp) == 48)
+    mc.set_edit_mode(obj)
+    mc.select_edge(obj, int(rim[0]), int(rim[1]))
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    for original in (7 * 21 + 10, 8 * 21 + 10, 9 * 21 + 10):  # (each twin merged into its original)
+        assert np.sum(np.all(after.vertices == before.vertices[original], axis=1)) == 1
+    assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
+    assert len(mc.boundary_edges(after.faces)) == 80  # the sheet's outer border, nothing else
+    line = settings().last_summary
+    assert line.startswith("2 filled, 0 skipped, 0 failed") and "merged 3 pinched vertex pair" in line, line
 
 
 def test_a_hidden_island_inside_a_selected_hole_is_not_joined(addon) -> None:

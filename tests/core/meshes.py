@@ -93,6 +93,25 @@ def remove_faces(v, f, inside):
     return f[keep]
 
 
+def island_with_a_slit():
+    """A flat 20 x 20 grid on [0, 1]^2 with a ring of cells taken out round a 6 x 6 island; the
+    island's faces on one side of a line running in from its lower border use twins of the 3
+    vertices on it: an unmerged seam (a slit of 3 edges) in the island's 30-edge border. The
+    hole's rim has 48 edges, the sheet's outer border 80."""
+    v, f = grid(20, 20)
+    c = v[f].mean(axis=1)
+    cell = np.floor(c[:, :2] * 20).astype(int)
+    ring = (cell >= 4).all(axis=1) & (cell < 16).all(axis=1) & ~((cell >= 7).all(axis=1) & (cell <= 12).all(axis=1))
+    f = f[~ring]
+    c = v[f].mean(axis=1)
+    right = (c[:, 0] > 0.5) & (np.abs(c[:, 0] - 0.5) < 0.15) & (np.abs(c[:, 1] - 0.5) < 0.15)
+    for j in (7, 8, 9):
+        at = j * 21 + 10
+        v = np.vstack([v, v[at]])
+        f[right[:, None] & (f == at)] = len(v) - 1
+    return v, f
+
+
 def uv_sphere(n_lat: int = 24, n_lon: int = 48, radius: float = 1.0):
     lat = np.linspace(0, np.pi, n_lat + 1)[1:-1]
     lon = np.linspace(0, 2 * np.pi, n_lon, endpoint=False)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from checks import fuzz_run
-from meshes import cracked_grid, grid, pinched_grid, remove_faces, seamed_grid, slit_grid
+from meshes import cracked_grid, grid, island_with_a_slit, pinched_grid, remove_faces, seamed_grid, slit_grid
 
 import core
 import core.pinches
@@ -662,6 +662,34 @@ def test_an_island_inside_a_hole_asked_for_alone_is_joined(make):
     # a hole with no island asked for alone gets no more reports
     other = remove_cells(10, 10, [(4, 4), (5, 4)])
     assert len(core.fill_holes(*other, loops=[min(core.trace_loops(other[1]), key=len)]).holes) == 1
+
+
+def _open_after_welds(v, f, result):
+    """The loops the mesh with the patches has once the reports' twin vertices are merged."""
+    into = np.arange(len(v) + len(result.vertices))
+    for hole in result.holes:
+        for merge, keep in hole.welds:
+            into[merge] = keep
+    return core.trace_loops(into[np.vstack([f, result.triangles])])
+
+
+def test_an_island_with_an_unmerged_seam_is_joined_and_its_seam_zipped():
+    # the seam is zipped as a hole's (the patch meets the island's border without it, and the
+    # twins merge), whether the island's loop is traced or found for the rim given alone; before,
+    # the slit stayed open and no report said so
+    v, f = island_with_a_slit()
+    loops = core.trace_loops(f)
+    assert sorted(len(lp) for lp in loops) == [30, 48, 80]
+    rim = next(lp for lp in loops if len(lp) == 48)
+    for kw in ({}, {"loops": [rim]}, {"loops": [rim], "island_loops": [lp for lp in loops if lp is not rim]}):
+        result = fill_clean(v, f, **kw)
+        island = next(h for h in result.holes if "border of an island" in h.reason)
+        assert island.status == core.FILLED and len(island.welds) == 3 and island.boundary_edges == 24
+        assert "an unmerged seam of 3 edges runs into the island" + core.api.SEAM_ZIPPED in island.reason
+        assert [len(lp) for lp in _open_after_welds(v, f, result)] == [80]  # (the sheet's outer border alone)
+    off = core.fill_holes(v, f, loops=[rim], options=core.FillOptions(weld_pinches=False))
+    island = off.holes[1]
+    assert island.status == core.FILLED and island.welds == [] and "weld_pinches is off" in island.reason
 
 
 @pytest.mark.parametrize("make", [_flat_island, _curved_island])
