@@ -120,18 +120,20 @@ REASON_ISLAND_HELD = ("a separate piece of surface lies inside the hole (its bor
 COARSER_NOTE_FACTOR = 1.5
 
 
-def _coarser_than_asked(v: np.ndarray, pos: np.ndarray, tris: np.ndarray, opts: FillOptions) -> str:
-    """The note for a patch well coarser than ``opts.target_edge_length`` (the new vertices
-    ``pos`` follow the old ``v``), or "". A rim's edges far longer than the length asked for can
-    leave a small hole so: the front grows its rows from them, and they end before the lengths
-    get there."""
+def _coarser_than_asked(v: np.ndarray, pos: np.ndarray, first: int, tris: np.ndarray, opts: FillOptions) -> str:
+    """The note for a patch well coarser than ``opts.target_edge_length`` (its new vertices
+    ``pos`` numbered from ``first``, after the old ``v`` and earlier patches' new ones), or "".
+    A rim's edges far longer than the length asked for can leave a small hole so: the front
+    grows its rows from them, and they end before the lengths get there."""
     target = opts.target_edge_length * opts.edge_length_scale
-    every = np.vstack([v, pos]) if len(pos) else v
     a, b = tris.ravel(), tris[:, [1, 2, 0]].ravel()
     new = (a >= len(v)) | (b >= len(v))
     if not new.any():
         return ""
-    mean = float(np.linalg.norm(every[a[new]] - every[b[new]], axis=1).mean())
+    every = np.vstack([v, pos])
+    a, b = a[new], b[new]
+    a, b = np.where(a >= first, a - first + len(v), a), np.where(b >= first, b - first + len(v), b)
+    mean = float(np.linalg.norm(every[a] - every[b], axis=1).mean())
     if mean <= COARSER_NOTE_FACTOR * target:
         return ""
     return (f"the patch's edges are {mean / target:.1f} times the length asked for on average ({mean:.3g} "
@@ -657,7 +659,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 filled = _closed_seams(mesh, prior, filled, seams[k][0], opts, report)
             if filled is not None:
                 pos, tris = filled
-                if opts.target_edge_length > 0.0 and (note := _coarser_than_asked(v, pos, tris, opts)):
+                if opts.target_edge_length > 0.0 and (note := _coarser_than_asked(v, pos, next_index, tris, opts)):
                     report.add_note(note)
                 new_vertices.append(pos)
                 new_triangles.append(tris)

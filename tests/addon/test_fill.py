@@ -91,6 +91,22 @@ def test_open_grid_interior_hole_filled_and_outer_border_left_open(addon) -> Non
     assert np.abs(after.vertices[:, 2]).max() < 1e-5
 
 
+def test_an_absolute_edge_length_fills_every_hole_of_a_sphere_with_three(addon) -> None:
+    # (before, the second patch's report raised an IndexError: "Fill Holes (EAFM) failed")
+    obj = mc.sphere_with_three_holes()
+    before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)
+    mc.set_edit_mode(obj)
+
+    assert fill(edge_length_mode="ABSOLUTE", target_edge_length=0.1) == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_originals_untouched(snap, obj)
+    mc.assert_patch_sound(before, after)
+    assert not mc.boundary_edges(after.faces)
+    assert settings().last_summary.startswith("3 filled, 0 skipped, 0 failed"), settings().last_summary
+
+
 def test_only_the_hole_touched_by_the_selection_is_filled(addon) -> None:
     obj = mc.sphere_with_three_holes()
     before, snap = mc.mesh_arrays(obj), mc.snapshot(obj)

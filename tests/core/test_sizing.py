@@ -279,3 +279,18 @@ def test_a_patch_coarser_than_the_length_asked_for_says_so():
     assert coarse.status == core.FILLED and "times the length asked for on average" in coarse.reason
     fine = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=rim_edge / 2)).holes[0]
     assert fine.status == core.FILLED and "length asked for" not in fine.reason
+
+
+def test_an_absolute_length_fills_every_hole_of_a_mesh_with_several():
+    # the patches after the first number their new vertices after the earlier patches' (before,
+    # the coarser-than-asked test looked them up as if each patch were the first, and raised an
+    # IndexError for the second hole's)
+    v, f = grid(30, 30, size=3.0)
+    f = remove_faces(v, f, lambda x, y, z: (np.abs(x - 0.65) < 0.15) & (np.abs(y - 0.65) < 0.15)
+                     | (np.abs(x - 2.0) < 0.2) & (np.abs(y - 2.0) < 0.2)
+                     | (np.abs(x - 2.0) < 0.2) & (np.abs(y - 0.7) < 0.2))
+    for length in (0.1, 0.05):
+        result = core.fill_holes(v, f, options=core.FillOptions(target_edge_length=length))
+        holes = [h for h in result.holes if h.reason != core.REASON_OUTER_BORDER]
+        assert len(holes) == 3 and all(h.status == core.FILLED and h.new_vertices for h in holes), [
+            h.reason for h in holes]

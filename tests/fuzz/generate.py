@@ -299,6 +299,9 @@ def make_case(seed: int) -> Case:
             f = f.copy()
             f[turned] = f[turned][:, ::-1]
             notes.append(f"turned_faces={len(turned)}")
+    if rng.random() < 0.1:
+        # an absolute edge length, near the mesh's or well longer (drawn last too)
+        options["target_edge_length"] = float(mean_edge * scale * rng.uniform(0.7, 3.0))
     return Case(seed=seed, base=base, vertices=v, triangles=f, notes=notes + [f"scale={scale:.3g}"], options=options)
 
 
