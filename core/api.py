@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -19,6 +21,7 @@ from .loops import (
     islands,
     label_components,
     outer_borders,
+    points_inside,
     trace_loops,
     unique_ids,
     vertex_components,
@@ -114,6 +117,55 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
 #: joined (``fill_holes(island_loops=...)``).
 REASON_ISLAND_HELD = ("a separate piece of surface lies inside the hole (its border runs through vertex {vertex}) "
                       "that may not be joined (in Blender: it has hidden faces; unhide them, or select its border too)")
+
+#: The reason a hole fails where faces inside it hang on its rim at one vertex (a bow-tie): the
+#: loops traced part there, the hole's rim passes them by, and its patch would lie over them.
+REASON_HANGING = ("faces inside the hole hang on its rim at vertex {vertex}, joined to the surface round it "
+                  "there alone: a patch would lie over them (deleting them, or joining them to the rim by an "
+                  "edge, lets the hole fill)")
+
+
+def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | None:
+    """A rim vertex of ``loop`` at which faces hang into the hole: faces round it (``pinched``
+    marks the vertices the boundary passes more than once) that no edge joins to the faces on the
+    rim's two edges there, and that lie inside the rim as seen along its vector area. ``None``
+    if there is none."""
+    at = loop[pinched[loop]]
+    if not len(at):
+        return None
+    rim = mesh.v[loop]
+    normal = loop_vector_area(rim[::-1])  # (the hole's side: the patch's, against the rim's half-edges)
+    length = float(np.linalg.norm(normal))
+    if not np.isfinite(length) or length == 0.0:
+        return None
+    normal /= length
+    u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(normal, u)
+    basis = np.stack([u, w], axis=1)
+    polygon = (rim - rim.mean(axis=0)) @ basis
+    position = {int(x): i for i, x in enumerate(loop.tolist())}
+    for vertex in at.tolist():
+        i = position[vertex]
+        ends = {int(loop[i - 1]), int(loop[(i + 1) % len(loop)])}
+        faces = mesh.faces_of(np.array([vertex]))
+        corners = mesh.t[faces]
+        corners = corners[(corners == vertex).sum(axis=1) == 1]  # (a face with the vertex twice is no fan's)
+        # the fans round the vertex: faces joined by an edge from it (a corner other than it in common)
+        others = corners[corners != vertex].reshape(-1, 2)
+        first: dict[int, int] = {}
+        pairs = [(k, first.setdefault(int(w), k)) for k, row in enumerate(others.tolist()) for w in row]
+        a, b = np.array(pairs, dtype=np.int64).reshape(-1, 2).T
+        fan = label_components(a, b, len(corners))
+        rim_fans = {int(fan[first[e]]) for e in ends if e in first}
+        hanging = [k for k in range(len(corners)) if int(fan[k]) not in rim_fans]
+        if not hanging:
+            continue
+        centres = (mesh.v[corners[hanging]].mean(axis=1) - rim.mean(axis=0)) @ basis
+        if points_inside(centres, polygon).any():
+            return int(vertex)
+    return None
+
 
 #: A patch whose edges (those with a new end) are this much longer on average than an absolute
 #: target length asks for says so in its report.
@@ -218,6 +270,23 @@ def _closed_seams(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], filled
     return pos, tris
 
 
+#: Meshes whose largest coordinate lies outside 2^-UNIT_RANGE .. 2^UNIT_RANGE (about 1e-18 ..
+#: 1e18) are filled scaled by a power of two to a largest coordinate near 1: the geometry's
+#: squares and products would underflow or overflow (a rim of 1e-155: "float division by zero";
+#: of 1e160: "zero-length rim edge"). Inside the range nothing is scaled.
+UNIT_RANGE = 60
+
+
+def _unit_scale(v: np.ndarray) -> float:
+    """The power of two :data:`UNIT_RANGE` scales ``v`` by (1.0 for a mesh of ordinary size)."""
+    finite = v[np.isfinite(v).all(axis=1)] if len(v) else v
+    largest = float(np.abs(finite).max()) if finite.size else 0.0
+    if largest == 0.0 or 2.0 ** -UNIT_RANGE <= largest <= 2.0 ** UNIT_RANGE:
+        return 1.0
+    exponent = math.frexp(largest)[1]
+    return float(2.0 ** -exponent) if abs(exponent) <= 1000 else 1.0  # (2^-exponent itself in range)
+
+
 def fill_holes(
     vertices: np.ndarray,
     triangles: np.ndarray,
@@ -274,6 +343,19 @@ def fill_holes(
         non-finite rims, holes too large, ...) never raise: the hole's report says why it was
         skipped or failed. Arrays of the wrong shape or dtype raise ``ValueError``.
     """
+    if options is not None and not isinstance(options, FillOptions):
+        raise ValueError(f"options must be a core.FillOptions (or None for the defaults), got {type(options).__name__}")
+    scale = _unit_scale(_as_vertices(vertices))
+    if scale != 1.0:
+        # a mesh far from ordinary sizes is filled at one: scaled by a power of two, which
+        # changes no digit of any coordinate, and the new vertices scaled back
+        opts = options or FillOptions()
+        result = fill_holes(_as_vertices(vertices) * scale, triangles, loops,
+                            replace(opts, target_edge_length=opts.target_edge_length * scale), progress, cancel,
+                            planes and [(at * scale, normal, tol * scale) for at, normal, tol in _as_planes(planes)],
+                            through, island_loops)
+        result.vertices = result.vertices / scale
+        return result
     with watching(cancel):
         if planes:
             v = _as_vertices(vertices)
@@ -598,6 +680,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         inside.setdefault(j, []).append(k)
     joined: dict[int, int] = {}
     not_joined: dict[int, str] = {}  # island -> why it could not be joined
+    # the vertices the boundary leaves more than once (bow-ties), where faces may hang into a hole
+    pinched = np.bincount(mesh.boundary_halfedges[:, 0].ravel(), minlength=len(v)) > 1
     non_finite: np.ndarray | None = None  # (the vertices with NaN or infinite coordinates, if needed)
     for k, loop in enumerate(hole_loops):
         checkpoint()
@@ -629,6 +713,8 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
         elif k in held:
             report.reason = REASON_ISLAND_HELD.format(vertex=held[k])
+        elif (hanging := _hanging_inside(mesh, loop, pinched)) is not None:
+            report.reason = REASON_HANGING.format(vertex=hanging)
         elif unreadable := _near_non_finite(mesh, loop) or next(
                 (f"{bad} (round the island inside, loop {j})" for j in inside.get(k, [])
                  if (bad := _near_non_finite(mesh, hole_loops[j]))), ""):

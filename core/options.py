@@ -6,6 +6,8 @@ mean length of the hole's rim edges, so the patch is as dense as the mesh around
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -14,10 +16,32 @@ FAIRING_WEIGHTS = ("cotangent", "uniform")
 INTERIORS = ("lattice", "front")
 
 #: Upper bounds of the options (far above any useful value; see ``FillOptions.__post_init__``).
+MAX_STEPS_FACTOR = 1000.0
 MAX_FACTOR = 10.0
 MAX_BISECTIONS = 64
 MAX_ROUNDS = 1000
 SIZINGS = ("rim", "uniform")
+
+
+def _check_kinds(options: Any) -> None:
+    """``ValueError`` unless each field of the options dataclass holds a value of its kind: a
+    bool for a bool, an integer (not a bool) for an int, a finite number for a float, a string
+    for a str, an instance for a nested options class (a NaN would pass every range test)."""
+    for f in fields(options):
+        value, kind = getattr(options, f.name), str(f.type)
+        if kind == "bool":
+            ok = isinstance(value, bool)
+        elif kind == "int":
+            ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+        elif kind == "float":
+            ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+        elif kind == "str":
+            ok = isinstance(value, str)
+        else:
+            ok = type(value).__name__ == kind
+        if not ok:
+            what = {"bool": "True or False", "int": "an integer", "float": "a finite number", "str": "a string"}
+            raise ValueError(f"{type(options).__name__}.{f.name} must be {what.get(kind, 'a ' + kind)}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -225,6 +249,13 @@ class FillOptions:
     lattice_smoothing: int = 3
 
     def __post_init__(self) -> None:
+        _check_kinds(self)
+        for part in (self.threshold_circle, self.overlap_check, self.boundary_guard):
+            _check_kinds(part)
+        if not 0.0 < self.max_steps_factor <= MAX_STEPS_FACTOR:
+            raise ValueError(f"max_steps_factor must be > 0 and <= {MAX_STEPS_FACTOR:g}")
+        if not 0.0 <= self.snap_min_angle_deg < 60.0 or not self.ear_split_min_angle_deg < 60.0:
+            raise ValueError("snap_min_angle_deg and ear_split_min_angle_deg must be below 60 (degrees), the former >= 0")
         if self.fairing not in FAIRING_MODES:
             raise ValueError(f"fairing must be one of {FAIRING_MODES}, got {self.fairing!r}")
         if self.fairing_weights not in FAIRING_WEIGHTS:

@@ -530,6 +530,8 @@ def folds_over_rim(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces
     pos = np.searchsorted(k_old[order], k_new)
     pos = np.minimum(pos, len(order) - 1)
     hit = k_old[order][pos] == k_new
+    if sharpest <= FOLD_COSINE and _lies_over(points, old, tris):  # (a knife edge's faces lie on each other themselves)
+        return True
     if not hit.any():
         return False
     folds = edge_folds(points, tris[owner_new[hit]], old[owner_old[order][pos[hit]]])
@@ -537,3 +539,55 @@ def folds_over_rim(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces
     # (a cosine margin would let nothing through next to a crease of a few degrees)
     allowed = math.cos(0.5 * math.acos(min(max(sharpest, -1.0), 1.0)))
     return bool(len(folds)) and float(folds.max()) > max(FOLD_COSINE, allowed)
+
+
+#: A patch triangle and an old face that share one corner lie on each other where the centre
+#: of one lies inside the other (seen along its normal), within this share of the old faces'
+#: mean edge of its plane, the two facing along or against each other (cosine beyond
+#: ``LAYER_COSINE``): a fold at a rim vertex, which no edge shows (measured on fuzz cases: a
+#: patch 0.05 edges over a face hanging into its hole at one corner, or fanned back over the
+#: faces round a rim vertex at a crease).
+LAYER_GAP = 0.1
+LAYER_COSINE = 0.9
+
+
+def _lies_over(points: np.ndarray, old: np.ndarray, tris: np.ndarray) -> bool:
+    """Whether a triangle of ``tris`` and one of ``old`` (corners in ``points``) with one corner
+    in common lie on each other (:data:`LAYER_GAP`)."""
+    n = len(points)
+    ptr, at = vertex_faces(old, n)
+    corner = tris.ravel()
+    count = ptr[corner + 1] - ptr[corner]
+    k = np.repeat(np.arange(len(tris)), 3)
+    k = np.repeat(k, count)
+    j = at[ranges(ptr[corner], ptr[corner + 1])]
+    if not len(j):
+        return False
+    shared = (tris[k][:, :, None] == old[j][:, None, :]).any(axis=2).sum(axis=1)
+    k, j = k[shared == 1], j[shared == 1]
+    if not len(k):
+        return False
+    edge = float(np.linalg.norm(points[old[:, 0]] - points[old[:, 1]], axis=1).mean())
+    for upper, lower in ((tris[k], old[j]), (old[j], tris[k])):
+        a, b, c = points[upper[:, 0]], points[upper[:, 1]], points[upper[:, 2]]
+        normal = cross(b - a, c - a)
+        length = np.linalg.norm(normal, axis=1)
+        ok = length > 0.0
+        normal = normal / np.where(ok, length, 1.0)[:, None]
+        other = cross(points[lower[:, 1]] - points[lower[:, 0]], points[lower[:, 2]] - points[lower[:, 0]])
+        other_length = np.linalg.norm(other, axis=1)
+        facing = np.abs(np.einsum("ij,ij->i", normal, other)) > LAYER_COSINE * np.maximum(other_length, 1e-300)
+        rel = points[lower].mean(axis=1) - a
+        height = np.einsum("ij,ij->i", rel, normal)
+        flat = rel - height[:, None] * normal
+        e1, e2 = b - a, c - a
+        d11, d12, d22 = (np.einsum("ij,ij->i", x, y) for x, y in ((e1, e1), (e1, e2), (e2, e2)))
+        r1, r2 = np.einsum("ij,ij->i", flat, e1), np.einsum("ij,ij->i", flat, e2)
+        det = d11 * d22 - d12 * d12
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            s1 = (d22 * r1 - d12 * r2) / det
+            s2 = (d11 * r2 - d12 * r1) / det
+            inside = (s1 > 0.05) & (s2 > 0.05) & (s1 + s2 < 0.95)
+        if np.any(ok & facing & inside & (np.abs(height) < LAYER_GAP * edge)):
+            return True
+    return False

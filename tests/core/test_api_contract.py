@@ -59,6 +59,23 @@ def test_options_are_validated():
         core.FillOptions(max_patch_triangles=-1)
 
 
+@pytest.mark.parametrize(("option", "value"), [
+    ("edge_length_scale", float("inf")), ("target_edge_length", float("inf")), ("max_steps_factor", float("nan")),
+    ("max_patch_triangles", float("nan")), ("relax_iterations", 2.5), ("relax_iterations", "5"), ("flip_edges", 1),
+    ("threshold_circle", {"enabled": False}), ("snap_min_angle_deg", float("nan")), ("snap_min_angle_deg", 70.0),
+    ("max_steps_factor", -1.0)])
+def test_options_of_the_wrong_kind_or_not_finite_are_refused(option, value):
+    # (before: inf raised ZeroDivisionError in the fill, a NaN limit turned the memory guard off,
+    # 2.5 rounds raised TypeError)
+    with pytest.raises(ValueError, match=option):
+        core.FillOptions(**{option: value})
+    # numpy's numbers are numbers
+    assert core.FillOptions(relax_iterations=np.int64(5), edge_length_scale=np.float32(1.5)).relax_iterations == 5
+    v, f, _ = ring_mesh(circle(12))
+    with pytest.raises(ValueError, match="FillOptions"):
+        core.fill_holes(v, f, options={"fairing": "none"})  # type: ignore[arg-type]
+
+
 def test_a_patch_too_large_for_memory_fails_before_it_is_made():
     v, f, loop = ring_mesh(circle(40))
     result = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(target_edge_length=1e-5))
@@ -363,3 +380,18 @@ def test_label_components_gives_each_part_its_smallest_id(seed):
     expected = np.array([root(i) for i in range(n)])
     smallest = {int(r): int(np.flatnonzero(expected == r).min()) for r in np.unique(expected)}
     assert np.array_equal(core.loops.label_components(a, b, n), [smallest[int(r)] for r in expected])
+
+
+@pytest.mark.parametrize("size", [1e-155, 1e-120, 1e160, 1e300])
+def test_a_mesh_far_from_ordinary_sizes_is_filled_as_at_size_one(size):
+    # (before: 1e-155 raised ZeroDivisionError, 1e-120 "does not flatten", 1e160 "zero-length rim edge")
+    v, f, _ = ring_mesh(circle(24))
+    at_one = core.fill_holes(v, f)
+    with np.errstate(all="raise"):  # (no overflow or underflow on the way)
+        result = core.fill_holes(v * size, f)
+    assert [h.status for h in result.holes] == [h.status for h in at_one.holes]
+    assert [h.triangles for h in result.holes] == [h.triangles for h in at_one.holes]
+    assert np.abs(result.vertices).max() <= 2.0 * size
+    # scaled by a power of two, the fill is the one at size one, digit for digit
+    exact = core.fill_holes(v * 2.0**-70, f)
+    assert np.array_equal(exact.triangles, at_one.triangles) and np.array_equal(exact.vertices * 2.0**70, at_one.vertices)

@@ -449,10 +449,11 @@ def test_a_merge_that_would_double_an_edge_or_a_face_is_not_listed():
     assert not weld_is_clean(three, [(0, 3), (0, 5)], none)  # edge (0, 2) would get three faces
 
 
-@pytest.mark.parametrize("seed", [247, 197])
+@pytest.mark.parametrize("seed", [247, 719])
 def test_a_rim_that_flattens_in_no_frame_is_split_along_a_chord_and_filled(seed):
-    # fuzz cases (torus, a hole of 11 / 72 edges) whose rim is a simple polygon in no projection
-    # and in no development
+    # fuzz cases (torus, a hole of 11 / 33 edges) whose rim is a simple polygon in no projection
+    # and in no development (case 197's 72-edge hole was one too, until faces hanging into it at
+    # a rim vertex, which its patch lay over, failed it: core.api.REASON_HANGING)
     case = generate.make_case(seed)
     options = core.FillOptions(**case.options)
 
@@ -548,12 +549,13 @@ def test_the_border_of_a_loose_triangle_is_not_filled_with_a_second_face_on_it()
     assert asked.holes[0].status == core.SKIPPED and len(asked.triangles) == 0
 
 
-@pytest.mark.parametrize(("seed", "reason"), [(45, "REASON_STUCK"), (238, "REASON_CUTS")])
+@pytest.mark.parametrize(("seed", "reason"), [(45, "REASON_STUCK"), (30, "REASON_CUTS")])
 def test_a_hole_the_front_or_the_shapes_cannot_close_is_split_along_a_chord_once(seed, reason):
     # fuzz case 45 (the elephant, noisy): a twelve-edge hole where the front gets stuck in every
-    # frame; case 238 (a grid): a 28-edge hole whose every shape cuts through the mesh. (Case
-    # 171's 26-edge hole on a noisy torus was one too, until developed holes could start from the
-    # thin plate: it fills unsplit now.)
+    # frame; case 30 (the elephant): a 12-edge hole whose every shape cuts through the mesh.
+    # (Case 171's 26-edge hole on a noisy torus was one too, until developed holes could start
+    # from the thin plate: it fills unsplit now; so was case 238's 28-edge hole on a grid, until
+    # a face hanging into it at a rim vertex, which its patch lay over, failed it.)
     case = generate.make_case(seed)
     options = core.FillOptions(**case.options)
 
@@ -929,6 +931,46 @@ def test_a_patch_folding_back_over_the_face_across_its_rim_is_caught_unless_the_
     back_over_edge_12 = np.array([[0.12, 0.12, 0.03]])
     assert folds_over_rim(mesh, [], faces, back_over_edge_12, np.array([[2, 1, 3]]))
     assert not folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]))
+
+
+def test_a_patch_lying_over_an_old_face_it_shares_one_corner_with_is_caught():
+    # a fan at a rim vertex laid back over the faces round it: no edge shows the fold (before,
+    # fuzz cases 243 and 30 got patches 0.05 edge lengths over old faces so)
+    from core.surroundings import Mesh, folds_over_rim
+
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0.5, 1, 0], [-1, 0, 0]])
+    mesh = Mesh(v, np.array([[0, 1, 2], [0, 2, 3]]))
+    over = np.array([[0.8, 0.5, 0.03], [0.2, 0.9, 0.03]])  # new vertices 4 and 5, just above face 0
+    assert folds_over_rim(mesh, [], np.array([0, 1]), over, np.array([[3, 4, 5]]))  # (corner 3 of face 1 alone)
+    # ... not where it stands off the face, or crosses it steeply
+    assert not folds_over_rim(mesh, [], np.array([0, 1]), over + [0, 0, 0.5], np.array([[3, 4, 5]]))
+    assert not folds_over_rim(mesh, [], np.array([0, 1]), np.array([[0.8, 0.5, 1.0], [0.2, 0.9, -1.0]]),
+                              np.array([[3, 4, 5]]))
+
+
+def _hanging_face_grid():
+    """A gently curved 30 x 30 sheet with a 6 x 6-cell hole, and the hole's face kept that
+    touches its rim at one corner alone."""
+    v, f = grid(30, 30, size=3.0, height=lambda x, y: 0.05 * np.sin(x) * np.cos(y))
+    c = v[f].mean(axis=1)
+    hole = (c[:, 0] > 1.0) & (c[:, 0] < 1.6) & (c[:, 1] > 1.0) & (c[:, 1] < 1.6)
+    rim = set(np.unique(f[~hole]).tolist())
+    hanging = next(k for k in np.flatnonzero(hole) if sum(int(x) in rim for x in f[k]) == 1)
+    return v, np.vstack([f[~hole], f[[hanging]]]), f[hanging]
+
+
+def test_a_hole_with_a_face_hanging_into_it_at_a_rim_vertex_fails_saying_so():
+    # (before: the patch was laid over the face, 0.001 above it, and the hole reported filled;
+    # where noise made the patch cut through it, every shape was tried and the hole failed
+    # seconds later, saying the patch would cut through the mesh)
+    v, f, face = _hanging_face_grid()
+    result = fill_clean(v, f)
+    (hole,) = [h for h in interior_holes(result) if h.boundary_edges == 24]
+    pinch = next(int(x) for x in face if x in hole.loop)
+    assert hole.status == core.FAILED and hole.reason == core.api.REASON_HANGING.format(vertex=pinch)
+    assert len(result.triangles) == 0
+    alone = fill_clean(v, f[:-1])  # (the face deleted: the hole fills)
+    assert [h.status for h in interior_holes(alone)] == [core.FILLED]
 
 
 def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():

@@ -238,7 +238,9 @@ def compact(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # --------------------------------------------------------------------------- cases
-def make_case(seed: int) -> Case:
+def make_case(seed: int, lengths: bool = False) -> Case:
+    """The case of ``seed``; with ``lengths`` (the fuzz run's), one in ten asks for an absolute
+    edge length."""
     rng = np.random.default_rng([seed, 20260612])
     kind = rng.choice(["sphere", "torus", "grid", "scan"], p=[0.27, 0.27, 0.26, 0.20])
     notes: list[str] = []
@@ -299,9 +301,10 @@ def make_case(seed: int) -> Case:
             f = f.copy()
             f[turned] = f[turned][:, ::-1]
             notes.append(f"turned_faces={len(turned)}")
-    if rng.random() < 0.1:
-        # an absolute edge length, near the mesh's or well longer (drawn last too)
-        options["target_edge_length"] = float(mean_edge * scale * rng.uniform(0.7, 3.0))
+    if lengths and (alt := np.random.default_rng([seed, 20261218])).random() < 0.1:
+        # an absolute edge length, near the mesh's or well longer (from a generator of its own:
+        # the cases of the tests' named seeds, made without, stay as they were)
+        options["target_edge_length"] = float(mean_edge * scale * alt.uniform(0.7, 3.0))
     return Case(seed=seed, base=base, vertices=v, triangles=f, notes=notes + [f"scale={scale:.3g}"], options=options)
 
 

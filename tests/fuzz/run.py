@@ -82,7 +82,7 @@ def limit_memory(gigabytes: float) -> None:
 def run_case(seed: int) -> dict:
     t0 = time.perf_counter()
     try:
-        case = generate.make_case(seed)
+        case = generate.make_case(seed, lengths=True)
     except Exception as exc:
         return {"seed": seed, "name": f"seed{seed}", "problems": [f"generator failed: {exc!r}"], "seconds": 0.0,
                 "statuses": {}, "reasons": {}}
@@ -104,7 +104,7 @@ def run_case(seed: int) -> dict:
 
 
 def save_failure(out_dir: Path, outcome: dict) -> Path:
-    case = generate.make_case(outcome["seed"])
+    case = generate.make_case(outcome["seed"], lengths=True)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{case.name}.npz"
     np.savez_compressed(path, vertices=case.vertices, triangles=case.triangles, seed=case.seed,
