@@ -167,6 +167,11 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
     return None
 
 
+#: The reason a loop given twice (the same vertices, in any order) is skipped the second time,
+#: before the first one's report index.
+REPEATED_LOOP = "the same loop as loop "
+
+
 #: A patch whose edges (those with a new end) are this much longer on average than an absolute
 #: target length asks for says so in its report.
 COARSER_NOTE_FACTOR = 1.5
@@ -596,11 +601,21 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     seam_pairs: dict[int, list[tuple[int, int]]] = {}  # ... and the seam's twin pairs
     off_boundary: dict[int, str] = {}  # report -> why the loop asked for is no boundary loop
     held: dict[int, int] = {}  # hole -> a vertex of an island inside it that may not be joined
+    seen_loops: dict[frozenset[int], int] = {}  # (loops given: each vertex set once)
+    repeated: dict[int, int] = {}  # report -> the report of the loop given before it with its vertices
     for number, loop in enumerate(given):
         if loops is not None and origin is None and (off := _off_boundary(mesh, loop)):
             off_boundary[len(split)] = off
             split.append((loop, ""))
             continue
+        if loops is not None and len(loop):
+            earlier = seen_loops.setdefault(frozenset(loop.tolist()), len(split))
+            if earlier != len(split):
+                repeated[len(split)] = earlier
+                split.append((loop, ""))
+                if origin is not None:
+                    origin.append(number)
+                continue
         parts, pairs, closing = split_at_coincident(mesh, loop)
         if len(parts) == 1 and len(parts[0][0]) < len(loop):
             unzipped[len(split)] = loop
@@ -711,6 +726,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.status = SKIPPED
             seam = f" ({len(unzipped[k])} along the mesh's boundary)" if k in unzipped else ""
             report.reason = f"the hole has {len(border_loop)} rim edges{seam}, more than the limit of {opts.max_hole_edges}"
+        elif k in repeated:
+            report.status = SKIPPED
+            report.reason = f"{REPEATED_LOOP}{repeated[k]}, given again (filled once)"
         elif k in held:
             report.reason = REASON_ISLAND_HELD.format(vertex=held[k])
         elif (hanging := _hanging_inside(mesh, loop, pinched)) is not None:

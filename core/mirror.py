@@ -230,7 +230,7 @@ def _normals(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
 
 #: Where a note names a hole or a loop by its number (which the inner fills' numbers must be
 #: turned into the call's).
-_LOOP_MENTION = re.compile(r"(inside hole |its border is loop )(\d+)")
+_LOOP_MENTION = re.compile(r"(inside hole |its border is loop |the same loop as loop )(\d+)")
 
 FillCall = Callable[[np.ndarray, np.ndarray, list[np.ndarray], FillOptions, Callable[[int, int], object] | None,
                      list[int]], FillResult]

@@ -395,3 +395,19 @@ def test_a_mesh_far_from_ordinary_sizes_is_filled_as_at_size_one(size):
     # scaled by a power of two, the fill is the one at size one, digit for digit
     exact = core.fill_holes(v * 2.0**-70, f)
     assert np.array_equal(exact.triangles, at_one.triangles) and np.array_equal(exact.vertices * 2.0**70, at_one.vertices)
+
+
+def test_a_loop_given_twice_is_filled_once():
+    # (before: both copies were filled, two patches on one rim: edges with four faces)
+    v, f, loop = ring_mesh(circle(16))
+    for again in (loop, np.roll(loop, 5), loop[::-1]):
+        result = core.fill_holes(v, f, loops=[loop, again])
+        first, second = result.holes
+        assert first.status == core.FILLED and second.status == core.SKIPPED
+        assert second.reason.startswith(core.api.REPEATED_LOOP + "0,") and second.triangles == 0
+        assert len(result.triangles) == first.triangles
+    # with a mirror plane too, the report naming the loop the call gave
+    plane = (np.array([10.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]), 1e-6)
+    mirrored = core.fill_holes(v, f, loops=[loop, loop], planes=[plane])
+    assert [h.status for h in mirrored.holes] == [core.FILLED, core.SKIPPED]
+    assert mirrored.holes[1].reason.startswith(core.api.REPEATED_LOOP + "0,")
