@@ -93,7 +93,8 @@ def _rim_problem(mesh: Mesh, loop: np.ndarray) -> str:
     scale = float(edge.mean())
     if scale == 0.0 or np.any(edge <= 1e-9 * scale):
         k = int(np.argmin(edge))
-        return f"zero-length rim edge between vertices {int(loop[k])} and {int(loop[(k + 1) % len(loop)])}"
+        return (f"zero-length rim edge between vertices {int(loop[k])} and {int(loop[(k + 1) % len(loop)])} "
+                "(two vertices at one point: merging by distance joins them)")
     rounded = np.round(p / (1e-7 * scale))
     # rows sorted by x, then y, then z, stably: the first repeat found is where np.unique(axis=0)
     # would find it (a tenth of its time on a small rim), its first row the lowest rim position

@@ -280,6 +280,9 @@ def test_duplicate_rim_vertex_and_zero_length_rim_edge_are_reported():
     result = fill_clean(v, f)
     bad = [h for h in interior_holes(result) if h.status != "filled"]
     assert bad and all(("zero-length" in h.reason) or ("coincident" in h.reason) for h in bad)
+    # (what to do about it, as the coincident points' reason says)
+    zero = [h for h in bad if "zero-length" in h.reason]
+    assert zero and all("merging by distance joins them" in h.reason for h in zero)
 
 
 def test_unwelded_duplicate_vertices_on_the_rim_are_filled_or_reported():
