@@ -155,7 +155,7 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
         # the fans round the vertex: faces joined by an edge from it (a corner other than it in common)
         others = corners[corners != vertex].reshape(-1, 2)
         first: dict[int, int] = {}
-        pairs = [(k, first.setdefault(int(w), k)) for k, row in enumerate(others.tolist()) for w in row]
+        pairs = [(k, first.setdefault(int(corner), k)) for k, row in enumerate(others.tolist()) for corner in row]
         a, b = np.array(pairs, dtype=np.int64).reshape(-1, 2).T
         fan = label_components(a, b, len(corners))
         rim_fans = {int(fan[first[e]]) for e in ends if e in first}
