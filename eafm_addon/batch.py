@@ -580,6 +580,75 @@ def non_finite_vertices(path: Path) -> int:
         return 0
 
 
+def truncation(path: Path) -> str:
+    """Why a PLY or STL file is shorter than its own header says (cut off in a copy or a
+    download: Blender's importers read what is there, and a filler would cap the missing part as
+    a hole), or "". A binary STL holds 50 bytes a triangle after its count; an ASCII one ends
+    with ``endsolid``; a PLY holds at least a row per element its header announces (binary: each
+    face at least a count and three indices). An OBJ announces nothing: a cut one is not found."""
+    ext = _extension(path)
+    if ext not in (".ply", ".stl"):
+        return ""
+    try:
+        with path.open("rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            if size == 0:
+                return ""
+            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+                return _truncation_of(data, ext, size)
+    except (OSError, ValueError):
+        return ""
+
+
+def _truncation_of(data: mmap.mmap, ext: str, size: int) -> str:
+    """:func:`truncation` of a file mapped to memory."""
+    if ext == ".stl":
+        if data[:5].lower() == b"solid" and b"facet" in data[:1024].lower():
+            tail = bytes(data[max(0, size - 1024):]).lower()
+            return "" if b"endsolid" in tail else "the ASCII STL does not end with 'endsolid'"
+        if size < 84:
+            return f"the binary STL has {size} bytes, fewer than its 84-byte header"
+        count = int.from_bytes(data[80:84], "little")
+        if size < 84 + 50 * count:
+            return f"the binary STL announces {count:,} triangles, its {size:,} bytes hold {(size - 84) // 50:,}"
+        return ""
+    head_end = data.find(b"end_header", 0, 65536)
+    if head_end < 0:
+        return ""
+    body_start = data.find(b"\n", head_end) + 1
+    lines = data[:head_end].decode("latin-1").splitlines()
+    fmt = next((line.split()[1] for line in lines if line.startswith("format ") and len(line.split()) > 1), "ascii")
+    elements: list[tuple[str, int, list[list[str]]]] = []  # name, count, each property's words
+    for line in lines:
+        words = line.split()
+        if words[:1] == ["element"] and len(words) == 3 and words[2].isdigit():
+            elements.append((words[1], int(words[2]), []))
+        elif words[:1] == ["property"] and elements:
+            elements[-1][2].append(words[1:])
+    if not body_start or not elements:
+        return ""
+    plural = {"vertex": "vertices"}
+    announced = ", ".join(f"{count:,} {plural.get(name, name + 's') if count != 1 else name}" for name, count, _ in elements)
+    if fmt == "ascii":
+        body = bytes(data[body_start:])
+        found = body.count(b"\n") + (not body.endswith(b"\n") and bool(body.strip()))  # (rows, blank ones too)
+        needed = sum(count for _, count, _ in elements)
+        return "" if found >= needed else f"the PLY announces {announced}; it holds {found:,} rows"
+    least = 0  # (bytes: each list at its shortest, a face's three indices)
+    for name, count, props in elements:
+        row = 0
+        for words in props:
+            if words[:1] == ["list"] and len(words) >= 4:
+                shortest = 3 if name == "face" else 0
+                row += np.dtype(_PLY_TYPES.get(words[1], "u1")).itemsize + shortest * np.dtype(_PLY_TYPES.get(words[2], "i4")).itemsize
+            elif words:
+                row += np.dtype(_PLY_TYPES.get(words[0], "f4")).itemsize
+        least += row * count
+    if size - body_start < least:
+        return f"the PLY announces {announced}; its {size - body_start:,} bytes of data hold fewer"
+    return ""
+
+
 def _non_finite_in(data: mmap.mmap, ext: str) -> int:
     """:func:`non_finite_vertices` of a file mapped to memory (text is copied out only where
     something that reads as NaN or infinity is in it)."""
@@ -970,6 +1039,9 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
     start = time.perf_counter()
     try:
         check_job(job, args.overwrite)
+        if cut := truncation(job.input):  # (before the importer: it may read what is there, or fail saying less)
+            raise BatchError(f"{job.input}: cannot read: the file is cut short ({cut}); not filled: its missing "
+                             "part would be capped as a hole")
         load(job.input)
         objects = mesh_objects(job.input, args.object)
         layer = bpy.context.view_layer

@@ -524,6 +524,46 @@ def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) ->
     assert welded.returncode == EXIT_OK and "looks unwelded" not in welded.stderr + welded.stdout
 
 
+def _stl_ascii(v: np.ndarray, f: list[tuple[int, ...]]) -> bytes:
+    rows = ["solid cut"]
+    for face in f:
+        rows += ["facet normal 0 0 0", "outer loop", *(f"vertex {x!r} {y!r} {z!r}" for x, y, z in v[list(face)].tolist()),
+                 "endloop", "endfacet"]
+    return ("\n".join(rows + ["endsolid cut"]) + "\n").encode()
+
+
+@pytest.mark.parametrize("fmt", ["ply ascii", "ply binary", "stl ascii", "stl binary"])
+def test_a_file_cut_short_of_what_its_header_announces_is_refused(tmp_path: Path, fmt: str) -> None:
+    # (before: read as far as it went, its missing part capped as a hole, "filled", exit 0)
+    v, f = octahedron_with_hole()
+    src = tmp_path / ("whole." + fmt.split()[0])
+    if fmt == "ply ascii":
+        write_ply_ascii(src, v, f)
+    elif fmt == "ply binary":
+        head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\nproperty float x\n"
+                f"property float y\nproperty float z\nelement face {len(f)}\n"
+                "property list uchar int vertex_indices\nend_header\n").encode()
+        src.write_bytes(head + v.astype("<f4").tobytes() + b"".join(struct.pack("<B3i", 3, *face) for face in f))
+    elif fmt == "stl ascii":
+        src.write_bytes(_stl_ascii(v, f))
+    else:
+        tri = np.array([[v[i] for i in face] for face in f], dtype="<f4")
+        src.write_bytes(b"\0" * 80 + struct.pack("<I", len(f))
+                        + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+    whole = run_batch(src, tmp_path / ("out_whole." + fmt.split()[0]), "--quiet")
+    assert whole.returncode == EXIT_OK, whole.stderr  # (the file as written: no false alarm)
+    cut = tmp_path / ("cut." + fmt.split()[0])
+    data = src.read_bytes()
+    cut.write_bytes(data[: len(data) - (20 if fmt == "ply ascii" else 40)])
+
+    proc = run_batch(cut, tmp_path / ("out_cut." + fmt.split()[0]), "--quiet", "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_BAD_INPUT, proc.stderr
+    entry = json.loads((tmp_path / "r.json").read_text())["files"][0]
+    assert entry["status"] == "error" and "cannot read: the file is cut short" in entry["error"], entry["error"]
+    assert not (tmp_path / ("out_cut." + fmt.split()[0])).exists()
+
+
 @pytest.mark.parametrize("fmt", ["obj", "ply ascii", "ply binary", "stl binary"])
 def test_a_file_with_a_nan_coordinate_is_warned_of_and_incomplete(tmp_path: Path, fmt: str) -> None:
     # Blender's importers read NaN and infinity as 0: the vertex sits at the origin, and its
