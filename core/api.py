@@ -168,6 +168,32 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
     return None
 
 
+#: The note on an outer border of which at least ``SEAM_BORDER_MIN`` vertices lie exactly on other
+#: boundary vertices: a sheet exported in pieces (or cut by an unmerged seam that runs border to
+#: border), whose pieces' borders lie on each other; a hole on the seam is then part of both
+#: borders and left open with them.
+NOTE_BORDER_SEAM = ("{count} of its vertices lie on other boundary vertices: an unmerged seam? merging by "
+                    "distance joins them, and the holes on it can then be filled")
+SEAM_BORDER_MIN = 3
+
+
+def _on_other_boundary_vertices(mesh: Mesh) -> np.ndarray:
+    """Per vertex: whether it is a boundary vertex at the very position of another one."""
+    out = np.zeros(len(mesh.v), dtype=bool)
+    ids = np.unique(mesh.boundary_halfedges)
+    ids = ids[np.isfinite(mesh.v[ids]).all(axis=1)]
+    if len(ids) < 2:
+        return out
+    p = mesh.v[ids]
+    order = np.lexsort(p.T[::-1])
+    same = np.all(p[order][1:] == p[order][:-1], axis=1)
+    twin = np.zeros(len(ids), dtype=bool)
+    twin[1:] |= same
+    twin[:-1] |= same
+    out[ids[order][twin]] = True
+    return out
+
+
 #: The reason a loop given twice (the same vertices, in any order) is skipped the second time,
 #: before the first one's report index.
 REPEATED_LOOP = "the same loop as loop "
@@ -699,6 +725,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     # the vertices the boundary leaves more than once (bow-ties), where faces may hang into a hole
     pinched = np.bincount(mesh.boundary_halfedges[:, 0].ravel(), minlength=len(v)) > 1
     non_finite: np.ndarray | None = None  # (the vertices with NaN or infinite coordinates, if needed)
+    on_twins: np.ndarray | None = None  # (the boundary vertices on others' positions, if needed)
     for k, loop in enumerate(hole_loops):
         checkpoint()
         t0 = time.perf_counter()
@@ -723,6 +750,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
         elif border[k]:  # (before the size limit: an outer border is no hole that is too large)
             report.status = SKIPPED
             report.reason = REASON_OUTER_BORDER
+            if on_twins is None:
+                on_twins = _on_other_boundary_vertices(mesh)
+            if (count := int(np.count_nonzero(on_twins[loop]))) >= SEAM_BORDER_MIN:
+                report.add_note(NOTE_BORDER_SEAM.format(count=count))
         elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
             report.status = SKIPPED
             seam = f" ({len(unzipped[k])} along the mesh's boundary)" if k in unzipped else ""

@@ -856,9 +856,16 @@ def skipped_outer_border(hole: dict[str, Any]) -> bool:
     return hole["status"] == "skipped" and "outer border" in hole["reason"].lower()
 
 
+#: In the reason of an outer border that lies on other boundary vertices (an unmerged seam:
+#: core.api.NOTE_BORDER_SEAM): left open by policy, but the file is not done.
+SEAM_WORDS = "lie on other boundary vertices"
+
+
 def skipped_by_policy(hole: dict[str, Any]) -> bool:
     """A loop left open because it is no hole: an outer border, or the border of a single loose
     face (filling it would lay a second face on the same corners)."""
+    if SEAM_WORDS in hole["reason"]:
+        return False
     return skipped_outer_border(hole) or (hole["status"] == "skipped"
                                           and "border of a single face" in hole["reason"].lower())
 

@@ -524,6 +524,30 @@ def test_an_unwelded_obj_is_called_so_and_the_file_incomplete(tmp_path: Path) ->
     assert welded.returncode == EXIT_OK and "looks unwelded" not in welded.stderr + welded.stdout
 
 
+def test_borders_lying_on_each_other_make_the_file_incomplete(tmp_path: Path) -> None:
+    # two pieces of a sheet with an unmerged seam between them, a hole on it: left open with both
+    # borders, as the engine's reasons say; before, "filled: 0/2 holes filled", exit 0
+    n = 12
+    xs, ys = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0))
+    v = np.column_stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)])
+    column = [j * (n + 1) + 6 for j in range(n + 1)]
+    twin = {c: len(v) + k for k, c in enumerate(column)}
+    v = np.vstack([v, v[column]])
+    quads = [(j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i)
+             for j in range(n) for i in range(n) if not (4 <= i < 8 and 4 <= j < 8)]
+    faces = [tuple(twin.get(k, k) for k in q) if q[0] % (n + 1) >= 6 else q for q in quads]
+    src = tmp_path / "pieces.obj"
+    write_obj(src, v, faces)
+
+    proc = run_batch(src, tmp_path / "out.obj", "--quiet", "--report", tmp_path / "r.json")
+
+    assert proc.returncode == EXIT_INCOMPLETE, proc.stderr
+    entry = json.loads((tmp_path / "r.json").read_text())["files"][0]
+    holes = [h for o in entry["objects"] for h in o["holes"]]
+    assert entry["status"] == "incomplete" and len(holes) == 2
+    assert all("lie on other boundary vertices: an unmerged seam?" in h["reason"] for h in holes)
+
+
 def _stl_ascii(v: np.ndarray, f: list[tuple[int, ...]]) -> bytes:
     rows = ["solid cut"]
     for face in f:

@@ -272,6 +272,26 @@ def test_loose_vertices_near_the_hole_change_nothing():
 
 
 # --------------------------------------------------------------------------- degenerate
+def test_outer_borders_lying_on_each_other_at_an_unmerged_seam_say_so():
+    # a sheet exported in two pieces, the seam between them running border to border through a
+    # hole: the hole is part of both pieces' borders, left open with them; the reports say why
+    # (before: two outer borders, nothing more)
+    v, f = remove_cells(30, 30, [(i, j) for i in range(10, 14) for j in range(10, 14)])
+    column = [j * 31 + 12 for j in range(31)]
+    v = np.vstack([v, v[column]])
+    twin = dict(zip(column, range(31 * 31, 31 * 31 + 31), strict=True))
+    right = v[f].mean(axis=1)[:, 0] > 12 / 30
+    f = f.copy()
+    f[right] = np.vectorize(lambda i: twin.get(int(i), int(i)))(f[right])
+    result = fill_clean(v, f)
+    assert [h.status for h in result.holes] == [core.SKIPPED, core.SKIPPED]
+    for h in result.holes:
+        assert h.reason.startswith(core.REASON_OUTER_BORDER)
+        assert core.api.NOTE_BORDER_SEAM.format(count=31 - 3) in h.reason, h.reason  # (the 3 inside the hole on no face)
+    plain = fill_clean(*remove_cells(30, 30, [(i, j) for i in range(10, 14) for j in range(10, 14)]))
+    assert all("unmerged seam" not in h.reason for h in plain.holes)
+
+
 def test_duplicate_rim_vertex_and_zero_length_rim_edge_are_reported():
     v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
     a, b = 4 * 11 + 4, 4 * 11 + 5  # neighbours on the rim
