@@ -168,30 +168,53 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
     return None
 
 
-#: The note on an outer border of which at least ``SEAM_BORDER_MIN`` vertices lie exactly on other
-#: boundary vertices: a sheet exported in pieces (or cut by an unmerged seam that runs border to
-#: border), whose pieces' borders lie on each other; a hole on the seam is then part of both
-#: borders and left open with them.
-NOTE_BORDER_SEAM = ("{count} of its vertices lie on other boundary vertices: an unmerged seam? merging by "
+#: The note on an outer border at least ``SEAM_BORDER_MIN`` of whose edges lie exactly on other
+#: boundary edges with the faces on the other side (a sheet exported in pieces, or cut by an
+#: unmerged seam that runs border to border): the pieces' borders lie on each other, and a hole
+#: on the seam is part of both, left open with them. (Double-sided cards, each back on its
+#: front's corners, have their faces on the same side: no seam.)
+NOTE_BORDER_SEAM = ("{count} of its edges lie on other boundary edges: an unmerged seam? merging by "
                     "distance joins them, and the holes on it can then be filled")
-SEAM_BORDER_MIN = 3
+SEAM_BORDER_MIN = 2
 
 
-def _on_other_boundary_vertices(mesh: Mesh) -> np.ndarray:
-    """Per vertex: whether it is a boundary vertex at the very position of another one."""
-    out = np.zeros(len(mesh.v), dtype=bool)
-    ids = np.unique(mesh.boundary_halfedges)
-    ids = ids[np.isfinite(mesh.v[ids]).all(axis=1)]
-    if len(ids) < 2:
-        return out
-    p = mesh.v[ids]
-    order = np.lexsort(p.T[::-1])
-    same = np.all(p[order][1:] == p[order][:-1], axis=1)
-    twin = np.zeros(len(ids), dtype=bool)
-    twin[1:] |= same
-    twin[:-1] |= same
-    out[ids[order][twin]] = True
-    return out
+def _seam_edges(mesh: Mesh) -> set[tuple[int, int]]:
+    """The boundary half-edges ``(a, b)`` that another boundary half-edge runs back along, at
+    the very positions of their ends, with its face on the other side of the edge."""
+    bhe = mesh.boundary_halfedges
+    if len(bhe) < 2 or not mesh.finite:
+        return set()
+    t = mesh.t
+    n = len(mesh.v)
+    he = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
+    apex_all = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
+    keys = he[:, 0] * n + he[:, 1]
+    order = np.argsort(keys, kind="stable")
+    at = np.minimum(np.searchsorted(keys[order], bhe[:, 0] * n + bhe[:, 1]), len(order) - 1)
+    apex = apex_all[order[at]]
+    # the positions of each end, as keys: a half-edge's twin runs from its end's position to its start's
+    _, position = np.unique(mesh.v, axis=0, return_inverse=True)
+    position = position.ravel()
+    m = int(position.max()) + 1
+    forward = position[bhe[:, 0]] * m + position[bhe[:, 1]]
+    backward = position[bhe[:, 1]] * m + position[bhe[:, 0]]
+    order = np.argsort(forward, kind="stable")
+    at = np.minimum(np.searchsorted(forward[order], backward), len(order) - 1)
+    twin = order[at]
+    hit = np.flatnonzero((forward[twin] == backward) & (bhe[twin, 0] != bhe[:, 1]))
+    if not len(hit):
+        return set()
+    a, b = mesh.v[bhe[hit, 0]], mesh.v[bhe[hit, 1]]
+    edge = b - a
+    length2 = np.maximum(np.einsum("ij,ij->i", edge, edge), 1e-300)
+
+    def across(c: np.ndarray) -> np.ndarray:
+        """From the edge to the points ``c``, square to it."""
+        d = c - a
+        return d - (np.einsum("ij,ij->i", d, edge) / length2)[:, None] * edge
+
+    sides = np.einsum("ij,ij->i", across(mesh.v[apex[hit]]), across(mesh.v[apex[twin[hit]]]))
+    return {(int(p), int(q)) for p, q in bhe[hit[sides < 0.0]].tolist()}
 
 
 #: The reason a loop given twice (the same vertices, in any order) is skipped the second time,
@@ -725,7 +748,7 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
     # the vertices the boundary leaves more than once (bow-ties), where faces may hang into a hole
     pinched = np.bincount(mesh.boundary_halfedges[:, 0].ravel(), minlength=len(v)) > 1
     non_finite: np.ndarray | None = None  # (the vertices with NaN or infinite coordinates, if needed)
-    on_twins: np.ndarray | None = None  # (the boundary vertices on others' positions, if needed)
+    on_twins: set[tuple[int, int]] | None = None  # (the boundary half-edges on a seam: _seam_edges, if needed)
     for k, loop in enumerate(hole_loops):
         checkpoint()
         t0 = time.perf_counter()
@@ -751,8 +774,10 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             report.status = SKIPPED
             report.reason = REASON_OUTER_BORDER
             if on_twins is None:
-                on_twins = _on_other_boundary_vertices(mesh)
-            if (count := int(np.count_nonzero(on_twins[loop]))) >= SEAM_BORDER_MIN:
+                on_twins = _seam_edges(mesh)
+            if on_twins and (count := sum((int(p), int(q)) in on_twins
+                                          for p, q in zip(loop.tolist(), np.roll(loop, -1).tolist(), strict=True))
+                             ) >= SEAM_BORDER_MIN:
                 report.add_note(NOTE_BORDER_SEAM.format(count=count))
         elif opts.max_hole_edges and len(border_loop) > opts.max_hole_edges:
             report.status = SKIPPED

@@ -53,6 +53,7 @@ SCRIPT_PACKAGE = "eafm_hole_fill"
 FILE_FILLED = "filled"
 FILE_INCOMPLETE = "incomplete"
 FILE_ERROR = "error"
+FILE_SKIPPED = "skipped"  # (--skip-existing: OUT was there already)
 
 
 class BatchError(Exception):
@@ -121,6 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     io.add_argument("--report", metavar="PATH", help="write a JSON report (per file, per hole, totals)")
     io.add_argument("--overwrite", action="store_true", help="replace an existing OUT, even if it is IN")
+    io.add_argument("--skip-existing", action="store_true",
+                    help="leave a file whose OUT exists alone (a run resumed after a stop): reported as skipped, "
+                         "not as an error")
     io.add_argument(
         "--jobs",
         metavar="N",
@@ -431,6 +435,8 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         flags += ["--object", name]
     if args.overwrite:
         flags.append("--overwrite")
+    if args.skip_existing:
+        flags.append("--skip-existing")
     if args.quiet:
         flags.append("--quiet")
     return flags
@@ -858,7 +864,7 @@ def skipped_outer_border(hole: dict[str, Any]) -> bool:
 
 #: In the reason of an outer border that lies on other boundary vertices (an unmerged seam:
 #: core.api.NOTE_BORDER_SEAM): left open by policy, but the file is not done.
-SEAM_WORDS = "lie on other boundary vertices"
+SEAM_WORDS = "lie on other boundary edges"
 
 
 def skipped_by_policy(hole: dict[str, Any]) -> bool:
@@ -941,6 +947,7 @@ def run_report(options: core.FillOptions, files: list[dict[str, Any]], seconds: 
         files_filled=sum(1 for f in files if f["status"] == FILE_FILLED),
         files_incomplete=sum(1 for f in files if f["status"] == FILE_INCOMPLETE),
         files_error=sum(1 for f in files if f["status"] == FILE_ERROR),
+        files_skipped=sum(1 for f in files if f["status"] == FILE_SKIPPED),
         non_finite_vertices=sum(f.get("non_finite_vertices", 0) for f in files),
         wall_seconds=seconds,
     )
@@ -999,6 +1006,8 @@ def summary_line(report: dict[str, Any]) -> str:
         text += f"; {t['non_finite_vertices']} NaN or infinite vertices read as 0"
     if t["files_error"]:
         text += f"; {t['files_error']} file error" + ("s" if t["files_error"] != 1 else "")
+    if t.get("files_skipped"):
+        text += f"; {t['files_skipped']} file{'s' if t['files_skipped'] != 1 else ''} skipped (OUT exists)"
     return text + f"; {t['wall_seconds']:.1f} s; exit {report['exit_status']}"
 
 
@@ -1044,6 +1053,9 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
 
     entry = file_entry(job)
     start = time.perf_counter()
+    if args.skip_existing and job.output.exists() and not job.output.is_dir() and not _same_file(job.input, job.output):
+        entry.update(status=FILE_SKIPPED, exit_status=EXIT_OK, output=str(job.output))
+        return entry
     try:
         check_job(job, args.overwrite)
         if cut := truncation(job.input):  # (before the importer: it may read what is there, or fail saying less)
@@ -1182,6 +1194,8 @@ def looks_unwelded(mesh: Any) -> tuple[int, int, bool]:
 def describe(entry: dict[str, Any]) -> str:
     if entry["status"] == FILE_ERROR:
         return f"error: {entry['error']}"
+    if entry["status"] == FILE_SKIPPED:
+        return f"skipped: {entry['output']} exists (--skip-existing)"
     t = entry["totals"]
     return (
         f"{entry['status']}: {t['filled']}/{t['holes']} holes filled, {t['skipped']} skipped, "
@@ -1397,6 +1411,8 @@ class Workers:
 def main(argv: Sequence[str]) -> int:
     parser = build_parser()
     args = parser.parse_args(list(argv))
+    if args.overwrite and args.skip_existing:
+        parser.error("--overwrite and --skip-existing exclude each other")
     try:
         options = fill_options(args)
     except ValueError as exc:
@@ -1424,41 +1440,60 @@ def main(argv: Sequence[str]) -> int:
 
     start = time.perf_counter()
     files: list[dict[str, Any]] = []
-    with stdout_to_stderr():
-        if args.jobs > 1:
-            entries: list[dict[str, Any] | None] = [None] * len(jobs)
-            finished = 0
-            lock = threading.Lock()
-
-            def done(index: int, entry: dict[str, Any]) -> None:
-                nonlocal finished
-                with lock:
-                    entries[index] = entry
-                    finished += 1
-                    progress(f"[{finished}/{len(jobs)}] {jobs[index].input.name}: {describe(entry)}")
-
-            workers = Workers(jobs, [*self_command(), str(args.input), str(args.output), *option_argv(args), "--serve"],
-                              done)
-            workers.run(min(args.jobs, len(jobs)))
-            files = [entry for entry in entries if entry is not None]  # (all of them: a stop raised)
-        else:
-            for i, job in enumerate(jobs):
-                progress(f"[{i + 1}/{len(jobs)}] {job.input} -> {job.output}")
-                files.append(process_file(job, args, options))
-                progress(f"[{i + 1}/{len(jobs)}] {job.input.name}: {describe(files[-1])}")
-        report = run_report(options, files, time.perf_counter() - start)
-        for f in files:
-            if f["error"]:
-                print(f"batch.py: error: {f['error']}", file=sys.stderr, flush=True)
+    entries: list[dict[str, Any] | None] = [None] * len(jobs)
+    try:
+        with stdout_to_stderr():
+            report = _run_jobs(args, options, jobs, files, entries, start)
+    except KeyboardInterrupt:
+        # (the report of the files done, so that a script sees how far the run got; with
+        # --skip-existing a second run goes on from there)
         if args.report:
-            try:
-                write_json(Path(args.report), report)
-            except OSError as exc:
-                print(f"batch.py: error: {args.report}: cannot write the report: {exc}", file=sys.stderr)
-                report["exit_status"] = EXIT_BAD_INPUT
+            done = files if args.jobs == 1 else [entry for entry in entries if entry is not None]
+            partial = run_report(options, done, time.perf_counter() - start)
+            partial["interrupted"] = True
+            with contextlib.suppress(OSError):
+                write_json(Path(args.report), partial)
+        raise
     print(summary_line(report), flush=True)
     status: int = report["exit_status"]
     return status
+
+
+def _run_jobs(args: argparse.Namespace, options: core.FillOptions, jobs: list[Job], files: list[dict[str, Any]],
+              entries: list[dict[str, Any] | None], start: float) -> dict[str, Any]:
+    """:func:`main`'s run of ``jobs`` (``files`` or, with workers, ``entries`` get the entries
+    as they come); the run's report, written to ``--report``."""
+    if args.jobs > 1:
+        finished = 0
+        lock = threading.Lock()
+
+        def done(index: int, entry: dict[str, Any]) -> None:
+            nonlocal finished
+            with lock:
+                entries[index] = entry
+                finished += 1
+                progress(f"[{finished}/{len(jobs)}] {jobs[index].input.name}: {describe(entry)}")
+
+        workers = Workers(jobs, [*self_command(), str(args.input), str(args.output), *option_argv(args), "--serve"],
+                          done)
+        workers.run(min(args.jobs, len(jobs)))
+        files[:] = [entry for entry in entries if entry is not None]  # (all of them: a stop raised)
+    else:
+        for i, job in enumerate(jobs):
+            progress(f"[{i + 1}/{len(jobs)}] {job.input} -> {job.output}")
+            files.append(process_file(job, args, options))
+            progress(f"[{i + 1}/{len(jobs)}] {job.input.name}: {describe(files[-1])}")
+    report = run_report(options, files, time.perf_counter() - start)
+    for f in files:
+        if f["error"]:
+            print(f"batch.py: error: {f['error']}", file=sys.stderr, flush=True)
+    if args.report:
+        try:
+            write_json(Path(args.report), report)
+        except OSError as exc:
+            print(f"batch.py: error: {args.report}: cannot write the report: {exc}", file=sys.stderr)
+            report["exit_status"] = EXIT_BAD_INPUT
+    return report
 
 
 def _run_as_script() -> int:

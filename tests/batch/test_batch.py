@@ -545,7 +545,7 @@ def test_borders_lying_on_each_other_make_the_file_incomplete(tmp_path: Path) ->
     entry = json.loads((tmp_path / "r.json").read_text())["files"][0]
     holes = [h for o in entry["objects"] for h in o["holes"]]
     assert entry["status"] == "incomplete" and len(holes) == 2
-    assert all("lie on other boundary vertices: an unmerged seam?" in h["reason"] for h in holes)
+    assert all("lie on other boundary edges: an unmerged seam?" in h["reason"] for h in holes)
 
 
 def _stl_ascii(v: np.ndarray, f: list[tuple[int, ...]]) -> bytes:
@@ -1009,6 +1009,42 @@ def _batch_module():
         package.__path__ = [str(ROOT)]
         sys.modules["eafm_hole_fill"] = package
     return importlib.import_module("eafm_hole_fill.eafm_addon.batch")
+
+
+def test_a_run_stopped_halfway_leaves_the_report_of_the_files_done_and_resumes(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # (before: Ctrl+C left no report, and a second run failed on every file already written)
+    batch = _batch_module()
+    scans, out = tmp_path / "scans", tmp_path / "out"
+    scans.mkdir()
+    v, f = octahedron_with_hole()
+    for name in ("a", "b", "c"):
+        write_obj(scans / f"{name}.obj", v, f)
+    real = batch.process_file
+    calls: list[str] = []
+
+    def stopping(job, args, options):  # (Ctrl+C while the second file is read)
+        calls.append(job.input.name)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(job, args, options)
+
+    monkeypatch.setattr(batch, "process_file", stopping)
+    with pytest.raises(KeyboardInterrupt):
+        batch.main([str(scans), str(out), "--quiet", "--report", str(tmp_path / "r.json")])
+    partial = json.loads((tmp_path / "r.json").read_text())
+    assert partial["interrupted"] is True and [Path(e["input"]).name for e in partial["files"]] == ["a.obj"]
+    assert (out / "a.obj").exists() and not (out / "b.obj").exists()
+    monkeypatch.setattr(batch, "process_file", real)
+
+    again = run_batch(scans, out, "--quiet", "--skip-existing", "--report", tmp_path / "r2.json")
+
+    assert again.returncode == EXIT_OK, again.stderr
+    report = json.loads((tmp_path / "r2.json").read_text())
+    assert [e["status"] for e in report["files"]] == ["skipped", "filled", "filled"]
+    assert report["totals"]["files_skipped"] == 1 and "1 file skipped (OUT exists)" in again.stdout
+    assert "interrupted" not in report
+    assert run_batch(scans, out, "--skip-existing", "--overwrite").returncode == EXIT_BAD_INPUT
 
 
 def test_ctrl_c_ends_the_run_with_status_130_and_one_line(monkeypatch: pytest.MonkeyPatch,

@@ -287,7 +287,7 @@ def test_outer_borders_lying_on_each_other_at_an_unmerged_seam_say_so():
     assert [h.status for h in result.holes] == [core.SKIPPED, core.SKIPPED]
     for h in result.holes:
         assert h.reason.startswith(core.REASON_OUTER_BORDER)
-        assert core.api.NOTE_BORDER_SEAM.format(count=31 - 3) in h.reason, h.reason  # (the 3 inside the hole on no face)
+        assert core.api.NOTE_BORDER_SEAM.format(count=30 - 4) in h.reason, h.reason  # (the 4 across the hole on no face)
     plain = fill_clean(*remove_cells(30, 30, [(i, j) for i in range(10, 14) for j in range(10, 14)]))
     assert all("unmerged seam" not in h.reason for h in plain.holes)
 
