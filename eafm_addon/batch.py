@@ -503,8 +503,25 @@ def check_job(job: Job, overwrite: bool) -> None:
     _check_writable(dst)
 
 
+def _text_head(path: Path) -> str:
+    """The head of a file as text (a PLY's header, up to 64 KiB; an STL's first lines), "" if
+    unreadable: :func:`save` writes a PLY or STL read as ASCII as ASCII again, and a PLY read
+    without normals without."""
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(65536)
+    except OSError:
+        return ""
+    if b"end_header" in head:
+        head = head[:head.index(b"end_header")]
+    return head.decode("latin-1")
+
+
 def _check_writable(dst: Path) -> None:
     """Create ``dst``'s folder if needed and prove a file can be created there (BatchError if not)."""
+    blocking = next((p for p in [dst.parent, *dst.parent.parents] if p.exists()), None)
+    if blocking is not None and not blocking.is_dir():
+        raise BatchError(f"{dst}: cannot write here: {blocking} is a file, not a folder")
     try:
         dst.parent.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".probe", dir=dst.parent)
@@ -765,7 +782,9 @@ def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
 def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
     """Write ``objects`` (or, for .blend, the whole file) to ``dst`` via a temporary file and
     rename; hidden and unselectable objects too. With ``src`` an OBJ, PLY or STL file, the
-    coordinates written are those it was read with (:data:`FILE_AXES`)."""
+    coordinates written are those it was read with (:data:`FILE_AXES`), and a PLY or STL to the
+    same format keeps its encoding (ASCII or binary) and a PLY its normals or their absence
+    (:func:`_text_head`)."""
     import bpy
 
     ext = _extension(dst)
@@ -806,11 +825,16 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
                 path_mode="RELATIVE",
             )
         elif ext == ".ply":
+            header = _text_head(src) if src is not None and _extension(src) == ".ply" else ""
             bpy.ops.wm.ply_export(
-                filepath=str(tmp), export_selected_objects=True, export_uv=True, export_normals=True, **axes
+                filepath=str(tmp), export_selected_objects=True, export_uv=True,
+                export_normals=not header or "property float nx" in header or "property double nx" in header,
+                ascii_format="format ascii" in header, **axes
             )
         elif ext == ".stl":
-            bpy.ops.wm.stl_export(filepath=str(tmp), export_selected_objects=True, **axes)
+            head = _text_head(src)[:1024].lower() if src is not None and _extension(src) == ".stl" else ""
+            bpy.ops.wm.stl_export(filepath=str(tmp), export_selected_objects=True,
+                                  ascii_format=head.startswith("solid") and "facet" in head, **axes)
         else:
             bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
         if tmp.stat().st_size == 0:

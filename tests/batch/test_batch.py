@@ -548,6 +548,43 @@ def test_borders_lying_on_each_other_make_the_file_incomplete(tmp_path: Path) ->
     assert all("lie on other boundary edges: an unmerged seam?" in h["reason"] for h in holes)
 
 
+def test_an_out_or_report_under_a_file_is_refused_naming_the_file(tmp_path: Path) -> None:
+    # (before: "cannot write here: File exists")
+    v, f = octahedron_with_hole()
+    src, blocker = tmp_path / "in.obj", tmp_path / "afile"
+    write_obj(src, v, f)
+    blocker.write_text("")
+    out = run_batch(src, blocker / "x.obj")
+    assert out.returncode == EXIT_BAD_INPUT and f"cannot write here: {blocker} is a file, not a folder" in out.stderr
+    report = run_batch(src, tmp_path / "x.obj", "--report", blocker / "deeper" / "r.json")
+    assert report.returncode == EXIT_BAD_INPUT and f"{blocker} is a file, not a folder" in report.stderr
+
+
+def test_a_ply_or_stl_keeps_its_encoding_and_a_ply_without_normals_gets_none(tmp_path: Path) -> None:
+    # (before: written binary whatever was read, and every PLY with normals)
+    v, f = octahedron_with_hole()
+    ascii_ply, ascii_stl, binary_stl = tmp_path / "a.ply", tmp_path / "a.stl", tmp_path / "b.stl"
+    write_ply_ascii(ascii_ply, v, f)
+    ascii_stl.write_bytes(_stl_ascii(v, f))
+    tri = np.array([[v[i] for i in face] for face in f], dtype="<f4")
+    binary_stl.write_bytes(b"\0" * 80 + struct.pack("<I", len(f))
+                           + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+    for src in (ascii_ply, ascii_stl, binary_stl):
+        out = tmp_path / f"out_{src.name}"
+        assert run_batch(src, out, "--quiet").returncode == EXIT_OK
+        head = out.read_bytes()[:400]
+        if src.suffix == ".ply":
+            assert b"format ascii" in head and b"property float nx" not in head
+        else:
+            assert head.lower().startswith(b"solid") == (src is ascii_stl)
+    # a PLY written from an OBJ is binary with normals, as before
+    obj = tmp_path / "c.obj"
+    write_obj(obj, v, f)
+    assert run_batch(obj, tmp_path / "c.ply", "--quiet").returncode == EXIT_OK
+    head = (tmp_path / "c.ply").read_bytes()[:400]
+    assert b"binary_little_endian" in head and b"property float nx" in head
+
+
 def _stl_ascii(v: np.ndarray, f: list[tuple[int, ...]]) -> bytes:
     rows = ["solid cut"]
     for face in f:
