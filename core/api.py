@@ -217,6 +217,13 @@ def _seam_edges(mesh: Mesh) -> set[tuple[int, int]]:
     return {(int(p), int(q)) for p, q in bhe[hit[sides < 0.0]].tolist()}
 
 
+#: The note on a loop that fails with ``fill_outer_border`` on where it is the outer border of an
+#: open sheet (one the default would skip): the patch over it would lie across the sheet itself,
+#: which has no inside to close.
+NOTE_BORDER_CAP = ("the loop is the outer border of an open sheet: a patch over it would lie on the sheet "
+                   "itself, which has no inside to close")
+
+
 #: The reason a loop given twice (the same vertices, in any order) is skipped the second time,
 #: before the first one's report index.
 REPEATED_LOOP = "the same loop as loop "
@@ -829,6 +836,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 patch_of[k] = tris
                 vert_hole.append(np.full(len(pos), k, dtype=np.int64))
                 next_index += len(pos)
+        if tried and report.status == FAILED and opts.fill_outer_border and outer_borders(
+                v, t, [loop], all_loops=hole_loops, faces_by_vertex=(mesh.vf_ptr, mesh.vf_faces))[0]:
+            report.add_note(NOTE_BORDER_CAP)
         if tried and report.status == FAILED and not mesh.finite and "non-finite" not in report.reason:
             if non_finite is None:
                 non_finite = np.flatnonzero(~np.isfinite(v).all(axis=1))

@@ -292,6 +292,18 @@ def test_outer_borders_lying_on_each_other_at_an_unmerged_seam_say_so():
     assert all("unmerged seam" not in h.reason for h in plain.holes)
 
 
+def test_an_open_sheet_s_outer_border_asked_for_fails_saying_why():
+    # (before: only "the patch would cut through the mesh around the hole", as if it were a hole)
+    v, f = grid(15, 15, height=lambda x, y: 0.1 * x * y)
+    (border,) = core.fill_holes(v, f, options=core.FillOptions(fill_outer_border=True)).holes
+    assert border.status == core.FAILED and border.reason.endswith(core.api.NOTE_BORDER_CAP)
+    # with a hole in it: the hole is filled, the border fails so
+    holed = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
+    outer, hole = sorted(core.fill_holes(*holed, options=core.FillOptions(fill_outer_border=True)).holes,
+                         key=lambda h: -h.boundary_edges)
+    assert hole.status == core.FILLED and outer.status == core.FAILED and outer.reason.endswith(core.api.NOTE_BORDER_CAP)
+
+
 def test_duplicate_rim_vertex_and_zero_length_rim_edge_are_reported():
     v, f = remove_cells(10, 10, [(4, 4), (5, 4), (4, 5), (5, 5)])
     a, b = 4 * 11 + 4, 4 * 11 + 5  # neighbours on the rim
