@@ -20,6 +20,7 @@ from .loops import (
     faces_at,
     islands,
     label_components,
+    on_plane,
     outer_borders,
     points_inside,
     trace_loops,
@@ -393,12 +394,13 @@ def fill_holes(
         through: with ``planes``, vertex ids (a selection): a loop that opens onto a plane is the
             seam and every hole on it, so only its stretches off the plane that pass through one
             of these are filled (the others are left open and its report says so).
-        island_loops: with ``loops`` given (and no ``planes``: not used there), the boundary
-            loops that may be joined as islands inside them (see ``loops``), taken round and
-            split as loops are; ``None``: every other loop of the mesh. A hole with an island
-            inside whose border is not among them fails (:data:`REASON_ISLAND_HELD`), rather
-            than have a patch laid over the island. (The add-on gives the visible loops it did
-            not choose: an island with hidden faces is not joined.)
+        island_loops: with ``loops`` given, the boundary loops that may be joined as islands
+            inside them (see ``loops``), taken round and split as loops are; ``None``: every
+            other loop of the mesh. A hole with an island inside whose border is not among them
+            fails (:data:`REASON_ISLAND_HELD`), rather than have a patch laid over the island.
+            (The add-on gives the visible loops it did not choose: an island with hidden faces
+            is not joined.) With ``planes``, islands are sought so only inside the holes given
+            that touch no plane, and an island held back fails its hole as cutting through it.
 
     Returns:
         A :class:`core.report.FillResult`. Data problems (degenerate, self-intersecting or
@@ -443,6 +445,10 @@ def fill_holes(
                 off = {k: why for k, loop in enumerate(given) if (why := _off_edges(boundary_set, on_faces, fins, loop))}
                 given_loops = given
                 given = [np.zeros(0, dtype=np.int64) if k in off else loop for k, loop in enumerate(given)]
+                opts = options or FillOptions()
+                if opts.join_islands and not opts.fill_outer_border:
+                    extra = _islands_off_planes(v, seen, given, _as_planes(planes), island_loops)
+                    given, given_loops = given + extra, given_loops + extra
             result = fill_plane_by_plane(v, seen, given, _as_planes(planes), options or FillOptions(), progress,
                                          _fill_holes, None if through is None else np.asarray(through, dtype=np.int64).ravel())
             if loops is not None:
@@ -482,6 +488,27 @@ def _along_boundary(loops: list[np.ndarray], boundary: set[tuple[int, int]]) -> 
         against = sum((b, a) in boundary for a, b in steps)
         out.append(loop[::-1].copy() if against > along else loop)
     return out
+
+
+def _islands_off_planes(v: np.ndarray, t: np.ndarray, given: list[np.ndarray], planes: list[Plane],
+                        island_loops: Sequence[Sequence[int] | np.ndarray] | None) -> list[np.ndarray]:
+    """With mirror planes and loops given: the borders of islands inside the holes given that
+    touch no plane, themselves touching none (:func:`_islands_not_asked`; of ``island_loops``
+    if given), to be filled with them, as without planes. (Islands in a hole that opens onto a
+    plane are sought only among the loops given.)"""
+    def off(loop: np.ndarray) -> bool:
+        return len(loop) >= 3 and not any(on_plane(v[loop], plane).any() for plane in planes)
+
+    holes = [loop for loop in given if off(loop)]
+    if not holes:
+        return []
+    mesh = Mesh(v, t)
+    if island_loops is None:
+        candidates = [lp for lp in trace_loops(t, mesh.boundary_halfedges) if off(lp)]
+    else:
+        candidates = [lp for lp in _along_boundary(_as_loops(island_loops, len(v)), mesh.boundary) if off(lp)]
+    found = _islands_not_asked(v, t, mesh, holes, [False] * len(holes), lambda: candidates)
+    return [loop for loop, _ in found]
 
 
 def _turned_islands(v: np.ndarray, t: np.ndarray, loops: list[np.ndarray], island_in: dict[int, int]) -> np.ndarray:

@@ -995,7 +995,7 @@ def compute_fill(
         prepared.whole.vertices, prepared.whole.triangles, loops=cast("list[Sequence[int]]", prepared.loops),
         options=options, progress=progress, cancel=cancel, planes=prepared.planes or None,
         through=prepared.through if prepared.planes else None,
-        island_loops=None if prepared.planes else cast("list[Sequence[int]]", prepared.run.others),
+        island_loops=cast("list[Sequence[int]]", prepared.run.others),
     )
 
 

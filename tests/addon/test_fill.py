@@ -1624,6 +1624,29 @@ def test_a_hole_opening_onto_a_mirror_modifiers_plane_is_filled_up_to_it(addon) 
     assert set(mc.evaluated_edge_faces(obj).values()) == {2}  # (closed, no edge with more faces)
 
 
+def test_an_island_inside_a_selected_hole_is_joined_with_a_mirror_modifier_too(addon) -> None:
+    """One rim edge of a hole off the mirror's plane selected, an island inside it: the island is
+    joined as without the modifier (before: the patch, laid over the island, failed for cutting
+    through it)."""
+    v, f = grid(20, 20)
+    f = remove_faces(v, f, lambda x, y, z: (np.abs(x - 0.6) < 0.25) & (np.abs(y - 0.5) < 0.3)
+                     & ~((np.abs(x - 0.6) < 0.06) & (np.abs(y - 0.5) < 0.06)))
+    obj = mc.object_from_arrays("IslandMirrored", v, f)
+    obj.modifiers.new("Mirror", "MIRROR")
+    before = mc.mesh_arrays(obj)
+    rim = next(lp for lp in addon.core.trace_loops(np.asarray(before.faces)) if len(lp) == 44)
+    mc.set_edit_mode(obj)
+    mc.select_edge(obj, int(rim[0]), int(rim[1]))
+
+    assert fill() == {"FINISHED"}
+
+    mc.object_mode()
+    after = mc.mesh_arrays(obj)
+    mc.assert_patch_sound(before, after)
+    assert settings().last_summary.startswith("2 filled, 0 skipped, 0 failed"), settings().last_summary
+    assert len(mc.boundary_edges(after.faces)) == 80  # the sheet's outer border (its seam on the plane), nothing else
+
+
 def test_a_quarter_model_mirrored_on_two_axes_gets_the_holes_on_both_seams_filled(addon) -> None:
     # a quarter sphere (x >= 0, y >= 0), Mirror on X and Y, a hole on each seam: both are
     # stretches of the one seam loop. Each is filled up to its own plane, and the mirrored sphere

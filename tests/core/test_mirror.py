@@ -519,3 +519,23 @@ def test_the_cut_keeps_the_side_moves_near_points_onto_the_plane_and_keeps_the_w
     # the kept part is the hexagon's half with x >= 0: half its area
     assert 0.5 * normals[:, 2].sum() == pytest.approx(0.5 * 6 * 0.5 * np.sin(np.pi / 3), rel=1e-9)
     assert on[6] and all(on[len(points):]) and len(cut_points) == 7 + 2  # (two edges of the rim crossed)
+
+
+def test_an_island_inside_a_hole_given_off_the_plane_is_joined_with_planes_too():
+    # the hole's rim given alone (the add-on's selection) in a model with a mirror plane: the
+    # island inside is found and joined as without planes (before: the patch was laid over it
+    # and failed for cutting through it); an island the caller holds back is not joined
+    v, f = grid(20, 20, size=1.0)
+    c = v[f].mean(axis=1)
+    hole = (np.abs(c[:, 0] - 0.6) < 0.25) & (np.abs(c[:, 1] - 0.5) < 0.3)
+    island = (np.abs(c[:, 0] - 0.6) < 0.06) & (np.abs(c[:, 1] - 0.5) < 0.06)
+    f = f[~hole | island]
+    loops = core.trace_loops(f)
+    rim = next(lp for lp in loops if len(lp) == 44)
+    plane = (np.zeros(3), np.array([1.0, 0.0, 0.0]), 1e-6)
+    result = core.fill_holes(v, f, loops=[rim], planes=[plane], through=rim)
+    assert [h.status for h in result.holes] == [core.FILLED, core.FILLED] and result.holes[0].islands == [1]
+    assert "border of an island inside hole 0" in result.holes[1].reason
+    assert np.array_equal(result.triangles, core.fill_holes(v, f, loops=[rim]).triangles)
+    held = core.fill_holes(v, f, loops=[rim], planes=[plane], through=rim, island_loops=[])
+    assert [h.status for h in held.holes] == [core.FAILED] and len(held.triangles) == 0
