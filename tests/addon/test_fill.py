@@ -39,6 +39,18 @@ def filled_in_edit_mode(obj: bpy.types.Object, sound: bool = True) -> tuple[mc.M
     return before, after, snap
 
 
+def filled_from_one_rim_edge(addon, obj: bpy.types.Object, rim_edges: int) -> tuple[mc.MeshArrays, mc.MeshArrays]:
+    """Select one edge of ``obj``'s loop of ``rim_edges`` edges in Edit Mode, fill, and return
+    the mesh before and after (back in Object Mode)."""
+    before = mc.mesh_arrays(obj)
+    rim = next(lp for lp in addon.core.trace_loops(np.asarray(before.faces)) if len(lp) == rim_edges)
+    mc.set_edit_mode(obj)
+    mc.select_edge(obj, int(rim[0]), int(rim[1]))
+    assert fill() == {"FINISHED"}
+    mc.object_mode()
+    return before, mc.mesh_arrays(obj)
+
+
 # --- the basic cases ---------------------------------------------------------------------------
 
 
@@ -1276,15 +1288,7 @@ def test_an_unmerged_seam_into_an_island_is_zipped_when_the_island_is_joined(add
     outer border alone stays open (before, the slit stayed open and no report said so)."""
     v, f = island_with_a_slit()
     obj = mc.object_from_arrays("IslandSlit", v, f)
-    before = mc.mesh_arrays(obj)
-    rim = next(lp for lp in addon.core.trace_loops(np.asarray(before.faces)) if len(lp) == 48)
-    mc.set_edit_mode(obj)
-    mc.select_edge(obj, int(rim[0]), int(rim[1]))
-
-    assert fill() == {"FINISHED"}
-
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
+    before, after = filled_from_one_rim_edge(addon, obj, 48)
     for original in (7 * 21 + 10, 8 * 21 + 10, 9 * 21 + 10):  # (each twin merged into its original)
         assert np.sum(np.all(after.vertices == before.vertices[original], axis=1)) == 1
     assert mc.face_positions(before) <= mc.face_positions(after, after.faces[: len(before.faces)])
@@ -1633,15 +1637,7 @@ def test_an_island_inside_a_selected_hole_is_joined_with_a_mirror_modifier_too(a
                      & ~((np.abs(x - 0.6) < 0.06) & (np.abs(y - 0.5) < 0.06)))
     obj = mc.object_from_arrays("IslandMirrored", v, f)
     obj.modifiers.new("Mirror", "MIRROR")
-    before = mc.mesh_arrays(obj)
-    rim = next(lp for lp in addon.core.trace_loops(np.asarray(before.faces)) if len(lp) == 44)
-    mc.set_edit_mode(obj)
-    mc.select_edge(obj, int(rim[0]), int(rim[1]))
-
-    assert fill() == {"FINISHED"}
-
-    mc.object_mode()
-    after = mc.mesh_arrays(obj)
+    before, after = filled_from_one_rim_edge(addon, obj, 44)
     mc.assert_patch_sound(before, after)
     assert settings().last_summary.startswith("2 filled, 0 skipped, 0 failed"), settings().last_summary
     assert len(mc.boundary_edges(after.faces)) == 80  # the sheet's outer border (its seam on the plane), nothing else

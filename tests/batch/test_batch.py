@@ -176,6 +176,20 @@ def write_ply_ascii(path: Path, verts: np.ndarray, faces: list[tuple[int, ...]])
     path.write_text("\n".join(head + body) + "\n")
 
 
+def write_ply_binary(path: Path, verts: np.ndarray, faces: list[tuple[int, ...]]) -> None:
+    head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(verts)}\nproperty float x\n"
+            f"property float y\nproperty float z\nelement face {len(faces)}\n"
+            "property list uchar int vertex_indices\nend_header\n").encode()
+    path.write_bytes(head + verts.astype("<f4").tobytes() + b"".join(struct.pack("<B3i", 3, *f) for f in faces))
+
+
+def write_stl_binary(path: Path, verts: np.ndarray, faces: list[tuple[int, ...]]) -> None:
+    """Triangles only; every normal zero (Blender's importer works them out)."""
+    tri = np.array([[verts[i] for i in f] for f in faces], dtype="<f4")
+    path.write_bytes(b"\0" * 80 + struct.pack("<I", len(faces))
+                     + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+
+
 def used_only(verts: np.ndarray, faces: list[tuple[int, ...]]) -> tuple[np.ndarray, list[tuple[int, ...]]]:
     """Drop vertices no face uses (importers differ on keeping them)."""
     used = sorted({i for f in faces for i in f})
@@ -566,9 +580,7 @@ def test_a_ply_or_stl_keeps_its_encoding_and_a_ply_without_normals_gets_none(tmp
     ascii_ply, ascii_stl, binary_stl = tmp_path / "a.ply", tmp_path / "a.stl", tmp_path / "b.stl"
     write_ply_ascii(ascii_ply, v, f)
     ascii_stl.write_bytes(_stl_ascii(v, f))
-    tri = np.array([[v[i] for i in face] for face in f], dtype="<f4")
-    binary_stl.write_bytes(b"\0" * 80 + struct.pack("<I", len(f))
-                           + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+    write_stl_binary(binary_stl, v, f)
     for src in (ascii_ply, ascii_stl, binary_stl):
         out = tmp_path / f"out_{src.name}"
         assert run_batch(src, out, "--quiet").returncode == EXIT_OK
@@ -601,16 +613,11 @@ def test_a_file_cut_short_of_what_its_header_announces_is_refused(tmp_path: Path
     if fmt == "ply ascii":
         write_ply_ascii(src, v, f)
     elif fmt == "ply binary":
-        head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\nproperty float x\n"
-                f"property float y\nproperty float z\nelement face {len(f)}\n"
-                "property list uchar int vertex_indices\nend_header\n").encode()
-        src.write_bytes(head + v.astype("<f4").tobytes() + b"".join(struct.pack("<B3i", 3, *face) for face in f))
+        write_ply_binary(src, v, f)
     elif fmt == "stl ascii":
         src.write_bytes(_stl_ascii(v, f))
     else:
-        tri = np.array([[v[i] for i in face] for face in f], dtype="<f4")
-        src.write_bytes(b"\0" * 80 + struct.pack("<I", len(f))
-                        + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+        write_stl_binary(src, v, f)
     whole = run_batch(src, tmp_path / ("out_whole." + fmt.split()[0]), "--quiet")
     assert whole.returncode == EXIT_OK, whole.stderr  # (the file as written: no false alarm)
     cut = tmp_path / ("cut." + fmt.split()[0])
@@ -638,15 +645,9 @@ def test_a_file_with_a_nan_coordinate_is_warned_of_and_incomplete(tmp_path: Path
     elif fmt == "ply ascii":
         write_ply_ascii(src, v, f)
     elif fmt == "ply binary":
-        head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\nproperty float x\n"
-                f"property float y\nproperty float z\nelement face {len(f)}\n"
-                "property list uchar int vertex_indices\nend_header\n").encode()
-        body = v.astype("<f4").tobytes() + b"".join(struct.pack("<B3i", 3, *face) for face in f)
-        src.write_bytes(head + body)
+        write_ply_binary(src, v, f)
     else:
-        tri = np.array([[v[i] for i in face] for face in f], dtype="<f4")
-        src.write_bytes(b"\0" * 80 + struct.pack("<I", len(f))
-                        + b"".join(np.zeros(3, "<f4").tobytes() + t.tobytes() + b"\0\0" for t in tri))
+        write_stl_binary(src, v, f)
 
     proc = run_batch(src, out, "--quiet", "--report", tmp_path / "r.json")
 
