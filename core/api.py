@@ -12,7 +12,7 @@ import numpy as np
 from .cancel import checkpoint, watching
 from .fairing import solve_spd, system
 from .frame import loop_vector_area
-from .hole import fill_one, fill_with_islands, set_quality
+from .hole import ISLAND_OFF_SURFACE, fill_one, fill_with_islands, set_quality
 from .loops import (
     boundary_halfedges,
     edge_census,
@@ -223,6 +223,12 @@ def _seam_edges(mesh: Mesh) -> set[tuple[int, int]]:
 #: which has no inside to close.
 NOTE_BORDER_CAP = ("the loop is the outer border of an open sheet: a patch over it would lie on the sheet "
                    "itself, which has no inside to close")
+
+
+#: The reason a hole fails whose islands on the surface no patch joins (the cut to one fails, say):
+#: a patch passing them by would lie over them. (An island off the surface is passed by.)
+REASON_ISLAND_UNJOINED = ("no patch joins the island inside (its border is loop {loop}), and one passing it by "
+                          "would lie over it")
 
 
 #: The reason a loop given twice (the same vertices, in any order) is skipped the second time,
@@ -833,13 +839,18 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
             try:
                 filled = None
                 candidates = {j: hole_loops[j] for j in inside.get(k, []) if not _rim_problem(mesh, hole_loops[j])}
+                on_surface: list[int] = []
                 if opts.join_islands and candidates:
                     filled, taken, why = fill_with_islands(mesh, loop, candidates, opts, report, next_index, prior)
                     not_joined.update(why)
                     if filled is not None:
                         joined.update(dict.fromkeys(taken, k))
                         report.islands = taken
-                if filled is None:
+                    else:  # (an island on the surface the patch takes would lie under it)
+                        on_surface = [j for j, reason in why.items() if reason != ISLAND_OFF_SURFACE]
+                if on_surface:
+                    report.status, report.reason = FAILED, REASON_ISLAND_UNJOINED.format(loop=on_surface[0])
+                elif filled is None:
                     filled = fill_one(mesh, loop, opts, report, next_index, prior)
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 filled = None

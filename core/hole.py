@@ -298,6 +298,9 @@ def _fill_framed(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
 #: An island is joined only if its border lies within this many mean rim edge lengths of the
 #: least-squares quadric through the rim and the ring round it (along the frame's normal).
 ISLAND_OFFSET = 2.0
+#: Why an island farther than that is not joined: the one kind a patch may pass by, as it keeps
+#: clear of it (an island on the surface it passes would lie under it).
+ISLAND_OFF_SURFACE = "the island lies off the surface round the hole"
 
 
 def fill_with_islands(mesh: Mesh, loop: np.ndarray, islands: dict[int, np.ndarray], opts: FillOptions,
@@ -352,7 +355,7 @@ def _island_problems(mesh: Mesh, loop: np.ndarray, islands: dict[int, np.ndarray
         if signed_area(uv[k]) <= 0.0 or not is_simple_polygon(uv[k]) or not np.all(points_inside(uv[k], frame.uv)):
             out[k] = "the island does not lie flat inside the rim"
         elif not np.all(np.abs((mesh.v[isl] - surface(uv[k])) @ frame.normal) <= ISLAND_OFFSET * mean_edge):
-            out[k] = "the island lies off the surface round the hole"
+            out[k] = ISLAND_OFF_SURFACE
         else:
             out[k] = ""
     keys = [k for k in islands if not out[k]]  # (one passed by may lie over another: no matter)

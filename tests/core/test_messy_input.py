@@ -790,7 +790,7 @@ def test_a_hole_with_two_islands_joins_both():
     assert hole.min_angle_deg > 15.0
 
 
-def test_when_no_patch_joins_the_islands_the_hole_passes_them_by(monkeypatch):
+def test_when_no_patch_joins_the_islands_the_hole_fails_rather_than_lie_over_them(monkeypatch):
     real = core.front.bridge
 
     def no_second_cut(rim, lattice, others=None, cuts=None, taken=None):
@@ -802,10 +802,13 @@ def test_when_no_patch_joins_the_islands_the_hole_passes_them_by(monkeypatch):
     islands = [h for h in result.holes if "the border of an island inside hole" in h.reason]
     (hole,) = [h for h in result.holes if "an island lies inside" in h.reason]
     assert hole.islands == [] and len(islands) == 2 and all(h.status == core.SKIPPED for h in islands)
+    # (before: the patch passed the flat islands by, 0.009 edge lengths over them, "filled")
+    assert hole.status == core.FAILED and hole.reason.startswith(
+        core.api.REASON_ISLAND_UNJOINED.format(loop=islands[0].index)) and len(result.triangles) == 0
     for h in islands:  # each says why the patch that would have joined it failed
-        assert (f"an island lies inside (its border is loop {h.index})" + ("; the patch does not join it" if hole.status == core.FILLED else "")
+        assert (f"an island lies inside (its border is loop {h.index})"
                 + " (joining it failed: no clear cut joins the rim to one of the 2 islands inside)") in hole.reason
-    assert len(core.trace_loops(np.vstack([f, result.triangles]))) == 3  # both islands' borders stay open
+    assert len(core.trace_loops(np.vstack([f, result.triangles]))) == 4  # the hole and both islands' borders stay open
 
 
 def test_of_two_islands_the_one_off_the_surface_is_passed_by():
