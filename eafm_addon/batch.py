@@ -886,7 +886,7 @@ def skipped_outer_border(hole: dict[str, Any]) -> bool:
     return hole["status"] == "skipped" and "outer border" in hole["reason"].lower()
 
 
-#: In the reason of an outer border that lies on other boundary vertices (an unmerged seam:
+#: In the reason of an outer border that runs back along other boundary edges (an unmerged seam:
 #: core.api.NOTE_BORDER_SEAM): left open by policy, but the file is not done.
 SEAM_WORDS = "lie on other boundary edges"
 
