@@ -181,30 +181,40 @@ SEAM_BORDER_MIN = 2
 
 def _seam_edges(mesh: Mesh) -> set[tuple[int, int]]:
     """The boundary half-edges ``(a, b)`` that another boundary half-edge runs back along, at
-    the very positions of their ends, with its face on the other side of the edge."""
+    the very positions of their ends, with its face on the other side of the edge. (Only the
+    boundary vertices are compared, and faces looked up only for such pairs: on a 2M-face sheet
+    with no seam, a few milliseconds.)"""
     bhe = mesh.boundary_halfedges
     if len(bhe) < 2 or not mesh.finite:
         return set()
-    t = mesh.t
-    n = len(mesh.v)
-    he = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
-    apex_all = np.concatenate([t[:, 2], t[:, 0], t[:, 1]])
-    keys = he[:, 0] * n + he[:, 1]
-    order = np.argsort(keys, kind="stable")
-    at = np.minimum(np.searchsorted(keys[order], bhe[:, 0] * n + bhe[:, 1]), len(order) - 1)
-    apex = apex_all[order[at]]
-    # the positions of each end, as keys: a half-edge's twin runs from its end's position to its start's
-    _, position = np.unique(mesh.v, axis=0, return_inverse=True)
-    position = position.ravel()
-    m = int(position.max()) + 1
-    forward = position[bhe[:, 0]] * m + position[bhe[:, 1]]
-    backward = position[bhe[:, 1]] * m + position[bhe[:, 0]]
+    ids, inverse = np.unique(bhe.ravel(), return_inverse=True)
+    p = mesh.v[ids]
+    order = np.lexsort(p.T[::-1])
+    new_position = np.concatenate([[True], np.any(p[order][1:] != p[order][:-1], axis=1)])
+    if new_position.all():
+        return set()  # (no two boundary vertices at one position)
+    label = np.empty(len(ids), dtype=np.int64)
+    label[order] = np.cumsum(new_position) - 1
+    position = label[inverse.ravel()].reshape(-1, 2)
+    m = int(label.max()) + 1
+    forward = position[:, 0] * m + position[:, 1]
+    backward = position[:, 1] * m + position[:, 0]
     order = np.argsort(forward, kind="stable")
     at = np.minimum(np.searchsorted(forward[order], backward), len(order) - 1)
     twin = order[at]
     hit = np.flatnonzero((forward[twin] == backward) & (bhe[twin, 0] != bhe[:, 1]))
     if not len(hit):
         return set()
+
+    def apex(k: int) -> int:
+        """The third corner of the face whose half-edge boundary half-edge ``k`` is."""
+        a, b = int(bhe[k, 0]), int(bhe[k, 1])
+        for tri in mesh.t[mesh.faces_of(np.array([a]))].tolist():
+            i = tri.index(a)
+            if tri[(i + 1) % 3] == b:
+                return int(tri[(i + 2) % 3])
+        return a
+
     a, b = mesh.v[bhe[hit, 0]], mesh.v[bhe[hit, 1]]
     edge = b - a
     length2 = np.maximum(np.einsum("ij,ij->i", edge, edge), 1e-300)
@@ -214,8 +224,10 @@ def _seam_edges(mesh: Mesh) -> set[tuple[int, int]]:
         d = c - a
         return d - (np.einsum("ij,ij->i", d, edge) / length2)[:, None] * edge
 
-    sides = np.einsum("ij,ij->i", across(mesh.v[apex[hit]]), across(mesh.v[apex[twin[hit]]]))
-    return {(int(p), int(q)) for p, q in bhe[hit[sides < 0.0]].tolist()}
+    own = np.array([apex(int(k)) for k in hit])
+    other = np.array([apex(int(k)) for k in twin[hit]])
+    sides = np.einsum("ij,ij->i", across(mesh.v[own]), across(mesh.v[other]))
+    return {(int(x), int(y)) for x, y in bhe[hit[sides < 0.0]].tolist()}
 
 
 #: The note on a loop that fails with ``fill_outer_border`` on where it is the outer border of an

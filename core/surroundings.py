@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .cancel import checkpoint
 from .frame import Frame
 from .intersect import intersecting_pairs, pair_hits
 from .loops import (
@@ -38,7 +39,9 @@ class Mesh:
         #: per face: whether it is a patch made in this call (in a mesh grown by them, see core.hole._grown)
         self.patched = np.zeros(len(triangles), dtype=bool)
         n = len(vertices)
+        checkpoint()  # (each step below takes up to half a second on 2M faces)
         self.vf_ptr, self.vf_faces = vertex_faces(triangles, n)
+        checkpoint()
         if len(triangles):
             with np.errstate(invalid="ignore", over="ignore"):
                 # (three gathers of the corners, not one (m, 3, 3): half the time on big meshes)
@@ -47,7 +50,9 @@ class Mesh:
         else:
             self.face_area_vec = np.zeros((0, 3))
         #: the boundary half-edges ``(h, 2)``, and as a set of pairs
+        checkpoint()
         self.boundary_halfedges, bad = edge_census(triangles)
+        checkpoint()
         self.boundary = {(int(a), int(b)) for a, b in self.boundary_halfedges.tolist()}
         self.nonmanifold_vertices = set(bad.ravel().tolist())
         # of those, the ends of edges with just two faces that run it the same way (a face
