@@ -11,7 +11,7 @@ import numpy as np
 
 from .cancel import checkpoint, watching
 from .fairing import solve_spd, system
-from .frame import loop_vector_area
+from .frame import loop_vector_area, plane_basis
 from .hole import ISLAND_OFF_SURFACE, fill_one, fill_with_islands, set_quality
 from .loops import (
     boundary_halfedges,
@@ -136,15 +136,11 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
     if not len(at):
         return None
     rim = mesh.v[loop]
-    normal = loop_vector_area(rim[::-1])  # (the hole's side: the patch's, against the rim's half-edges)
+    normal = loop_vector_area(rim)
     length = float(np.linalg.norm(normal))
     if not np.isfinite(length) or length == 0.0:
         return None
-    normal /= length
-    u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    w = np.cross(normal, u)
-    basis = np.stack([u, w], axis=1)
+    basis = plane_basis(normal).T  # (which side it faces does not matter to what lies inside)
     polygon = (rim - rim.mean(axis=0)) @ basis
     position = {int(x): i for i, x in enumerate(loop.tolist())}
     for vertex in at.tolist():

@@ -603,6 +603,27 @@ def non_finite_vertices(path: Path) -> int:
         return 0
 
 
+def _ply_header(data: Any) -> tuple[str, list[tuple[str, int, list[list[str]]]], int] | None:
+    """A PLY file's format, elements (name, count, each property's words after ``property``)
+    and where its data starts, from its bytes (a memory map will do); ``None`` without an
+    ``end_header`` in the first 64 KiB."""
+    head_end = data.find(b"end_header", 0, 65536)
+    if head_end < 0:
+        return None
+    lines = data[:head_end].decode("latin-1").splitlines()
+    fmt = next((line.split()[1] for line in lines if line.startswith("format ") and len(line.split()) > 1), "ascii")
+    elements: list[tuple[str, int, list[list[str]]]] = []
+    for line in lines:
+        words = line.split()
+        if words[:1] == ["element"] and len(words) == 3:
+            if not words[2].isdigit():
+                return None  # (a header this reading does not follow)
+            elements.append((words[1], int(words[2]), []))
+        elif words[:1] == ["property"] and elements:
+            elements[-1][2].append(words[1:])
+    return fmt, elements, data.find(b"\n", head_end) + 1
+
+
 def truncation(path: Path) -> str:
     """Why a PLY or STL file is shorter than its own header says (cut off in a copy or a
     download: Blender's importers read what is there, and a filler would cap the missing part as
@@ -635,19 +656,10 @@ def _truncation_of(data: mmap.mmap, ext: str, size: int) -> str:
         if size < 84 + 50 * count:
             return f"the binary STL announces {count:,} triangles, its {size:,} bytes hold {(size - 84) // 50:,}"
         return ""
-    head_end = data.find(b"end_header", 0, 65536)
-    if head_end < 0:
+    header = _ply_header(data)
+    if header is None:
         return ""
-    body_start = data.find(b"\n", head_end) + 1
-    lines = data[:head_end].decode("latin-1").splitlines()
-    fmt = next((line.split()[1] for line in lines if line.startswith("format ") and len(line.split()) > 1), "ascii")
-    elements: list[tuple[str, int, list[list[str]]]] = []  # name, count, each property's words
-    for line in lines:
-        words = line.split()
-        if words[:1] == ["element"] and len(words) == 3 and words[2].isdigit():
-            elements.append((words[1], int(words[2]), []))
-        elif words[:1] == ["property"] and elements:
-            elements[-1][2].append(words[1:])
+    fmt, elements, body_start = header
     if not body_start or not elements:
         return ""
     plural = {"vertex": "vertices"}
@@ -720,19 +732,13 @@ def _non_finite_in(data: mmap.mmap, ext: str) -> int:
                              count=count, offset=84)
         corners = rows["v"].reshape(-1, 3)
         return int(np.count_nonzero(~np.isfinite(corners).all(axis=1)))  # (corners: STL shares none)
-    if ext != ".ply" or b"end_header" not in data[:65536]:
+    header = _ply_header(data) if ext == ".ply" else None
+    if header is None:
         return 0
-    head_end = data.find(b"end_header")
-    body_start = data.find(b"\n", head_end) + 1
-    lines = data[:head_end].decode("latin-1").splitlines()
-    fmt = next((line.split()[1] for line in lines if line.startswith("format ") and len(line.split()) > 1), "ascii")
-    elements: list[tuple[str, int, list[tuple[str, str]]]] = []  # name, count, (property, type or "list")
-    for line in lines:
-        words = line.split()
-        if words[:1] == ["element"] and len(words) == 3:
-            elements.append((words[1], int(words[2]), []))
-        elif words[:1] == ["property"] and elements and len(words) >= 3:
-            elements[-1][2].append((words[-1], "list" if words[1] == "list" else _PLY_TYPES.get(words[1], "?")))
+    fmt, raw, body_start = header
+    # name, count, (property, type or "list")
+    elements = [(name, count, [(words[-1], "list" if words[0] == "list" else _PLY_TYPES.get(words[0], "?"))
+                               for words in props if len(words) >= 2]) for name, count, props in raw]
     names = [e for e, _, _ in elements]
     if "vertex" not in names:
         return 0
