@@ -111,7 +111,15 @@ def faces_up(points: np.ndarray, tris: np.ndarray, up: np.ndarray | None) -> boo
 #: 50- and 100-edge scaling holes), and the one that moves more (the 200-edge scaling hole,
 #: 1.34) is turned down for its triangles: no patch there changes. (More rounds drift on: the
 #: 160° hole 0.17 after ten.)
+#:
+#: On a large hole a move of a rim edge or two is a small share of the patch: the start was a
+#: close model of the surface there, and rounds only cost time. So the move must also exceed
+#: ``REFAIR_SHARE`` of the diagonal of the new vertices' bounding box. Measured (move over that
+#: diagonal): the cylinders' 160° and 210° holes 0.20 and 0.037, the shark's 0.063-0.35, all
+#: still faired again; a face scan hole 0.015 and a noisy scan's 730- and 985-edge holes 0.005
+#: and 0.006, whose rounds were all turned down (the 985-edge hole: 8.6 s -> 4.7 s, same patch).
 REFAIR_TRIGGER = 1.0
+REFAIR_SHARE = 0.02
 REFAIR_SETTLED = 0.25
 REFAIR_ROUNDS = 3
 
@@ -139,7 +147,7 @@ def fair_in_space(positions: np.ndarray, local_tris: np.ndarray, free: np.ndarra
     spatial = fair(positions, local_tris, free, opts.fairing, opts.fairing_weights, plan)
     if _keeps_shape(positions, before, spatial, patch, up):
         first, moved = spatial, _moved(positions, spatial, free)
-        if moved > REFAIR_TRIGGER * rim_edge:
+        if moved > REFAIR_TRIGGER * rim_edge and moved > REFAIR_SHARE * _diagonal(positions[free]):
             for _ in range(REFAIR_ROUNDS):
                 again = fair(spatial, local_tris, free, opts.fairing, opts.fairing_weights, plan)
                 if not _keeps_shape(positions, before, again, patch, up):
@@ -173,6 +181,11 @@ def _keeps_shape(start: np.ndarray, before: dict, shape: np.ndarray, patch: np.n
     if up is None and min_after >= min(min_before, 10.0):
         return True
     return min_after >= 0.8 * min(min_before, 20.0) and (after["mean_skewness"] or 1.0) <= (before["mean_skewness"] or 0.0) + 0.1
+
+
+def _diagonal(points: np.ndarray) -> float:
+    """The length of the diagonal of the bounding box of ``points`` (0 for none)."""
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) if len(points) else 0.0
 
 
 def _moved(a: np.ndarray, b: np.ndarray, free: np.ndarray) -> float:

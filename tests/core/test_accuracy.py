@@ -115,6 +115,35 @@ def test_a_small_hole_in_a_cylinder_is_faired_once() -> None:
     assert _deviation(v, f, truth, core.FillOptions()) < 0.05
 
 
+def test_a_large_hole_in_a_noisy_scan_is_not_faired_again_for_a_small_share_of_its_size(monkeypatch) -> None:
+    """A 700-edge hole in a wavy, noisy scan: fairing in space moves its new vertices by more
+    than a rim edge (RMS) from the faired height field, about 0.005 of the patch's extent. The
+    start was a close model of the surface, so no rounds follow (``core.shaping.REFAIR_SHARE``):
+    measured 2.6 s for the fill, 4.1 s with the rounds, which were then turned down."""
+    rng = np.random.default_rng(3)
+    noise = rng.normal(0.0, 0.002, 200 * 200)
+
+    def height(x, y):
+        return 0.3 * np.sin(1.3 * x) * np.cos(1.1 * y) + 0.05 * np.sin(5.0 * x + 2.0 * y) + noise
+
+    h = 4.0 / 459
+    v, f = grid(199, 199, size=199 * h, height=height, jitter=0.15)
+    centre = 99.5 * h
+
+    def inside(x, y, z):
+        a = np.arctan2(y - centre, x - centre)
+        return np.hypot(x - centre, y - centre) < 90 * h * (1.0 + 0.1 * np.sin(3 * a + 1.0))
+
+    f = remove_faces(v, f, inside)
+    spatial = []
+    fair = core.shaping.fair
+    monkeypatch.setattr(core.shaping, "fair", lambda *a, **k: spatial.append(1) or fair(*a, **k))
+    result = core.fill_holes(v, f)
+    hole = [r for r in result.holes if r.status != "skipped"]
+    assert len(hole) == 1 and hole[0].status == "filled" and hole[0].boundary_edges > 600
+    assert len(spatial) == 1 and hole[0].fallbacks["fairing_rounds"] == 0
+
+
 def test_a_hole_too_far_round_a_cylinder_for_any_plane_starts_from_the_thin_plate() -> None:
     """210° round the cylinder no plane shows the rim as a simple polygon: the hole is filled
     in a developed frame, with no height field to start from. A membrane sags across it, and
