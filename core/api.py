@@ -24,6 +24,7 @@ from .loops import (
     outer_borders,
     points_inside,
     trace_loops,
+    turning,
     unique_ids,
     vertex_components,
     vertex_faces,
@@ -170,6 +171,14 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
 #: unmerged seam that runs border to border): the pieces' borders lie on each other, and a hole
 #: on the seam is part of both, left open with them. (Double-sided cards, each back on its
 #: front's corners, have their faces on the same side: no seam.)
+#: The note on a hole filled with outer borders left open, round which the surface turns less than
+#: ``TUBE_END_TURNING`` of a full turn either way (:func:`core.loops.turning`): a hole in a
+#: surface turns once, an open sheet's outer border minus once, the open end of a tube (a scanned
+#: pipe or limb) not at all, nor does a missing hemisphere. It is no outer border, so it is filled.
+NOTE_TUBE_END = ("the surface turns neither way round its rim, as round the open end of a tube: filled as a hole "
+                 "(to keep it open, fill the other holes alone)")
+TUBE_END_TURNING = 0.1
+
 NOTE_BORDER_SEAM = ("{count} of its edges lie on other boundary edges: an unmerged seam? merging by "
                     "distance joins them, and the holes on it can then be filled")
 SEAM_BORDER_MIN = 2
@@ -875,6 +884,9 @@ def _fill_holes(vertices: np.ndarray, triangles: np.ndarray, loops: Sequence[Seq
                 pos, tris = filled
                 if opts.target_edge_length > 0.0 and (note := _coarser_than_asked(v, pos, next_index, tris, opts)):
                     report.add_note(note)
+                if not opts.fill_outer_border and k not in seams and (turns := turning(v, t[mesh.faces_of(loop)], loop)) is not None \
+                        and abs(turns) < TUBE_END_TURNING:
+                    report.add_note(NOTE_TUBE_END)
                 new_vertices.append(pos)
                 new_triangles.append(tris)
                 prior.append((pos, tris))

@@ -352,7 +352,64 @@ def is_outer_border(vertices: np.ndarray, triangles: np.ndarray, loop: np.ndarra
     if total == 0.0:
         return False
     agreement = float(face_area_vectors.sum(axis=0) @ (vector_area / norm)) / total
-    return agreement < -0.25
+    return agreement < -0.25 and not turns_like_a_hole(v, t, loop)
+
+
+#: A loop whose turning (:func:`turns_like_a_hole`) exceeds this share of a full turn is a hole,
+#: however it winds: a hole turns about once (the benchmark's holes 0.18-3.0, curved and pinched
+#: ones included), an open sheet's outer border about minus once (its borders -0.52 to -5.4),
+#: a tube's open end not at all.
+HOLE_TURNING = 0.5
+
+
+def turns_like_a_hole(vertices: np.ndarray, rim_triangles: np.ndarray, loop: np.ndarray) -> bool:
+    """Whether the surface turns round ``loop`` as round a hole (:func:`turning` over
+    ``HOLE_TURNING``). Unlike the winding of the rim against its faces' normals it needs no
+    plane: a hole that wraps most of the way round a tube (its rim's faces then face every way)
+    still turns once."""
+    turns = turning(vertices, rim_triangles, loop)
+    return turns is not None and turns > HOLE_TURNING
+
+
+def turning(vertices: np.ndarray, rim_triangles: np.ndarray, loop: np.ndarray) -> float | None:
+    """How often the surface turns round ``loop``, measured on the surface itself: at each rim
+    vertex its faces span an angle, and the sum over the rim of (that angle minus 180°), in full
+    turns, is by the Gauss-Bonnet theorem one less the curvature of the missing disk round a
+    hole (a flat hole 1, a hemisphere's rim 0), minus one plus the curvature of the sheet round
+    an open sheet's outer border, and 0 round the open end of a tube. ``rim_triangles``: the
+    faces with a corner on the loop. ``None`` unless the rim runs along edges of those faces
+    (a loop split at coincident vertices jumps between them) and passes each of its vertices
+    once, each with one fan of faces (at a pinch the angles of other fans would count)."""
+    loop = np.asarray(loop, dtype=np.int64)
+    if len(loop) < 3 or len(np.unique(loop)) != len(loop) or len(rim_triangles) == 0:
+        return None
+    t = np.asarray(rim_triangles, dtype=np.int64)
+    n = len(vertices)
+    rim_edges, face_edges = np.sort(np.stack([loop, np.roll(loop, -1)], axis=1), axis=1), unique_edges(t)
+    if not np.all(in_sorted(rim_edges[:, 0] * n + rim_edges[:, 1], face_edges[:, 0] * n + face_edges[:, 1])):
+        return None
+    on = np.zeros(n, dtype=bool)
+    on[loop] = True
+    p = vertices[t]
+    corners, others, angles = [], [], []
+    for k in range(3):
+        at = on[t[:, k]]
+        a, b = p[at, (k + 1) % 3] - p[at, k], p[at, (k + 2) % 3] - p[at, k]
+        lengths = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+        if not np.all(lengths > 0.0):
+            return None
+        angles.append(np.arccos(np.clip(np.einsum("ij,ij->i", a, b) / lengths, -1.0, 1.0)))
+        corners.append(t[at, k])
+        others.append(np.concatenate([t[at, (k + 1) % 3], t[at, (k + 2) % 3]]))
+    corner = np.concatenate(corners)
+    faces = np.bincount(corner, minlength=len(vertices))[loop]
+    # one fan of faces at a boundary vertex has one neighbour more than it has faces
+    pairs = unique_pairs(np.stack([np.concatenate([np.concatenate([c, c]) for c in corners]),
+                                   np.concatenate(others)], axis=1))
+    if not np.array_equal(np.bincount(pairs[:, 0], minlength=len(vertices))[loop], faces + 1):
+        return None
+    spanned = np.bincount(corner, weights=np.concatenate(angles), minlength=len(vertices))[loop]
+    return float((spanned - np.pi).sum()) / (2.0 * np.pi)
 
 
 #: A loop that winds like a border is one if it is at least this share of the longest such loop

@@ -1179,6 +1179,10 @@ def summarize(results: list[core.FillResult]) -> str:
     welds = sum(len(r.welds) for r in results)  # (vertex numbers are per object)
     if welds:
         line += f"; merged {welds} pinched vertex pair{'s' if welds > 1 else ''}"
+    tube_ends = sum(h.status == core.FILLED and core.api.NOTE_TUBE_END in h.reason for h in merged.holes)
+    if tube_ends:
+        line += (f"; {tube_ends} of the filled {'look' if tube_ends > 1 else 'looks'} like the open end of a tube "
+                 "(select the other holes to keep them open)")
     reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)
     for reason, count in reasons.most_common(3):
         line += f"; {reason}" + (f" (x{count})" if count > 1 else "")

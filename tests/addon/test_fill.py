@@ -12,7 +12,15 @@ import numpy as np
 import pytest
 
 from tests.addon import meshcheck as mc
-from tests.core.meshes import grid, island_with_a_slit, pinched_grid, remove_faces, seamed_grid, slit_grid
+from tests.core.meshes import (
+    grid,
+    island_with_a_slit,
+    open_tube,
+    pinched_grid,
+    remove_faces,
+    seamed_grid,
+    slit_grid,
+)
 
 
 def fill(**props) -> set[str]:
@@ -174,6 +182,18 @@ def test_nothing_selected_fills_every_hole(addon) -> None:
     mc.assert_patch_sound(before, after)
     assert mc.boundary_edges(after.faces) == set()
     assert settings().last_summary.startswith("3 filled")
+
+
+def test_an_open_tube_s_side_hole_is_filled_and_its_capped_ends_are_named(addon) -> None:
+    """A pipe scan open at both ends with a hole 21 of 24 columns round its side, nothing
+    selected: the side hole is filled (before: skipped as an outer border), the ends are capped
+    as holes, and the report line says they look like the open ends of a tube."""
+    v, f = open_tube(hole=(30, 40, 21))
+    obj = mc.object_from_arrays("Tube", v, f)
+    _, after, _ = filled_in_edit_mode(obj)
+    assert mc.boundary_edges(after.faces) == set()
+    assert settings().last_summary.startswith("3 filled")
+    assert "2 of the filled look like the open end of a tube" in settings().last_summary
 
 
 def test_selection_touching_no_hole_is_a_warning_and_changes_nothing(addon) -> None:

@@ -153,6 +153,24 @@ def capped_cylinder(n_around: int = 48, n_along: int = 40, radius: float = 1.0, 
     return v, f.astype(np.int64)
 
 
+def open_tube(segments: int = 24, rings: int = 80, radius: float = 0.2, length: float = 4.0,
+              hole: tuple[int, int, int] = (0, 0, 0)):
+    """A tube round the z axis, open at both ends (a scanned pipe or limb): ``rings`` vertex
+    rings of ``segments``, their quads split in two and wound outward. ``hole = (first, last,
+    span)``: the cells of rows ``first`` to ``last - 1`` and the first ``span`` columns are
+    left out."""
+    angle = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    a, z = np.meshgrid(angle, np.linspace(0, length, rings), indexing="xy")
+    v = np.stack([radius * np.cos(a), radius * np.sin(a), z], -1).reshape(-1, 3)
+    col, row = np.meshgrid(np.arange(segments), np.arange(rings - 1), indexing="xy")
+    first, last, span = hole
+    keep = ~((row >= first) & (row < last) & (col < span))
+    col, row = col[keep], row[keep]
+    p, q = row * segments + col, row * segments + (col + 1) % segments
+    f = np.concatenate([np.stack([p, q, q + segments], 1), np.stack([p, q + segments, p + segments], 1)])
+    return v, f.astype(np.int64)
+
+
 def pinched_grid(n: int = 8):
     """An n x n grid sheet on the unit square, gently curved, with two holes of 2 x 2 cells that
     touch at one corner, the vertex there split in two copies at the same position (each keeps

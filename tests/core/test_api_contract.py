@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from checks import assert_disk_closing, fuzz_run, patch_of
 from holes import circle, ring_mesh
-from meshes import grid, remove_faces, uv_sphere
+from meshes import grid, open_tube, remove_faces, uv_sphere
 
 import core
 
@@ -337,6 +337,28 @@ def test_each_sheet_keeps_its_one_outer_border_and_every_other_loop_is_a_hole():
     assert [h.status for h in island_loops] == [core.SKIPPED]
     assert sorted(h.status for h in both.holes) == [core.FILLED, core.SKIPPED, core.SKIPPED]
     assert not any("island" in h.reason for h in both.holes)  # beside the hole, not inside
+
+
+def test_a_hole_wrapping_most_of_the_way_round_an_open_tube_is_a_hole_and_its_ends_say_what_they_are():
+    """An open tube (a scanned pipe or limb) with a hole 315° round its side: the side hole's
+    rim faces face every way and its rim winds against their sum, as a border's does, yet the
+    surface turns once round it, as round any hole (``core.loops.turning``). Before, it was
+    skipped as an outer border while both ends were capped. The ends, round which the surface
+    turns neither way, are filled with a note that says so."""
+    v, f = open_tube(hole=(30, 40, 21))  # (21 of its 24 columns)
+    loops = core.trace_loops(f)
+    side = next(lp for lp in loops if len(lp) > 24)
+    faces = f[np.isin(f, side).any(axis=1)]
+    assert core.loops.turning(v, faces, side) == pytest.approx(1.0, abs=0.01)
+    result = core.fill_holes(v, f)
+    by_length = sorted(result.holes, key=lambda h: h.boundary_edges)
+    assert [h.status for h in by_length] == [core.FILLED] * 3
+    assert [h.boundary_edges for h in by_length] == [24, 24, len(side)]
+    assert all(core.api.NOTE_TUBE_END in h.reason for h in by_length[:2]) and by_length[2].reason == ""
+    # a flat sheet turns once round its hole and minus once round its border
+    v1, f1 = _hole_in_grid()
+    hole, border = sorted(core.trace_loops(f1), key=len)
+    assert [round(core.loops.turning(v1, f1[np.isin(f1, lp).any(axis=1)], lp), 6) for lp in (hole, border)] == [1.0, -1.0]
 
 
 def test_a_loop_with_no_faces_around_it_is_filled_without_an_exception():
