@@ -43,6 +43,59 @@ FALLBACK_COUNTERS = (
 REASON_OUTER_BORDER = "outer border of an open sheet (filling outer borders is off)"
 
 
+#: What happened to a loop, as a word a tool can branch on (``HoleReport.code``; the reason is
+#: prose, which may change): a loop not filled gets the code of the first of these its reason
+#: opens with, else ``"other"``; a filled loop ``"filled"``, or ``"partly_open"`` where part of
+#: it was left open. (Written out here, not taken from the modules that give the reasons, which
+#: import this one; ``tests/core/test_api_contract.py`` checks that every reason they define
+#: has a code.)
+REASON_CODES: tuple[tuple[str, str], ...] = (
+    ("outer border of an open sheet", "outer_border"),
+    ("the loop is the border of a single face", "lone_face"),
+    ("the same loop as loop ", "repeated_loop"),
+    ("the hole has ", "too_large"),
+    ("the patch would have about", "too_many_triangles"),
+    ("a separate piece of surface lies inside the hole", "island_held"),
+    ("no patch joins the island inside", "island_unjoined"),
+    ("no clear cut joins the rim to the island", "island_unjoined"),
+    ("faces inside the hole hang on its rim", "hanging_faces"),
+    ("too few points", "too_few_points"),
+    ("the rim visits vertex", "repeated_vertex"),
+    ("the rim has non-finite", "non_finite"),
+    ("a vertex of the faces round the rim has non-finite", "non_finite"),
+    ("zero-length rim edge", "zero_length_edge"),
+    ("coincident rim points", "coincident_points"),
+    ("faces at the rim are wound against their neighbours", "miswound_rim"),
+    ("non-manifold edge at the rim", "non_manifold"),
+    ("the rim is degenerate", "degenerate_rim"),
+    ("the rim does not flatten", "no_frame"),
+    ("the front ", "front_stuck"),
+    ("the patch border is not the rim", "front_stuck"),
+    ("the patch would cut through the mesh", "cuts_through"),
+    ("the patch failed its overlap check", "cuts_through"),
+    ("the one triangle that closes", "cuts_through"),
+    ("the patch would lay a triangle on the three corners", "on_old_face"),
+    ("the patch would run an edge between two rim vertices", "on_old_face"),
+    ("numerical failure", "numerical"),
+    ("fairing produced non-finite", "numerical"),
+    ("the loop lies on a mirror plane", "mirror_seam"),
+    ("no stretch of the loop off the mirror plane is selected", "mirror_unselected"),
+    ("the mesh reaches across the mirror plane", "mirror"),
+    ("the patch would reach across a mirror plane", "mirror"),
+    ("the patch would touch the mirror plane", "mirror"),
+    ("the patch lies wholly beyond the mirror plane", "mirror"),
+    ("the hole opens onto another mirror plane", "mirror"),
+    ("the hole opens onto more than one mirror plane", "mirror"),
+)
+
+
+def reason_code(status: str, reason: str) -> str:
+    """The code of a loop reported ``status`` with ``reason`` (:data:`REASON_CODES`)."""
+    if status == FILLED:
+        return "partly_open" if partly_open(status, reason) else "filled"
+    return next((code for opening, code in REASON_CODES if reason.startswith(opening)), "other")
+
+
 #: In the reason of a filled loop part of which was left open (a loop along a mirror seam whose
 #: holes are filled each on its own: see core.mirror.NOTE_PART_OPEN).
 PART_OPEN = (" of the loop failed, left open", " of the loop skipped, left open")
@@ -96,8 +149,15 @@ class HoleReport:
             for key in mine:
                 mine[key] += theirs.get(key, 0)
 
+    @property
+    def code(self) -> str:
+        """What happened, as a word a tool can branch on (:data:`REASON_CODES`)."""
+        return reason_code(self.status, self.reason)
+
     def as_dict(self, with_loop: bool = False) -> dict[str, Any]:
+        """The fields as a dict (with ``code`` after ``reason``), the loop only ``with_loop``."""
         data = asdict(self)
+        data = {**{k: data[k] for k in ("index", "status", "reason")}, "code": self.code, **data}
         if not with_loop:
             data.pop("loop")
         return data

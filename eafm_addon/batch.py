@@ -56,12 +56,22 @@ FILE_ERROR = "error"
 FILE_SKIPPED = "skipped"  # (--skip-existing: OUT was there already)
 
 
-class BatchError(Exception):
-    """A problem with one file that the user can fix; ``status`` is the exit status it maps to."""
+#: A file's ``error_kind`` in the report (``None`` without an error), for a script to branch on:
+#: the input is not there (``missing``), cannot be read or is cut short (``unreadable``), holds no
+#: mesh with faces (``no_mesh``), has an object the engine cannot take (``bad_mesh``); OUT is there
+#: already (``exists``) or cannot be written (``unwritable``); a worker process failed (``worker``);
+#: a bug (``internal``).
+ERROR_KINDS = ("missing", "unreadable", "no_mesh", "bad_mesh", "exists", "unwritable", "worker", "internal")
 
-    def __init__(self, message: str, status: int = EXIT_BAD_INPUT) -> None:
+
+class BatchError(Exception):
+    """A problem with one file that the user can fix; ``status`` is the exit status it maps to,
+    ``kind`` one of ``ERROR_KINDS``."""
+
+    def __init__(self, message: str, status: int = EXIT_BAD_INPUT, kind: str = "unreadable") -> None:
         super().__init__(message)
         self.status = status
+        self.kind = kind
 
 
 # --------------------------------------------------------------------------------------------
@@ -466,13 +476,13 @@ def plan(input_arg: str, output_arg: str) -> tuple[list[Job], bool]:
     """The jobs of one run and whether IN is a folder. Raises BatchError for unusable IN/OUT."""
     src, dst = Path(input_arg), Path(output_arg)
     if not src.exists():
-        raise BatchError(f"{src}: no such file or folder")
+        raise BatchError(f"{src}: no such file or folder", kind="missing")
     if src.is_dir():
         if dst.exists() and not dst.is_dir():
-            raise BatchError(f"{dst}: IN is a folder, so OUT must be a folder, but it is a file")
+            raise BatchError(f"{dst}: IN is a folder, so OUT must be a folder, but it is a file", kind="unwritable")
         files = sorted(p for p in src.iterdir() if p.is_file() and _extension(p) in FORMATS)
         if not files:
-            raise BatchError(f"{src}: no {', '.join(FORMATS)} files in this folder")
+            raise BatchError(f"{src}: no {', '.join(FORMATS)} files in this folder", kind="missing")
         return [Job(p, dst / p.name) for p in files], True
     if dst.is_dir():
         dst = dst / src.name
@@ -490,16 +500,16 @@ def check_job(job: Job, overwrite: bool) -> None:
         )
     if _extension(dst) not in FORMATS:
         raise BatchError(
-            f"{dst}: unsupported output format {dst.suffix or '(none)'!r}; use {', '.join(FORMATS)}"
-        )
+            f"{dst}: unsupported output format {dst.suffix or '(none)'!r}; use {', '.join(FORMATS)}",
+            kind="unwritable")
     if not os.access(src, os.R_OK):
         raise BatchError(f"{src}: not readable (permission denied)")
     if _same_file(src, dst) and not overwrite:
-        raise BatchError(f"{dst}: OUT is the input file; pass --overwrite to replace it")
+        raise BatchError(f"{dst}: OUT is the input file; pass --overwrite to replace it", kind="exists")
     if dst.is_dir():
-        raise BatchError(f"{dst}: OUT is a folder")
+        raise BatchError(f"{dst}: OUT is a folder", kind="unwritable")
     if dst.exists() and not overwrite:
-        raise BatchError(f"{dst}: already exists; pass --overwrite to replace it")
+        raise BatchError(f"{dst}: already exists; pass --overwrite to replace it", kind="exists")
     _check_writable(dst)
 
 
@@ -521,14 +531,14 @@ def _check_writable(dst: Path) -> None:
     """Create ``dst``'s folder if needed and prove a file can be created there (BatchError if not)."""
     blocking = next((p for p in [dst.parent, *dst.parent.parents] if p.exists()), None)
     if blocking is not None and not blocking.is_dir():
-        raise BatchError(f"{dst}: cannot write here: {blocking} is a file, not a folder")
+        raise BatchError(f"{dst}: cannot write here: {blocking} is a file, not a folder", kind="unwritable")
     try:
         dst.parent.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".probe", dir=dst.parent)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise BatchError(f"{dst}: cannot write here: {exc.strerror or exc}") from exc
+        raise BatchError(f"{dst}: cannot write here: {exc.strerror or exc}", kind="unwritable") from exc
 
 
 # --------------------------------------------------------------------------------------------
@@ -777,11 +787,11 @@ def mesh_objects(path: Path, names: Sequence[str]) -> list[Any]:
         missing = [n for n in names if n not in by_name]
         if missing:
             have = ", ".join(sorted(by_name)) or "none"
-            raise BatchError(f"{path}: no mesh object named {', '.join(missing)} (mesh objects: {have})")
+            raise BatchError(f"{path}: no mesh object named {', '.join(missing)} (mesh objects: {have})", kind="no_mesh")
         meshes = [by_name[n] for n in names]
     meshes = [o for o in meshes if len(getattr(o.data, "polygons", ())) > 0]
     if not meshes:
-        raise BatchError(f"{path}: no mesh with faces " + ("among the objects named" if names else "in this file"))
+        raise BatchError(f"{path}: no mesh with faces " + ("among the objects named" if names else "in this file"), kind="no_mesh")
     return meshes
 
 
@@ -844,7 +854,7 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
         else:
             bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, check_existing=False)
         if tmp.stat().st_size == 0:
-            raise BatchError(f"{dst}: Blender wrote nothing", EXIT_ERROR)
+            raise BatchError(f"{dst}: Blender wrote nothing", EXIT_ERROR, kind="unwritable")
         if ext == ".obj" and tmp_mtl.exists():
             final_mtl = dst.with_suffix(".mtl")
             _rename_mtllib(tmp, tmp_mtl.name, final_mtl.name)
@@ -852,9 +862,9 @@ def save(objects: Sequence[Any], dst: Path, src: Path | None = None) -> None:
         _publish(tmp, dst)
     except RuntimeError as exc:
         message = " ".join(str(exc).replace("Error: ", "", 1).split())
-        raise BatchError(f"{dst}: cannot write: {message}") from exc
+        raise BatchError(f"{dst}: cannot write: {message}", kind="unwritable") from exc
     except OSError as exc:
-        raise BatchError(f"{dst}: cannot write: {exc.strerror or exc}") from exc
+        raise BatchError(f"{dst}: cannot write: {exc.strerror or exc}", kind="unwritable") from exc
     finally:
         for leftover in (tmp, tmp_mtl, tmp.with_name(tmp.name + "1")):  # .blend1 backups too
             with contextlib.suppress(FileNotFoundError):
@@ -957,7 +967,9 @@ def file_entry(job: Job) -> dict[str, Any]:
         "output": None,
         "status": FILE_ERROR,
         "error": None,
+        "error_kind": None,
         "exit_status": EXIT_ERROR,
+        "warnings": [],
         "objects": [],
         "non_finite_vertices": 0,
         "totals": totals([], 0.0),
@@ -1097,35 +1109,33 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)
         mtl = job.output.with_suffix(".mtl")  # (an OBJ's material file, written beside it if it has materials)
         if _extension(job.output) == ".obj" and _has_materials(written) and mtl.exists() and not args.overwrite:
-            raise BatchError(f"{mtl}: already exists (OUT's material file); pass --overwrite to replace it")
+            raise BatchError(f"{mtl}: already exists (OUT's material file); pass --overwrite to replace it", kind="exists")
         if bad := non_finite_vertices(job.input):  # (a warning even with --quiet: the file is damaged)
             entry["non_finite_vertices"] = bad
-            progress(f"batch.py: warning: {job.input}: {bad} vert{'ices' if bad > 1 else 'ex'} (triangle corners, in "
-                     "an STL) with a NaN or infinite coordinate, which Blender reads as 0: the patch of a hole "
-                     "at one follows the vertex moved so")
+            warn(entry["warnings"], f"{job.input}: {bad} vert{'ices' if bad > 1 else 'ex'} (triangle corners, in "
+                 "an STL) with a NaN or infinite coordinate, which Blender reads as 0: the patch of a hole "
+                 "at one follows the vertex moved so")
         for obj in objects:
-            entry["objects"].append(fill_one(job, obj, bridge.run_fill, options, args.quiet))
+            entry["objects"].append(fill_one(job, obj, bridge.run_fill, options, args.quiet, entry["warnings"]))
         holes = [h for o in entry["objects"] for h in o["holes"]]
         # every mesh read goes out, not only those filled (--object picks what to fill); of a
         # .blend, those in the view layer (others cannot be selected for the exporter)
         save(written, job.output, job.input)
         if _extension(job.output) == ".obj" and (short := shortest_edge(written)) < OBJ_EDGE_WARNING:
-            progress(f"batch.py: warning: {job.output}: OBJ keeps six decimals, and this model has edges "
-                     f"of {short:.1e}: their ends move by up to 5e-7 (write .ply or .blend to keep them)")
+            warn(entry["warnings"], f"{job.output}: OBJ keeps six decimals, and this model has edges "
+                 f"of {short:.1e}: their ends move by up to 5e-7 (write .ply or .blend to keep them)")
         entry["output"] = str(job.output)
         complete = (all(hole_is_fine(h) for h in holes) and not any(o["totals"]["unwelded"] for o in entry["objects"])
                     and not entry["non_finite_vertices"])
         entry["status"] = FILE_FILLED if complete else FILE_INCOMPLETE
         entry["exit_status"] = EXIT_OK if complete else EXIT_INCOMPLETE
     except BatchError as exc:
-        entry["error"] = str(exc)
-        entry["exit_status"] = exc.status
+        entry.update(error=str(exc), error_kind=exc.kind, exit_status=exc.status)
     except bridge.FillError as exc:  # an object the bridge cannot fill (the user can fix it)
-        entry["error"] = f"{job.input}: {exc}"
-        entry["exit_status"] = EXIT_BAD_INPUT
+        entry.update(error=f"{job.input}: {exc}", error_kind="bad_mesh", exit_status=EXIT_BAD_INPUT)
     except Exception as exc:  # a bug; keep going with the other files, but say so
-        entry["error"] = f"{job.input}: unexpected error: {type(exc).__name__}: {exc}"
-        entry["exit_status"] = EXIT_ERROR
+        entry.update(error=f"{job.input}: unexpected error: {type(exc).__name__}: {exc}", error_kind="internal",
+                     exit_status=EXIT_ERROR)
     entry["seconds"] = time.perf_counter() - start
     entry["totals"] = totals(
         [h for o in entry["objects"] for h in o["holes"]],
@@ -1137,10 +1147,19 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
     return entry
 
 
+def warn(warnings: list[str], text: str) -> None:
+    """A warning on stderr (even with --quiet) that the file's report lists too."""
+    warnings.append(text)
+    progress(f"batch.py: warning: {text}")
+
+
 def fill_one(
-    job: Job, obj: Any, run_fill: Callable[..., Any], options: core.FillOptions, quiet: bool
+    job: Job, obj: Any, run_fill: Callable[..., Any], options: core.FillOptions, quiet: bool,
+    warnings: list[str] | None = None,
 ) -> dict[str, Any]:
-    """Fill one object through the bridge; per-hole progress on stderr as the engine goes."""
+    """Fill one object through the bridge; per-hole progress on stderr as the engine goes, the
+    warnings on stderr and in ``warnings``."""
+    warnings = [] if warnings is None else warnings
     label = f"{job.input.name} [{obj.name}]"
     start = time.perf_counter()
 
@@ -1162,15 +1181,15 @@ def fill_one(
         progress(f"  {label}: {len(lone)} loops skipped: each the border of a single loose face")
     unwelded = 2 * loose >= faces and loose >= 2 and twinned
     if unwelded:  # (a warning even with --quiet: the file is not what it should be)
-        progress(f"batch.py: warning: {label}: {loose} of its {faces} faces share no edge with another face: the "
-                 "mesh looks unwelded (a triangle soup), so its holes cannot be found; merge its vertices by "
-                 "distance first (Mesh > Clean Up > Merge by Distance in Blender)")
+        warn(warnings, f"{label}: {loose} of its {faces} faces share no edge with another face: the "
+             "mesh looks unwelded (a triangle soup), so its holes cannot be found; merge its vertices by "
+             "distance first (Mesh > Clean Up > Merge by Distance in Blender)")
     if not quiet:
         progress(f"  {label}: {result.summary()}")
     if run.turned_faces:  # (a warning even with --quiet: the mesh has faces to fix)
         patches = "; each patch is wound as most faces at its rim" if result.filled else ""
-        progress(f"batch.py: warning: {label}: {run.turned_faces} face{'s are' if run.turned_faces > 1 else ' is'} "
-                 f"wound against the rest of the mesh, left so{patches}")
+        warn(warnings, f"{label}: {run.turned_faces} face{'s are' if run.turned_faces > 1 else ' is'} "
+             f"wound against the rest of the mesh, left so{patches}")
     return {"name": obj.name, "holes": holes,
             "totals": totals(holes, seconds, len(result.welds), run.turned_faces, int(unwelded))}
 
@@ -1410,7 +1429,7 @@ class Workers:
                         problem = (f"{job.input}: worker process ended with status {status} while filling it" if ready
                                    else f"{job.input}: worker process ended with status {status} before it was ready")
                     entry = file_entry(job)
-                    entry["error"] = problem
+                    entry.update(error=problem, error_kind="worker")
                 self.done(index, entry)
         finally:
             if worker is not None:

@@ -33,7 +33,7 @@ ELEPHANT = DATA / "elephant-with-holes.obj"
 EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INCOMPLETE = 0, 1, 2, 3
 
 HOLE_FIELDS = {
-    "index", "status", "reason", "boundary_edges", "new_vertices", "triangles", "frame",
+    "index", "status", "reason", "code", "boundary_edges", "new_vertices", "triangles", "frame",
     "lattice_triangles", "corrections",
     "fallbacks", "min_angle_deg", "mean_skewness", "max_skewness", "skewed_share", "welds", "islands",
     "seconds",
@@ -1168,6 +1168,30 @@ def test_folder_run_reports_a_bad_file_and_still_fills_the_others(tmp_path: Path
     assert sorted(p.name for p in out.iterdir()) == ["good.obj"]
     statuses = {Path(f["input"]).name: f["status"] for f in json.loads(rep.read_text())["files"]}
     assert statuses == {"broken.ply": "error", "good.obj": "filled"}
+
+
+def test_the_report_gives_each_error_a_kind_each_hole_a_code_and_each_file_its_warnings(tmp_path: Path) -> None:
+    """What a script needs to decide per file without reading the prose (/tmp/h22 4): an
+    ``error_kind`` per failed file, a ``code`` per hole, and the warnings stderr had."""
+    src, out, rep = tmp_path / "scans", tmp_path / "filled", tmp_path / "report.json"
+    src.mkdir()
+    out.mkdir()
+    v, f = octahedron_with_hole()
+    write_obj(src / "good.obj", v, f)
+    write_obj(src / "tiny.obj", v * 2e-5, f)  # (edges under OBJ_EDGE_WARNING: the OBJ's six decimals)
+    write_obj(src / "done.obj", v, f)
+    write_obj(out / "done.obj", v, f)
+    (src / "broken.ply").write_text("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n")
+    (src / "empty.obj").write_text("# only a comment\nv 0 0 0\n")
+
+    run_batch(src, out, "--report", rep)
+
+    files = {Path(f["input"]).name: f for f in json.loads(rep.read_text())["files"]}
+    assert {name: f["error_kind"] for name, f in files.items()} == {
+        "good.obj": None, "tiny.obj": None, "done.obj": "exists", "broken.ply": "unreadable", "empty.obj": "no_mesh"}
+    assert files["good.obj"]["warnings"] == [] and len(files["tiny.obj"]["warnings"]) == 1
+    assert "six decimals" in files["tiny.obj"]["warnings"][0]
+    assert [h["code"] for o in files["good.obj"]["objects"] for h in o["holes"]] == ["filled"]
 
 
 # --------------------------------------------------------------------------------------------

@@ -361,6 +361,33 @@ def test_a_hole_wrapping_most_of_the_way_round_an_open_tube_is_a_hole_and_its_en
     assert [round(core.loops.turning(v1, f1[np.isin(f1, lp).any(axis=1)], lp), 6) for lp in (hole, border)] == [1.0, -1.0]
 
 
+def test_every_reason_the_engine_defines_has_a_code_and_the_reports_carry_it():
+    """``HoleReport.code`` (``core.report.REASON_CODES``) is written out apart from the modules
+    that give the reasons: each reason they define must open with one of its openings."""
+    import string
+
+    defined = {f"{module.__name__}.{name}": text for module in (core.api, core.hole, core.mirror, core.report)
+               for name, text in vars(module).items()
+               if (name.startswith("REASON_") or name == "REPEATED_LOOP") and isinstance(text, str)}
+    assert len(defined) > 20
+    for name, text in defined.items():
+        fields = {field: 1 for _, field, _, _ in string.Formatter().parse(text) if field}
+        assert core.report.reason_code(core.FAILED, text.format(**fields)) != "other", name
+    v, f = _hole_in_grid()
+    result = core.fill_holes(v, f)
+    assert sorted(h.code for h in result.holes) == ["filled", "outer_border"]
+    assert all(h.as_dict()["code"] == h.code for h in result.holes)
+    too_large = core.fill_holes(v, f, options=core.FillOptions(max_hole_edges=10))
+    assert sorted(h.code for h in too_large.holes) == ["outer_border", "too_large"]
+    bad = v.copy()
+    hole = min(core.trace_loops(f), key=len)
+    bad[hole[1]] = bad[hole[0]]
+    assert core.fill_holes(bad, f, loops=[hole]).holes[0].code == "zero_length_edge"
+    bad[hole[1]] = np.nan
+    assert core.fill_holes(bad, f, loops=[hole]).holes[0].code == "non_finite"
+    assert core.fill_holes(v, f, loops=[hole[:2]]).holes[0].code == "too_few_points"
+
+
 def test_a_loop_with_no_faces_around_it_is_filled_without_an_exception():
     # found in review: the fold test indexed an empty list of old faces
     v = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [5, 5, 0], [6, 5, 0], [5, 6, 0]])
