@@ -74,6 +74,7 @@ REASON_CODES: tuple[tuple[str, str], ...] = (
     ("the patch would cut through the mesh", "cuts_through"),
     ("the patch failed its overlap check", "cuts_through"),
     ("the one triangle that closes", "cuts_through"),
+    ("the sliver that would close the gap", "cuts_through"),
     ("the patch would lay a triangle on the three corners", "on_old_face"),
     ("the patch would run an edge between two rim vertices", "on_old_face"),
     ("numerical failure", "numerical"),

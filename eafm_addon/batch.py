@@ -557,16 +557,19 @@ def _reset_scene() -> None:
 FILE_AXES = {".obj": ("NEGATIVE_Z", "Y"), ".ply": ("Y", "Z"), ".stl": ("Y", "Z")}
 
 
-def load(path: Path) -> None:
-    """Make ``path`` the current scene's content. BatchError when Blender cannot read it."""
+def load(path: Path) -> list[str]:
+    """Make ``path`` the current scene's content; the warnings Blender's importer gave (its lines
+    with "WARNING" or "ERROR"). BatchError when Blender cannot read it, or when its importer left
+    out faces that name vertices the file does not have (the holes they leave would be capped)."""
     import bpy
 
     ext = _extension(path)
     # Absolute, so that texture paths are absolute too and the exporters can make them relative to OUT.
     filepath = str(path.resolve())
+    chatter: list[str] = []
     try:
         # (a reset or a load interrupted leaves Blender's add-ons half registered: Ctrl+C waits for its end)
-        with interrupts_deferred():
+        with interrupts_deferred(), importer_output(chatter):
             if ext == ".blend":
                 bpy.ops.wm.open_mainfile(filepath=filepath, load_ui=False)
             else:
@@ -581,6 +584,45 @@ def load(path: Path) -> None:
         # Blender's message starts with "Error: " and may span lines.
         message = " ".join(str(exc).replace("Error: ", "", 1).split())
         raise BatchError(f"{path}: cannot read: {message}") from exc
+    warnings = [" ".join(line.split("|", 1)[-1].split()) for line in chatter if "WARNING" in line or "ERROR" in line]
+    invalid = [w for w in warnings if "invalid" in w.lower() and "vertex index" in w.lower()]
+    if invalid:
+        raise BatchError(f"{path}: cannot read: {len(invalid)} face{'s name' if len(invalid) > 1 else ' names'} a "
+                         f"vertex the file does not have, which Blender leaves out ({invalid[0]}); not filled: the "
+                         "holes they leave would be capped as holes")
+    return warnings
+
+
+#: Of the importer's warnings on one file, at most this many go into its report (and a count of the rest).
+IMPORTER_WARNINGS = 5
+
+
+@contextlib.contextmanager
+def importer_output(lines: list[str]) -> Iterator[None]:
+    """Catch what Blender's importer writes (its log on stderr, its chatter on stdout) into
+    ``lines``, and pass it on to stderr as text: an importer echoes the lines it does not know,
+    raw bytes of a damaged file included, which would make stderr no UTF-8."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    _flush_c_stdio()
+    with tempfile.TemporaryFile() as caught:
+        saved = os.dup(1), os.dup(2)
+        os.dup2(caught.fileno(), 1)
+        os.dup2(caught.fileno(), 2)
+        try:
+            yield
+        finally:
+            _flush_c_stdio()
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            caught.seek(0)
+            text = caught.read().decode("utf-8", "backslashreplace")
+            lines.extend(text.splitlines())
+            if text:
+                sys.stderr.write(text if text.endswith("\n") else text + "\n")
+                sys.stderr.flush()
 
 
 #: The largest float32: Blender reads a coordinate beyond it as infinite, and so as 0. (Counted
@@ -1103,7 +1145,12 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         if cut := truncation(job.input):  # (before the importer: it may read what is there, or fail saying less)
             raise BatchError(f"{job.input}: cannot read: the file is cut short ({cut}); not filled: its missing "
                              "part would be capped as a hole")
-        load(job.input)
+        importer = load(job.input)
+        for text in importer[:IMPORTER_WARNINGS]:
+            entry["warnings"].append(f"{job.input}: Blender's importer: {text}")
+        if len(importer) > IMPORTER_WARNINGS:
+            entry["warnings"].append(f"{job.input}: Blender's importer: and {len(importer) - IMPORTER_WARNINGS} "
+                                     "more warnings")
         objects = mesh_objects(job.input, args.object)
         layer = bpy.context.view_layer
         written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)

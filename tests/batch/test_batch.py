@@ -1211,7 +1211,24 @@ BAD_INPUTS = {
     "corrupt stl": (lambda d: _write(d / "bad.stl", "solid x\n facet garbage\n"), "cannot read"),
     "obj without a mesh": (lambda d: _write(d / "empty.obj", "# only a comment\nv 0 0 0\n"), "no mesh"),
     "input is a folder of nothing": (lambda d: (d / "nothing").mkdir() or d / "nothing", "no .obj"),
+    # (Blender leaves such a face out, and its hole would be capped: the file is damaged)
+    "obj face naming a missing vertex": (lambda d: _write(d / "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+                                                          "f 1 2 3\nf 2 4 3\nf 2 4 9\n"), "a vertex the file does not have"),
+    "ply face naming a missing vertex": (lambda d: _write(d / "bad.ply", PLY_SQUARE + "3 0 1 2\n3 1 3 2\n3 1 3 9\n"),
+                                         "a vertex the file does not have"),
+    # (the importer echoes the lines it does not know, raw bytes too: stderr stays UTF-8 text,
+    # or run_batch's decoding would raise)
+    "obj of random bytes": (lambda d: _write_bytes(d / "noise.obj", bytes(np.random.default_rng(5).integers(
+        128, 256, 4000, dtype=np.uint8)).replace(b"\x0a", b"") + b"\n" * 3), "no mesh"),
 }  # fmt: skip
+
+PLY_SQUARE = ("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+              "element face 3\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n")
+
+
+def _write_bytes(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
 
 
 def _write(path: Path, text: str) -> Path:

@@ -3,7 +3,8 @@
 ``check_fill(v, f, result)`` runs them all on the input and a :class:`core.FillResult`:
 
 - every hole is filled, skipped or failed, and a hole that was not filled has a reason; a reason
-  starting with "numerical failure" is a bug (an exception escaped the engine's own checks);
+  starting with "numerical failure" is a bug (an exception escaped the engine's own checks), and
+  so is a reason with no code (``core.report.REASON_CODES``);
 - with traced loops, the reported loops cover every boundary half-edge of the input once;
 - a filled hole's patch uses only its own rim vertices and new vertices of its own, and its border
   is exactly its rim, wound against the rim's half-edges;
@@ -57,6 +58,8 @@ def check_reports(f: np.ndarray, result, traced: bool, v: np.ndarray | None = No
             out.append(f"hole {h.index}: unknown status {h.status!r}")
         if h.status != "filled" and not h.reason.strip():
             out.append(f"hole {h.index}: {h.status} without a reason")
+        if h.code == "other":
+            out.append(f"hole {h.index}: {h.status} with a reason that has no code (core.report.REASON_CODES): {h.reason}")
         if h.reason.startswith("numerical failure"):
             out.append(f"hole {h.index}: {h.reason}")
         if h.status != "filled" and (h.new_vertices or h.triangles or h.lattice_triangles or h.welds
