@@ -383,32 +383,30 @@ def turning(vertices: np.ndarray, rim_triangles: np.ndarray, loop: np.ndarray) -
     loop = np.asarray(loop, dtype=np.int64)
     if len(loop) < 3 or len(np.unique(loop)) != len(loop) or len(rim_triangles) == 0:
         return None
-    t = np.asarray(rim_triangles, dtype=np.int64)
-    n = len(vertices)
-    rim_edges, face_edges = np.sort(np.stack([loop, np.roll(loop, -1)], axis=1), axis=1), unique_edges(t)
-    if not np.all(in_sorted(rim_edges[:, 0] * n + rim_edges[:, 1], face_edges[:, 0] * n + face_edges[:, 1])):
+    # (in local ids, the vertices of the rim's faces, and in few numpy calls: every hole pays this)
+    ids, local = np.unique(np.asarray(rim_triangles, dtype=np.int64), return_inverse=True)
+    t = local.reshape(-1, 3)
+    at_loop = np.searchsorted(ids, loop)
+    if not np.array_equal(ids[np.minimum(at_loop, len(ids) - 1)], loop):
         return None
+    n = len(ids)
     on = np.zeros(n, dtype=bool)
-    on[loop] = True
-    p = vertices[t]
-    corners, others, angles = [], [], []
-    for k in range(3):
-        at = on[t[:, k]]
-        a, b = p[at, (k + 1) % 3] - p[at, k], p[at, (k + 2) % 3] - p[at, k]
-        lengths = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
-        if not np.all(lengths > 0.0):
-            return None
-        angles.append(np.arccos(np.clip(np.einsum("ij,ij->i", a, b) / lengths, -1.0, 1.0)))
-        corners.append(t[at, k])
-        others.append(np.concatenate([t[at, (k + 1) % 3], t[at, (k + 2) % 3]]))
-    corner = np.concatenate(corners)
-    faces = np.bincount(corner, minlength=len(vertices))[loop]
-    # one fan of faces at a boundary vertex has one neighbour more than it has faces
-    pairs = unique_pairs(np.stack([np.concatenate([np.concatenate([c, c]) for c in corners]),
-                                   np.concatenate(others)], axis=1))
-    if not np.array_equal(np.bincount(pairs[:, 0], minlength=len(vertices))[loop], faces + 1):
+    on[at_loop] = True
+    # the edges from each rim vertex to its neighbours in its faces, each once
+    keys = np.unique(np.concatenate([t[:, k] * n + t[:, (k + step) % 3] for k in range(3) for step in (1, 2)]))
+    keys = keys[on[keys // n]]
+    # the rim runs along them, and one fan of faces at a vertex has one neighbour more than faces
+    if not np.all(in_sorted(at_loop * n + np.roll(at_loop, -1), keys)) or not np.array_equal(
+            np.bincount(keys // n, minlength=n)[at_loop], np.bincount(t.ravel(), minlength=n)[at_loop] + 1):
         return None
-    spanned = np.bincount(corner, weights=np.concatenate(angles), minlength=len(vertices))[loop]
+    p = np.asarray(vertices, dtype=np.float64)[ids][t]
+    a, b = np.roll(p, -1, axis=1) - p, np.roll(p, -2, axis=1) - p  # (the two edges out of each corner)
+    lengths = np.linalg.norm(a, axis=2) * np.linalg.norm(b, axis=2)
+    at = on[t]
+    if not np.all(lengths[at] > 0.0):
+        return None
+    angles = np.arccos(np.clip(np.einsum("ijk,ijk->ij", a, b)[at] / lengths[at], -1.0, 1.0))
+    spanned = np.bincount(t[at], weights=angles, minlength=n)[at_loop]
     return float((spanned - np.pi).sum()) / (2.0 * np.pi)
 
 
