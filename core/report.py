@@ -59,6 +59,7 @@ REASON_CODES: tuple[tuple[str, str], ...] = (
     ("no patch joins the island inside", "island_unjoined"),
     ("no clear cut joins the rim to the island", "island_unjoined"),
     ("faces inside the hole hang on its rim", "hanging_faces"),
+    ("the loop is an unmerged seam", "unmerged_seam"),
     ("too few points", "too_few_points"),
     ("the rim visits vertex", "repeated_vertex"),
     ("the rim has non-finite", "non_finite"),
