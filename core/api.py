@@ -166,11 +166,6 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
     return None
 
 
-#: The note on an outer border at least ``SEAM_BORDER_MIN`` of whose edges lie exactly on other
-#: boundary edges with the faces on the other side (a sheet exported in pieces, or cut by an
-#: unmerged seam that runs border to border): the pieces' borders lie on each other, and a hole
-#: on the seam is part of both, left open with them. (Double-sided cards, each back on its
-#: front's corners, have their faces on the same side: no seam.)
 #: The note on a hole filled with outer borders left open, round which the surface turns less than
 #: ``TUBE_END_TURNING`` of a full turn either way (:func:`core.loops.turning`): a hole in a
 #: surface turns once, an open sheet's outer border minus once, the open end of a tube (a scanned
@@ -179,6 +174,11 @@ NOTE_TUBE_END = ("the surface turns neither way round its rim, as round the open
                  "(to keep it open, fill the other holes alone)")
 TUBE_END_TURNING = 0.1
 
+#: The note on an outer border at least ``SEAM_BORDER_MIN`` of whose edges lie exactly on other
+#: boundary edges with the faces on the other side (a sheet exported in pieces, or cut by an
+#: unmerged seam that runs border to border): the pieces' borders lie on each other, and a hole
+#: on the seam is part of both, left open with them. (Double-sided cards, each back on its
+#: front's corners, have their faces on the same side: no seam.)
 NOTE_BORDER_SEAM = ("{count} of its edges lie on other boundary edges: an unmerged seam? merging by "
                     "distance joins them, and the holes on it can then be filled")
 SEAM_BORDER_MIN = 2
