@@ -168,10 +168,12 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
 
 #: The note on a hole filled with outer borders left open, round which the surface turns less than
 #: ``TUBE_END_TURNING`` of a full turn either way (:func:`core.loops.turning`): a hole in a
-#: surface turns once, an open sheet's outer border minus once, the open end of a tube (a scanned
-#: pipe or limb) not at all, nor does a missing hemisphere. It is no outer border, so it is filled.
-NOTE_TUBE_END = ("the surface turns neither way round its rim, as round the open end of a tube: filled as a hole "
-                 "(to keep it open, fill the other holes alone)")
+#: surface turns once, an open sheet's outer border minus once, the open end of a straight tube
+#: (a scanned pipe or limb) not at all, nor does the rim of a bowl (a missing hemisphere). Its
+#: rim does not wind against its faces as a border's does, so it is filled. (A tapered tube's
+#: wide end does, beyond a taper of about 15°: it is left open as a border, the narrow end filled.)
+NOTE_TUBE_END = ("the surface turns neither way round its rim, as round the open end of a tube or a bowl: "
+                 "filled as a hole (to keep it open, fill the other holes alone)")
 TUBE_END_TURNING = 0.1
 
 #: The note on an outer border at least ``SEAM_BORDER_MIN`` of whose edges lie exactly on other

@@ -392,21 +392,30 @@ def turning(vertices: np.ndarray, rim_triangles: np.ndarray, loop: np.ndarray) -
     n = len(ids)
     on = np.zeros(n, dtype=bool)
     on[at_loop] = True
-    # the edges from each rim vertex to its neighbours in its faces, each once
+    # the edges from each rim vertex to its neighbours in its faces (spokes), each once
     keys = np.unique(np.concatenate([t[:, k] * n + t[:, (k + step) % 3] for k in range(3) for step in (1, 2)]))
     keys = keys[on[keys // n]]
-    # the rim runs along them, and one fan of faces at a vertex has one neighbour more than faces
+    # the rim runs along them, and one fan of faces at a vertex has one spoke more than faces
     if not np.all(in_sorted(at_loop * n + np.roll(at_loop, -1), keys)) or not np.array_equal(
             np.bincount(keys // n, minlength=n)[at_loop], np.bincount(t.ravel(), minlength=n)[at_loop] + 1):
+        return None
+    # ... and its faces join its spokes into one piece (a closed fan beside the open one, a loose
+    # closed shell touching the rim at the vertex, has as many spokes as faces: the count passes)
+    at_rim = on[t]
+    rows, corner_k = np.nonzero(at_rim)
+    centre = t[rows, corner_k]
+    ends = [np.searchsorted(keys, centre * n + t[rows, (corner_k + step) % 3]) for step in (1, 2)]
+    pieces = label_components(ends[0], ends[1], len(keys))
+    if not np.array_equal(np.bincount(np.unique(keys // n * len(keys) + pieces) // len(keys), minlength=n)[at_loop],
+                          np.ones(len(loop), dtype=np.int64)):
         return None
     p = np.asarray(vertices, dtype=np.float64)[ids][t]
     a, b = np.roll(p, -1, axis=1) - p, np.roll(p, -2, axis=1) - p  # (the two edges out of each corner)
     lengths = np.linalg.norm(a, axis=2) * np.linalg.norm(b, axis=2)
-    at = on[t]
-    if not np.all(lengths[at] > 0.0):
+    if not np.all(lengths[at_rim] > 0.0):
         return None
-    angles = np.arccos(np.clip(np.einsum("ijk,ijk->ij", a, b)[at] / lengths[at], -1.0, 1.0))
-    spanned = np.bincount(t[at], weights=angles, minlength=n)[at_loop]
+    angles = np.arccos(np.clip(np.einsum("ijk,ijk->ij", a, b)[at_rim] / lengths[at_rim], -1.0, 1.0))
+    spanned = np.bincount(t[at_rim], weights=angles, minlength=n)[at_loop]
     return float((spanned - np.pi).sum()) / (2.0 * np.pi)
 
 

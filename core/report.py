@@ -48,7 +48,8 @@ REASON_OUTER_BORDER = "outer border of an open sheet (filling outer borders is o
 #: opens with, else ``"other"``; a filled loop ``"filled"``, or ``"partly_open"`` where part of
 #: it was left open. (Written out here, not taken from the modules that give the reasons, which
 #: import this one; ``tests/core/test_api_contract.py`` checks that every reason they define
-#: has a code.)
+#: has a code, and so do the fuzz checks for every reason a fill gives; the add-on's own two,
+#: on shape keys and on a closing triangle Blender has already, are here too.)
 REASON_CODES: tuple[tuple[str, str], ...] = (
     ("outer border of an open sheet", "outer_border"),
     ("the loop is the border of a single face", "lone_face"),
@@ -57,9 +58,11 @@ REASON_CODES: tuple[tuple[str, str], ...] = (
     ("the patch would have about", "too_many_triangles"),
     ("a separate piece of surface lies inside the hole", "island_held"),
     ("no patch joins the island inside", "island_unjoined"),
-    ("no clear cut joins the rim to the island", "island_unjoined"),
+    ("no clear cut joins the rim to", "island_unjoined"),
     ("faces inside the hole hang on its rim", "hanging_faces"),
     ("the loop is an unmerged seam", "unmerged_seam"),
+    ("the slit's twin vertices part in shape key", "unmerged_seam"),
+    ("the loop does not run along the mesh's boundary", "not_boundary"),
     ("too few points", "too_few_points"),
     ("the rim visits vertex", "repeated_vertex"),
     ("the rim has non-finite", "non_finite"),
@@ -78,6 +81,7 @@ REASON_CODES: tuple[tuple[str, str], ...] = (
     ("the sliver that would close the gap", "cuts_through"),
     ("the patch would lay a triangle on the three corners", "on_old_face"),
     ("the patch would run an edge between two rim vertices", "on_old_face"),
+    ("the closing triangle already exists as a face", "on_old_face"),
     ("numerical failure", "numerical"),
     ("fairing produced non-finite", "numerical"),
     ("the loop lies on a mirror plane", "mirror_seam"),

@@ -585,7 +585,9 @@ def load(path: Path) -> list[str]:
         message = " ".join(str(exc).replace("Error: ", "", 1).split())
         raise BatchError(f"{path}: cannot read: {message}") from exc
     warnings = [" ".join(line.split("|", 1)[-1].split()) for line in chatter if "WARNING" in line or "ERROR" in line]
-    invalid = [w for w in warnings if "invalid" in w.lower() and "vertex index" in w.lower()]
+    # (a face's, not a line element's: an OBJ's "l 1 9" leaves no hole)
+    invalid = [w for w in warnings if "invalid" in w.lower() and "vertex index" in w.lower()
+               and ("ignoring face" in w.lower() or " in face " in w.lower())]
     if invalid:
         raise BatchError(f"{path}: cannot read: {len(invalid)} face{'s name' if len(invalid) > 1 else ' names'} a "
                          f"vertex the file does not have, which Blender leaves out ({invalid[0]}); not filled: the "
@@ -612,6 +614,8 @@ def importer_output(lines: list[str]) -> Iterator[None]:
         try:
             yield
         finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
             _flush_c_stdio()
             os.dup2(saved[0], 1)
             os.dup2(saved[1], 2)

@@ -1181,7 +1181,7 @@ def summarize(results: list[core.FillResult]) -> str:
         line += f"; merged {welds} pinched vertex pair{'s' if welds > 1 else ''}"
     tube_ends = sum(h.status == core.FILLED and core.api.NOTE_TUBE_END in h.reason for h in merged.holes)
     if tube_ends:
-        line += (f"; {tube_ends} of the filled {'look' if tube_ends > 1 else 'looks'} like the open end of a tube "
+        line += (f"; {tube_ends} of the filled {'look' if tube_ends > 1 else 'looks'} like the open end of a tube or a bowl "
                  "(select the other holes to keep them open)")
     reasons = Counter(f"{h.status}: {h.reason}" for h in merged.holes if h.status != core.FILLED)
     for reason, count in reasons.most_common(3):

@@ -193,7 +193,7 @@ def test_an_open_tube_s_side_hole_is_filled_and_its_capped_ends_are_named(addon)
     _, after, _ = filled_in_edit_mode(obj)
     assert mc.boundary_edges(after.faces) == set()
     assert settings().last_summary.startswith("3 filled")
-    assert "2 of the filled look like the open end of a tube" in settings().last_summary
+    assert "2 of the filled look like the open end of a tube or a bowl" in settings().last_summary
 
 
 def test_selection_touching_no_hole_is_a_warning_and_changes_nothing(addon) -> None:

@@ -1250,6 +1250,17 @@ def test_bad_input_is_refused_with_status_2_and_no_output(tmp_path: Path, case: 
     assert not out_dir.exists() or not any(out_dir.iterdir()), "no output file may be left behind"
 
 
+def test_an_obj_line_element_naming_a_missing_vertex_is_no_face_left_out(tmp_path: Path) -> None:
+    """Blender warns of an ``l`` element's bad index as of a face's, but a line leaves no hole:
+    the file is read and filled (found in review: it was refused as if a face were missing)."""
+    src = _write(tmp_path / "lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\nl 1 9\n")
+
+    proc = run_batch(src, tmp_path / "out.obj")
+
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert (tmp_path / "out.obj").exists()
+
+
 def test_output_equal_to_input_is_refused_without_overwrite(tmp_path: Path) -> None:
     src = _octa(tmp_path / "scan.obj")
     before = src.read_bytes()

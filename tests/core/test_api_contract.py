@@ -361,6 +361,26 @@ def test_a_hole_wrapping_most_of_the_way_round_an_open_tube_is_a_hole_and_its_en
     assert [round(core.loops.turning(v1, f1[np.isin(f1, lp).any(axis=1)], lp), 6) for lp in (hole, border)] == [1.0, -1.0]
 
 
+def test_a_closed_fan_touching_a_border_vertex_does_not_turn_the_border_into_a_hole():
+    """Found in review: two closed cones (loose debris) touching a sheet's border at one vertex
+    add as many spokes as faces there, which the spoke count alone let through; their angles
+    then made the border turn +0.84 instead of -1, and the border was taken for a hole (filling
+    it failed, cutting through the sheet). The vertex has two fans: no turning is measured."""
+    v, f = grid(10, 10)
+    border = max(core.trace_loops(f), key=len)
+    b = int(border[len(border) // 3])
+    points, faces = [v], [f]
+    for side in (1.0, -1.0):
+        base = sum(len(p) for p in points)
+        ring = [v[b] + [0.05 * np.cos(a), 0.05 * np.sin(a), 0.02 * side] for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
+        points.append(np.array(ring + [v[b] + [0.0, 0.0, 0.3 * side]]))
+        faces += [np.array([[b, base + i, base + (i + 1) % 6], [base + i, base + 6, base + (i + 1) % 6]]) for i in range(6)]
+    vv, ff = np.vstack(points), np.vstack(faces)
+    assert core.loops.turning(vv, ff[np.isin(ff, border).any(axis=1)], border) is None
+    holes = core.fill_holes(vv, ff).holes
+    assert [(h.boundary_edges, h.code) for h in holes] == [(len(border), "outer_border")]
+
+
 def test_every_reason_the_engine_defines_has_a_code_and_the_reports_carry_it():
     """``HoleReport.code`` (``core.report.REASON_CODES``) is written out apart from the modules
     that give the reasons: each reason they define must open with one of its openings."""
