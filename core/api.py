@@ -18,6 +18,7 @@ from .loops import (
     edge_census,
     edge_neighbours,
     faces_at,
+    fan_labels,
     islands,
     label_components,
     on_plane,
@@ -152,13 +153,10 @@ def _hanging_inside(mesh: Mesh, loop: np.ndarray, pinched: np.ndarray) -> int | 
         corners = corners[(corners == vertex).sum(axis=1) == 1]  # (a face with the vertex twice is no fan's)
         # the fans round the vertex: faces joined by an edge from it (a corner other than it in common)
         others = corners[corners != vertex].reshape(-1, 2)
-        first: dict[int, int] = {}
-        pairs = [(k, first.setdefault(int(corner), k)) for k, row in enumerate(others.tolist()) for corner in row]
-        a, b = np.array(pairs, dtype=np.int64).reshape(-1, 2).T
-        fan = label_components(a, b, len(corners))
-        rim_fans = {int(fan[first[e]]) for e in ends if e in first}
-        hanging = [k for k in range(len(corners)) if int(fan[k]) not in rim_fans]
-        if not hanging:
+        fan = fan_labels(np.full(len(others), vertex), others[:, 0], others[:, 1])
+        rim_fans = fan[np.isin(others, list(ends)).any(axis=1)]
+        hanging = np.flatnonzero(~np.isin(fan, rim_fans))
+        if not len(hanging):
             continue
         centres = (mesh.v[corners[hanging]].mean(axis=1) - rim.mean(axis=0)) @ basis
         if points_inside(centres, polygon).any():

@@ -399,15 +399,13 @@ def turning(vertices: np.ndarray, rim_triangles: np.ndarray, loop: np.ndarray) -
     if not np.all(in_sorted(at_loop * n + np.roll(at_loop, -1), keys)) or not np.array_equal(
             np.bincount(keys // n, minlength=n)[at_loop], np.bincount(t.ravel(), minlength=n)[at_loop] + 1):
         return None
-    # ... and its faces join its spokes into one piece (a closed fan beside the open one, a loose
-    # closed shell touching the rim at the vertex, has as many spokes as faces: the count passes)
+    # ... and its faces are one fan (a closed fan beside the open one, a loose closed shell
+    # touching the rim at the vertex, has as many spokes as faces: the count passes)
     at_rim = on[t]
     rows, corner_k = np.nonzero(at_rim)
     centre = t[rows, corner_k]
-    ends = [np.searchsorted(keys, centre * n + t[rows, (corner_k + step) % 3]) for step in (1, 2)]
-    pieces = label_components(ends[0], ends[1], len(keys))
-    if not np.array_equal(np.bincount(np.unique(keys // n * len(keys) + pieces) // len(keys), minlength=n)[at_loop],
-                          np.ones(len(loop), dtype=np.int64)):
+    fan = fan_labels(centre, t[rows, (corner_k + 1) % 3], t[rows, (corner_k + 2) % 3])
+    if np.any(np.bincount(np.unique(centre * len(fan) + fan) // len(fan), minlength=n)[at_loop] != 1):
         return None
     p = np.asarray(vertices, dtype=np.float64)[ids][t]
     a, b = np.roll(p, -1, axis=1) - p, np.roll(p, -2, axis=1) - p  # (the two edges out of each corner)
@@ -450,6 +448,19 @@ def on_plane(points: np.ndarray, plane: tuple[np.ndarray, np.ndarray, float]) ->
     """Per point: whether it lies on ``plane`` (a point, a unit normal, a distance)."""
     at, normal, tol = plane
     return np.abs((points - at) @ normal) <= tol
+
+
+def fan_labels(centre: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The fans round vertices: for corners of faces (corner ``i`` at vertex ``centre[i]``, the
+    face's other two corners ``a[i]``, ``b[i]``), a label per corner, shared by the corners of
+    the faces round one vertex that edges from it join (a spoke ``(centre, a or b)`` in common)."""
+    m = len(centre)
+    if m == 0:
+        return np.zeros(0, dtype=np.int64)
+    base = int(max(centre.max(), a.max(), b.max())) + 1
+    spoke = np.unique(np.concatenate([centre * base + a, centre * base + b]), return_inverse=True)[1].ravel()
+    corner = np.arange(m)
+    return label_components(np.concatenate([corner, corner]), m + spoke, m + int(spoke.max()) + 1)[:m]
 
 
 def label_components(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:

@@ -70,6 +70,7 @@ class BatchError(Exception):
 
     def __init__(self, message: str, status: int = EXIT_BAD_INPUT, kind: str = "unreadable") -> None:
         super().__init__(message)
+        assert kind in ERROR_KINDS, kind
         self.status = status
         self.kind = kind
 
@@ -604,23 +605,11 @@ def importer_output(lines: list[str]) -> Iterator[None]:
     """Catch what Blender's importer writes (its log on stderr, its chatter on stdout) into
     ``lines``, and pass it on to stderr as text: an importer echoes the lines it does not know,
     raw bytes of a damaged file included, which would make stderr no UTF-8."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    _flush_c_stdio()
     with tempfile.TemporaryFile() as caught:
-        saved = os.dup(1), os.dup(2)
-        os.dup2(caught.fileno(), 1)
-        os.dup2(caught.fileno(), 2)
         try:
-            yield
+            with _redirected((1, 2), caught.fileno()):
+                yield
         finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            _flush_c_stdio()
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for fd in saved:
-                os.close(fd)
             caught.seek(0)
             text = caught.read().decode("utf-8", "backslashreplace")
             lines.extend(text.splitlines())
@@ -1306,17 +1295,29 @@ def describe(entry: dict[str, Any]) -> str:
 @contextlib.contextmanager
 def stdout_to_stderr() -> Iterator[None]:
     """Send Blender's importer/exporter chatter (C-level stdout) to stderr, keeping stdout for the summary."""
+    with _redirected((1,), 2):
+        yield
+
+
+@contextlib.contextmanager
+def _redirected(fds: tuple[int, ...], target: int) -> Iterator[None]:
+    """The file descriptors ``fds`` pointed at ``target`` for the block (Python's and C's
+    buffers flushed on the way in and out), then put back."""
     sys.stdout.flush()
+    sys.stderr.flush()
     _flush_c_stdio()
-    saved = os.dup(1)
-    os.dup2(2, 1)
+    saved = [os.dup(fd) for fd in fds]
+    for fd in fds:
+        os.dup2(target, fd)
     try:
         yield
     finally:
         sys.stdout.flush()
+        sys.stderr.flush()
         _flush_c_stdio()
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip(fds, saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 def _flush_c_stdio() -> None:
