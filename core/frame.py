@@ -22,6 +22,13 @@ from .vectors import cross, predecessors, successors
 #: frame: a few come from noise or creases, many mean the surface folds over the plane.
 FLIPPED_FACE_SHARE = 0.1
 
+#: With ``FillOptions.overhung_planes``, where no other frame shows the rim as a simple polygon,
+#: the planes that see more than ``FLIPPED_FACE_SHARE`` of the rim faces from behind are tried,
+#: fewest seen so first, for rims of up to this many edges. The cap bounds the cost: each failed
+#: try is a whole fill and fairing, and the parts of a chord split try them too (without a cap
+#: a fuzz case's 80-edge hole along a fin took 24 s to fail).
+OVERHUNG_MAX_EDGES = 48
+
 
 @dataclass(frozen=True)
 class Frame:
@@ -31,6 +38,8 @@ class Frame:
     ``"developed"`` or ``"circle"`` (:func:`circle_frame`).
     For the planar kinds ``origin``, ``axes`` (rows u, v) and ``normal`` map the plane back to
     3D; a developed or circle frame has no such map (the patch is lifted by fairing alone).
+    ``overhung``: a plane that sees more than ``FLIPPED_FACE_SHARE`` of the rim faces from
+    behind (:func:`hole_frames`).
     """
 
     kind: str
@@ -38,6 +47,7 @@ class Frame:
     origin: np.ndarray
     axes: np.ndarray
     normal: np.ndarray
+    overhung: bool = False
 
     @property
     def planar(self) -> bool:
@@ -218,7 +228,7 @@ def _corner_angles(points: np.ndarray) -> np.ndarray:
 
 
 def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray | Callable[[], np.ndarray],
-                rim_faces: np.ndarray | None = None) -> Frames:
+                rim_faces: np.ndarray | None = None, overhung: bool = True) -> Frames:
     """The frames for a hole whose front (the rim taken against its half-edges) is ``points``,
     best first: the engine tries the next when a patch made in one fails. They are made as they
     are asked for (:class:`Frames`).
@@ -227,15 +237,20 @@ def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.
     ``vertex_normals`` the rim vertices' normals (or a function that gives them), used only to
     develop a rim. ``rim_faces`` ``(f, 3, 3)`` are the corner positions of the old faces around
     the rim: a plane in which more than a tenth of them appear flipped does not see the
-    surroundings as a height field (a hole around a hemisphere, say) and is passed over. Planes
-    within a degree of an earlier one are left out. Empty when no frame shows the rim as a simple
-    polygon.
+    surroundings as a height field (a hole around a hemisphere, say) and is passed over, unless
+    no other frame shows a rim of up to ``OVERHUNG_MAX_EDGES`` edges as a simple polygon and
+    ``overhung`` is on (``FillOptions.overhung_planes``): such
+    planes come last then, marked ``overhung``, the fewest faces seen from behind first (a
+    jagged rim round a strongly curved part; a patch made in one is held to the strict fold
+    test, :func:`core.surroundings.folds_over_rim`). Planes
+    within a degree of an earlier one are left out. Empty when no frame (that may be used) shows
+    the rim as a simple polygon.
     """
-    return Frames(_make_frames(points, face_normal, vertex_normals, rim_faces))
+    return Frames(_make_frames(points, face_normal, vertex_normals, rim_faces, overhung))
 
 
 def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.ndarray | Callable[[], np.ndarray],
-                 rim_faces: np.ndarray | None) -> Iterator[Frame]:
+                 rim_faces: np.ndarray | None, overhung_too: bool) -> Iterator[Frame]:
     frames: list[Frame] = []
     origin = points.mean(axis=0)
     planarity = 0.0
@@ -260,21 +275,30 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
     except np.linalg.LinAlgError:  # pragma: no cover - SVD of finite data converges
         pass
     flat_but_crossing = False
+    collect = overhung_too and len(points) <= OVERHUNG_MAX_EDGES  # (else such planes are passed over)
     corners3d = _corner_angles(points)
     squashed: list[Frame] = []
+    overhung: list[tuple[float, int, Frame]] = []
     for kind, normal in candidates:
         normal = normal / np.linalg.norm(normal)
         axes = plane_basis(normal)
         uv = centred @ axes.T
         if kind == "best_fit" and planarity < FLAT_PLANARITY and not is_simple_polygon(uv):
             flat_but_crossing = True  # a flat rim that crosses itself: no frame can fix that
+        behind = 0.0  # the share of the rim faces seen from behind
         if rim_faces is not None and len(rim_faces):
             e1, e2 = rim_faces[:, 1] - rim_faces[:, 0], rim_faces[:, 2] - rim_faces[:, 0]
-            if np.mean(cross(e1, e2) @ normal <= 0.0) > FLIPPED_FACE_SHARE:
-                continue
-        if any(f.normal @ normal > math.cos(math.radians(1.0)) for f in frames):
+            behind = float(np.mean(cross(e1, e2) @ normal <= 0.0))
+        seen_from_behind = behind > FLIPPED_FACE_SHARE
+        if seen_from_behind and not collect:
+            continue
+        earlier = frames + [o[2] for o in overhung] if seen_from_behind else frames
+        if any(f.normal @ normal > math.cos(math.radians(1.0)) for f in earlier):
             continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
+            if seen_from_behind:
+                overhung.append((behind, len(overhung), Frame(kind, uv, origin, axes, normal, overhung=True)))
+                continue
             frame = Frame(kind, uv, origin, axes, normal)
             if np.any((_corner_angles(uv) < SQUASHED_2D) & (corners3d > SQUASHED_3D)):
                 squashed.append(frame)  # tried after the planes that see the rim as it is
@@ -291,4 +315,8 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
         uv = develop_polygon(points, vertex_normals)
         uv -= uv.mean(axis=0)
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
-            yield Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3))
+            frames.append(Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3)))
+            yield frames[-1]
+    if not frames:
+        for _, _, frame in sorted(overhung, key=lambda o: o[:2]):
+            yield frame

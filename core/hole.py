@@ -59,9 +59,9 @@ def _quadric(frame: Frame, rim3d: np.ndarray, ring3d: np.ndarray) -> Callable[[n
     return lift
 
 
-def _frames(mesh: Mesh, loop: np.ndarray) -> tuple[Frames, np.ndarray]:
+def _frames(mesh: Mesh, loop: np.ndarray, opts: FillOptions) -> tuple[Frames, np.ndarray]:
     """The frames in which the loop's rim is a simple polygon (best first, made as they are
-    asked for), and the old faces around the rim."""
+    asked for; :func:`core.frame.hole_frames`), and the old faces around the rim."""
     front_ids = loop[::-1]  # the patch runs against the rim's half-edges
     faces = mesh.faces_of(loop)
     face_normal = mesh.face_area_vec[faces].sum(axis=0) if len(faces) else np.zeros(3)
@@ -75,7 +75,8 @@ def _frames(mesh: Mesh, loop: np.ndarray) -> tuple[Frames, np.ndarray]:
 
     if not np.all(np.isfinite(face_normal)):
         face_normal = np.zeros(3)
-    return hole_frames(mesh.v[front_ids], face_normal, vertex_normals, mesh.v[mesh.t[faces]]), faces
+    return hole_frames(mesh.v[front_ids], face_normal, vertex_normals, mesh.v[mesh.t[faces]],
+                       opts.overhung_planes), faces
 
 
 #: A chord that splits a hole whose rim flattens in no frame is at most this many mean rim edge
@@ -177,8 +178,8 @@ def _fill_split(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRep
         if tries == CHORD_TRIES:
             break
         first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
-        first_frames = _frames(mesh, first)
-        if not (first_frames[0] and _frames(mesh, second)[0]):
+        first_frames = _frames(mesh, first, opts)
+        if not (first_frames[0] and _frames(mesh, second, opts)[0]):
             continue
         tries += 1
         saved = deepcopy(report.__dict__)
@@ -230,7 +231,7 @@ def fill_one(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport
     keeps the reason it had. ``frames_and_faces``: what :func:`_frames` gives for the loop, if
     the caller has it already.
     """
-    frames_and_faces = frames_and_faces or _frames(mesh, loop)  # (lazy: frames are made as asked for)
+    frames_and_faces = frames_and_faces or _frames(mesh, loop, opts)  # (lazy: frames are made as asked for)
     filled = _fill_framed(mesh, loop, opts, report, first_new, prior, depth, frames_and_faces)
     if filled is None and depth == 0 and opts.circle_frame and report.reason.startswith(CIRCLE_REASONS):
         # the last resort: the rim laid out on a circle (a convex polygon, so the front always
@@ -265,10 +266,14 @@ CIRCLE_MIN_ANGLE_DEG = 1.0
 def _fill_framed(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,
                  prior: list[tuple[np.ndarray, np.ndarray]], depth: int,
                  frames_and_faces: tuple[Frames, np.ndarray]):
-    """:func:`fill_one` without its last resort: the hole's frames in turn, then chord splits."""
+    """:func:`fill_one` without its last resort: the hole's frames in turn, then chord splits.
+    A rim that only planes seeing its faces from behind flatten (``Frame.overhung``) is split
+    after them as one that no frame flattens, and fails as that."""
     frames, faces = frames_and_faces
     if not frames:
         return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
+    overhung_only = frames[0].overhung  # (those come last, and only where no other frame does)
+    before = deepcopy(report.__dict__) if overhung_only else {}
     worth_splitting = False  # the front got stuck, or a small patch cut through the mesh
     for attempt, frame in enumerate(frames):
         if attempt:
@@ -281,10 +286,13 @@ def _fill_framed(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRe
             report.corrections, report.fallbacks = counted
             filled = _fill_in_frame(mesh, loop, replace(opts, ear_split_min_angle_deg=0.0), report,
                                     first_new, prior, frame, faces)
-        if filled is not None or report.reason.startswith("the rim is degenerate"):
+        if filled is not None or (report.reason.startswith("the rim is degenerate") and not frame.overhung):
             return filled
         worth_splitting |= report.reason.startswith(REASON_STUCK) or (
             report.reason.startswith(REASON_CUTS) and len(loop) <= CHORD_CUT_EDGES)
+    if overhung_only:
+        report.__dict__.update(before)  # (as a rim that no frame flattens)
+        return _fill_split(mesh, loop, opts, report, first_new, prior, depth)
     if opts.chord_split and depth == 0 and worth_splitting:
         # two smaller holes may each leave the front room to close, or bulge less (split once)
         saved = deepcopy(report.__dict__)
@@ -317,7 +325,7 @@ def fill_with_islands(mesh: Mesh, loop: np.ndarray, islands: dict[int, np.ndarra
     misfit = dict.fromkeys(islands, "the rim flattens in no plane")
     failed: dict[int, str] = {}  # island -> why the last patch with it failed
     try:
-        frames, faces = _frames(mesh, loop)
+        frames, faces = _frames(mesh, loop, opts)
         planar = [(f, _island_problems(mesh, loop, islands, f)) for f in frames if f.planar]
         planar.sort(key=lambda fp: -sum(not p for p in fp[1].values()))  # (stable: ties keep the order)
         for frame, problems in planar:
@@ -547,7 +555,7 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
                        frame.normal if frame.planar else None, rim_edge)
     shaper = Shaper(local, opts, report, flipping=opts.flip_edges and not problem)
     shapes = shaper.candidates(frame, uv_new, quadric(uv_new) if quadric is not None else None)
-    chosen = _first_clear(mesh, prior, faces, rim3d, local, local_ids, shapes, opts, report)
+    chosen = _first_clear(mesh, prior, faces, rim3d, local, local_ids, shapes, opts, report, frame.overhung)
     if chosen is None:
         report.status, report.reason = FAILED, (
             "the patch would cut through the mesh around the hole or fold back onto it" if opts.check_intersections
@@ -559,13 +567,14 @@ def _fill_in_frame(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: Hole
     report.new_vertices = len(new_positions)
     report.triangles = len(tris)
     report.status = FILLED
+    report.fallbacks["overhung_plane"] += frame.overhung
     report.reason = problem and f"kept despite a failed overlap check: {problem}"
     return new_positions, tris
 
 
 def _first_clear(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces: np.ndarray, rim3d: np.ndarray,
                  local: LocalPatch, local_ids: np.ndarray, shapes: list[Callable[[], SettledShape]],
-                 opts: FillOptions, report: HoleReport) -> tuple[np.ndarray, np.ndarray] | None:
+                 opts: FillOptions, report: HoleReport, strict: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
     """The first of the patch's ``shapes`` (each with its flipped triangles, then with the
     front's own) that is finite, keeps near the hole (``STRAY_FACTOR``) and, with
     ``opts.check_intersections``, neither cuts through the mesh or an earlier patch nor folds
@@ -588,7 +597,7 @@ def _first_clear(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces: 
             if opts.check_intersections and (
                     cuts_through(mesh, prior, candidate, local_ids[patch],
                                  itself=not faces_up(shape_try, patch, local.up))
-                    or folds_over_rim(mesh, prior, faces, candidate, local_ids[patch])):
+                    or folds_over_rim(mesh, prior, faces, candidate, local_ids[patch], strict)):
                 continue
             report.fallbacks["edge_flips"] += flips
             report.fallbacks["intersection_fallback"] += attempt

@@ -168,6 +168,15 @@ class FillOptions:
             vertices at most two mean rim edge lengths apart into two holes, filled one after
             the other (the second faired against the first patch). The report counts the splits
             (``chord_split``) and the reason names the chord. Off, such holes fail with the reason.
+        overhung_planes: where no other frame shows a rim of up to
+            ``core.frame.OVERHUNG_MAX_EDGES`` edges as a simple polygon (a jagged rim round a
+            strongly curved part), the planes in which it is simple though more than a tenth of
+            the faces round it are seen from behind are tried, fewest so first; a patch made in
+            one may fold over no rim face more sharply than 18°, whatever the creases round it
+            (with ``check_intersections``). The report counts it (``overhung_plane``). Off by
+            default for its cost: holes that still fail take longer (fuzz cases up to 2.7x,
+            10 s -> 27 s, their chord splits' parts trying such planes too). Off, such holes go
+            on to a chord split.
         circle_frame: the last resort for a hole that neither its frames nor a chord split could
             fill (its rim flattens in no frame, the front got stuck, or every patch would cut
             through the mesh): its rim laid out on a circle of its length, each edge an arc of
@@ -233,6 +242,7 @@ class FillOptions:
     fill_outer_border: bool = False
     weld_pinches: bool = True
     chord_split: bool = True
+    overhung_planes: bool = False
     circle_frame: bool = True
     join_islands: bool = True
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)
@@ -296,14 +306,16 @@ class FillOptions:
 
     @classmethod
     def plain_afm(cls, **overrides: Any) -> FillOptions:
-        """The thesis's baseline: all three corrections off, and the ear split, the chord split
-        and the circle frame (a front rule and two fallbacks Zhao et al.'s AFM does not have) too."""
+        """The thesis's baseline: all three corrections off, and the ear split, the chord split,
+        the overhung planes and the circle frame (a front rule and three fallbacks Zhao et al.'s
+        AFM does not have) too."""
         base = cls(
             threshold_circle=ThresholdCircle(enabled=False),
             overlap_check=OverlapCheck(enabled=False),
             boundary_guard=BoundaryGuard(enabled=False),
             ear_split_min_angle_deg=0.0,
             chord_split=False,
+            overhung_planes=False,
             circle_frame=False,
         )
         return replace(base, **overrides)

@@ -36,6 +36,7 @@ FALLBACK_COUNTERS = (
     "edge_flips",
     "ear_split",
     "chord_split",
+    "overhung_plane",
     "circle_frame",
 )
 

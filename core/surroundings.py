@@ -505,11 +505,13 @@ FOLD_COSINE = 0.95
 
 
 def folds_over_rim(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces: np.ndarray,
-                    new_positions: np.ndarray, tris: np.ndarray) -> bool:
+                    new_positions: np.ndarray, tris: np.ndarray, strict: bool = False) -> bool:
     """Whether a patch triangle folds back over the old face across a rim edge more sharply
     than ~18° and than half the sharpest crease of the surface around the rim (as dihedral
     angles): a fold that is no continuation of the surface, though it cuts through nothing. (At
-    a knife edge whose own faces meet at 8°, a patch may fold to 4°, not flat onto them.)"""
+    a knife edge whose own faces meet at 8°, a patch may fold to 4°, not flat onto them.) With
+    ``strict`` the creases allow nothing: for a patch made in a plane that sees the rim faces
+    from behind (:attr:`core.frame.Frame.overhung`), where folding onto them is what to fear."""
     if len(faces) == 0 or len(tris) == 0:
         return False
     old = mesh.t[faces]
@@ -529,7 +531,7 @@ def folds_over_rim(mesh: Mesh, prior: list[tuple[np.ndarray, np.ndarray]], faces
     given = ~mesh.patched[faces]
     both = given[pa] & given[pb]
     pa, pb = pa[both], pb[both]
-    sharpest = float(edge_folds(points, old[pa], old[pb]).max()) if len(pa) else -1.0
+    sharpest = float(edge_folds(points, old[pa], old[pb]).max()) if len(pa) and not strict else -1.0
     # the patch against the old faces across the rim
     order = np.argsort(k_old, kind="stable")
     pos = np.searchsorted(k_old[order], k_new)

@@ -216,6 +216,14 @@ def build_parser() -> argparse.ArgumentParser:
         "cannot close, along a short chord into two holes (default: on)",
     )
     g.add_argument(
+        "--overhung-planes",
+        action=argparse.BooleanOptionalAction,
+        default=d.overhung_planes,
+        help="where nothing else flattens a rim of up to 48 edges, try the planes that see some of "
+        "the faces round it from behind, with a stricter fold test (default: off: slower where holes "
+        "still fail)",
+    )
+    g.add_argument(
         "--circle-frame",
         action=argparse.BooleanOptionalAction,
         default=d.circle_frame,
@@ -382,6 +390,7 @@ def fill_options(args: argparse.Namespace) -> core.FillOptions:
         flip_edges=args.flip_edges,
         weld_pinches=args.weld_pinches,
         chord_split=args.chord_split,
+        overhung_planes=args.overhung_planes,
         circle_frame=args.circle_frame,
         join_islands=args.join_islands,
         snap_min_angle_deg=args.snap_min_angle,
@@ -421,6 +430,7 @@ def option_argv(args: argparse.Namespace) -> list[str]:
         "--flip-edges" if args.flip_edges else "--no-flip-edges",
         "--weld-pinches" if args.weld_pinches else "--no-weld-pinches",
         "--chord-split" if args.chord_split else "--no-chord-split",
+        "--overhung-planes" if args.overhung_planes else "--no-overhung-planes",
         "--circle-frame" if args.circle_frame else "--no-circle-frame",
         "--join-islands" if args.join_islands else "--no-join-islands",
         "--snap-min-angle", repr(args.snap_min_angle),

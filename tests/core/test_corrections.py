@@ -168,6 +168,7 @@ def test_all_corrections_off_is_plain_afm():
     plain = core.FillOptions.plain_afm()
     assert not (plain.threshold_circle.enabled or plain.overlap_check.enabled or plain.boundary_guard.enabled)
     assert plain.ear_split_min_angle_deg == 0.0, "no front rule beyond Zhao's either"
+    assert not (plain.chord_split or plain.overhung_planes or plain.circle_frame), "nor fallbacks"
     v, f, loop = ring_mesh(circle(40, noise=0.1))
     result = core.fill_holes(v, f, loops=[loop], options=plain)
     assert result.holes[0].status == core.FILLED

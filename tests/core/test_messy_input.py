@@ -509,9 +509,11 @@ def test_a_hole_nothing_else_fills_is_filled_in_a_circle_frame(seed, reason):
     # fuzz cases on coarse tori (19 and 29 rim edges): no frame shows the rim as a simple polygon
     # and no chord split helps / every patch in every frame would cut through the mesh; laid out
     # on a circle, the rim gets a patch that is clean in 3D. (With one edge length over the
-    # hole: graded to the rim, the patch of seed 38 fits in a developed frame already.)
+    # hole: graded to the rim, the patch of seed 38 fits in a developed frame already. Seed
+    # 164's hole fills in a plane that sees some of the faces round it from behind, without
+    # those planes only in the circle.)
     case = generate.make_case(seed)
-    options = core.FillOptions(**case.options, sizing="uniform")
+    options = core.FillOptions(**case.options, sizing="uniform", overhung_planes=False)
 
     result = fill_clean(case.vertices, case.triangles, options=options)
 
@@ -969,6 +971,8 @@ def test_a_patch_folding_back_over_the_face_across_its_rim_is_caught_unless_the_
     back_over_edge_12 = np.array([[0.12, 0.12, 0.03]])
     assert folds_over_rim(mesh, [], faces, back_over_edge_12, np.array([[2, 1, 3]]))
     assert not folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]))
+    # ... unless strict (a patch made in a plane that sees the rim faces from behind)
+    assert folds_over_rim(creased, [], np.array([0, 1]), back_over_edge_12, np.array([[2, 1, 4]]), strict=True)
 
 
 def test_a_patch_lying_over_an_old_face_it_shares_one_corner_with_is_caught():
@@ -1016,7 +1020,9 @@ def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():
     faces meet at 8°. A patch there folded two triangles flat onto the old slivers across the
     rim (normals opposite) while the fold test allowed any fold next to so sharp a crease; now a
     patch may fold at most half as sharply as the surface's sharpest crease, and that hole
-    fails with the reason instead."""
+    fails with the reason instead. (Planes that see more than a tenth of its rim faces from
+    behind, where a patch filled it with two triangles folded onto the fin before the stricter
+    fold test, are not tried: its rim has a frame of its own.)"""
     v, f = generate.read_obj(Path(__file__).resolve().parents[1] / "data" / "mech-holes-shark.obj")
     result = fill_clean(v, f)
     assert result.filled >= 3
@@ -1043,6 +1049,46 @@ def test_no_patch_folds_flat_onto_an_old_face_at_a_knife_edge():
     assert all(h.reason.startswith(core.hole.REASON_CUTS) for h in failed)
 
 
+def test_a_jagged_rim_no_other_frame_flattens_is_filled_in_a_plane_that_sees_its_faces_from_behind():
+    """A 40-edge hole with a zigzag rim round a strongly curved part of the bunny (an audit's
+    cut, tests/core/data): the plane of its vector area shows the rim as a simple polygon but
+    36 % of the rim's faces from behind, and developed, the rim crosses itself. It failed "the
+    rim does not flatten" (CGAL fills it). With ``overhung_planes`` such planes are its frames,
+    after all others and only where no other frame flattens the rim, and a patch made in one may
+    fold over no rim face more sharply than ``core.surroundings.FOLD_COSINE`` whatever the
+    creases round it."""
+    data = Path(__file__).resolve().parents[1]
+    v0, f0 = generate.read_obj(data / "data" / "bunny10k_textured.obj")
+    cut = np.load(data / "core" / "data" / "bunny10k_jagged_hole.npz")
+    keep = np.ones(len(f0), dtype=bool)
+    keep[cut["removed"]] = False
+    used, f = np.unique(f0[keep], return_inverse=True)
+    v, f = v0[used], f.reshape(-1, 3)
+    (loop,) = [lp for lp in core.trace_loops(f) if len(lp) == 40]
+    result = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(overhung_planes=True))
+    (hole,) = result.holes
+    assert hole.status == core.FILLED, hole.reason
+    assert hole.fallbacks["overhung_plane"] >= 1 and hole.fallbacks["chord_split"] >= 1
+    assert checks.check_patches(v, f, result) == []
+    without = core.fill_holes(v, f, loops=[loop])  # (the default: such planes are not tried)
+    assert without.holes[0].code == "no_frame"
+    allv = np.vstack([v, result.vertices])
+    # the patch triangle and the old face on each rim edge: their far corners seen from the edge
+    cosines = []
+    for a, b in zip(loop, np.roll(loop, -1), strict=True):
+        axis = allv[b] - allv[a]
+        axis /= np.linalg.norm(axis)
+        far = []
+        for tris in (f, result.triangles):
+            (t,) = [t for t in tris if a in t and b in t]
+            d = allv[[x for x in t if x != a and x != b][0]] - allv[a]
+            d -= (d @ axis) * axis
+            far.append(d / np.linalg.norm(d))
+        cosines.append(far[0] @ far[1])
+    assert max(cosines) < core.surroundings.FOLD_COSINE
+    assert hole.min_angle_deg > 10.0
+
+
 def test_a_triharmonic_patch_that_cuts_through_the_mesh_gives_way_to_the_thin_plates():
     """On the shark's 80-edge hole the curvature-continuous patch and its height field cut
     through the mesh around. The next shape tried was a height field without spatial fairing
@@ -1067,9 +1113,11 @@ def test_fairing_rounds_are_kept_only_where_they_settle_into_triangles_as_good()
     shape relaxed into a share of 0.21 against 0.006: the first spatial result is kept there."""
     v, f = generate.read_obj(Path(__file__).resolve().parents[1] / "data" / "mech-holes-shark.obj")
     result = core.fill_holes(v, f)
-    filled = {h.boundary_edges: h for h in result.holes if h.status == core.FILLED}
-    assert filled[48].fallbacks["fairing_rounds"] >= 1 and filled[48].skewed_share < 0.01
-    assert filled[80].fallbacks["fairing_rounds"] == 0 and filled[80].skewed_share < 0.02
+    filled = [h for h in result.holes if h.status == core.FILLED]
+    (h48,) = [h for h in filled if h.boundary_edges == 48]
+    flank = [h for h in filled if h.boundary_edges == 80 and "chord" not in h.reason]
+    assert h48.fallbacks["fairing_rounds"] >= 1 and h48.skewed_share < 0.01
+    assert flank and all(h.fallbacks["fairing_rounds"] == 0 and h.skewed_share < 0.02 for h in flank)
     assert checks.check_patches(v, f, result) == []
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 import core.surroundings as surroundings
+from core import FillOptions
 from core.hole import _frames
 from core.loops import trace_loops
 from core.surroundings import Mesh, on_old_faces, outside_corners, rim_triangle_judge
@@ -32,7 +33,7 @@ def _steep_hole(overhang: bool):
         v[ring[0]] = v[front_ids[0]] + 0.4 * (centre - v[front_ids[0]]) + np.array([0.0, 0.0, 1.5])
         corner = 0
     mesh = Mesh(v, f)
-    frame = next(iter(_frames(mesh, loop)[0]))
+    frame = next(iter(_frames(mesh, loop, FillOptions())[0]))
     assert frame.planar
     return mesh, front_ids, frame, corner
 

@@ -14,12 +14,14 @@ the ground truth.
 2. tests/data/mech-holes-shark.obj: the second 80-edge hole runs along a fin whose faces meet at
    8°; every patch folds onto the fin's slivers, and the hole fails (CGAL's fill there has 3
    triangles crossing the mesh).
-3. bunny10k_jagged_hole.npz: a 40-edge hole with a zigzag rim on a strongly curved part of the
-   bunny fails "the rim does not flatten": the plane of its vector area shows the rim as a simple
-   polygon, but 36 % of the rim's faces are seen from behind in it (more than
-   ``core.frame.FLIPPED_FACE_SHARE``), and developed, the rim crosses itself. CGAL fills it (64
-   triangles, 20.0°, 0.31 rim edges RMS from the truth). Trying such planes last fills it, but also fills the shark's fin hole (2)
-   with 2 triangles folded onto the fin: not done.
+3. bunny10k_jagged_hole.npz: a 40-edge hole with a zigzag rim round a strongly curved part of
+   the bunny. It failed "the rim does not flatten": the plane of its vector area shows the rim
+   as a simple polygon, but 36 % of the rim's faces are seen from behind in it (more than
+   ``core.frame.FLIPPED_FACE_SHARE``), and developed, the rim crosses itself. Such planes are now
+   tried where nothing else flattens a rim with ``FillOptions(overhung_planes=True)`` (off by
+   default: holes that still fail take up to 2.7x longer). So it is filled, split along two
+   chords: 40 triangles, 14.8°, 0.363 rim edges RMS from the truth, about 1.5 s. Open: the
+   default fails it, and CGAL's fill is closer (64 triangles, 20.0°, 0.311), in milliseconds.
 4. elephant_trunk_tip_wrap.npz: a 21-edge hole 330° round the trunk's tip, filled in a developed
    frame, gets a 9.3° triangle of three rim vertices (103.7/67.0/9.3 in space; in the developed
    frame an ear of 55.8°): an earlier merge joined the front to the far rim vertex. The rim's
