@@ -89,6 +89,11 @@ CHORD_MAX_EDGES = 2.0
 CHORD_CANDIDATES = 24
 CHORD_TRIES = 6
 
+#: Of the chords with a part that only planes seeing its faces from behind flatten
+#: (``FillOptions.overhung_planes``), tried after the others and for a whole hole only, this
+#: many (each try of such a part costs a fill per plane and may split it again).
+OVERHUNG_CHORD_TRIES = 2
+
 #: Holes split along a chord may be split again, this many times in all.
 CHORD_DEPTH = 2
 
@@ -169,48 +174,71 @@ def _fill_split(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRep
     """Fill a loop as two holes split by a chord between two rim vertices (for a rim that
     flattens in no frame, or a hole no frame could fill, see :func:`fill_one`): the first part
     is filled, then the second in the mesh grown by the patches made so far (so it is faired
-    against the first).
+    against the first). Chords whose parts flatten in frames of their own are tried first (up
+    to ``CHORD_TRIES``, the chords a hole has without ``FillOptions.overhung_planes``); then,
+    for the hole itself (not a part of one), up to ``OVERHUNG_CHORD_TRIES`` of those with a
+    part that only planes seeing its faces from behind flatten.
     Returns like :func:`fill_one`; the report counts ``chord_split`` and its figures cover both
     patches. A failed try leaves the report as it was; if none succeeds, the hole fails with the
     no-frame reason (the caller may restore its own)."""
     tries = 0
+    later: list[tuple[int, int, tuple[Frames, np.ndarray]]] = []
     for a, b in _chords(mesh, loop, prior) if opts.chord_split and depth < CHORD_DEPTH else []:
         if tries == CHORD_TRIES:
             break
-        first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
-        first_frames = _frames(mesh, first, opts)
-        if not (first_frames[0] and _frames(mesh, second, opts)[0]):
+        first_frames = _frames(mesh, loop[a:b + 1], opts)
+        second_frames = _frames(mesh, np.concatenate([loop[b:], loop[:a + 1]]), opts)[0]
+        if not (first_frames[0] and second_frames):
+            continue
+        if first_frames[0][0].overhung or second_frames[0].overhung:
+            later.append((a, b, first_frames))
             continue
         tries += 1
-        saved = deepcopy(report.__dict__)
-        try:
-            one = fill_one(mesh, first, opts, report, first_new, prior, depth + 1, first_frames)
-            two = None
-            if one is not None:
-                pos1, tris1 = one
-                kind, reason, lattice = report.frame, report.reason, report.lattice_triangles
-                grown = _grown(mesh, loop, prior, pos1, tris1)
-                two = fill_one(grown, second, opts, report, first_new + len(pos1), [], depth + 1)
-        except (np.linalg.LinAlgError, FloatingPointError, ValueError):
-            two = None
-        if two is None:
-            report.__dict__.update(deepcopy(saved))
-            continue
-        pos2, tris2 = two
-        tris = np.vstack([tris1, tris2])
-        ids, local = np.unique(tris, return_inverse=True)
-        set_quality(report, np.vstack([grown.v, pos2])[ids], local.reshape(-1, 3))
-        report.new_vertices = len(pos1) + len(pos2)
-        report.triangles = len(tris)
-        report.lattice_triangles += lattice
-        report.frame = f"{kind}+{report.frame}"
-        report.fallbacks["chord_split"] += 1
-        notes = [r for r in (reason, report.reason) if r]
-        notes.append(f"split along a chord between vertices {int(loop[a])} and {int(loop[b])}")
-        report.reason = "; ".join(dict.fromkeys(notes))
-        return np.vstack([pos1, pos2]), tris
+        filled = _split_along(mesh, loop, a, b, first_frames, opts, report, first_new, prior, depth)
+        if filled is not None:
+            return filled
+    for a, b, first_frames in later[:OVERHUNG_CHORD_TRIES] if depth == 0 else []:
+        filled = _split_along(mesh, loop, a, b, first_frames, opts, report, first_new, prior, depth)
+        if filled is not None:
+            report.fallbacks["overhung_plane"] += 1  # (the split such a plane let in)
+            return filled
     report.status, report.reason, report.frame = FAILED, REASON_NO_FRAME, ""
     return None
+
+
+def _split_along(mesh: Mesh, loop: np.ndarray, a: int, b: int, first_frames: tuple[Frames, np.ndarray],
+                 opts: FillOptions, report: HoleReport, first_new: int, prior: list[tuple[np.ndarray, np.ndarray]],
+                 depth: int):
+    """One try of :func:`_fill_split`: the loop split along the chord between its positions
+    ``a < b`` (``first_frames``: the first part's frames), or ``None`` with the report as it was."""
+    first, second = loop[a:b + 1], np.concatenate([loop[b:], loop[:a + 1]])
+    saved = deepcopy(report.__dict__)
+    try:
+        one = fill_one(mesh, first, opts, report, first_new, prior, depth + 1, first_frames)
+        two = None
+        if one is not None:
+            pos1, tris1 = one
+            kind, reason, lattice = report.frame, report.reason, report.lattice_triangles
+            grown = _grown(mesh, loop, prior, pos1, tris1)
+            two = fill_one(grown, second, opts, report, first_new + len(pos1), [], depth + 1)
+    except (np.linalg.LinAlgError, FloatingPointError, ValueError):
+        two = None
+    if two is None:
+        report.__dict__.update(deepcopy(saved))
+        return None
+    pos2, tris2 = two
+    tris = np.vstack([tris1, tris2])
+    ids, local = np.unique(tris, return_inverse=True)
+    set_quality(report, np.vstack([grown.v, pos2])[ids], local.reshape(-1, 3))
+    report.new_vertices = len(pos1) + len(pos2)
+    report.triangles = len(tris)
+    report.lattice_triangles += lattice
+    report.frame = f"{kind}+{report.frame}"
+    report.fallbacks["chord_split"] += 1
+    notes = [r for r in (reason, report.reason) if r]
+    notes.append(f"split along a chord between vertices {int(loop[a])} and {int(loop[b])}")
+    report.reason = "; ".join(dict.fromkeys(notes))
+    return np.vstack([pos1, pos2]), tris
 
 
 def fill_one(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleReport, first_new: int,

@@ -173,10 +173,12 @@ class FillOptions:
             strongly curved part), the planes in which it is simple though more than a tenth of
             the faces round it are seen from behind are tried, fewest so first; a patch made in
             one may fold over no rim face more sharply than 18°, whatever the creases round it
-            (with ``check_intersections``). The report counts it (``overhung_plane``). Off by
-            default for its cost: holes that still fail take longer (fuzz cases up to 2.7x,
-            10 s -> 27 s, their chord splits' parts trying such planes too). Off, such holes go
-            on to a chord split.
+            (with ``check_intersections``). A chord split tries the chords with a part that
+            only such planes flatten after the others. The report counts the patches made in
+            such planes and the splits they let in (``overhung_plane``). Holes that still fail
+            take longer so (``./dev.sh fuzz``, 1,000 cases: 57 more holes filled of 10,774,
+            332 s instead of 273 s, the slowest case 18.9 s instead of 12.6 s). Off, such
+            holes go on to a chord split.
         circle_frame: the last resort for a hole that neither its frames nor a chord split could
             fill (its rim flattens in no frame, the front got stuck, or every patch would cut
             through the mesh): its rim laid out on a circle of its length, each edge an arc of
@@ -242,7 +244,7 @@ class FillOptions:
     fill_outer_border: bool = False
     weld_pinches: bool = True
     chord_split: bool = True
-    overhung_planes: bool = False
+    overhung_planes: bool = True
     circle_frame: bool = True
     join_islands: bool = True
     threshold_circle: ThresholdCircle = field(default_factory=ThresholdCircle)

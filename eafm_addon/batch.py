@@ -220,8 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
         action=argparse.BooleanOptionalAction,
         default=d.overhung_planes,
         help="where nothing else flattens a rim of up to 48 edges, try the planes that see some of "
-        "the faces round it from behind, with a stricter fold test (default: off: slower where holes "
-        "still fail)",
+        "the faces round it from behind, with a stricter fold test (default: on)",
     )
     g.add_argument(
         "--circle-frame",

@@ -1053,7 +1053,7 @@ def test_a_jagged_rim_no_other_frame_flattens_is_filled_in_a_plane_that_sees_its
     """A 40-edge hole with a zigzag rim round a strongly curved part of the bunny (an audit's
     cut, tests/core/data): the plane of its vector area shows the rim as a simple polygon but
     36 % of the rim's faces from behind, and developed, the rim crosses itself. It failed "the
-    rim does not flatten" (CGAL fills it). With ``overhung_planes`` such planes are its frames,
+    rim does not flatten" (CGAL fills it). Now such planes are its frames (``overhung_planes``),
     after all others and only where no other frame flattens the rim, and a patch made in one may
     fold over no rim face more sharply than ``core.surroundings.FOLD_COSINE`` whatever the
     creases round it."""
@@ -1065,12 +1065,12 @@ def test_a_jagged_rim_no_other_frame_flattens_is_filled_in_a_plane_that_sees_its
     used, f = np.unique(f0[keep], return_inverse=True)
     v, f = v0[used], f.reshape(-1, 3)
     (loop,) = [lp for lp in core.trace_loops(f) if len(lp) == 40]
-    result = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(overhung_planes=True))
+    result = core.fill_holes(v, f, loops=[loop])
     (hole,) = result.holes
     assert hole.status == core.FILLED, hole.reason
     assert hole.fallbacks["overhung_plane"] >= 1 and hole.fallbacks["chord_split"] >= 1
     assert checks.check_patches(v, f, result) == []
-    without = core.fill_holes(v, f, loops=[loop])  # (the default: such planes are not tried)
+    without = core.fill_holes(v, f, loops=[loop], options=core.FillOptions(overhung_planes=False))
     assert without.holes[0].code == "no_frame"
     allv = np.vstack([v, result.vertices])
     # the patch triangle and the old face on each rim edge: their far corners seen from the edge

@@ -18,10 +18,9 @@ the ground truth.
    the bunny. It failed "the rim does not flatten": the plane of its vector area shows the rim
    as a simple polygon, but 36 % of the rim's faces are seen from behind in it (more than
    ``core.frame.FLIPPED_FACE_SHARE``), and developed, the rim crosses itself. Such planes are now
-   tried where nothing else flattens a rim with ``FillOptions(overhung_planes=True)`` (off by
-   default: holes that still fail take up to 2.7x longer). So it is filled, split along two
-   chords: 40 triangles, 14.8°, 0.363 rim edges RMS from the truth, about 1.5 s. Open: the
-   default fails it, and CGAL's fill is closer (64 triangles, 20.0°, 0.311), in milliseconds.
+   tried where nothing else flattens a rim (``FillOptions.overhung_planes``). So it is filled,
+   split along chords: 42 triangles, 14.8°, 0.362 rim edges RMS from the truth, about 1.3 s.
+   Open: CGAL's fill is closer (64 triangles, 20.0°, 0.311), in milliseconds.
 4. elephant_trunk_tip_wrap.npz: a 21-edge hole 330° round the trunk's tip, filled in a developed
    frame, gets a 9.3° triangle of three rim vertices (103.7/67.0/9.3 in space; in the developed
    frame an ear of 55.8°): an earlier merge joined the front to the far rim vertex. The rim's
