@@ -44,6 +44,25 @@ def test_the_ear_split_option_is_checked() -> None:
         core.FillOptions(ear_split_min_angle_deg=-1.0)
 
 
+@pytest.mark.parametrize("points", [12, 60])
+def test_planes_that_see_the_rim_faces_from_behind_are_frames_only_where_nothing_else_is(points) -> None:
+    # a flat round rim (no developed frame: its normals are unknown) whose faces round it face
+    # down in 4 of 10 places: the only plane that shows it as a polygon sees them from behind
+    rim = np.column_stack([circle(points), np.zeros(points)])
+    up = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    faces = np.stack([up[[0, 2, 1]] if k < 4 else up for k in range(10)]) + 2.0
+    no_normals = np.zeros((points, 3))
+    frames = list(core.frame.hole_frames(rim, np.array([0.0, 0.0, 1.0]), no_normals, faces))
+    if points > core.frame.OVERHUNG_MAX_EDGES:
+        assert frames == []
+    else:
+        assert [(f.kind, f.overhung) for f in frames] == [("vector_area", True)]
+    assert list(core.frame.hole_frames(rim, np.array([0.0, 0.0, 1.0]), no_normals, faces, overhung=False)) == []
+    # with every face up the same plane is an ordinary frame, and no overhung one comes after it
+    upright = list(core.frame.hole_frames(rim, np.array([0.0, 0.0, 1.0]), no_normals, np.stack([up] * 10)))
+    assert [(f.kind, f.overhung) for f in upright] == [("vector_area", False)]
+
+
 def test_frames_are_made_only_as_far_as_they_are_asked_for() -> None:
     # a flat round rim: its first frame (the vector area's plane) is the one a fill uses
     rim = np.column_stack([circle(16), np.zeros(16)])
