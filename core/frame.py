@@ -239,10 +239,10 @@ def hole_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np.
     the rim: a plane in which more than a tenth of them appear flipped does not see the
     surroundings as a height field (a hole around a hemisphere, say) and is passed over, unless
     no other frame shows a rim of up to ``OVERHUNG_MAX_EDGES`` edges as a simple polygon and
-    ``overhung`` is on (``FillOptions.overhung_planes``): such
-    planes come last then, marked ``overhung``, the fewest faces seen from behind first (a
-    jagged rim round a strongly curved part; a patch made in one is held to the strict fold
-    test, :func:`core.surroundings.folds_over_rim`). Planes
+    ``overhung`` is on (``FillOptions.overhung_planes``): such planes come last then, marked
+    ``overhung``, the fewest faces seen from behind first (a jagged rim round a strongly curved
+    part; a patch made in one is held to the strict fold test,
+    :func:`core.surroundings.folds_over_rim`). Planes
     within a degree of an earlier one are left out. Empty when no frame (that may be used) shows
     the rim as a simple polygon.
     """

@@ -90,8 +90,8 @@ CHORD_CANDIDATES = 24
 CHORD_TRIES = 6
 
 #: Of the chords with a part that only planes seeing its faces from behind flatten
-#: (``FillOptions.overhung_planes``), tried after the others and for a whole hole only, this
-#: many (each try of such a part costs a fill per plane and may split it again).
+#: (``FillOptions.overhung_planes``), tried after the others and only for a hole no frame
+#: flattens, this many (each try of such a part costs a fill per plane and may split it again).
 OVERHUNG_CHORD_TRIES = 2
 
 #: Holes split along a chord may be split again, this many times in all.
@@ -176,8 +176,9 @@ def _fill_split(mesh: Mesh, loop: np.ndarray, opts: FillOptions, report: HoleRep
     is filled, then the second in the mesh grown by the patches made so far (so it is faired
     against the first). Chords whose parts flatten in frames of their own are tried first (up
     to ``CHORD_TRIES``, the chords a hole has without ``FillOptions.overhung_planes``); then,
-    for the hole itself (not a part of one), up to ``OVERHUNG_CHORD_TRIES`` of those with a
-    part that only planes seeing its faces from behind flatten.
+    at ``depth`` 0 only (a hole no frame flattens, not a part of one nor a hole split once
+    because its front got stuck), up to ``OVERHUNG_CHORD_TRIES`` of those with a part that only
+    planes seeing its faces from behind flatten.
     Returns like :func:`fill_one`; the report counts ``chord_split`` and its figures cover both
     patches. A failed try leaves the report as it was; if none succeeds, the hole fails with the
     no-frame reason (the caller may restore its own)."""
