@@ -177,8 +177,7 @@ class FillOptions:
             only such planes flatten after the others. The report counts the patches made in
             such planes and the splits they let in (``overhung_plane``). Holes that still fail
             take longer so (``./dev.sh fuzz``, 1,000 cases: 57 more holes filled of 10,774,
-            332 s instead of 273 s, the slowest case 18.9 s instead of 12.6 s). Off, such
-            holes go on to a chord split.
+            309 s instead of 273 s). Off, such holes go on to a chord split.
         circle_frame: the last resort for a hole that neither its frames nor a chord split could
             fill (its rim flattens in no frame, the front got stuck, or every patch would cut
             through the mesh): its rim laid out on a circle of its length, each edge an arc of
