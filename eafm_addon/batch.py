@@ -66,13 +66,16 @@ ERROR_KINDS = ("missing", "unreadable", "no_mesh", "bad_mesh", "exists", "unwrit
 
 class BatchError(Exception):
     """A problem with one file that the user can fix; ``status`` is the exit status it maps to,
-    ``kind`` one of ``ERROR_KINDS``."""
+    ``kind`` one of ``ERROR_KINDS``, ``warnings`` what Blender's importer said of the file
+    before it was refused (for the file's ``warnings``)."""
 
-    def __init__(self, message: str, status: int = EXIT_BAD_INPUT, kind: str = "unreadable") -> None:
+    def __init__(self, message: str, status: int = EXIT_BAD_INPUT, kind: str = "unreadable",
+                 warnings: Sequence[str] = ()) -> None:
         super().__init__(message)
         assert kind in ERROR_KINDS, kind
         self.status = status
         self.kind = kind
+        self.warnings = list(warnings)
 
 
 # --------------------------------------------------------------------------------------------
@@ -601,7 +604,7 @@ def load(path: Path) -> list[str]:
     if invalid:
         raise BatchError(f"{path}: cannot read: {len(invalid)} face{'s name' if len(invalid) > 1 else ' names'} a "
                          f"vertex the file does not have, which Blender leaves out ({invalid[0]}); not filled: the "
-                         "holes they leave would be capped as holes")
+                         "holes they leave would be capped as holes", warnings=warnings)
     return warnings
 
 
@@ -1147,12 +1150,7 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         if cut := truncation(job.input):  # (before the importer: it may read what is there, or fail saying less)
             raise BatchError(f"{job.input}: cannot read: the file is cut short ({cut}); not filled: its missing "
                              "part would be capped as a hole")
-        importer = load(job.input)
-        for text in importer[:IMPORTER_WARNINGS]:
-            entry["warnings"].append(f"{job.input}: Blender's importer: {text}")
-        if len(importer) > IMPORTER_WARNINGS:
-            entry["warnings"].append(f"{job.input}: Blender's importer: and {len(importer) - IMPORTER_WARNINGS} "
-                                     "more warnings")
+        _importer_warnings(entry, job.input, load(job.input))
         objects = mesh_objects(job.input, args.object)
         layer = bpy.context.view_layer
         written = [o for o in layer.objects if o.type == "MESH"] if layer is not None else list(objects)
@@ -1180,6 +1178,7 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         entry["exit_status"] = EXIT_OK if complete else EXIT_INCOMPLETE
     except BatchError as exc:
         entry.update(error=str(exc), error_kind=exc.kind, exit_status=exc.status)
+        _importer_warnings(entry, job.input, exc.warnings)
     except bridge.FillError as exc:  # an object the bridge cannot fill (the user can fix it)
         entry.update(error=f"{job.input}: {exc}", error_kind="bad_mesh", exit_status=EXIT_BAD_INPUT)
     except Exception as exc:  # a bug; keep going with the other files, but say so
@@ -1194,6 +1193,15 @@ def process_file(job: Job, args: argparse.Namespace, options: core.FillOptions) 
         sum(o["totals"]["unwelded"] for o in entry["objects"]),
     )
     return entry
+
+
+def _importer_warnings(entry: dict[str, Any], path: Path, importer: list[str]) -> None:
+    """The first ``IMPORTER_WARNINGS`` of the importer's warnings on a file, into its
+    ``warnings`` (and a count of the rest)."""
+    for text in importer[:IMPORTER_WARNINGS]:
+        entry["warnings"].append(f"{path}: Blender's importer: {text}")
+    if len(importer) > IMPORTER_WARNINGS:
+        entry["warnings"].append(f"{path}: Blender's importer: and {len(importer) - IMPORTER_WARNINGS} more warnings")
 
 
 def warn(warnings: list[str], text: str) -> None:

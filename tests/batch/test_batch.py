@@ -1249,6 +1249,9 @@ def test_bad_input_is_refused_with_status_2_and_no_output(tmp_path: Path, case: 
     assert proc.returncode == EXIT_BAD_INPUT, proc.stderr
     assert message in proc.stderr and src.name in proc.stderr
     assert not out_dir.exists() or not any(out_dir.iterdir()), "no output file may be left behind"
+    if "missing vertex" in case:  # (the importer's warnings on a refused file are in its report too)
+        (entry,) = json.loads((tmp_path / "r.json").read_text())["files"]
+        assert any("Blender's importer" in w and "vertex index" in w.lower() for w in entry["warnings"]), entry["warnings"]
 
 
 def test_an_obj_line_element_naming_a_missing_vertex_is_no_face_left_out(tmp_path: Path) -> None:
