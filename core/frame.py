@@ -286,7 +286,11 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
     collect = overhung_too and len(points) <= OVERHUNG_MAX_EDGES  # (else such planes are passed over)
     corners3d = _corner_angles(points)
     squashed: list[Frame] = []
-    overhung: list[tuple[float, int, Frame]] = []
+    seen_from_behind: list[tuple[float, Frame]] = []  # (the share of the rim faces so, the plane)
+
+    def repeats(normal: np.ndarray) -> bool:  # (within a degree of a frame made already)
+        return any(f.normal @ normal > math.cos(math.radians(1.0)) for f in frames)
+
     for kind, normal in candidates:
         normal = normal / np.linalg.norm(normal)
         axes = plane_basis(normal)
@@ -299,9 +303,9 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
             behind = float(np.mean(cross(e1, e2) @ normal <= 0.0))
         if behind > FLIPPED_FACE_SHARE:
             if collect and signed_area(uv) > 0.0:  # (whether it is simple is asked if it is needed)
-                overhung.append((behind, len(overhung), Frame(kind, uv, origin, axes, normal, overhung=True)))
+                seen_from_behind.append((behind, Frame(kind, uv, origin, axes, normal, overhung=True)))
             continue
-        if any(f.normal @ normal > math.cos(math.radians(1.0)) for f in frames):
+        if repeats(normal):
             continue
         if signed_area(uv) > 0.0 and is_simple_polygon(uv):
             frame = Frame(kind, uv, origin, axes, normal)
@@ -323,7 +327,7 @@ def _make_frames(points: np.ndarray, face_normal: np.ndarray, vertex_normals: np
             frames.append(Frame("developed", uv, origin, np.zeros((2, 3)), np.zeros(3)))
             yield frames[-1]
     if not frames:
-        for _, _, frame in sorted(overhung, key=lambda o: o[:2]):
-            if all(f.normal @ frame.normal <= math.cos(math.radians(1.0)) for f in frames) and is_simple_polygon(frame.uv):
+        for _, frame in sorted(seen_from_behind, key=lambda o: o[0]):  # (stable: ties keep the order)
+            if not repeats(frame.normal) and is_simple_polygon(frame.uv):
                 frames.append(frame)
                 yield frame
